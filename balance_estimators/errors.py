@@ -1,0 +1,36 @@
+"""The project's exception family: every error a caller can catch derives from BalanceError."""
+
+from __future__ import annotations
+
+__all__ = [
+    "BalanceError",
+    "ConfigError",
+    "GainError",
+    "ModelError",
+    "SimError",
+    "StateError",
+]
+
+
+class BalanceError(Exception):
+    """Base class of every error raised by balance_estimation."""
+
+
+class ModelError(BalanceError):
+    """A robot description could not be loaded or does not match what was expected."""
+
+
+class StateError(BalanceError):
+    """A robot state is malformed (wrong sizes, unknown joint names, NaN/inf)."""
+
+
+class ConfigError(BalanceError):
+    """A parameter or configuration value is out of range or inconsistent."""
+
+
+class GainError(BalanceError):
+    """A gain or design query is malformed (unknown family, bad bounds, bad weights)."""
+
+
+class SimError(BalanceError):
+    """The simulation was asked to do something it cannot (unknown body, bad push)."""

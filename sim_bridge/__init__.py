@@ -1,0 +1,1 @@
+"""MuJoCo simulation of the bundled bipeds: models, an in-process lockstep API, a ROS 2 node."""
