@@ -1,0 +1,114 @@
+"""Centroidal quantities of a floating-base robot (thesis section 2.1.1).
+
+From one Pinocchio ``pin.ccrba`` call: the COM ``C`` (eq. 2.2), its velocity ``v_C``, the
+centroidal momentum ``h_C = [m v_C; k_C]`` (eqs. 2.7–2.8), the centroidal composite rigid-body
+inertia ``Ĩ_C`` (rotational 3×3 block of the CIM, eq. 2.5), and the average angular velocity
+``ω_C = Ĩ_C⁻¹ k_C``. The angular momentum about any point ``P`` follows from the transfer
+``k_P = k_C + (C − P) × m v_C``; about the COG ``G`` this is the ``k_G`` of the 3D FPE.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from balance_estimators.errors import StateError
+
+__all__ = ["CentroidalState", "centroidal_state", "point_mass_state"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class CentroidalState:
+    """Centroidal state of the whole robot, world frame, SI units.
+
+    Attributes:
+        mass: total mass m, kg.
+        com: C, m (3,).
+        com_velocity: v_C, m/s (3,).
+        angular_momentum: k_C, centroidal angular momentum, N·m·s (3,).
+        inertia: Ĩ_C, centroidal rotational inertia, kg·m² (3, 3), eq. (2.5).
+        average_angular_velocity: ω_C = Ĩ_C⁻¹ k_C, rad/s (3,).
+    """
+
+    mass: float
+    com: FloatArray
+    com_velocity: FloatArray
+    angular_momentum: FloatArray
+    inertia: FloatArray
+    average_angular_velocity: FloatArray
+
+    @property
+    def linear_momentum(self) -> FloatArray:
+        """m v_C, N·s."""
+        return self.mass * self.com_velocity
+
+    def angular_momentum_about(self, point: ArrayLike) -> FloatArray:
+        """k_P = k_C + (C − P) × m v_C, N·m·s: angular momentum about a fixed point P (m)."""
+        p = np.asarray(point, dtype=float)
+        k: FloatArray = self.angular_momentum + np.cross(
+            self.com - p, self.mass * self.com_velocity
+        )
+        return k
+
+
+def centroidal_state(
+    model: pin.Model, data: pin.Data, q: ArrayLike, v: ArrayLike
+) -> CentroidalState:
+    """Centroidal state from a Pinocchio configuration ``q`` (nq) and velocity ``v`` (nv).
+
+    Uses ``pin.ccrba`` (which also places the COM in ``data.com[0]``); ``data`` is overwritten.
+
+    Raises:
+        StateError: wrong sizes or non-finite values.
+    """
+    qa = np.asarray(q, dtype=float)
+    va = np.asarray(v, dtype=float)
+    if qa.shape != (model.nq,) or va.shape != (model.nv,):
+        raise StateError(
+            f"expected q of shape ({model.nq},) and v of shape ({model.nv},); "
+            f"got {qa.shape} and {va.shape}"
+        )
+    if not (np.isfinite(qa).all() and np.isfinite(va).all()):
+        raise StateError("q and v must be finite")
+    pin.ccrba(model, data, qa, va)
+    mass = float(data.Ig.mass)
+    hg = data.hg
+    inertia = np.array(data.Ig.inertia, dtype=float)
+    k_c = np.array(hg.angular, dtype=float)
+    return CentroidalState(
+        mass=mass,
+        com=np.array(data.com[0], dtype=float),
+        com_velocity=np.array(hg.linear, dtype=float) / mass,
+        angular_momentum=k_c,
+        inertia=inertia,
+        average_angular_velocity=np.linalg.solve(inertia, k_c),
+    )
+
+
+def point_mass_state(
+    mass: float,
+    com: ArrayLike,
+    com_velocity: ArrayLike,
+    inertia: ArrayLike | None = None,
+    angular_momentum: ArrayLike | None = None,
+) -> CentroidalState:
+    """A centroidal state built by hand (point mass when ``inertia`` is None), for analytic use.
+
+    With zero inertia the average angular velocity is defined as 0 (no rotational inertia).
+    """
+    inertia_a = np.zeros((3, 3)) if inertia is None else np.asarray(inertia, dtype=float)
+    k = np.zeros(3) if angular_momentum is None else np.asarray(angular_momentum, dtype=float)
+    w = np.linalg.solve(inertia_a, k) if np.linalg.det(inertia_a) > 0.0 else np.zeros(3)
+    return CentroidalState(
+        mass=float(mass),
+        com=np.asarray(com, dtype=float),
+        com_velocity=np.asarray(com_velocity, dtype=float),
+        angular_momentum=k,
+        inertia=inertia_a,
+        average_angular_velocity=w,
+    )
