@@ -113,9 +113,15 @@ def solve_keyframe(model: mujoco.MjModel, spec: KeyframeSpec) -> NDArray[np.floa
     hi = np.concatenate([np.full(6, np.inf), model.jnt_range[1:, 1]])
     x0 = np.concatenate([model.qpos0[:3], np.zeros(3), np.clip(nominal, lo[6:], hi[6:])])
     sol = least_squares(
-        _residuals, x0, bounds=(lo, hi), args=(model, data, spec, nominal), xtol=1e-15,
-        ftol=1e-15, gtol=1e-15, max_nfev=2000,
-    )  # fmt: skip
+        _residuals,
+        x0,
+        bounds=(lo, hi),
+        args=(model, data, spec, nominal),
+        xtol=1e-15,
+        ftol=1e-15,
+        gtol=1e-15,
+        max_nfev=2000,
+    )
     hard = _residuals(sol.x, model, data, spec, nominal)[: 12 * len(spec.feet) + 2]
     if np.max(np.abs(hard)) > 1e-6:  # i.e. 1e-9 m, 1e-9 rad
         raise RuntimeError(f"keyframe {spec.name!r}: hard residuals not met: {hard}")
@@ -131,7 +137,7 @@ def sole_depth(model: mujoco.MjModel, qpos: NDArray[np.float64], seconds: float 
     data = mujoco.MjData(model)
     data.qpos[:] = qpos
     data.qpos[2] -= 1e-4
-    data.ctrl[:] = qpos[7:]
+    data.ctrl[:] = _hold_ctrl(model, qpos)
     mujoco.mj_forward(model, data)
     for _ in range(int(seconds / model.opt.timestep)):
         mujoco.mj_step(model, data)
@@ -140,12 +146,23 @@ def sole_depth(model: mujoco.MjModel, qpos: NDArray[np.float64], seconds: float 
     return float(-np.mean(data.contact.dist[: data.ncon]))
 
 
-def keyframe_xml(names: Sequence[str], qposes: Sequence[NDArray[np.float64]]) -> str:
-    """The ``<keyframe>`` block for ``qposes`` (ctrl = joint angles, the hold targets)."""
+def _hold_ctrl(model: mujoco.MjModel, qpos: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Position-actuator controls that hold ``qpos``: each actuator's joint angle, rad."""
+    return np.array([qpos[model.jnt_qposadr[model.actuator_trnid[a, 0]]] for a in range(model.nu)])
+
+
+def _fmt(values: NDArray[np.float64]) -> str:
+    return " ".join(f"{round(float(v), 9) + 0.0:.9g}" for v in values)
+
+
+def keyframe_xml(
+    model: mujoco.MjModel, names: Sequence[str], qposes: Sequence[NDArray[np.float64]]
+) -> str:
+    """The ``<keyframe>`` block for ``qposes`` (ctrl = each actuator's joint angle)."""
     lines = [_MARKER, "  <keyframe>"]
     for name, q in zip(names, qposes, strict=True):
-        qs = " ".join(f"{round(v, 9) + 0.0:.9g}" for v in q)
-        cs = " ".join(f"{round(v, 9) + 0.0:.9g}" for v in q[7:])
+        qs = _fmt(q)
+        cs = _fmt(_hold_ctrl(model, q))
         lines.append(f'    <key name="{name}"\n         qpos="{qs}"\n         ctrl="{cs}"/>')
     lines.append("  </keyframe>")
     return "\n".join(lines)
@@ -174,7 +191,7 @@ def write_keyframes(path: Path, specs: Sequence[KeyframeSpec]) -> None:
         spec_d = KeyframeSpec(spec.name, feet, spec.com_xy, spec.posture, spec.posture_weight)
         qposes.append(solve_keyframe(model, spec_d))
         print(f"{path.name} {spec.name}: sole depth {depth * 1e3:.3f} mm")
-    block = keyframe_xml([s.name for s in specs], qposes)
+    block = keyframe_xml(model, [s.name for s in specs], qposes)
     path.write_text(re.sub(re.escape(_MARKER), lambda _: block, stripped))
 
 
@@ -196,18 +213,24 @@ def main() -> None:
         [
             KeyframeSpec(
                 "standing",
-                (FootTarget("left_sole", (0.0, 0.07, 0.0)), FootTarget("right_sole", (0.0, -0.07, 0.0))),
+                (
+                    FootTarget("left_sole", (0.0, 0.07, 0.0)),
+                    FootTarget("right_sole", (0.0, -0.07, 0.0)),
+                ),
                 (0.0, 0.0),
                 posture,
             ),
             KeyframeSpec(
                 "staggered",
-                (FootTarget("left_sole", (0.08, 0.07, 0.0)), FootTarget("right_sole", (-0.08, -0.07, 0.0))),
+                (
+                    FootTarget("left_sole", (0.08, 0.07, 0.0)),
+                    FootTarget("right_sole", (-0.08, -0.07, 0.0)),
+                ),
                 (0.0, 0.0),
                 posture,
             ),
         ],
-    )  # fmt: skip
+    )
     humanoid = MODELS_DIR / "humanoid.xml"
     if humanoid.exists():
         hp = _leg_posture(0.4)
@@ -220,18 +243,24 @@ def main() -> None:
             [
                 KeyframeSpec(
                     "standing",
-                    (FootTarget("left_sole", (0.0, 0.1, 0.0)), FootTarget("right_sole", (0.0, -0.1, 0.0))),
+                    (
+                        FootTarget("left_sole", (0.0, 0.1, 0.0)),
+                        FootTarget("right_sole", (0.0, -0.1, 0.0)),
+                    ),
                     (0.0, 0.0),
                     hp,
                 ),
                 KeyframeSpec(
                     "single_support_left",
-                    (FootTarget("left_sole", (0.0, 0.1, 0.0)), FootTarget("right_sole", (0.0, -0.1, 0.08))),
+                    (
+                        FootTarget("left_sole", (0.0, 0.1, 0.0)),
+                        FootTarget("right_sole", (0.0, -0.1, 0.08)),
+                    ),
                     (0.0, 0.1),
                     single,
                 ),
             ],
-        )  # fmt: skip
+        )
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@
 
   <default>
     <joint type="hinge" damping="0.5" armature="0.02" frictionloss="0.05"/>
-    <geom contype="0" conaffinity="0" group="1" rgba="0.6 0.6 0.7 1"/>
+    <geom contype="0" conaffinity="2" group="1" rgba="0.6 0.6 0.7 1"/>
     <position kp="300" kv="6" ctrllimited="false"/>
     <default class="ankle">
       <joint damping="0.3" armature="0.01" frictionloss="0.03"/>
@@ -30,7 +30,7 @@
 
   <worldbody>
     <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>
-    <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="1" conaffinity="1"
+    <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="3" conaffinity="1"
           condim="3" friction="1.0 0.005 0.0001" group="0"/>
 
     <body name="pelvis" pos="0 0 0.52">
@@ -75,7 +75,7 @@
                     <joint name="left_ankle_roll" class="ankle" axis="1 0 0" range="-0.4 0.4"
                            actuatorfrcrange="-25 25"/>
                     <inertial pos="0.02 0 -0.03" mass="1.0" diaginertia="0.00097 0.00283 0.00353"/>
-                    <geom name="left_sole_box" type="box" size="0.09 0.05 0.015" pos="0.02 0 -0.035"/>
+                    <geom name="left_sole_box" conaffinity="0" type="box" size="0.09 0.05 0.015" pos="0.02 0 -0.035"/>
                     <geom name="left_sole_fl" class="sole" pos="0.11 0.05 -0.04"/>
                     <geom name="left_sole_fr" class="sole" pos="0.11 -0.05 -0.04"/>
                     <geom name="left_sole_bl" class="sole" pos="-0.07 0.05 -0.04"/>
@@ -119,7 +119,7 @@
                     <joint name="right_ankle_roll" class="ankle" axis="1 0 0" range="-0.4 0.4"
                            actuatorfrcrange="-25 25"/>
                     <inertial pos="0.02 0 -0.03" mass="1.0" diaginertia="0.00097 0.00283 0.00353"/>
-                    <geom name="right_sole_box" type="box" size="0.09 0.05 0.015" pos="0.02 0 -0.035"/>
+                    <geom name="right_sole_box" conaffinity="0" type="box" size="0.09 0.05 0.015" pos="0.02 0 -0.035"/>
                     <geom name="right_sole_fl" class="sole" pos="0.11 0.05 -0.04"/>
                     <geom name="right_sole_fr" class="sole" pos="0.11 -0.05 -0.04"/>
                     <geom name="right_sole_bl" class="sole" pos="-0.07 0.05 -0.04"/>
