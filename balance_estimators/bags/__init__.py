@@ -1,0 +1,35 @@
+"""MCAP bags in rosbag2's layout: typestore, writer, in-process recorder, reader, analysis.
+
+No rclpy here: a ROS recorder node forwards serialized CDR into :class:`BagRecorder`, and
+the offline analysis (``balance-analyze``) reads bags with rosbags/mcap only.
+"""
+
+from balance_estimators.bags.errors import (
+    BagError,
+    BagFormatError,
+    MissingTopicError,
+    UnknownSchemaError,
+)
+from balance_estimators.bags.messages import build_message, message_to_dict
+from balance_estimators.bags.reader import BagMessage, BagReader, BagTopic
+from balance_estimators.bags.recorder import TOPIC_TYPES, BagRecorder
+from balance_estimators.bags.typestore import balance_typestore, message_definition, type_hash
+from balance_estimators.bags.writer import BagWriter
+
+__all__ = [
+    "TOPIC_TYPES",
+    "BagError",
+    "BagFormatError",
+    "BagMessage",
+    "BagReader",
+    "BagRecorder",
+    "BagTopic",
+    "BagWriter",
+    "MissingTopicError",
+    "UnknownSchemaError",
+    "balance_typestore",
+    "build_message",
+    "message_definition",
+    "message_to_dict",
+    "type_hash",
+]

@@ -1,0 +1,258 @@
+"""Read rosbag2 MCAP bags (or bare ``.mcap`` files) tolerantly, for offline analysis.
+
+Unlike a strict reader, :class:`BagReader` keeps what it can: a truncated or corrupted file
+yields every message up to the damage, an unknown message type is decoded from the
+definition the bag carries (or its topic is skipped), a message that fails to decode is
+counted and skipped. Every such event is recorded in :attr:`BagReader.problems` as a
+sentence naming the file and what was lost; only a bag with nothing readable raises.
+
+Records are streamed with ``mcap.stream_reader.StreamReader`` (chunk CRCs validated);
+CDR is deserialized with the project's typestore (rosbags).
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections import Counter
+from collections.abc import Collection, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import yaml
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys.store import Typestore
+
+from balance_estimators.bags.errors import BagFormatError
+from balance_estimators.bags.typestore import balance_typestore, find_msg_dir
+
+__all__ = ["BagMessage", "BagReader", "BagTopic", "read_all", "resolve_bag_files"]
+
+
+class BagMessage(NamedTuple):
+    """One message read from a bag: topic, type, log time (ns) and the decoded message."""
+
+    topic: str
+    msgtype: str
+    stamp_ns: int
+    msg: Any
+
+
+@dataclass(frozen=True)
+class BagTopic:
+    """A topic seen in a bag: its type and how many of its messages were read."""
+
+    name: str
+    msgtype: str
+    count: int
+
+
+def resolve_bag_files(path: str | Path) -> tuple[list[Path], dict[str, Any] | None]:
+    """MCAP files of a bag and its ``metadata.yaml`` content (``None`` if absent).
+
+    ``path`` is a bag directory (files from ``metadata.yaml``'s ``relative_file_paths``,
+    else every ``*.mcap`` in it) or a single ``.mcap`` file.
+
+    Raises:
+        BagFormatError: the path does not exist, or is a directory without MCAP files.
+    """
+    path = Path(path)
+    if path.is_file():
+        return [path], None
+    if not path.is_dir():
+        msg = f"bag {str(path)!r} does not exist (expected a bag directory or an .mcap file)"
+        raise BagFormatError(msg)
+    meta: dict[str, Any] | None = None
+    meta_path = path / "metadata.yaml"
+    files: list[Path] = []
+    if meta_path.is_file():
+        try:
+            loaded = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
+            meta = loaded["rosbag2_bagfile_information"]
+            files = [path / Path(name).name for name in meta["relative_file_paths"]]
+        except (yaml.YAMLError, KeyError, TypeError):
+            meta = None
+    if not files:
+        files = sorted(path.glob("*.mcap"))
+    if not files:
+        msg = f"bag directory {str(path)!r} holds no .mcap file"
+        raise BagFormatError(msg)
+    return files, meta
+
+
+class BagReader:
+    """Stream the messages of one bag, recording (not raising) partial damage.
+
+    Args:
+        path: bag directory or ``.mcap`` file.
+        validate_crcs: check chunk CRCs (a mismatch ends the file's readable part).
+
+    Raises:
+        BagFormatError: the path is not a bag (see :func:`resolve_bag_files`).
+    """
+
+    def __init__(self, path: str | Path, *, validate_crcs: bool = True) -> None:
+        self.path = Path(path)
+        self.files, self.metadata = resolve_bag_files(self.path)
+        self.validate_crcs = validate_crcs
+        self.problems: list[str] = []
+        self._store = balance_typestore()
+        self._private: Typestore | None = None
+        self._counts: Counter[str] = Counter()
+        self._types: dict[str, str] = {}
+
+    @property
+    def custom_data(self) -> dict[str, str]:
+        """``custom_data`` of ``metadata.yaml`` (empty without one)."""
+        data = (self.metadata or {}).get("custom_data") or {}
+        return {str(k): str(v) for k, v in data.items()}
+
+    @property
+    def topics(self) -> dict[str, BagTopic]:
+        """Topics seen so far by :meth:`messages`, with the counts actually read."""
+        return {
+            name: BagTopic(name, msgtype, self._counts[name])
+            for name, msgtype in self._types.items()
+        }
+
+    def _problem(self, text: str) -> None:
+        if text not in self.problems:
+            self.problems.append(text)
+
+    def _store_for(self, schema: Schema | None, msgtype: str, where: str) -> Typestore | None:
+        """The typestore that decodes ``msgtype``, registering the bag's definition if needed."""
+        if msgtype in self._store.fielddefs:
+            return self._store
+        if self._private is not None and msgtype in self._private.fielddefs:
+            return self._private
+        if schema is None or schema.encoding != "ros2msg" or not schema.data:
+            encoding = schema.encoding if schema is not None else "none"
+            self._problem(
+                f"{where}: unknown message type {msgtype!r} without a ros2msg definition "
+                f"(schema encoding {encoding!r}); its messages are skipped"
+            )
+            return None
+        if self._private is None:
+            private = get_typestore(Stores.ROS2_JAZZY)
+            msg_dir = find_msg_dir()
+            for path in sorted(msg_dir.glob("*.msg")):
+                name = f"balance_msgs/msg/{path.stem}"
+                private.register(get_types_from_msg(path.read_text(encoding="utf-8"), name))
+            self._private = private
+        try:
+            self._private.register(get_types_from_msg(schema.data.decode(), msgtype))
+        except Exception as err:  # rosbags raises several parser/typesys error types
+            self._problem(
+                f"{where}: unknown message type {msgtype!r} and its definition in the bag "
+                f"does not parse ({type(err).__name__}: {err}); its messages are skipped"
+            )
+            return None
+        self._problem(
+            f"{where}: message type {msgtype!r} is not in balance_msgs or ROS 2 Jazzy; "
+            "decoded with the definition stored in the bag"
+        )
+        return self._private
+
+    def messages(
+        self, topics: Collection[str] | None = None, *, raw: bool = False
+    ) -> Iterator[BagMessage]:
+        """Yield the messages of every file in order (``raw``: CDR bytes, not decoded).
+
+        Args:
+            topics: only these topics (default: all).
+            raw: yield the serialized bytes instead of decoded messages.
+
+        Raises:
+            BagFormatError: no file of the bag had a single readable record.
+        """
+        wanted = set(topics) if topics is not None else None
+        readable_files = 0
+        for file in self.files:
+            any_record = False
+            for item in self._file_messages(file, wanted, raw=raw):
+                if item is None:
+                    any_record = True
+                    continue
+                any_record = True
+                yield item
+            readable_files += any_record
+        if readable_files == 0:
+            msg = f"bag {str(self.path)!r}: nothing readable; " + "; ".join(self.problems)
+            raise BagFormatError(msg)
+
+    def _file_messages(
+        self, file: Path, wanted: set[str] | None, *, raw: bool
+    ) -> Iterator[BagMessage | None]:
+        """Messages of one MCAP file; ``None`` items only signal 'a record was read'."""
+        try:
+            stream = file.open("rb")
+        except OSError as err:
+            self._problem(f"{file}: cannot open ({err}); skipped")
+            return
+        schemas: dict[int, Schema] = {}
+        channels: dict[int, tuple[str, str, Typestore | None]] = {}
+        failed: Counter[str] = Counter()
+        first_error: dict[str, str] = {}
+        read = 0
+        with contextlib.closing(stream):
+            reader = StreamReader(stream, validate_crcs=self.validate_crcs, record_size_limit=2**31)
+            try:
+                for record in reader.records:
+                    if isinstance(record, Message):
+                        channel = channels.get(record.channel_id)
+                        if channel is None:
+                            failed["<unknown channel>"] += 1
+                            continue
+                        topic, msgtype, store = channel
+                        if store is None or (wanted is not None and topic not in wanted):
+                            continue
+                        if raw:
+                            decoded: Any = record.data
+                        else:
+                            try:
+                                decoded = store.deserialize_cdr(record.data, msgtype)
+                            except Exception as err:  # generated code raises assorted errors
+                                failed[topic] += 1
+                                first_error.setdefault(topic, f"{type(err).__name__}: {err}")
+                                continue
+                        read += 1
+                        self._counts[topic] += 1
+                        yield BagMessage(topic, msgtype, record.log_time, decoded)
+                    elif isinstance(record, Schema):
+                        schemas[record.id] = record
+                    elif isinstance(record, Channel):
+                        schema = schemas.get(record.schema_id)
+                        msgtype = schema.name if schema is not None else ""
+                        where = f"{file} topic {record.topic!r}"
+                        if record.message_encoding != "cdr":
+                            self._problem(
+                                f"{where}: message encoding {record.message_encoding!r} is "
+                                "not cdr; its messages are skipped"
+                            )
+                            store = None
+                        else:
+                            store = self._store_for(schema, msgtype, where)
+                        channels[record.id] = (record.topic, msgtype, store)
+                        self._types.setdefault(record.topic, msgtype)
+                        yield None
+            except Exception as err:  # damaged input: mcap, zstd, struct, CRC errors
+                kind = type(err).__name__
+                detail = str(err) or "unexpected end of data"
+                self._problem(
+                    f"{file}: truncated or corrupted after {read} readable messages "
+                    f"({kind}: {detail}); the rest of the file is skipped"
+                )
+        for topic, count in failed.items():
+            self._problem(
+                f"{file} topic {topic!r}: {count} messages could not be decoded "
+                f"(first: {first_error.get(topic, 'no channel record')}); skipped"
+            )
+
+
+def read_all(path: str | Path) -> tuple[list[BagMessage], list[str]]:
+    """All decoded messages of a bag and the problems met (convenience for tests/tools)."""
+    reader = BagReader(path)
+    messages = list(reader.messages())
+    return messages, reader.problems

@@ -1,0 +1,125 @@
+"""In-process bag recorder: Python callers and ROS nodes record into the same writer.
+
+The simulation runner and demos call :meth:`BagRecorder.write` with message objects or
+plain mappings, without DDS. A ROS recorder node subscribes with ``raw=True`` and forwards
+the serialized CDR bytes unchanged through :meth:`BagRecorder.write_raw`, so both paths
+produce identical bags.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+from rosbags.interfaces import Qos
+
+from balance_estimators.bags.errors import BagError
+from balance_estimators.bags.writer import BagWriter, TopicInfo
+
+__all__ = ["TOPIC_TYPES", "BagRecorder"]
+
+TOPIC_TYPES: dict[str, str] = {
+    "/joint_states": "sensor_msgs/msg/JointState",
+    "/base_odom": "nav_msgs/msg/Odometry",
+    "/foot_contacts": "balance_msgs/msg/FootContacts",
+    "/balance/estimate": "balance_msgs/msg/BalanceEstimate",
+    "/sim/push": "geometry_msgs/msg/WrenchStamped",
+    "/gait/targets": "balance_msgs/msg/GaitTargets",
+    "/balance/markers": "visualization_msgs/msg/MarkerArray",
+    "/clock": "rosgraph_msgs/msg/Clock",
+}
+"""The project's recorded topics and their message types (the design's node graph)."""
+
+
+class BagRecorder:
+    """Record messages into a new rosbag2 MCAP bag directory; a context manager.
+
+    The bag is created and opened by the constructor. Topics are added on first write,
+    with the project's offered QoS (:mod:`balance_estimators.bags.qos`) unless ``qos``
+    overrides them.
+
+    Args:
+        path: bag directory to create (must not exist).
+        custom_data: ``custom_data`` entries of ``metadata.yaml`` (e.g. the robot model).
+        qos: per-topic offered QoS overrides.
+        compression: zstd chunk compression (default on).
+
+    Raises:
+        BagError: the directory exists or cannot be created.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        custom_data: Mapping[str, str] | None = None,
+        qos: Mapping[str, Sequence[Qos]] | None = None,
+        compression: bool = True,
+    ) -> None:
+        self._qos = dict(qos or {})
+        self._writer = BagWriter(path, custom_data=custom_data, compression=compression).open()
+
+    @property
+    def path(self) -> Path:
+        """The bag directory."""
+        return self._writer.path
+
+    @property
+    def mcap_path(self) -> Path:
+        """The bag's single MCAP file (``<name>_0.mcap``)."""
+        return self._writer.mcap_path
+
+    @property
+    def topics(self) -> dict[str, TopicInfo]:
+        """Topics recorded so far, with their message counts."""
+        return self._writer.topics
+
+    def set_custom_data(self, key: str, value: str) -> None:
+        """Set one ``custom_data`` entry of ``metadata.yaml``."""
+        self._writer.set_custom_data(key, value)
+
+    def _ensure_topic(self, topic: str, msgtype: str) -> None:
+        expected = TOPIC_TYPES.get(topic)
+        if expected is not None and expected != msgtype:
+            msg = f"topic {topic!r} carries {expected} in this project, not {msgtype}"
+            raise BagError(msg)
+        if topic not in self._writer.topics:
+            self._writer.add_topic(topic, msgtype, self._qos.get(topic))
+
+    def write(self, topic: str, msgtype: str, stamp_ns: int, msg: Any) -> None:
+        """Record one message (a typestore message or a mapping of its fields).
+
+        Args:
+            topic: absolute topic name.
+            msgtype: full type name, e.g. ``"nav_msgs/msg/Odometry"``.
+            stamp_ns: receive/log time in nanoseconds (sim time for simulated runs).
+            msg: the message, or a mapping built with ``build_message``'s conventions.
+        """
+        self._ensure_topic(topic, msgtype)
+        self._writer.write(topic, msgtype, stamp_ns, msg)
+
+    def write_raw(
+        self, topic: str, msgtype: str, stamp_ns: int, cdr: bytes | bytearray | memoryview
+    ) -> None:
+        """Record one serialized CDR message unchanged (a raw ROS subscription's payload)."""
+        self._ensure_topic(topic, msgtype)
+        self._writer.write_raw(topic, msgtype, stamp_ns, cdr)
+
+    def close(self) -> None:
+        """Finish the MCAP file and write ``metadata.yaml`` (idempotent)."""
+        self._writer.close()
+
+    def __enter__(self) -> BagRecorder:
+        """Return the (already open) recorder."""
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        """Close the bag, also on error."""
+        self.close()
