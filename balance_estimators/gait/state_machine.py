@@ -1,0 +1,614 @@
+"""The symmetric fall–catch–repeat gait state machine (thesis chapter 3, section 4.3).
+
+States (section 3.2.1): Stand, Lean, F Push, F Lift, F Swing, F Drop, Settle, F ∈ {left,
+right}. Each tick `GaitStateMachine.update` takes the measured feet, COM and balance-point
+estimates and returns a frozen `GaitTargets`: COM position/velocity and both foot poses, from
+quintic splines (`spline.py`), plus the filtered stepping reference and the tracking point.
+
+Leaning (Fig. 4.6b, section 4.3): the desired COM velocity is
+
+    v̄_C = K · (S̄ − S) + v_cmd,                                                   (L)
+
+with S the low-pass filtered stepping reference (SFPE by default, or 3D FPE / ICP), S̄ its
+desired position and K = 5 s⁻¹. S̄ is the support centre in Stand and Settle, moves with
+v_cmd in Lean, and is the stance-foot centre in Push…Drop (where it also shifts the COP into
+the stance foot, "by augmenting the desired COM velocity", section 3.2.1). The COM position
+target integrates v̄_C and is kept within ``max_com_lead`` of the measured COM (anti-windup).
+
+Stepping (section 3.2.1): the swing foot F is chosen by TakeStep(F) once a step is needed
+(the reference left the support polygon or the estimator flags step_needed) or the robot is
+walking. The tracking point is S offset by ``walk_offset`` behind it (along v_cmd) when
+walking and by ``recover_offset`` in front of it (along the fall direction) when recovering
+or stopping; it is clamped to a reachable region around the stance foot.
+
+Failure-mode handling (section 3.3.1): deterministic ties (alternating tie-breaker), swing
+re-targeting and wrong-foot put-down in Lift/Swing, Drop → Swing when pushed away.
+
+If no valid estimate arrived for longer than ``estimate_timeout`` the machine holds Stand
+(feet put down where they are, COM over the support centre) and reports it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from balance_estimators.errors import ConfigError
+from balance_estimators.gait import transitions as tr
+from balance_estimators.gait.feet import Foot, FootState
+from balance_estimators.gait.spline import PoseSample, PoseSpline
+from balance_estimators.gait.targets import GaitState, GaitTargets
+
+__all__ = [
+    "REFERENCES",
+    "FootGeometry",
+    "GaitInputs",
+    "GaitParameters",
+    "GaitStateMachine",
+    "ReferenceSample",
+]
+
+FloatArray = NDArray[np.float64]
+
+REFERENCES = ("sfpe", "fpe3d", "icp")
+
+
+class ReferenceSample(NamedTuple):
+    """One balance-point estimate as the state machine uses it (world frame, m)."""
+
+    point: FloatArray
+    valid: bool
+    step_needed: bool
+
+
+@dataclass(frozen=True)
+class FootGeometry:
+    """Sole geometry in the foot body frame: the (4, 3) contact corners [m]."""
+
+    corners_local: FloatArray
+
+    @property
+    def centre_local(self) -> FloatArray:
+        """Sole centre in the foot frame [m] (mean of the corners)."""
+        return np.asarray(self.corners_local.mean(axis=0), dtype=float)
+
+    def body_position_for(self, sole_centre: ArrayLike, rotation: ArrayLike) -> FloatArray:
+        """Foot body origin [m] that puts the sole centre at `sole_centre` with `rotation`."""
+        return np.asarray(sole_centre, dtype=float) - np.asarray(rotation) @ self.centre_local
+
+
+@dataclass(frozen=True)
+class GaitInputs:
+    """Measurements for one tick (world frame, SI units).
+
+    Attributes:
+        time: [s].
+        com, com_velocity: measured COM [m] and its velocity [m/s].
+        left, right: measured soles.
+        cop: overall centre of pressure [m] or None.
+        estimates: balance points by name ("sfpe", "fpe3d", "icp", …); a missing or invalid
+            entry counts as no estimate this tick.
+        cmd_vel: commanded walking velocity (vx, vy) or (vx, vy, wz) in the world frame
+            [m/s]; a yaw rate is accepted and ignored.
+    """
+
+    time: float
+    com: FloatArray
+    com_velocity: FloatArray
+    left: FootState
+    right: FootState
+    cop: FloatArray | None
+    estimates: Mapping[str, ReferenceSample]
+    cmd_vel: FloatArray = field(default_factory=lambda: np.zeros(3))
+
+    def foot(self, foot: Foot) -> FootState:
+        """The measured state of `foot` (LEFT or RIGHT)."""
+        if foot is Foot.LEFT:
+            return self.left
+        if foot is Foot.RIGHT:
+            return self.right
+        raise ValueError(f"expected Foot.LEFT or Foot.RIGHT, got {foot!r}")
+
+
+@dataclass(frozen=True)
+class GaitParameters:
+    """Parameters of the gait controller (defaults in config/gait.yaml), SI units.
+
+    Attributes:
+        reference: stepping reference, one of REFERENCES.
+        stepping_enabled: False = leaning only (never leaves Stand/Lean).
+        lean_gain: K of eq. (L) [1/s] (thesis: 5).
+        single_support_gain: K used in Push…Drop [1/s].
+        max_com_speed: bound on |v̄_C| [m/s].
+        max_com_lead: bound on |c_target − c_measured| horizontally [m].
+        com_height: Stand COM height [m]; 0 = the height measured at reset.
+        filter_time_constant: first-order low-pass on S [s].
+        estimate_timeout: hold Stand after this long without a valid estimate [s].
+        walk_offset: tracking point behind S when walking [m].
+        recover_offset: tracking point in front of S when recovering/stopping [m].
+        max_step_length: largest horizontal stance-to-swing-target distance [m].
+        lift_height: swing sole clearance target [m].
+        lift_duration, drop_duration: spline durations [s].
+        swing_speed: horizontal swing speed used to size the Swing spline [m/s].
+        min_swing_duration: shortest Swing spline [s].
+        walk_lift_advance: in Lift while walking, the foot moves this far along v_cmd [m].
+        push_timeout, lift_timeout, swing_timeout, drop_timeout, settle_timeout: [s].
+        settle_duration: minimum time in Settle [s].
+        press_depth: how far below the ground the Drop/Settle target asks the sole to go [m].
+        abort_margin: Push returns to Stand if no step is needed and S is this far inside the
+            support polygon [m].
+        transitions: thresholds of the transition functions.
+    """
+
+    reference: str = "sfpe"
+    stepping_enabled: bool = True
+    lean_gain: float = 5.0
+    single_support_gain: float = 5.0
+    max_com_speed: float = 0.5
+    max_com_lead: float = 0.05
+    com_height: float = 0.0
+    filter_time_constant: float = 0.02
+    estimate_timeout: float = 0.2
+    walk_offset: float = 0.02
+    recover_offset: float = 0.03
+    max_step_length: float = 0.32
+    lift_height: float = 0.04
+    lift_duration: float = 0.12
+    drop_duration: float = 0.12
+    swing_speed: float = 1.2
+    min_swing_duration: float = 0.12
+    walk_lift_advance: float = 0.03
+    push_timeout: float = 0.35
+    lift_timeout: float = 0.3
+    swing_timeout: float = 0.6
+    drop_timeout: float = 0.4
+    settle_duration: float = 0.1
+    settle_timeout: float = 0.6
+    press_depth: float = 0.005
+    abort_margin: float = 0.02
+    transitions: tr.TransitionParameters = field(default_factory=tr.TransitionParameters)
+
+    def __post_init__(self) -> None:
+        if self.reference not in REFERENCES:
+            raise ConfigError(
+                f'stepping reference must be one of {list(REFERENCES)}; got "{self.reference}"'
+            )
+        for name in ("lean_gain", "filter_time_constant", "estimate_timeout", "max_com_speed"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ConfigError(f"{name} must be finite and ≥ 0; got {value}")
+        for name in ("lift_duration", "drop_duration", "min_swing_duration", "swing_speed"):
+            if not getattr(self, name) > 0.0:
+                raise ConfigError(f"{name} must be > 0; got {getattr(self, name)}")
+        p = self.transitions
+        if p.pushed_away_distance <= p.at_fpe_distance:
+            raise ConfigError(
+                "pushed_away_distance must exceed at_fpe_distance (else Drop and Swing chatter); "
+                f"got {p.pushed_away_distance} ≤ {p.at_fpe_distance}"
+            )
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any]) -> GaitParameters:
+        """Build from a flat mapping; transition thresholds use their own field names."""
+        own = {f.name for f in dataclasses.fields(cls)} - {"transitions"}
+        trans = {f.name for f in dataclasses.fields(tr.TransitionParameters)}
+        unknown = sorted(set(values) - own - trans)
+        if unknown:
+            raise ConfigError(f"unknown gait parameters {unknown}; known: {sorted(own | trans)}")
+        t_kwargs = {k: float(v) for k, v in values.items() if k in trans}
+        kwargs: dict[str, Any] = {k: v for k, v in values.items() if k in own}
+        return cls(transitions=tr.TransitionParameters(**t_kwargs), **kwargs)
+
+    @classmethod
+    def from_yaml(cls, path: str | Path, node: str = "gait_node") -> GaitParameters:
+        """Read ``<node>: ros__parameters:`` of a ROS 2 parameter file."""
+        import yaml
+
+        with open(path, encoding="utf-8") as fh:
+            doc = yaml.safe_load(fh)
+        try:
+            values = doc[node]["ros__parameters"]
+        except (KeyError, TypeError):
+            raise ConfigError(f'{path}: expected "{node}: ros__parameters:" at the top') from None
+        return cls.from_mapping(values)
+
+
+def _flat_rotation(rotation: FloatArray) -> FloatArray:
+    """Yaw-only rotation with the heading of `rotation` (foot put flat on the ground)."""
+    yaw = float(np.arctan2(rotation[1, 0], rotation[0, 0]))
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _unit_xy(v: FloatArray) -> FloatArray | None:
+    n = float(np.hypot(v[0], v[1]))
+    if n < 1e-9 or not np.isfinite(n):
+        return None
+    return np.array([v[0] / n, v[1] / n, 0.0])
+
+
+def _clip_norm(v: FloatArray, limit: float) -> FloatArray:
+    n = float(np.linalg.norm(v))
+    return v * (limit / n) if n > limit else v
+
+
+class _FootPlan:
+    """The target of one foot: a spline or a held pose."""
+
+    def __init__(self, pose: PoseSample) -> None:
+        self.spline: PoseSpline | None = None
+        self.hold = pose
+
+    def sample(self, t: float) -> PoseSample:
+        if self.spline is None:
+            return self.hold
+        return self.spline.sample(t)
+
+    def hold_at(self, pose: PoseSample) -> None:
+        self.spline = None
+        self.hold = pose
+
+    def plan(self, spline: PoseSpline) -> None:
+        self.spline = spline
+
+
+class GaitStateMachine:
+    """Symmetric Stand/Lean/Push/Lift/Swing/Drop/Settle machine producing `GaitTargets`."""
+
+    def __init__(
+        self, params: GaitParameters, left_geometry: FootGeometry, right_geometry: FootGeometry
+    ):
+        self.params = params
+        self._geometry = {Foot.LEFT: left_geometry, Foot.RIGHT: right_geometry}
+        self._initialised = False
+        self.state = GaitState.STAND
+        self.foot = Foot.NONE
+        self._t_entry = 0.0
+        self._t_last = 0.0
+        self._filtered: FloatArray | None = None
+        self._t_valid: float | None = None
+        self._desired = np.zeros(3)
+        self._com_target = np.zeros(3)
+        self._com_height = params.com_height
+        self._plans: dict[Foot, _FootPlan] = {}
+        self._planned_target: FloatArray | None = None
+        self._tie_breaker = Foot.LEFT
+        self._step_flag = False
+        self.steps_taken = 0
+        self.footsteps: list[tuple[float, Foot, FloatArray]] = []
+        self.transitions_log: list[tuple[float, str, Foot]] = []
+
+    # ------------------------------------------------------------------ helpers
+    def _ground_pose(self, foot: Foot, f: FootState, depth: float = 0.0) -> PoseSample:
+        """Measured foot put flat on the ground (sole centre at ground − depth)."""
+        R = _flat_rotation(f.rotation)
+        centre = f.centre.copy()
+        centre[2] = self.params.transitions.ground_height - depth
+        return PoseSample.at_rest(self._geometry[foot].body_position_for(centre, R), R)
+
+    def _support_centre(self, inp: GaitInputs) -> FloatArray:
+        c = 0.5 * (inp.left.centre + inp.right.centre)
+        c[2] = self.params.transitions.ground_height
+        return c
+
+    def _enter(self, state: GaitState, foot: Foot, t: float) -> None:
+        self.state = state
+        self.foot = foot
+        self._t_entry = t
+        self.transitions_log.append((t, state.value, foot))
+
+    def reset(self, inp: GaitInputs) -> None:
+        """Start in Stand at the measured state (feet held where they are)."""
+        p = self.params
+        self._initialised = True
+        self.state = GaitState.STAND
+        self.foot = Foot.NONE
+        self._t_entry = inp.time
+        self._t_last = inp.time
+        self._filtered = None
+        self._t_valid = None
+        self._com_target = np.asarray(inp.com, dtype=float).copy()
+        self._com_height = p.com_height if p.com_height > 0.0 else float(inp.com[2])
+        self._desired = self._support_centre(inp)
+        self._plans = {
+            Foot.LEFT: _FootPlan(self._ground_pose(Foot.LEFT, inp.left)),
+            Foot.RIGHT: _FootPlan(self._ground_pose(Foot.RIGHT, inp.right)),
+        }
+        self._planned_target = None
+        self._tie_breaker = Foot.LEFT
+        self.steps_taken = 0
+        self.footsteps = []
+        self.transitions_log = [(inp.time, GaitState.STAND.value, Foot.NONE)]
+
+    # ------------------------------------------------------------------ reference
+    def _update_reference(self, inp: GaitInputs, dt: float) -> bool:
+        """Low-pass filter the chosen reference; True while it is not timed out."""
+        p = self.params
+        est = inp.estimates.get(p.reference)
+        if est is not None and est.valid and np.all(np.isfinite(est.point)):
+            x = np.asarray(est.point, dtype=float)
+            if self._filtered is None:
+                self._filtered = x.copy()
+            else:
+                a = dt / (p.filter_time_constant + dt) if p.filter_time_constant > 0.0 else 1.0
+                self._filtered = self._filtered + a * (x - self._filtered)
+            self._t_valid = inp.time
+            self._step_flag = bool(est.step_needed)
+        if self._t_valid is None:
+            return False
+        return inp.time - self._t_valid <= p.estimate_timeout
+
+    def _tracking_point(
+        self, inp: GaitInputs, S: FloatArray, swing: Foot
+    ) -> tuple[FloatArray, FloatArray]:
+        """(raw, clamped) tracking point for swing foot `swing` (section 3.2.1, F Drop)."""
+        p = self.params
+        walking = float(np.hypot(inp.cmd_vel[0], inp.cmd_vel[1])) > p.transitions.walking_speed
+        stance = inp.foot(swing.other) if swing is not Foot.NONE else None
+        if walking:
+            u = _unit_xy(np.asarray(inp.cmd_vel[:2], dtype=float))
+            offset = -p.walk_offset
+        else:
+            base = stance.centre if stance is not None else self._support_centre(inp)
+            u = _unit_xy(S - base)
+            if u is None:
+                u = _unit_xy(inp.com_velocity)
+            offset = p.recover_offset
+        raw = S.copy()
+        if u is not None:
+            raw = raw + offset * u
+        raw[2] = p.transitions.ground_height
+        if stance is None:
+            return raw, raw.copy()
+        # Clamp into the reachable region: at least min_step_width to the swing side of the
+        # stance foot and at most max_step_length from it.
+        R = _flat_rotation(stance.rotation)
+        rel = R.T @ (raw - stance.centre)
+        side = 1.0 if swing is Foot.LEFT else -1.0
+        rel[1] = side * max(side * rel[1], p.transitions.min_step_width)
+        rel[2] = 0.0
+        n = float(np.hypot(rel[0], rel[1]))
+        if n > p.max_step_length:
+            rel[:2] *= p.max_step_length / n
+        clamped = stance.centre + R @ rel
+        clamped[2] = p.transitions.ground_height
+        return raw, clamped
+
+    # ------------------------------------------------------------------ splines
+    def _plan_swing(
+        self, foot: Foot, t: float, target: FloatArray, height: float, duration: float
+    ) -> None:
+        plan = self._plans[foot]
+        start = plan.sample(t)
+        stance_pose = self._plans[foot.other].sample(t)
+        R_goal = _flat_rotation(stance_pose.rotation)
+        centre = target.copy()
+        centre[2] = self.params.transitions.ground_height + height
+        goal = self._geometry[foot].body_position_for(centre, R_goal)
+        plan.plan(PoseSpline.between(start, goal, R_goal, duration, start_time=t))
+        self._planned_target = target.copy()
+
+    def _swing_duration(self, foot: Foot, t: float, target: FloatArray) -> float:
+        start = self._plans[foot].sample(t).position
+        goal = self._geometry[foot].body_position_for(target, np.eye(3))
+        d = float(np.hypot(*(goal[:2] - start[:2])))
+        return max(self.params.min_swing_duration, d / self.params.swing_speed)
+
+    # ------------------------------------------------------------------ main
+    def update(self, inp: GaitInputs) -> GaitTargets:
+        """Advance one tick and return the targets for it."""
+        if not self._initialised:
+            self.reset(inp)
+        p = self.params
+        t = inp.time
+        dt = max(t - self._t_last, 0.0)
+        self._t_last = t
+        self._step_flag = False
+        estimate_ok = self._update_reference(inp, dt)
+        com_ground = np.array([inp.com[0], inp.com[1], p.transitions.ground_height])
+        S = self._filtered.copy() if (estimate_ok and self._filtered is not None) else com_ground
+        status = "ok" if estimate_ok else "estimate timeout"
+        if not p.stepping_enabled:
+            status = "stepping disabled" if estimate_ok else status
+
+        swing_for_tp = self.foot if self.foot is not Foot.NONE else Foot.NONE
+        raw_tp, tp = self._tracking_point(inp, S, swing_for_tp)
+        tin = tr.TransitionInputs(
+            left=inp.left,
+            right=inp.right,
+            reference_point=S,
+            reference_step_needed=self._step_flag and estimate_ok,
+            tracking_point=tp,
+            cop=inp.cop,
+            commanded_velocity=np.asarray(inp.cmd_vel, dtype=float),
+            tie_breaker=self._tie_breaker,
+            planned_target=self._planned_target,
+            params=p.transitions,
+        )
+        if not estimate_ok:
+            if self.state is not GaitState.STAND:
+                self._to_stand(inp, t)
+        else:
+            self._transition(inp, tin, raw_tp, tp, t)
+            if self.foot is not swing_for_tp:
+                raw_tp, tp = self._tracking_point(inp, S, self.foot)
+        self._continuous_retarget(inp, tin, tp, t)
+
+        # --------------------------------------------- desired reference S̄ and eq. (L)
+        walking_cmd = np.array([inp.cmd_vel[0], inp.cmd_vel[1], 0.0], dtype=float)
+        gain = p.lean_gain
+        if self.state is GaitState.STAND or self.state is GaitState.SETTLE or not estimate_ok:
+            self._desired = self._support_centre(inp)
+            if self.state is GaitState.STAND:
+                walking_cmd = np.zeros(3)
+        elif self.state is GaitState.LEAN:
+            self._desired = self._desired + walking_cmd * dt
+        else:
+            self._desired = inp.foot(self.foot.other).centre.copy()
+            self._desired[2] = p.transitions.ground_height
+            gain = p.single_support_gain
+        v_des = gain * (self._desired - S) + walking_cmd
+        v_des[2] = 0.0
+        v_des = _clip_norm(v_des, p.max_com_speed)
+        self._com_target = self._com_target + v_des * dt
+        lead = self._com_target[:2] - np.asarray(inp.com[:2], dtype=float)
+        n = float(np.linalg.norm(lead))
+        if n > p.max_com_lead:
+            self._com_target[:2] = np.asarray(inp.com[:2], dtype=float) + lead * (
+                p.max_com_lead / n
+            )
+        self._com_target[2] = self._com_height
+
+        if self.foot is Foot.NONE:
+            stance, swing = Foot.NONE, Foot.NONE
+        else:
+            stance, swing = self.foot.other, self.foot
+        return GaitTargets(
+            time=t,
+            state=self.state,
+            stance_foot=stance,
+            swing_foot=swing,
+            com_position=self._com_target.copy(),
+            com_velocity=v_des,
+            left_foot=self._plans[Foot.LEFT].sample(t),
+            right_foot=self._plans[Foot.RIGHT].sample(t),
+            reference_estimator=p.reference,
+            reference_point=S,
+            tracking_point=tp,
+            desired_reference=self._desired.copy(),
+            estimate_ok=estimate_ok,
+            status=status,
+            steps_taken=self.steps_taken,
+        )
+
+    def _to_stand(self, inp: GaitInputs, t: float) -> None:
+        for f in (Foot.LEFT, Foot.RIGHT):
+            self._plans[f].hold_at(self._ground_pose(f, inp.foot(f)))
+        self._planned_target = None
+        self._enter(GaitState.STAND, Foot.NONE, t)
+
+    def _continuous_retarget(
+        self, inp: GaitInputs, tin: tr.TransitionInputs, tp: FloatArray, t: float
+    ) -> None:
+        """Swing: re-plan the swing spline when the tracking point moved (failure mode 2).
+
+        Drop does not chase the point: a large move there is `pushed_away` (Drop → Swing).
+        """
+        if self.state is not GaitState.SWING:
+            return
+        tin = dataclasses.replace(tin, tracking_point=tp, planned_target=self._planned_target)
+        if not tr.retarget_needed(tin):
+            return
+        F = self.foot
+        spline = self._plans[F].spline
+        remaining = max(spline.end_time - t, 0.0) if spline is not None else 0.0
+        duration = max(remaining, self._swing_duration(F, t, tp) * 0.5, 0.05)
+        self._plan_swing(F, t, tp, self.params.lift_height, duration)
+
+    def _transition(
+        self,
+        inp: GaitInputs,
+        tin: tr.TransitionInputs,
+        raw_tp: FloatArray,
+        tp: FloatArray,
+        t: float,
+    ) -> None:
+        """Evaluate the transition functions of the current state (at most one transition)."""
+        p = self.params
+        elapsed = t - self._t_entry
+        state, F = self.state, self.foot
+        stepping = p.stepping_enabled
+        if state in (GaitState.STAND, GaitState.LEAN):
+            need = tr.step_needed(tin)
+            walk = tr.walking(tin)
+            if stepping and (need or (walk and state is GaitState.LEAN)):
+                foot = tr.choose_swing_foot(tin)
+                for f in (Foot.LEFT, Foot.RIGHT):
+                    self._plans[f].hold_at(self._plans[f].sample(t))
+                self._enter(GaitState.PUSH, foot, t)
+            elif state is GaitState.STAND and walk:
+                self._desired = self._support_centre(inp)
+                self._enter(GaitState.LEAN, Foot.NONE, t)
+            elif state is GaitState.LEAN and not walk and not need:
+                self._enter(GaitState.STAND, Foot.NONE, t)
+            return
+        if state is GaitState.PUSH:
+            chosen = tr.choose_swing_foot(tin)
+            if chosen is not F:  # the filtered reference settled on the other side
+                self._enter(GaitState.PUSH, chosen, t)
+                return
+            if tr.cop_in_foot(F.other, tin) or elapsed >= p.push_timeout:
+                lift_target = inp.foot(F).centre.copy()
+                u = _unit_xy(np.asarray(inp.cmd_vel[:2], dtype=float)) if tr.walking(tin) else None
+                if u is not None:
+                    lift_target = lift_target + p.walk_lift_advance * u
+                self._plan_swing(F, t, lift_target, p.lift_height, p.lift_duration)
+                self._planned_target = None
+                self._enter(GaitState.LIFT, F, t)
+                return
+            corners = np.vstack([inp.left.corners, inp.right.corners])
+            inside = tr.signed_distance_inside(tin.reference_point, corners)
+            if not tr.walking(tin) and not tr.step_needed(tin) and inside >= p.abort_margin:
+                self._enter(GaitState.STAND, Foot.NONE, t)
+            return
+        wrong = F is not Foot.NONE and tr.wrong_foot(
+            F, dataclasses.replace(tin, tracking_point=raw_tp)
+        )
+        if state is GaitState.LIFT:
+            if wrong:
+                self._drop(F, t, inp.foot(F).centre)
+            elif tr.clear_of_ground(F, tin) or elapsed >= p.lift_timeout:
+                self._plan_swing(F, t, tp, p.lift_height, self._swing_duration(F, t, tp))
+                self._enter(GaitState.SWING, F, t)
+            return
+        if state is GaitState.SWING:
+            at = tr.at_fpe(F, dataclasses.replace(tin, tracking_point=tp))
+            if wrong:
+                self._drop(F, t, inp.foot(F).centre)
+            elif at or elapsed >= p.swing_timeout:
+                self._drop(F, t, tp)
+            return
+        if state is GaitState.DROP:
+            if tr.ground_contact(F, tin):
+                self._land(inp, F, t)
+            elif (
+                stepping
+                and not wrong
+                and tr.pushed_away(F, dataclasses.replace(tin, tracking_point=tp))
+            ):
+                self._plan_swing(F, t, tp, p.lift_height, self._swing_duration(F, t, tp))
+                self._enter(GaitState.SWING, F, t)
+            elif elapsed >= p.drop_timeout:
+                self._land(inp, F, t)
+            return
+        if state is GaitState.SETTLE:
+            settled = tr.full_contact(tin) and elapsed >= p.settle_duration
+            if settled or elapsed >= p.settle_timeout:
+                for f in (Foot.LEFT, Foot.RIGHT):
+                    self._plans[f].hold_at(self._ground_pose(f, inp.foot(f)))
+                if tr.walking(tin):
+                    self._desired = self._support_centre(inp)
+                    self._enter(GaitState.LEAN, Foot.NONE, t)
+                else:
+                    self._enter(GaitState.STAND, Foot.NONE, t)
+
+    def _drop(self, F: Foot, t: float, target: FloatArray) -> None:
+        self._plan_swing(F, t, target, -self.params.press_depth, self.params.drop_duration)
+        self._enter(GaitState.DROP, F, t)
+
+    def _land(self, inp: GaitInputs, F: Foot, t: float) -> None:
+        self.steps_taken += 1
+        self.footsteps.append((t, F, inp.foot(F).centre.copy()))
+        self._tie_breaker = F.other
+        self._planned_target = None
+        for f in (Foot.LEFT, Foot.RIGHT):
+            self._plans[f].hold_at(
+                self._ground_pose(f, inp.foot(f), self.params.press_depth if f is F else 0.0)
+            )
+        self._enter(GaitState.SETTLE, Foot.NONE, t)

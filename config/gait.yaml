@@ -1,0 +1,42 @@
+# Gait state machine (thesis chapter 3, section 4.3); see balance_estimators/gait/state_machine.py.
+gait_node:
+  ros__parameters:
+    reference: sfpe             # stepping reference: sfpe | fpe3d | icp
+    stepping_enabled: true      # false = leaning only
+    lean_gain: 5.0              # K of v_C = K (S_bar - S) + v_cmd, 1/s (Fig. 4.6b)
+    single_support_gain: 5.0    # K during Push..Drop, 1/s
+    max_com_speed: 0.5          # m/s
+    max_com_lead: 0.05          # m, |c_target - c| bound (anti-windup)
+    com_height: 0.0             # m, 0 = height measured at start
+    filter_time_constant: 0.02  # s, first-order low-pass on S
+    estimate_timeout: 0.2       # s
+    walk_offset: 0.02           # m, tracking point behind S when walking
+    recover_offset: 0.03        # m, tracking point in front of S when recovering/stopping
+    max_step_length: 0.32       # m
+    lift_height: 0.04           # m
+    lift_duration: 0.12         # s
+    drop_duration: 0.12         # s
+    swing_speed: 1.2            # m/s
+    min_swing_duration: 0.12    # s
+    walk_lift_advance: 0.03     # m
+    push_timeout: 0.35          # s
+    lift_timeout: 0.3           # s
+    swing_timeout: 0.6          # s
+    drop_timeout: 0.4           # s
+    settle_duration: 0.1        # s
+    settle_timeout: 0.6         # s
+    press_depth: 0.005          # m
+    abort_margin: 0.02          # m
+    # transition thresholds (section 3.2.1)
+    tie_tolerance: 0.005        # m
+    cop_margin: 0.01            # m
+    clearance: 0.02             # m
+    at_fpe_distance: 0.03       # m
+    flat_tilt: 0.05             # rad
+    min_normal_force: 5.0       # N
+    walking_speed: 0.02         # m/s
+    retarget_distance: 0.02     # m
+    pushed_away_distance: 0.08  # m
+    min_step_width: 0.12        # m
+    crossing_margin: 0.04       # m
+    ground_height: 0.0          # m

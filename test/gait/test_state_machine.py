@@ -1,0 +1,208 @@
+"""The symmetric gait state machine (thesis section 3.2.1) on scripted inputs."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from gait_factories import SOLE_LOCAL, foot_from_pose, make_foot
+
+from balance_estimators.errors import ConfigError
+from balance_estimators.gait.feet import Foot
+from balance_estimators.gait.state_machine import (
+    FootGeometry,
+    GaitInputs,
+    GaitParameters,
+    GaitStateMachine,
+    ReferenceSample,
+)
+from balance_estimators.gait.targets import GaitState
+
+GEOM = FootGeometry(SOLE_LOCAL)
+DT = 0.005
+CONFIG = Path(__file__).resolve().parents[2] / "config" / "gait.yaml"
+
+
+def machine(**kw) -> GaitStateMachine:
+    return GaitStateMachine(GaitParameters(**kw), GEOM, GEOM)
+
+
+def gait_inputs(t, left, right, ref, *, step=False, cop=None, cmd=(0.0, 0.0, 0.0), name="sfpe"):
+    est = {} if ref is None else {name: ReferenceSample(np.asarray(ref, float), True, step)}
+    return GaitInputs(
+        time=t,
+        com=np.array([0.02, 0.0, 0.42]),
+        com_velocity=np.zeros(3),
+        left=left,
+        right=right,
+        cop=None if cop is None else np.asarray(cop, float),
+        estimates=est,
+        cmd_vel=np.asarray(cmd, float),
+    )
+
+
+def run_scripted_push(sm: GaitStateMachine, ref_after: np.ndarray, t_end: float = 3.0):
+    """Push from behind at t = 0.1 s: the reference jumps ahead until the foot lands.
+
+    The 'world' tracks the foot targets perfectly (contact when the sole reaches the ground),
+    the COP goes into the stance foot during Push, and after landing the reference returns
+    to the new support centre.
+    """
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    states, targets = [], None
+    landed = False
+    t = 0.0
+    while t < t_end:
+        ref = np.array([0.02, 0.0, 0.0]) if t < 0.1 else ref_after
+        if landed:
+            ref = 0.5 * (left.centre + right.centre)
+        cop = 0.5 * (left.centre + right.centre)
+        if targets is not None and targets.state is GaitState.PUSH:
+            stance = right if targets.stance_foot is Foot.RIGHT else left
+            cop = stance.centre
+        targets = sm.update(
+            gait_inputs(t, left, right, ref, step=(t >= 0.1 and not landed), cop=cop)
+        )
+        if not states or states[-1] != targets.state_name:
+            states.append(targets.state_name)
+        if targets.state is GaitState.SETTLE:
+            landed = True
+        left = foot_from_pose(targets.left_foot.position, targets.left_foot.rotation)
+        right = foot_from_pose(targets.right_foot.position, targets.right_foot.rotation)
+        t += DT
+    return states, targets, left, right
+
+
+def test_push_from_behind_runs_the_full_step_sequence():
+    """Stand → Push → Lift → Swing → Drop → Settle → Stand for a reference pushed ahead."""
+    sm = machine()
+    states, final, _, _ = run_scripted_push(sm, np.array([0.22, 0.0, 0.0]))
+    assert states == ["Stand", "Push", "Lift", "Swing", "Drop", "Settle", "Stand"]
+    assert sm.steps_taken == 1
+    assert final.state is GaitState.STAND
+
+
+def test_tie_goes_to_the_tie_breaker_and_the_step_lands_at_the_tracking_point():
+    """Push straight from behind is a tie → left foot (initial tie-breaker) steps ahead."""
+    sm = machine()
+    _, _, _, right = run_scripted_push(sm, np.array([0.22, 0.0, 0.0]))
+    _, foot, where = sm.footsteps[0]
+    assert foot is Foot.LEFT
+    # Landed in front of the reference (recover_offset ahead), at least min_step_width aside.
+    assert where[0] == pytest.approx(0.22 + sm.params.recover_offset, abs=0.03)
+    assert where[1] - right.centre[1] >= sm.params.transitions.min_step_width - 0.005
+
+
+def test_push_to_the_right_side_steps_instead_of_crossing():
+    """Reference far right: TakeStep picks the left foot, which would cross → right side-steps."""
+    sm = machine()
+    run_scripted_push(sm, np.array([0.05, -0.25, 0.0]))
+    assert sm.footsteps[0][1] is Foot.RIGHT
+    assert sm.footsteps[0][2][1] < -0.07 - 0.05  # the right foot moved out to the right
+
+
+def test_push_ahead_right_steps_with_the_further_left_foot():
+    """Reference ahead, slightly right of centre: the left foot is further and steps (TakeStep)."""
+    sm = machine()
+    run_scripted_push(sm, np.array([0.22, -0.03, 0.0]))
+    assert sm.footsteps[0][1] is Foot.LEFT
+
+
+def test_leaning_velocity_is_k_times_the_reference_error():
+    """Fig. 4.6b: in Stand the COM velocity target is K·(S̄ − S), S̄ the support centre, K = 5."""
+    sm = machine(filter_time_constant=0.0)
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    s = np.array([0.05, 0.01, 0.0])
+    out = sm.update(gait_inputs(0.0, left, right, s))
+    centre = 0.5 * (left.centre + right.centre)
+    np.testing.assert_allclose(out.com_velocity[:2], 5.0 * (centre - s)[:2], atol=1e-12)
+    assert out.state is GaitState.STAND
+
+
+def test_reference_is_low_pass_filtered():
+    """A step in S reaches 1 − e^{−1} of its size after one time constant (first-order filter)."""
+    sm = machine(filter_time_constant=0.05, stepping_enabled=False)
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    sm.update(gait_inputs(0.0, left, right, [0.0, 0.0, 0.0]))
+    out = None
+    for k in range(1, 11):
+        out = sm.update(gait_inputs(k * DT, left, right, [0.1, 0.0, 0.0]))
+    assert out is not None
+    assert out.reference_point[0] == pytest.approx(0.1 * (1 - np.exp(-1)), rel=0.05)
+
+
+def test_estimate_timeout_holds_stand_and_reports_it():
+    """No estimate for longer than the timeout → Stand, estimate_ok False, status says so."""
+    sm = machine(estimate_timeout=0.1)
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    sm.update(gait_inputs(0.0, left, right, [0.02, 0.0, 0.0]))
+    out = sm.update(gait_inputs(0.05, left, right, None))
+    assert out.estimate_ok
+    out = sm.update(gait_inputs(0.2, left, right, None))
+    assert not out.estimate_ok and out.status == "estimate timeout"
+    assert out.state is GaitState.STAND
+
+
+def test_stepping_disabled_never_leaves_stand_or_lean():
+    """With stepping off a reference far outside the support polygon only leans."""
+    sm = machine(stepping_enabled=False)
+    states, *_ = run_scripted_push(sm, np.array([0.3, 0.0, 0.0]), t_end=1.0)
+    assert states == ["Stand"]
+    assert sm.steps_taken == 0
+
+
+def test_walking_command_leans_then_steps():
+    """A commanded velocity leads Stand → Lean → Push (the walking cycle starts)."""
+    sm = machine()
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    names = []
+    for k in range(40):
+        out = sm.update(gait_inputs(k * DT, left, right, [0.02, 0.0, 0.0], cmd=(0.2, 0.0, 0.0)))
+        if not names or names[-1] != out.state_name:
+            names.append(out.state_name)
+    assert [s for _, s, _ in sm.transitions_log][:3] == ["Stand", "Lean", "Push"]
+    assert names[:2] == ["Lean", "Push"]
+
+
+def test_reference_choice_selects_the_named_estimate():
+    """reference='icp' reads the 'icp' estimate and reports it; an unknown name is a ConfigError."""
+    sm = machine(reference="icp")
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    out = sm.update(gait_inputs(0.0, left, right, [0.03, 0.0, 0.0], name="icp"))
+    assert out.reference_estimator == "icp"
+    assert out.reference_point[0] == pytest.approx(0.03)
+    with pytest.raises(ConfigError, match="one of"):
+        GaitParameters(reference="zmp")
+
+
+def test_drop_returns_to_swing_when_pushed_away():
+    """Failure mode 3: the reference jumps 15 cm while the foot drops → back to Swing."""
+    sm = machine()
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    t, seen, jumped = 0.0, [], False
+    ref = np.array([0.22, 0.0, 0.0])
+    targets = None
+    while t < 2.0:
+        cop = right.centre if (targets is not None and targets.state is GaitState.PUSH) else None
+        targets = sm.update(gait_inputs(t, left, right, ref, step=True, cop=cop))
+        if targets.state is GaitState.DROP and not jumped:
+            ref = ref + np.array([0.0, 0.15, 0.0])
+            jumped = True
+        if not seen or seen[-1] != targets.state_name:
+            seen.append(targets.state_name)
+        left = foot_from_pose(targets.left_foot.position, targets.left_foot.rotation)
+        right = foot_from_pose(targets.right_foot.position, targets.right_foot.rotation)
+        t += DT
+    i = seen.index("Drop")
+    assert seen[i + 1] == "Swing"
+
+
+def test_config_file_loads_into_parameters():
+    """config/gait.yaml (ROS 2 parameter file) maps onto GaitParameters."""
+    p = GaitParameters.from_yaml(CONFIG)
+    assert p.reference == "sfpe" and p.lean_gain == 5.0
+    with pytest.raises(ConfigError, match="unknown gait parameters"):
+        GaitParameters.from_mapping({"lean_gian": 5.0})
+    assert dataclasses.is_dataclass(p)
