@@ -1,0 +1,425 @@
+"""Prioritized differential inverse kinematics on the floating-base model (thesis section 3.2).
+
+"In each state, task trajectories are prioritized into high and low categories. […] The
+overall Jacobian is found by projecting the low-priority Jacobian onto the null space of the
+high-priority Jacobian, and this overall Jacobian is inverted" (section 3.2, after [60]).
+Each task i is a velocity request ẋ_i = ẋ_i^ff + K_i·e_i with Jacobian J_i (nv columns,
+free-flyer first). For levels 1…n (stacked tasks of equal priority):
+
+    δv_1 = J_1^# ẋ_1,                            N_1 = I − J_1^+ J_1,
+    δv_k = δv_{k−1} + (J_k N_{k−1})^# (ẋ_k − J_k δv_{k−1}),
+    N_k  = N_{k−1} − (J_k N_{k−1})^+ (J_k N_{k−1}),                               (IK)
+
+with J^# = Jᵀ(JJᵀ + λ²I)⁻¹ the damped pseudo-inverse and J^+ the exact (truncated-SVD) one,
+so a lower level never changes what a higher one achieves: J_1 N_1 = 0 exactly.
+
+Levels used here: 1 = both feet (6-D pose each), 2 = COM (3-D) and pelvis orientation,
+3 = joint posture (regularisation of what is left).
+
+Closing the loop on a PD-servoed robot. The IK linearises at q_ik = (measured floating base,
+internal joint reference q_ref). The joint part of δv is integrated into q_ref (clamped to
+joint and velocity limits, and to within ``max_reference_deviation`` of the measured joints)
+and sent to the servos as position/velocity targets; the base part is not commanded — the
+real base moves because the stance feet hold the ground. Linearising at the measured joints
+instead (mode "measured") makes the IK erase the servo's steady-state error, i.e. the very
+offset q_ref − q that produces the torque holding the robot up, so the robot sinks; with the
+internal reference the servo offset persists, and the measured base keeps world-frame targets
+(feet, COM) consistent with where the robot really is after a push.
+
+Failures never leak: NaN/inf in the inputs or the solution returns the last good command with
+``IkStatus.INVALID_INPUT``; saturations are reported as flags.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntFlag
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from balance_estimators.errors import ConfigError
+from balance_estimators.robot import Robot
+
+__all__ = [
+    "IkParameters",
+    "IkResult",
+    "IkStatus",
+    "IkTargets",
+    "WholeBodyIK",
+    "damped_pinv",
+    "prioritized_solve",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+class IkStatus(IntFlag):
+    """Diagnostics of one IK solve (flags combine)."""
+
+    OK = 0
+    JOINT_LIMIT = 1  # a joint reference was clamped at its position limit
+    VELOCITY_LIMIT = 2  # the joint velocity was scaled down to the velocity limit
+    INFEASIBLE = 4  # the high-priority (feet) residual exceeded feet_residual_tolerance
+    INVALID_INPUT = 8  # NaN/inf in the state, targets or solution: last good command held
+    DEVIATION_LIMIT = 16  # q_ref was pulled back towards the measured joints
+
+
+@dataclass(frozen=True)
+class IkParameters:
+    """Gains and limits of the IK (SI units).
+
+    Attributes:
+        dt: integration step = control period [s].
+        damping: λ of the damped pseudo-inverse [-].
+        rank_tolerance: relative singular-value cut-off for the null-space projectors.
+        foot_gain, com_gain, pelvis_gain, posture_gain: task feedback gains K_i [1/s].
+        posture_weight: scale of the posture level rows (regularisation) [-].
+        max_joint_velocity: |q̇_ref| bound [rad/s] (model velocity limits if smaller).
+        limit_margin: stay this far inside the position limits [rad].
+        max_reference_deviation: |q_ref − q_measured| bound per joint [rad].
+        feet_residual_tolerance: feet task residual [m/s, rad/s] above which INFEASIBLE is set.
+        linearize_at: "internal" (measured base + q_ref) or "measured" (measured q).
+    """
+
+    dt: float = 0.005
+    damping: float = 1e-2
+    rank_tolerance: float = 1e-6
+    foot_gain: float = 40.0
+    com_gain: float = 15.0
+    pelvis_gain: float = 10.0
+    posture_gain: float = 2.0
+    posture_weight: float = 0.1
+    max_joint_velocity: float = 12.0
+    limit_margin: float = 0.01
+    max_reference_deviation: float = 0.35
+    feet_residual_tolerance: float = 0.05
+    linearize_at: str = "internal"
+
+    def __post_init__(self) -> None:
+        if not self.dt > 0.0:
+            raise ConfigError(f"IK dt must be > 0 s; got {self.dt}")
+        if self.linearize_at not in ("internal", "measured"):
+            raise ConfigError(
+                f'linearize_at must be "internal" or "measured"; got "{self.linearize_at}"'
+            )
+        for name in ("damping", "foot_gain", "com_gain", "pelvis_gain", "posture_gain"):
+            if not getattr(self, name) >= 0.0:
+                raise ConfigError(f"{name} must be ≥ 0; got {getattr(self, name)}")
+
+
+@dataclass(frozen=True)
+class IkTargets:
+    """World-frame task targets for one solve.
+
+    Attributes:
+        left_position, right_position: foot body origins [m].
+        left_rotation, right_rotation: foot orientations (3×3).
+        left_velocity, right_velocity: 6-D spatial velocity feed-forward (linear [m/s],
+            angular [rad/s]), world-aligned.
+        com_position [m], com_velocity [m/s].
+        pelvis_rotation: pelvis orientation target (3×3).
+        posture: joint posture target (robot.joint_names order) [rad], or None for the
+            posture captured at reset.
+    """
+
+    left_position: FloatArray
+    left_rotation: FloatArray
+    right_position: FloatArray
+    right_rotation: FloatArray
+    com_position: FloatArray
+    com_velocity: FloatArray = field(default_factory=lambda: np.zeros(3))
+    left_velocity: FloatArray = field(default_factory=lambda: np.zeros(6))
+    right_velocity: FloatArray = field(default_factory=lambda: np.zeros(6))
+    pelvis_rotation: FloatArray = field(default_factory=lambda: np.eye(3))
+    posture: FloatArray | None = None
+
+    def is_finite(self) -> bool:
+        """True when every number in the targets is finite."""
+        arrays = [
+            self.left_position,
+            self.left_rotation,
+            self.right_position,
+            self.right_rotation,
+            self.com_position,
+            self.com_velocity,
+            self.left_velocity,
+            self.right_velocity,
+            self.pelvis_rotation,
+        ]
+        if self.posture is not None:
+            arrays.append(self.posture)
+        return all(np.all(np.isfinite(np.asarray(a, dtype=float))) for a in arrays)
+
+
+@dataclass(frozen=True)
+class IkResult:
+    """Joint commands of one solve (robot.joint_names order).
+
+    Attributes:
+        positions: joint position targets q_ref [rad].
+        velocities: joint velocity targets q̇_ref [rad/s].
+        status: IkStatus flags.
+        feet_residual: |ẋ_feet − J_feet δv| after the solve [m/s, rad/s].
+        com_error: |c_target − c| at the linearisation point [m].
+        foot_errors: (left, right) position error norms [m] at the linearisation point.
+        dv: the full solution δv (nv) including the (uncommanded) base part.
+    """
+
+    positions: FloatArray
+    velocities: FloatArray
+    status: IkStatus
+    feet_residual: float
+    com_error: float
+    foot_errors: tuple[float, float]
+    dv: FloatArray
+
+
+def damped_pinv(J: FloatArray, damping: float) -> FloatArray:
+    """Damped least-squares inverse Jᵀ(JJᵀ + λ²I)⁻¹ (λ = damping)."""
+    m = J.shape[0]
+    A = J @ J.T + (damping**2) * np.eye(m)
+    return np.asarray(np.linalg.solve(A, J).T, dtype=float)
+
+
+def prioritized_solve(
+    levels: list[tuple[FloatArray, FloatArray]],
+    n: int,
+    damping: float,
+    rank_tolerance: float = 1e-6,
+    locked: NDArray[np.bool_] | None = None,
+) -> tuple[FloatArray, list[FloatArray]]:
+    """Solve the task hierarchy (IK) for δv; returns δv and the projector after each level.
+
+    Args:
+        levels: (J_k, ẋ_k) per priority level, highest first.
+        n: number of velocity variables.
+        damping: λ of the damped pseudo-inverse.
+        rank_tolerance: relative cut-off of the exact pseudo-inverse used for N_k.
+        locked: variables forced to zero (their columns removed), e.g. joints at a limit.
+    """
+    N = np.eye(n)
+    if locked is not None:
+        N[locked, :] = 0.0
+        N[:, locked] = 0.0
+    dv = np.zeros(n)
+    projectors: list[FloatArray] = []
+    for J, xdot in levels:
+        JN = J @ N
+        dv = dv + damped_pinv(JN, damping) @ (xdot - J @ dv)
+        N = N - np.linalg.pinv(JN, rcond=rank_tolerance) @ JN
+        projectors.append(N.copy())
+    return dv, projectors
+
+
+def _orientation_error(R_target: FloatArray, R: FloatArray) -> FloatArray:
+    """World-frame rotation vector taking R to R_target: log(R_target Rᵀ) [rad]."""
+    return np.asarray(pin.log3(R_target @ R.T), dtype=float)
+
+
+class WholeBodyIK:
+    """Prioritized floating-base differential IK producing joint position/velocity targets."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        params: IkParameters,
+        *,
+        left_frame: str = "left_foot",
+        right_frame: str = "right_foot",
+        pelvis_frame: str | None = None,
+    ) -> None:
+        self.robot = robot
+        self.params = params
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.left_id = robot.frame_id(left_frame)
+        self.right_id = robot.frame_id(right_frame)
+        self.pelvis_id = robot.frame_id(pelvis_frame or robot.root_body)
+        self.idx_q = np.array([j.idx_q for j in robot.joints], dtype=int)
+        self.idx_v = np.array([j.idx_v for j in robot.joints], dtype=int)
+        lo = np.asarray(self.model.lowerPositionLimit, dtype=float)[self.idx_q]
+        hi = np.asarray(self.model.upperPositionLimit, dtype=float)[self.idx_q]
+        self.lower = lo + params.limit_margin
+        self.upper = hi - params.limit_margin
+        vlim = np.asarray(self.model.velocityLimit, dtype=float)[self.idx_v]
+        self.vmax = np.minimum(np.where(np.isfinite(vlim), vlim, np.inf), params.max_joint_velocity)
+        nj = len(self.idx_q)
+        self.q_ref = np.zeros(nj)
+        self.posture = np.zeros(nj)
+        self._last: IkResult | None = None
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Joint order of every joint vector here."""
+        return self.robot.joint_names
+
+    def reset(self, q_measured: ArrayLike, posture: ArrayLike | None = None) -> None:
+        """Start the internal reference at the measured joints (Pinocchio q, nq)."""
+        q = np.asarray(q_measured, dtype=float)
+        self.q_ref = np.clip(q[self.idx_q].copy(), self.lower, self.upper)
+        self.posture = self.q_ref.copy() if posture is None else np.asarray(posture, dtype=float)
+        self._last = IkResult(
+            positions=self.q_ref.copy(),
+            velocities=np.zeros(len(self.q_ref)),
+            status=IkStatus.OK,
+            feet_residual=0.0,
+            com_error=0.0,
+            foot_errors=(0.0, 0.0),
+            dv=np.zeros(self.model.nv),
+        )
+
+    def _held(self) -> IkResult:
+        assert self._last is not None
+        last = self._last
+        return IkResult(
+            positions=last.positions.copy(),
+            velocities=np.zeros_like(last.velocities),
+            status=IkStatus.INVALID_INPUT,
+            feet_residual=last.feet_residual,
+            com_error=last.com_error,
+            foot_errors=last.foot_errors,
+            dv=np.zeros(self.model.nv),
+        )
+
+    def linearization_point(self, q_measured: FloatArray) -> FloatArray:
+        """q_ik: measured base with q_ref joints ("internal") or the measured q."""
+        q = np.asarray(q_measured, dtype=float).copy()
+        if self.params.linearize_at == "internal":
+            q[self.idx_q] = self.q_ref
+        return q
+
+    def task_levels(
+        self, q: FloatArray, targets: IkTargets
+    ) -> tuple[list[tuple[FloatArray, FloatArray]], dict[str, float]]:
+        """Build the (J, ẋ) levels of (IK) at configuration q."""
+        p = self.params
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        rows: list[FloatArray] = []
+        xdots: list[FloatArray] = []
+        errs: dict[str, float] = {}
+        for name, fid, pos, rot, vel in (
+            (
+                "left",
+                self.left_id,
+                targets.left_position,
+                targets.left_rotation,
+                targets.left_velocity,
+            ),
+            (
+                "right",
+                self.right_id,
+                targets.right_position,
+                targets.right_rotation,
+                targets.right_velocity,
+            ),
+        ):
+            M = data.oMf[fid]
+            J = pin.getFrameJacobian(model, data, fid, frame)
+            e_lin = np.asarray(pos, dtype=float) - M.translation
+            e_ang = _orientation_error(np.asarray(rot, dtype=float), M.rotation)
+            rows.append(J)
+            xdots.append(
+                np.asarray(vel, dtype=float) + p.foot_gain * np.concatenate([e_lin, e_ang])
+            )
+            errs[name] = float(np.linalg.norm(e_lin))
+        level1 = (np.vstack(rows), np.concatenate(xdots))
+
+        com = np.asarray(pin.centerOfMass(model, data, q, False), dtype=float)
+        J_com = np.asarray(pin.jacobianCenterOfMass(model, data, q, False), dtype=float)
+        e_com = np.asarray(targets.com_position, dtype=float) - com
+        errs["com"] = float(np.linalg.norm(e_com))
+        J_pel = pin.getFrameJacobian(model, data, self.pelvis_id, frame)[3:6]
+        e_pel = _orientation_error(
+            np.asarray(targets.pelvis_rotation, dtype=float), data.oMf[self.pelvis_id].rotation
+        )
+        level2 = (
+            np.vstack([J_com, J_pel]),
+            np.concatenate(
+                [
+                    np.asarray(targets.com_velocity, dtype=float) + p.com_gain * e_com,
+                    p.pelvis_gain * e_pel,
+                ]
+            ),
+        )
+
+        posture = (
+            self.posture if targets.posture is None else np.asarray(targets.posture, dtype=float)
+        )
+        J_post = np.zeros((len(self.idx_v), model.nv))
+        J_post[np.arange(len(self.idx_v)), self.idx_v] = 1.0
+        w = p.posture_weight
+        level3 = (w * J_post, w * p.posture_gain * (posture - q[self.idx_q]))
+        return [level1, level2, level3], errs
+
+    def solve(self, q_measured: ArrayLike, targets: IkTargets) -> IkResult:
+        """One IK tick: targets + measured Pinocchio q (nq) → joint position/velocity targets."""
+        p = self.params
+        q_meas = np.asarray(q_measured, dtype=float)
+        if self._last is None:
+            if q_meas.shape == (self.model.nq,) and np.all(np.isfinite(q_meas)):
+                self.reset(q_meas)
+            else:
+                raise ConfigError("WholeBodyIK.solve needs a finite first state (or call reset)")
+        if (
+            q_meas.shape != (self.model.nq,)
+            or not np.all(np.isfinite(q_meas))
+            or not targets.is_finite()
+        ):
+            return self._held()
+        q = self.linearization_point(q_meas)
+        levels, errs = self.task_levels(q, targets)
+        nv = self.model.nv
+        status = IkStatus.OK
+        locked = np.zeros(nv, dtype=bool)
+        q_base_ref = self.q_ref if p.linearize_at == "internal" else q_meas[self.idx_q]
+        dv = np.zeros(nv)
+        q_new = q_base_ref.copy()
+        for _ in range(3):
+            dv, _proj = prioritized_solve(levels, nv, p.damping, p.rank_tolerance, locked)
+            if not np.all(np.isfinite(dv)):
+                return self._held()
+            dq = dv[self.idx_v]
+            peak = float(np.max(np.abs(dq) / self.vmax)) if len(dq) else 0.0
+            if peak > 1.0:
+                dq = dq / peak
+                status |= IkStatus.VELOCITY_LIMIT
+            q_new = q_base_ref + dq * p.dt
+            out = (q_new < self.lower) | (q_new > self.upper)
+            if not np.any(out):
+                break
+            status |= IkStatus.JOINT_LIMIT
+            # Lock the offending joints and re-solve so the other joints take over (section 3.2).
+            locked[self.idx_v[out]] = True
+        q_new = np.clip(q_new, self.lower, self.upper)
+        if p.linearize_at == "internal":
+            lo = q_meas[self.idx_q] - p.max_reference_deviation
+            hi = q_meas[self.idx_q] + p.max_reference_deviation
+            if np.any(q_new < lo) or np.any(q_new > hi):
+                status |= IkStatus.DEVIATION_LIMIT
+                q_new = np.clip(q_new, lo, hi)
+                q_new = np.clip(q_new, self.lower, self.upper)
+        J1, x1 = levels[0]
+        dv_cmd = dv.copy()
+        residual = float(np.linalg.norm(x1 - J1 @ dv_cmd))
+        if residual > p.feet_residual_tolerance:
+            status |= IkStatus.INFEASIBLE
+        velocities = (q_new - q_base_ref) / p.dt
+        if not (np.all(np.isfinite(q_new)) and np.all(np.isfinite(velocities))):
+            return self._held()
+        self.q_ref = q_new.copy()
+        result = IkResult(
+            positions=q_new,
+            velocities=velocities,
+            status=status,
+            feet_residual=residual,
+            com_error=errs["com"],
+            foot_errors=(errs["left"], errs["right"]),
+            dv=dv_cmd,
+        )
+        self._last = result
+        return result
