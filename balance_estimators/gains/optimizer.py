@@ -1,0 +1,357 @@
+"""Global design optimization ``max_x J(x) s.t. x_min ≤ x ≤ x_max`` (eq. 5.19).
+
+One call, :func:`optimize`, is the API the ROS action node uses:
+
+* methods: scipy ``differential_evolution`` (default) or CMA-ES (``cma``), then an optional
+  bounded L-BFGS-B polish (which lands optima that sit on a bound exactly on it);
+* every candidate evaluates all key poses in one batched computation; candidates of a
+  generation are split into a few chunks evaluated in parallel through any
+  ``concurrent.futures.Executor`` (a ``ProcessPoolExecutor`` by default, a Dask
+  ``distributed.Client.get_executor()`` for large studies, :class:`SerialExecutor` inline);
+* seeded and reproducible: the same seed gives the same result whatever the executor;
+* progress: ``on_generation(GenerationReport)`` after every generation; returning True
+  cancels, and the best-so-far design is returned with ``canceled=True``.
+
+Parameters with equal bounds are fixed (section 5.4) and removed from the search space.
+A candidate whose objective is not finite (a singular key pose, ``|c| = 0`` for Gω) is
+ranked worst rather than best.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import differential_evolution, minimize
+from scipy.stats import qmc
+
+from balance_estimators.errors import GainError
+from balance_estimators.gains.evaluate import GainObjective, WeightsLike, make_objective
+from balance_estimators.gains.families import Family
+
+__all__ = [
+    "METHODS",
+    "GenerationReport",
+    "OptimizeResult",
+    "SerialExecutor",
+    "check_bounds",
+    "optimize",
+]
+
+FloatArray = NDArray[np.float64]
+METHODS: tuple[str, ...] = ("differential_evolution", "cma")
+_WORST = 1e300
+
+
+@dataclass(frozen=True)
+class GenerationReport:
+    """Progress after one generation.
+
+    Attributes:
+        generation: 1-based generation number.
+        best_objective: best J(x) found so far.
+        best_parameters: the full design vector achieving it.
+        evaluations: objective evaluations done so far.
+    """
+
+    generation: int
+    best_objective: float
+    best_parameters: FloatArray
+    evaluations: int
+
+
+@dataclass(frozen=True, eq=False)
+class OptimizeResult:
+    """Outcome of :func:`optimize`.
+
+    Attributes:
+        parameters: best design x (full vector, fixed parameters included).
+        objective: J(x) at ``parameters`` (maximized).
+        generations: generations run.
+        evaluations: objective evaluations.
+        canceled: True when ``on_generation`` asked to stop.
+        success: True when the method converged (or stopped by its budget without error).
+        message: the method's message.
+        method: ``differential_evolution`` or ``cma``.
+        seed: the seed used.
+        history: one :class:`GenerationReport` per generation.
+    """
+
+    parameters: FloatArray
+    objective: float
+    generations: int
+    evaluations: int
+    canceled: bool
+    success: bool
+    message: str
+    method: str
+    seed: int
+    history: tuple[GenerationReport, ...]
+
+
+class SerialExecutor(Executor):
+    """A ``concurrent.futures.Executor`` that runs every call inline (no processes)."""
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future[Any]:
+        fut: Future[Any] = Future()
+        try:
+            fut.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # pragma: no cover - propagated to the caller
+            fut.set_exception(exc)
+        return fut
+
+
+def check_bounds(family: Family, bounds: ArrayLike | None) -> tuple[FloatArray, FloatArray]:
+    """Validate bounds: (n, 2) pairs, or (lower, upper); None: the family's defaults.
+
+    Raises:
+        GainError: naming ``bounds`` (and the parameter) on shape errors or min > max.
+    """
+    if bounds is None:
+        return family.lower.copy(), family.upper.copy()
+    B = np.asarray(bounds, dtype=np.float64)
+    n = family.n_parameters
+    if B.shape == (2, n) and B.shape != (n, 2):
+        B = B.T
+    if B.shape != (n, 2):
+        raise GainError(
+            f'bounds: family "{family.name}" expects {n} (min, max) pairs '
+            f"({', '.join(family.parameter_names)}); got shape {B.shape}"
+        )
+    if not np.all(np.isfinite(B)):
+        raise GainError("bounds: expected finite values")
+    bad = np.flatnonzero(B[:, 0] > B[:, 1])
+    if bad.size:
+        i = int(bad[0])
+        raise GainError(
+            f"bounds: min > max for parameter {family.parameter_names[i]} "
+            f"({B[i, 0]:g} > {B[i, 1]:g})"
+        )
+    return B[:, 0].copy(), B[:, 1].copy()
+
+
+@dataclass(frozen=True, eq=False)
+class _Reduced:
+    """Objective on the free parameters, normalised to [0, 1], negated for minimization."""
+
+    objective: GainObjective
+    lower: FloatArray
+    upper: FloatArray
+    free: NDArray[np.intp]
+
+    def full(self, z: FloatArray) -> FloatArray:
+        x = self.lower.copy()
+        span = self.upper[self.free] - self.lower[self.free]
+        x[self.free] = self.lower[self.free] + np.clip(z, 0.0, 1.0) * span
+        return self.objective.family.repair(x)
+
+    def __call__(self, z: FloatArray) -> float:
+        J = self.objective(self.full(np.asarray(z, dtype=np.float64)))
+        return -J if np.isfinite(J) else _WORST
+
+
+def _eval_chunk(func: Callable[[FloatArray], float], chunk: list[FloatArray]) -> list[float]:
+    return [float(func(z)) for z in chunk]
+
+
+class _ChunkMap:
+    """A ``map``-like that evaluates a generation in a few executor tasks."""
+
+    def __init__(self, executor: Executor, chunks: int) -> None:
+        self.executor = executor
+        self.chunks = max(1, chunks)
+        self.evaluations = 0
+
+    def __call__(self, func: Callable[[FloatArray], float], items: Iterable[Any]) -> list[float]:
+        batch = [np.asarray(z, dtype=np.float64) for z in items]
+        self.evaluations += len(batch)
+        k = min(self.chunks, len(batch))
+        parts = [batch[i::k] for i in range(k)]  # interleaved: balanced chunks
+        futures = [self.executor.submit(_eval_chunk, func, part) for part in parts]
+        results = [f.result() for f in futures]
+        out = [0.0] * len(batch)
+        for i, res in enumerate(results):
+            for j, value in enumerate(res):
+                out[i + j * k] = value
+        return out
+
+
+def optimize(
+    family: str | Family,
+    bounds: ArrayLike | None = None,
+    poses: ArrayLike | None = None,
+    gain: str = "Go",
+    norm: str | int | float = "2",
+    weights: WeightsLike = None,
+    aggregate: str = "mean",
+    method: str = "differential_evolution",
+    seed: int = 0,
+    max_generations: int = 100,
+    population: int | None = None,
+    executor: Executor | None = None,
+    on_generation: Callable[[GenerationReport], bool | None] | None = None,
+    *,
+    polish: bool = True,
+    tol: float = 1e-8,
+    chunks: int | None = None,
+) -> OptimizeResult:
+    """Maximize the gain objective J(x) (eqs. 5.19–5.30) of ``family`` within ``bounds``.
+
+    Args:
+        family: family name or instance.
+        bounds: (n, 2) (min, max) per parameter; None: the family's bounds. Equal bounds fix
+            a parameter.
+        poses: key poses Q (None: the family's default set).
+        gain, norm, weights, aggregate: the objective, as in :func:`evaluate`.
+        method: ``differential_evolution`` (default) or ``cma``.
+        seed: random seed; the same seed gives the same result.
+        max_generations: generation budget.
+        population: candidates per generation (None: 15 per free parameter for DE, the
+            CMA-ES default otherwise); at least 5.
+        executor: where to evaluate candidates (None: a ProcessPoolExecutor with
+            ``os.cpu_count()`` workers, created and shut down here).
+        on_generation: called after each generation; returning True cancels the run.
+        polish: finish with a bounded L-BFGS-B from the best design.
+        tol: convergence tolerance (relative spread of the DE population's objectives,
+            CMA-ES ``tolfun``).
+        chunks: executor tasks per generation (None: 2 × the executor's workers, at least 2).
+    """
+    obj = make_objective(family, poses, gain, norm, weights, aggregate)
+    fam = obj.family
+    lower, upper = check_bounds(fam, bounds)
+    if method not in METHODS:
+        raise GainError(f'method "{method}" is unknown; expected one of {", ".join(METHODS)}')
+    if max_generations < 1:
+        raise GainError("max_generations: expected a positive generation budget")
+    free = np.flatnonzero(upper > lower)
+    red = _Reduced(obj, lower, upper, free)
+    if free.size == 0:
+        x = red.full(np.zeros(0))
+        return OptimizeResult(x, obj(x), 0, 1, False, True, "all parameters fixed", method,
+                              seed, ())  # fmt: skip
+    n = int(free.size)
+    pop = int(population) if population is not None else (15 * n if method != "cma" else 0)
+    if method != "cma" and pop < 5:
+        raise GainError("population: differential evolution needs at least 5 candidates")
+    own = executor is None
+    ex: Executor = ProcessPoolExecutor(max_workers=os.cpu_count() or 2) if own else executor  # type: ignore[assignment]
+    workers = getattr(ex, "_max_workers", None) or 2
+    mapper = _ChunkMap(ex, chunks if chunks is not None else max(2, 2 * int(workers)))
+    history: list[GenerationReport] = []
+    state = {"canceled": False}
+
+    def report(z_best: FloatArray, f_best: float) -> bool:
+        x_best = red.full(np.asarray(z_best))
+        rep = GenerationReport(len(history) + 1, -float(f_best), x_best, mapper.evaluations)
+        history.append(rep)
+        if on_generation is not None and on_generation(rep):
+            state["canceled"] = True
+            return True
+        return False
+
+    try:
+        if method == "cma":
+            z, f, success, message = _run_cma(red, n, pop, seed, max_generations, tol, mapper,
+                                              report)  # fmt: skip
+        else:
+            z, f, success, message = _run_de(red, n, pop, seed, max_generations, tol, mapper,
+                                             report)  # fmt: skip
+        evaluations = mapper.evaluations
+        if polish and not state["canceled"]:
+            res = minimize(red, z, method="L-BFGS-B", bounds=[(0.0, 1.0)] * n)
+            evaluations += int(res.nfev)
+            if res.fun <= f:
+                z, f = np.asarray(res.x), float(res.fun)
+    finally:
+        if own:
+            ex.shutdown(wait=True)
+    x = red.full(np.asarray(z))
+    return OptimizeResult(
+        parameters=x,
+        objective=-f if f < _WORST else float("inf"),
+        generations=len(history),
+        evaluations=evaluations,
+        canceled=state["canceled"],
+        success=bool(success) or state["canceled"],
+        message="canceled by on_generation" if state["canceled"] else message,
+        method=method,
+        seed=seed,
+        history=tuple(history),
+    )
+
+
+def _run_de(
+    red: _Reduced,
+    n: int,
+    pop: int,
+    seed: int,
+    max_generations: int,
+    tol: float,
+    mapper: _ChunkMap,
+    report: Callable[[FloatArray, float], bool],
+) -> tuple[FloatArray, float, bool, str]:
+    rng = np.random.default_rng(seed)
+    init = qmc.LatinHypercube(d=n, rng=rng).random(pop)
+
+    def callback(intermediate_result: Any) -> bool:
+        return report(np.asarray(intermediate_result.x), float(intermediate_result.fun))
+
+    res = differential_evolution(
+        red,
+        [(0.0, 1.0)] * n,
+        maxiter=max_generations,
+        init=init,
+        rng=rng,
+        tol=tol,
+        polish=False,
+        updating="deferred",
+        workers=mapper,
+        callback=callback,
+    )
+    return np.asarray(res.x), float(res.fun), bool(res.success), str(res.message)
+
+
+def _run_cma(
+    red: _Reduced,
+    n: int,
+    pop: int,
+    seed: int,
+    max_generations: int,
+    tol: float,
+    mapper: _ChunkMap,
+    report: Callable[[FloatArray, float], bool],
+) -> tuple[FloatArray, float, bool, str]:
+    try:
+        import cma
+    except ImportError:  # pragma: no cover - cma is pinned in requirements.txt
+        raise GainError('method "cma" needs the cma package (pip install cma)') from None
+    rng = np.random.default_rng(seed)
+    opts: dict[str, Any] = {
+        "bounds": [0.0, 1.0],
+        "seed": int(seed) + 1,  # cma treats seed 0 as "random"
+        "maxiter": max_generations,
+        "verbose": -9,
+        "tolfun": tol,
+    }
+    if pop:
+        opts["popsize"] = pop
+    es = cma.CMAEvolutionStrategy(rng.uniform(0.25, 0.75, n), 0.3, opts)
+    best_z, best_f = np.full(n, 0.5), np.inf
+    while not es.stop():
+        Z = es.ask()
+        F = mapper(red, Z)
+        es.tell(Z, F)
+        i = int(np.argmin(F))
+        if F[i] < best_f:
+            best_z, best_f = np.clip(np.asarray(Z[i]), 0, 1), float(F[i])
+        if report(best_z, best_f):
+            break
+    stop = es.stop()
+    return best_z, best_f, True, ", ".join(f"{k}={v}" for k, v in stop.items()) or "stopped"
+
+
