@@ -13,14 +13,21 @@ CDR is deserialized with the project's typestore (rosbags).
 from __future__ import annotations
 
 import contextlib
+import struct
+import zlib
 from collections import Counter
 from collections.abc import Collection, Iterator
 from dataclasses import dataclass
+from io import BytesIO
 from pathlib import Path
 from typing import Any, NamedTuple
 
+import lz4.frame
 import yaml
-from mcap.records import Channel, Message, Schema
+import zstandard
+from mcap.data_stream import ReadDataStream
+from mcap.opcode import Opcode
+from mcap.records import Channel, Chunk, Message, Schema
 from mcap.stream_reader import StreamReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
@@ -192,51 +199,67 @@ class BagReader:
             self._problem(f"{file}: cannot open ({err}); skipped")
             return
         schemas: dict[int, Schema] = {}
+        # channel id -> (topic, msgtype, store or None when the topic is not yielded)
         channels: dict[int, tuple[str, str, Typestore | None]] = {}
         failed: Counter[str] = Counter()
         first_error: dict[str, str] = {}
         read = 0
+
+        def add_channel(record: Channel) -> None:
+            schema = schemas.get(record.schema_id)
+            msgtype = schema.name if schema is not None else ""
+            where = f"{file} topic {record.topic!r}"
+            store: Typestore | None
+            if record.message_encoding != "cdr":
+                self._problem(
+                    f"{where}: message encoding {record.message_encoding!r} is not cdr; "
+                    "its messages are skipped"
+                )
+                store = None
+            else:
+                store = self._store_for(schema, msgtype, where)
+            if wanted is not None and record.topic not in wanted:
+                store = None
+            channels[record.id] = (record.topic, msgtype, store)
+            self._types.setdefault(record.topic, msgtype)
+
         with contextlib.closing(stream):
-            reader = StreamReader(stream, validate_crcs=self.validate_crcs, record_size_limit=2**31)
+            reader = StreamReader(stream, emit_chunks=True, record_size_limit=2**31)
             try:
                 for record in reader.records:
-                    if isinstance(record, Message):
-                        channel = channels.get(record.channel_id)
-                        if channel is None:
-                            failed["<unknown channel>"] += 1
-                            continue
-                        topic, msgtype, store = channel
-                        if store is None or (wanted is not None and topic not in wanted):
-                            continue
-                        if raw:
-                            decoded: Any = record.data
-                        else:
-                            try:
-                                decoded = store.deserialize_cdr(record.data, msgtype)
-                            except Exception as err:  # generated code raises assorted errors
-                                failed[topic] += 1
-                                first_error.setdefault(topic, f"{type(err).__name__}: {err}")
+                    if isinstance(record, Chunk):
+                        items: Iterator[Any] = _chunk_records(record, self.validate_crcs)
+                    elif isinstance(record, Message):  # unchunked file
+                        items = iter(((record.channel_id, record.log_time, record.data),))
+                    else:
+                        items = iter((record,))
+                    for item in items:
+                        if type(item) is tuple:  # (channel_id, log_time, payload)
+                            channel = channels.get(item[0])
+                            if channel is None:
+                                failed["<unknown channel>"] += 1
                                 continue
-                        read += 1
-                        self._counts[topic] += 1
-                        yield BagMessage(topic, msgtype, record.log_time, decoded)
-                    elif isinstance(record, Schema):
-                        schemas[record.id] = record
-                    elif isinstance(record, Channel):
-                        schema = schemas.get(record.schema_id)
-                        msgtype = schema.name if schema is not None else ""
-                        where = f"{file} topic {record.topic!r}"
-                        if record.message_encoding != "cdr":
-                            self._problem(
-                                f"{where}: message encoding {record.message_encoding!r} is "
-                                "not cdr; its messages are skipped"
-                            )
-                            store = None
-                        else:
-                            store = self._store_for(schema, msgtype, where)
-                        channels[record.id] = (record.topic, msgtype, store)
-                        self._types.setdefault(record.topic, msgtype)
-                        yield None
+                            topic, msgtype, store = channel
+                            if store is None:
+                                continue
+                            payload = item[2]
+                            if raw:
+                                decoded: Any = payload
+                            else:
+                                try:
+                                    decoded = store.deserialize_cdr(payload, msgtype)
+                                except Exception as err:  # generated code: assorted errors
+                                    failed[topic] += 1
+                                    first_error.setdefault(topic, f"{type(err).__name__}: {err}")
+                                    continue
+                            read += 1
+                            self._counts[topic] += 1
+                            yield BagMessage(topic, msgtype, item[1], decoded)
+                        elif isinstance(item, Schema):
+                            schemas[item.id] = item
+                        elif isinstance(item, Channel):
+                            add_channel(item)
+                            yield None
             except Exception as err:  # damaged input: mcap, zstd, struct, CRC errors
                 kind = type(err).__name__
                 detail = str(err) or "unexpected end of data"
@@ -249,6 +272,57 @@ class BagReader:
                 f"{file} topic {topic!r}: {count} messages could not be decoded "
                 f"(first: {first_error.get(topic, 'no channel record')}); skipped"
             )
+
+
+def _chunk_records(chunk: Chunk, validate_crc: bool) -> Iterator[Any]:
+    """Records of one chunk: messages as ``(channel_id, log_time, payload)``, others parsed.
+
+    Parsing message records with ``struct`` here is several times faster than building
+    ``mcap.records.Message`` objects, which matters for long bags.
+
+    Raises:
+        BagFormatError: unknown compression, CRC mismatch or a record overrunning the chunk.
+    """
+    if chunk.compression == "zstd":
+        data = zstandard.ZstdDecompressor().decompress(
+            chunk.data, max_output_size=chunk.uncompressed_size
+        )
+    elif chunk.compression == "lz4":
+        data = lz4.frame.decompress(chunk.data)
+    elif chunk.compression == "":
+        data = chunk.data
+    else:
+        msg = f"chunk compression {chunk.compression!r} is not supported (zstd, lz4 or none)"
+        raise BagFormatError(msg)
+    if len(data) != chunk.uncompressed_size:
+        msg = f"chunk decompressed to {len(data)} bytes, expected {chunk.uncompressed_size}"
+        raise BagFormatError(msg)
+    if validate_crc and chunk.uncompressed_crc != 0 and zlib.crc32(data) != chunk.uncompressed_crc:
+        msg = "chunk CRC mismatch (corrupted data)"
+        raise BagFormatError(msg)
+    view = memoryview(data)
+    pos = 0
+    end = len(data)
+    unpack_header = _RECORD_HEADER.unpack_from
+    unpack_message = _MESSAGE_HEADER.unpack_from
+    while pos < end:
+        opcode, length = unpack_header(data, pos)
+        body = pos + 9
+        pos = body + length
+        if pos > end:
+            msg = f"record of {length} bytes overruns its chunk"
+            raise BagFormatError(msg)
+        if opcode == Opcode.MESSAGE:
+            channel_id, _, log_time, _ = unpack_message(data, body)
+            yield (channel_id, log_time, bytes(view[body + 22 : pos]))
+        elif opcode == Opcode.SCHEMA:
+            yield Schema.read(ReadDataStream(BytesIO(data[body:pos])))
+        elif opcode == Opcode.CHANNEL:
+            yield Channel.read(ReadDataStream(BytesIO(data[body:pos])))
+
+
+_RECORD_HEADER = struct.Struct("<BQ")
+_MESSAGE_HEADER = struct.Struct("<HIQQ")
 
 
 def read_all(path: str | Path) -> tuple[list[BagMessage], list[str]]:

@@ -1,0 +1,126 @@
+"""The tolerant bag reader: damaged files keep their readable part, problems are named."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+from mcap.writer import Writer
+
+from balance_estimators.bags.errors import BagError, BagFormatError
+from balance_estimators.bags.reader import BagReader, read_all
+from balance_estimators.bags.recorder import BagRecorder
+from balance_estimators.errors import BalanceError
+
+N = 4000
+
+
+def _clock_bag(path: Path, n: int = N) -> Path:
+    """A bag of n /clock messages, 1 ms apart, several chunks."""
+    with BagRecorder(path) as rec:
+        for i in range(n):
+            stamp = i * 1_000_000
+            rec.write("/clock", "rosgraph_msgs/msg/Clock", stamp, {"clock": stamp})
+            rec.write(
+                "/joint_states",
+                "sensor_msgs/msg/JointState",
+                stamp,
+                {"name": [f"joint_{k}" for k in range(12)], "position": [0.1 * k for k in range(12)]},
+            )
+    return path
+
+
+def test_reads_directory_and_bare_mcap_file(tmp_path: Path) -> None:
+    """A bag directory and its .mcap file alone give the same messages in time order."""
+    bag = _clock_bag(tmp_path / "ok", 50)
+    from_dir, problems = read_all(bag)
+    from_file, _ = read_all(bag / "ok_0.mcap")
+    assert problems == []
+    assert [m.stamp_ns for m in from_dir] == [m.stamp_ns for m in from_file]
+    clocks = [m for m in from_dir if m.topic == "/clock"]
+    assert [m.msg.clock.nanosec for m in clocks] == [i * 1_000_000 for i in range(50)]
+
+
+def test_truncated_file_keeps_the_readable_part(tmp_path: Path) -> None:
+    """Cutting the MCAP file in half yields the messages before the cut and names the file."""
+    bag = _clock_bag(tmp_path / "cut")
+    mcap = bag / "cut_0.mcap"
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[: len(data) // 2])
+    reader = BagReader(bag)
+    messages = list(reader.messages())
+    assert 0 < len(messages) < 2 * N
+    stamps = [m.stamp_ns for m in messages if m.topic == "/clock"]
+    assert stamps == [i * 1_000_000 for i in range(len(stamps))]  # a prefix, none garbled
+    assert any("cut_0.mcap" in p and "truncated or corrupted" in p for p in reader.problems)
+
+
+def test_corrupted_chunk_is_reported_not_decoded(tmp_path: Path) -> None:
+    """Flipping bytes inside a compressed chunk ends reading there with a CRC/zstd problem."""
+    bag = _clock_bag(tmp_path / "flip")
+    mcap = bag / "flip_0.mcap"
+    with mcap.open("rb") as stream:
+        summary = make_reader(stream).get_summary()
+    assert summary is not None and len(summary.chunk_indexes) >= 2
+    second = summary.chunk_indexes[1]
+    data = bytearray(mcap.read_bytes())
+    start = second.chunk_start_offset + second.chunk_length // 2
+    data[start : start + 64] = bytes(64)
+    mcap.write_bytes(bytes(data))
+    reader = BagReader(bag)
+    messages = list(reader.messages())
+    first_count = summary.chunk_indexes[0].message_end_time // 1_000_000 + 1
+    assert 2 * first_count - 2 <= len(messages) < 2 * N
+    assert reader.problems and "flip_0.mcap" in reader.problems[0]
+
+
+def test_not_an_mcap_file_raises_bag_format_error(tmp_path: Path) -> None:
+    """A file that is not MCAP at all: BagFormatError (a BalanceError) naming the file."""
+    bogus = tmp_path / "bogus.mcap"
+    bogus.write_bytes(b"this is not an mcap file at all" * 10)
+    with pytest.raises(BagFormatError, match="bogus.mcap") as info:
+        list(BagReader(bogus).messages())
+    assert isinstance(info.value, BagError) and isinstance(info.value, BalanceError)
+
+
+def test_missing_path_raises_bag_format_error(tmp_path: Path) -> None:
+    """A path that does not exist is a BagFormatError saying what was expected."""
+    with pytest.raises(BagFormatError, match="does not exist"):
+        BagReader(tmp_path / "nope")
+
+
+def test_unknown_type_is_decoded_from_the_bag_definition(tmp_path: Path) -> None:
+    """A type foreign to the typestore is registered from the ros2msg schema in the bag."""
+    path = tmp_path / "foreign.mcap"
+    with path.open("wb") as stream:
+        writer = Writer(stream)
+        writer.start(profile="ros2", library="test")
+        schema = writer.register_schema("other_msgs/msg/Ping", "ros2msg", b"uint32 count\n")
+        channel = writer.register_channel("/ping", "cdr", schema)
+        writer.add_message(channel, 7, b"\x00\x01\x00\x00" + (42).to_bytes(4, "little"), 7)
+        writer.finish()
+    reader = BagReader(path)
+    (message,) = list(reader.messages())
+    assert message.msg.count == 42
+    assert any("other_msgs/msg/Ping" in p for p in reader.problems)
+
+
+def test_unknown_type_without_definition_is_skipped_with_a_reason(tmp_path: Path) -> None:
+    """An unknown type with no usable schema: its topic is skipped, the rest still read."""
+    path = tmp_path / "mixed.mcap"
+    with path.open("wb") as stream:
+        writer = Writer(stream)
+        writer.start(profile="ros2", library="test")
+        bad = writer.register_schema("other_msgs/msg/Blob", "jsonschema", b"{}")
+        good = writer.register_schema("std_msgs/msg/UInt32", "ros2msg", b"uint32 data\n")
+        c_bad = writer.register_channel("/blob", "cdr", bad)
+        c_good = writer.register_channel("/n", "cdr", good)
+        payload = b"\x00\x01\x00\x00" + (5).to_bytes(4, "little")
+        writer.add_message(c_bad, 1, payload, 1)
+        writer.add_message(c_good, 2, payload, 2)
+        writer.finish()
+    reader = BagReader(path)
+    messages = list(reader.messages())
+    assert [m.topic for m in messages] == ["/n"]
+    assert any("/blob" in p and "skipped" in p for p in reader.problems)
