@@ -49,12 +49,12 @@ from balance_estimators.gains.tree import KinematicTree, impulse_terms
 
 __all__ = [
     "FAMILIES",
-    "Biped3",
-    "Biped5_2D",
-    "Biped5_3D",
-    "Family",
     "IP2",
     "IP3",
+    "Biped3",
+    "Biped5Planar",
+    "Biped5Spatial",
+    "Family",
     "LinkSpec",
     "get_family",
 ]
@@ -95,8 +95,8 @@ def _tree(links: list[LinkSpec], n_passive: int, planar: bool) -> KinematicTree:
 
 
 def _rod(mass: float, r: float, planar: bool) -> FloatArray:
-    I = mass * r * r
-    return np.diag([0.0, 0.0, I]) if planar else np.diag([I, I, 0.0])
+    inertia = mass * r * r
+    return np.diag([0.0, 0.0, inertia]) if planar else np.diag([inertia, inertia, 0.0])
 
 
 _POINT = np.zeros((3, 3))
@@ -337,10 +337,10 @@ class FiveLinkGeometry:
     rs: float
 
     @classmethod
-    def from_ratios(cls, x: FloatArray, m: float, l: float) -> FiveLinkGeometry:
+    def from_ratios(cls, x: FloatArray, m: float, length: float) -> FiveLinkGeometry:
         """Parameter map X (section 6.2.1): m = mb + 2 ml, l = lb + ll."""
-        mb, lb = x[0] * m, x[1] * l
-        ml, ll = (m - mb) / 2, l - lb
+        mb, lb = x[0] * m, x[1] * length
+        ml, ll = (m - mb) / 2, length - lb
         mt, lt = x[2] * ml, x[3] * ll
         ms, ls = ml - mt, ll - lt
         return cls(
@@ -349,7 +349,7 @@ class FiveLinkGeometry:
         )  # fmt: skip
 
 
-class Biped5_2D(Family):
+class Biped5Planar(Family):
     """2D 5-link biped of section 6.2 (Table 6.5, Fig. 6.2), m = 50 kg, l = 2 m.
 
     Tree: stance shank (passive contact) → stance knee → stance thigh → {body, swing hip →
@@ -415,7 +415,7 @@ class Biped5_2D(Family):
         return super().key_poses(method, n, seed)
 
 
-class Biped5_3D(Family):
+class Biped5Spatial(Family):
     """3D 5-link biped of section 6.3 (Table 6.7, Fig. 6.4), m = 50 kg, l = 1 m, lh = 0.2 l.
 
     Passive spherical contact, stance knee, universal stance hip (pitch, roll), body with
@@ -451,7 +451,8 @@ class Biped5_3D(Family):
             [
                 LinkSpec("contact_x", -1, _X, (0, 0, 0), 0.0, (0, 0, 0), _POINT),
                 LinkSpec("contact_y", 0, _Y, (0, 0, 0), 0.0, (0, 0, 0), _POINT),
-                LinkSpec("contact_z", 1, _Z, (0, 0, 0), g.ms, (0, 0, g.cs), _rod(g.ms, g.rs, False)),
+                LinkSpec("contact_z", 1, _Z, (0, 0, 0), g.ms, (0, 0, g.cs),
+                         _rod(g.ms, g.rs, False)),
                 LinkSpec("stance_knee", 2, _X, (0, 0, g.ls), g.mt, (0, 0, g.ct),
                          _rod(g.mt, g.rt, False)),
                 LinkSpec("stance_hip_pitch", 3, _X, (0, 0, g.lt), 0.0, (0, 0, 0), _POINT),
@@ -480,7 +481,7 @@ class Biped5_3D(Family):
 
 #: The built-in families by name.
 FAMILIES: dict[str, type[Family]] = {
-    cls.name: cls for cls in (IP2, IP3, Biped3, Biped5_2D, Biped5_3D)
+    cls.name: cls for cls in (IP2, IP3, Biped3, Biped5Planar, Biped5Spatial)
 }
 
 

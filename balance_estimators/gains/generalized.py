@@ -150,7 +150,8 @@ def generalized_gain(
         G = G / hb.mass
     elif spec.scale == "neg_inv_mc2":
         c2, singular = c_squared(hb.c)
-        G = G * (-inv_or_inf(c2, singular) / hb.mass)[:, None, None]
+        factor = np.where(singular, 0.0, -inv_or_inf(c2, singular) / hb.mass)
+        G = G * factor[:, None, None]
     if spec.impulse:
         G = right_solve(np.where(np.isfinite(G), G, 0.0), hb.Haa)
     G = fill_singular(G, singular)

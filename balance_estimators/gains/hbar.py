@@ -75,10 +75,8 @@ def hbar(terms: ImpulseTerms) -> HBar:
     H = terms.H
     Hpp = H[:, :p, :p]
     Hpa = H[:, :p, p:]
-    if p == 1:
-        X = Hpa / Hpp  # Hpp⁻¹ Hpa, scalar Hpp = H11 in 2D (section 5.1)
-    else:
-        X = np.linalg.solve(Hpp, Hpa)
+    # Hpp⁻¹ Hpa; in 2D Hpp = H11 is a scalar (section 5.1)
+    X: FloatArray = np.asarray(Hpa / Hpp if p == 1 else np.linalg.solve(Hpp, Hpa))
     H0a = terms.H0[:, :, p:] - terms.H0[:, :, :p] @ X
     Haa = H[:, p:, p:] - H[:, p:, :p] @ X
     Haa = 0.5 * (Haa + Haa.transpose(0, 2, 1))

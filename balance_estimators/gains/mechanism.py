@@ -75,9 +75,9 @@ class Mechanism:
 
 def _revolute(axis: FloatArray) -> pin.JointModel:
     k = int(np.argmax(np.abs(axis)))
-    if np.isclose(abs(axis[k]), 1.0) and np.isclose(np.sum(np.abs(axis)), 1.0):
-        if axis[k] > 0:
-            return _AXIS_JOINTS[k][0]()
+    aligned = np.isclose(axis[k], 1.0) and np.isclose(np.sum(np.abs(axis)), 1.0)
+    if aligned:
+        return _AXIS_JOINTS[k][0]()
     return pin.JointModelRevoluteUnaligned(np.asarray(axis, dtype=np.float64))
 
 
@@ -88,9 +88,9 @@ def build_mechanism(tree: KinematicTree, virtual: bool = True) -> Mechanism:
     into one spherical joint, the passive contact of section 6.3.
     """
     model = pin.Model()
-    model.gravity = pin.Motion(np.array([0.0, -9.81, 0.0]) if tree.planar else np.array(
-        [0.0, 0.0, -9.81]
-    ), np.zeros(3))
+    model.gravity = pin.Motion(
+        np.array([0.0, -9.81, 0.0]) if tree.planar else np.array([0.0, 0.0, -9.81]), np.zeros(3)
+    )
     parent_id = 0
     n_virtual = 0
     if virtual:
@@ -120,7 +120,9 @@ def build_mechanism(tree: KinematicTree, virtual: bool = True) -> Mechanism:
         if spherical and pj in (0, 1):
             raise GainError("tree: bodies may not hang from the spherical connector joints")
         jid = model.addJoint(
-            parent, _revolute(tree.axis[j]), pin.SE3(np.eye(3), tree.offset[j]),
+            parent,
+            _revolute(tree.axis[j]),
+            pin.SE3(np.eye(3), tree.offset[j]),
             tree.joint_names[j],
         )
         joint_id[j] = jid

@@ -13,7 +13,6 @@ in section 6.1.7. Singular poses (``inf`` gain) give ``inf`` and are flagged, ne
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np

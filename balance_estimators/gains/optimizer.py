@@ -20,7 +20,7 @@ ranked worst rather than best.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
@@ -353,5 +353,3 @@ def _run_cma(
             break
     stop = es.stop()
     return best_z, best_f, True, ", ".join(f"{k}={v}" for k, v in stop.items()) or "stopped"
-
-

@@ -23,7 +23,7 @@ def uniform_grid(lower: ArrayLike, upper: ArrayLike, n: int | Sequence[int]) -> 
     """
     lo = np.asarray(lower, dtype=np.float64)
     hi = np.asarray(upper, dtype=np.float64)
-    counts = [int(n)] * lo.size if np.isscalar(n) else [int(k) for k in n]  # type: ignore[arg-type]
+    counts = [int(n)] * lo.size if isinstance(n, int | np.integer) else [int(k) for k in n]
     if len(counts) != lo.size or min(counts) < 1:
         raise GainError(f"poses: expected {lo.size} positive grid counts, got {counts}")
     axes = [

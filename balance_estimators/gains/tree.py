@@ -108,9 +108,7 @@ class ImpulseTerms:
 
 def rotation_about(axis: FloatArray, angle: FloatArray) -> FloatArray:
     """Batched Rodrigues rotation matrices, (N, 3, 3), about a fixed unit ``axis`` (rad)."""
-    k = np.array(
-        [[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]]
-    )
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
     s = np.sin(angle)[:, None, None]
     c = np.cos(angle)[:, None, None]
     return np.eye(3) + s * k + (1.0 - c) * (k @ k)

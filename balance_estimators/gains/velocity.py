@@ -44,7 +44,8 @@ def velocity_gains(hb: HBar) -> VelocityGains:
     """Gva and Gωa of eq. (5.4) (equivalently (2.14)) for every pose of ``hb``."""
     Gv_full = hb.H0a / hb.mass
     c2, singular = c_squared(hb.c)
-    Gw_full = skew(hb.c) @ hb.H0a * (inv_or_inf(c2, singular) / hb.mass)[:, None, None]
+    factor = np.where(singular, 0.0, inv_or_inf(c2, singular) / hb.mass)
+    Gw_full = skew(hb.c) @ hb.H0a * factor[:, None, None]
     Gw_full = fill_singular(Gw_full, singular)
     if hb.planar:
         return VelocityGains(Gv=Gv_full[:, 0:1], Gw=Gw_full[:, 2:3], singular=singular)
