@@ -1,0 +1,233 @@
+"""Ground models: height and normal at a horizontal point, projection along gravity.
+
+The thesis's points live on the ground: the COG ``G := (x_C, y_C, h_G)`` with ``h_G`` the ground
+height directly below the COM (section 2.1.1), the ICP/FPE on flat ground (section 2.2), the
+SFPE on planar sloped ground through the slope angle β (section 4.1.4, eq. 4.14). Three models:
+
+* :class:`FlatGround` — horizontal plane ``z = height``.
+* :class:`InclinedPlane` — a plane through ``point`` with upward unit ``normal``.
+* :class:`PlanarRegions` — a list of planar regions (plane + horizontal polygon); a horizontal
+  point takes the highest region that contains it, else the region whose polygon is nearest.
+
+All lengths in m; gravity is −z (``k̂`` = +z is "up").
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from balance_estimators.errors import ConfigError
+
+__all__ = [
+    "FlatGround",
+    "GroundModel",
+    "InclinedPlane",
+    "PlanarRegion",
+    "PlanarRegions",
+    "ground_from_config",
+    "project",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+class GroundModel(Protocol):
+    """What every ground model offers (heights in m, unit normals pointing up)."""
+
+    def height(self, x: float, y: float) -> float:
+        """Ground height h(x, y) directly below the horizontal point, m."""
+        ...
+
+    def normal(self, x: float, y: float) -> tuple[float, float, float]:
+        """Upward unit normal of the ground at (x, y)."""
+        ...
+
+    def heights(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        """Vectorized :meth:`height` over arrays of horizontal coordinates."""
+        ...
+
+
+def project(ground: GroundModel, point: ArrayLike) -> FloatArray:
+    """Projection of a point onto the ground along gravity: (x, y, h(x, y)), m."""
+    p = np.asarray(point, dtype=float)
+    return np.array([p[0], p[1], ground.height(float(p[0]), float(p[1]))])
+
+
+@dataclass(frozen=True)
+class FlatGround:
+    """Horizontal ground ``z = height`` (m)."""
+
+    height_m: float = 0.0
+
+    def height(self, x: float, y: float) -> float:
+        """h(x, y) = height, m."""
+        return self.height_m
+
+    def normal(self, x: float, y: float) -> tuple[float, float, float]:
+        """(0, 0, 1)."""
+        return (0.0, 0.0, 1.0)
+
+    def heights(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        """Vectorized height."""
+        return np.full(np.shape(x), self.height_m)
+
+    def project(self, point: ArrayLike) -> FloatArray:
+        """(x, y, height)."""
+        return project(self, point)
+
+
+@dataclass(frozen=True)
+class InclinedPlane:
+    """Plane through ``point`` (m) with upward ``normal`` (normalized; n_z must be > 0)."""
+
+    point: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    normal_vector: tuple[float, float, float] = (0.0, 0.0, 1.0)
+
+    def __post_init__(self) -> None:
+        n = np.asarray(self.normal_vector, dtype=float)
+        norm = float(np.linalg.norm(n))
+        if not (norm > 0.0 and n[2] / norm > 1e-6):
+            raise ConfigError(f"ground normal must point up (n_z > 0); got {list(n)}")
+        object.__setattr__(self, "normal_vector", tuple(float(c) for c in n / norm))
+        object.__setattr__(self, "point", tuple(float(c) for c in self.point))
+
+    def height(self, x: float, y: float) -> float:
+        """h = p_z − (n_x (x − p_x) + n_y (y − p_y)) / n_z, m."""
+        nx, ny, nz = self.normal_vector
+        px, py, pz = self.point
+        return pz - (nx * (x - px) + ny * (y - py)) / nz
+
+    def normal(self, x: float, y: float) -> tuple[float, float, float]:
+        """The plane's unit normal."""
+        return self.normal_vector
+
+    def heights(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        """Vectorized height."""
+        nx, ny, nz = self.normal_vector
+        px, py, pz = self.point
+        return pz - (nx * (np.asarray(x) - px) + ny * (np.asarray(y) - py)) / nz
+
+    def project(self, point: ArrayLike) -> FloatArray:
+        """(x, y, h(x, y))."""
+        return project(self, point)
+
+
+def _polygon_distance(poly: FloatArray, x: float, y: float) -> float:
+    """Signed distance of (x, y) to a CCW convex polygon (k, 2): < 0 inside."""
+    k = poly.shape[0]
+    inside = True
+    best = math.inf
+    for i in range(k):
+        ax, ay = poly[i]
+        bx, by = poly[(i + 1) % k]
+        ex, ey = bx - ax, by - ay
+        L2 = ex * ex + ey * ey
+        t = 0.0 if L2 == 0.0 else min(1.0, max(0.0, ((x - ax) * ex + (y - ay) * ey) / L2))
+        dx, dy = x - (ax + t * ex), y - (ay + t * ey)
+        best = min(best, math.hypot(dx, dy))
+        if ex * (y - ay) - ey * (x - ax) < 0.0:
+            inside = False
+    return -best if inside else best
+
+
+@dataclass(frozen=True)
+class PlanarRegion:
+    """One planar patch: its plane and its horizontal extent (convex CCW polygon, (k, 2), m)."""
+
+    plane: InclinedPlane
+    polygon: FloatArray
+
+    def distance(self, x: float, y: float) -> float:
+        """Signed horizontal distance of (x, y) to the region's polygon, m (< 0 inside)."""
+        return _polygon_distance(self.polygon, x, y)
+
+
+@dataclass(frozen=True)
+class PlanarRegions:
+    """Piecewise planar ground: the highest containing region, else the nearest one."""
+
+    regions: tuple[PlanarRegion, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        if not self.regions:
+            raise ConfigError("planar regions ground needs at least one region")
+
+    def region_at(self, x: float, y: float) -> PlanarRegion:
+        """The region that supplies the ground at (x, y)."""
+        inside = [r for r in self.regions if r.distance(x, y) <= 0.0]
+        if inside:
+            return max(inside, key=lambda r: r.plane.height(x, y))
+        return min(self.regions, key=lambda r: r.distance(x, y))
+
+    def height(self, x: float, y: float) -> float:
+        """Height of the supplying region's plane at (x, y), m."""
+        return self.region_at(x, y).plane.height(x, y)
+
+    def normal(self, x: float, y: float) -> tuple[float, float, float]:
+        """Normal of the supplying region's plane."""
+        return self.region_at(x, y).plane.normal_vector
+
+    def heights(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        """Height at each point (a loop over points: regions are for offline/irregular use)."""
+        xs = np.asarray(x, dtype=float)
+        ys = np.asarray(y, dtype=float)
+        flat = [
+            self.height(float(a), float(b)) for a, b in zip(xs.ravel(), ys.ravel(), strict=True)
+        ]
+        return np.asarray(flat, dtype=float).reshape(xs.shape)
+
+    def project(self, point: ArrayLike) -> FloatArray:
+        """(x, y, h(x, y))."""
+        return project(self, point)
+
+
+def _vec3(value: Any, what: str) -> tuple[float, float, float]:
+    try:
+        a = [float(c) for c in value]
+    except (TypeError, ValueError):
+        raise ConfigError(f"{what} must be a list of 3 numbers; got {value!r}") from None
+    if len(a) != 3:
+        raise ConfigError(f"{what} must be a list of 3 numbers; got {value!r}")
+    return (a[0], a[1], a[2])
+
+
+def ground_from_config(cfg: Mapping[str, Any]) -> GroundModel:
+    """Build a ground model from a parameter mapping.
+
+    ``{"type": "flat", "height": h}``, ``{"type": "inclined", "point": [x, y, z],
+    "normal": [nx, ny, nz]}``, or ``{"type": "regions", "regions": [{"point": …, "normal": …,
+    "polygon": [[x, y], …]}, …]}``. The polygon is made convex and CCW.
+
+    Raises:
+        ConfigError: unknown type or malformed values.
+    """
+    kind = str(cfg.get("type", "flat"))
+    if kind == "flat":
+        return FlatGround(float(cfg.get("height", 0.0)))
+    if kind == "inclined":
+        return InclinedPlane(
+            _vec3(cfg.get("point", (0, 0, 0)), "ground.point"),
+            _vec3(cfg.get("normal", (0, 0, 1)), "ground.normal"),
+        )
+    if kind == "regions":
+        from balance_estimators.support_polygon import convex_hull_xy
+
+        regions: list[PlanarRegion] = []
+        raw: Sequence[Mapping[str, Any]] = cfg.get("regions", ())
+        for i, r in enumerate(raw):
+            poly = np.asarray(r.get("polygon", ()), dtype=float)
+            if poly.ndim != 2 or poly.shape[0] < 3 or poly.shape[1] != 2:
+                raise ConfigError(f"ground.regions[{i}].polygon must be ≥3 [x, y] points")
+            plane = InclinedPlane(
+                _vec3(r.get("point", (0, 0, 0)), f"ground.regions[{i}].point"),
+                _vec3(r.get("normal", (0, 0, 1)), f"ground.regions[{i}].normal"),
+            )
+            regions.append(PlanarRegion(plane, convex_hull_xy(poly)))
+        return PlanarRegions(tuple(regions))
+    raise ConfigError(f'ground.type must be "flat", "inclined" or "regions"; got "{kind}"')

@@ -1,0 +1,288 @@
+"""Feet in contact, sole polygons, the support polygon and the COP (thesis section 2.1.2).
+
+The support polygon (SP) is "the shape enclosed by the convex hull connecting every contact
+point between a robot and its environment" (section 2.1.2). Here: the convex hull (in the
+horizontal plane) of the sole corners of every foot in contact, with each vertex keeping its
+world height. Degenerate hulls are kept: one point (point foot) or a segment (knife edge).
+
+Geometry used by the estimators (all lengths in m, points in the world frame):
+
+* :meth:`SupportPolygon.signed_distance` — horizontal signed distance (< 0 inside).
+* :meth:`SupportPolygon.closest_point` — closest point on the perimeter (Fig. 4.2b anchor).
+* :meth:`SupportPolygon.ray_exit` — furthest intersection of the perimeter with a horizontal
+  ray (Fig. 4.2a anchor).
+* :func:`cop_from_wrenches` — COP on a horizontal plane from measured contact wrenches.
+
+The per-state path works on small Python lists (a sole has 4–8 corners), which is much faster
+than numpy for this size.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from enum import IntEnum
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from balance_estimators.errors import ModelError
+
+__all__ = [
+    "Stance",
+    "SupportPolygon",
+    "convex_hull_xy",
+    "cop_from_wrenches",
+    "sole_points_from_mjcf",
+    "stance_of",
+    "support_polygon",
+]
+
+FloatArray = NDArray[np.float64]
+_EPS = 1e-12
+
+
+class Stance(IntEnum):
+    """Which feet are in contact; values are BalanceEstimate.STANCE_*."""
+
+    NONE = 0
+    LEFT = 1
+    RIGHT = 2
+    DOUBLE = 3
+
+
+def stance_of(left: bool, right: bool) -> Stance:
+    """Stance from the two contact flags."""
+    return Stance(int(left) + 2 * int(right))
+
+
+def _hull_indices(pts: list[tuple[float, float]]) -> list[int]:
+    """Andrew's monotone chain on (x, y) tuples; CCW indices, collinear points dropped."""
+    order = sorted(range(len(pts)), key=lambda i: pts[i])
+    uniq: list[int] = []
+    for i in order:
+        if not uniq or (
+            abs(pts[i][0] - pts[uniq[-1]][0]) > _EPS or abs(pts[i][1] - pts[uniq[-1]][1]) > _EPS
+        ):
+            uniq.append(i)
+    if len(uniq) <= 2:
+        return uniq
+
+    def cross(o: int, a: int, b: int) -> float:
+        return (pts[a][0] - pts[o][0]) * (pts[b][1] - pts[o][1]) - (pts[a][1] - pts[o][1]) * (
+            pts[b][0] - pts[o][0]
+        )
+
+    lower: list[int] = []
+    for i in uniq:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], i) <= _EPS:
+            lower.pop()
+        lower.append(i)
+    upper: list[int] = []
+    for i in reversed(uniq):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], i) <= _EPS:
+            upper.pop()
+        upper.append(i)
+    hull = lower[:-1] + upper[:-1]
+    if len(hull) < 2:  # all points collinear: keep the two extremes
+        return [uniq[0], uniq[-1]]
+    return hull
+
+
+def convex_hull_xy(points: ArrayLike) -> FloatArray:
+    """Convex hull of horizontal points (n, 2) as CCW vertices (k, 2); k = 1 or 2 if degenerate."""
+    a = np.asarray(points, dtype=float).reshape(-1, 2)
+    pts = [(float(x), float(y)) for x, y in a]
+    return a[_hull_indices(pts)] if pts else np.zeros((0, 2))
+
+
+@dataclass(frozen=True)
+class SupportPolygon:
+    """Convex support polygon: CCW vertices (k, 3) in the world frame, hull taken in (x, y).
+
+    ``k == 0`` means no contact; ``k == 1`` a point; ``k == 2`` a segment.
+    """
+
+    vertices: FloatArray
+    stance: Stance = Stance.NONE
+    _edge_list: list[tuple[float, float, float, float, float, float]] = field(
+        default_factory=list, init=False, repr=False, compare=False
+    )
+
+    def __post_init__(self) -> None:
+        v = np.asarray(self.vertices, dtype=float).reshape(-1, 3).tolist()
+        k = len(v)
+        if k == 1:
+            edges = [(v[0][0], v[0][1], v[0][2], v[0][0], v[0][1], v[0][2])]
+        elif k == 2:
+            edges = [(v[0][0], v[0][1], v[0][2], v[1][0], v[1][1], v[1][2])]
+        else:
+            edges = [(*v[i], *v[(i + 1) % k]) for i in range(k)]
+        object.__setattr__(self, "_edge_list", edges)
+
+    @property
+    def empty(self) -> bool:
+        """True when no foot is in contact."""
+        return self.vertices.shape[0] == 0
+
+    @property
+    def centroid(self) -> FloatArray:
+        """Mean of the vertices, m (3,); zeros if empty."""
+        v = self.vertices.tolist()
+        if not v:
+            return np.zeros(3)
+        n = len(v)
+        return np.array([sum(x[i] for x in v) / n for i in range(3)])
+
+    def _edges(self) -> list[tuple[float, float, float, float, float, float]]:
+        return self._edge_list
+
+    def closest_point(self, point: ArrayLike) -> tuple[FloatArray, float]:
+        """Closest perimeter point (3,) to the horizontal position of ``point`` and the signed
+        horizontal distance (m, < 0 inside; a point or segment has no inside)."""
+        p = np.asarray(point, dtype=float)
+        x, y = float(p[0]), float(p[1])
+        best = math.inf
+        bp = (0.0, 0.0, 0.0)
+        inside = self.vertices.shape[0] >= 3
+        for ax, ay, az, bx, by, bz in self._edges():
+            ex, ey = bx - ax, by - ay
+            L2 = ex * ex + ey * ey
+            t = (
+                0.0
+                if L2 <= _EPS * _EPS
+                else min(1.0, max(0.0, ((x - ax) * ex + (y - ay) * ey) / L2))
+            )
+            cx, cy = ax + t * ex, ay + t * ey
+            d = math.hypot(x - cx, y - cy)
+            if d < best:
+                best = d
+                bp = (cx, cy, az + t * (bz - az))
+            if ex * (y - ay) - ey * (x - ax) < 0.0:
+                inside = False
+        if best == math.inf:
+            return np.zeros(3), math.inf
+        return np.array(bp), (-best if inside else best)
+
+    def signed_distance(self, point: ArrayLike) -> float:
+        """Horizontal signed distance to the perimeter, m (< 0 strictly inside); inf if empty."""
+        return self.closest_point(point)[1]
+
+    def contains(self, point: ArrayLike, tol: float = 1e-9) -> bool:
+        """Whether the horizontal position of ``point`` is in the polygon (within ``tol`` m)."""
+        return self.signed_distance(point) <= tol
+
+    def ray_exit(self, origin: ArrayLike, direction: ArrayLike) -> FloatArray | None:
+        """Furthest intersection of the perimeter with the horizontal ray origin + s·direction
+        (s ≥ 0), as a 3D point on the perimeter; ``None`` if the ray misses the polygon."""
+        o = np.asarray(origin, dtype=float)
+        d = np.asarray(direction, dtype=float)
+        ox, oy, dx, dy = float(o[0]), float(o[1]), float(d[0]), float(d[1])
+        n = math.hypot(dx, dy)
+        if n <= _EPS or self.empty:
+            return None
+        dx, dy = dx / n, dy / n
+        best_s = -math.inf
+        best = (0.0, 0.0, 0.0)
+        tol = 1e-9
+        for ax, ay, az, bx, by, bz in self._edges():
+            ex, ey = bx - ax, by - ay
+            den = dx * ey - dy * ex
+            wx, wy = ax - ox, ay - oy
+            if abs(den) <= _EPS:
+                # parallel: collinear overlap (or a single point) contributes its far end
+                if abs(wx * dy - wy * dx) > tol:
+                    continue
+                for px, py, pz in ((ax, ay, az), (bx, by, bz)):
+                    s = (px - ox) * dx + (py - oy) * dy
+                    if s >= -tol and s > best_s:
+                        best_s, best = s, (px, py, pz)
+                continue
+            s = (wx * ey - wy * ex) / den
+            t = (wx * dy - wy * dx) / den
+            if s >= -tol and -tol <= t <= 1.0 + tol and s > best_s:
+                t = min(1.0, max(0.0, t))
+                best_s, best = s, (ax + t * ex, ay + t * ey, az + t * (bz - az))
+        return None if best_s == -math.inf else np.array(best)
+
+
+def support_polygon(
+    soles_world: Sequence[ArrayLike], stance: Stance = Stance.NONE
+) -> SupportPolygon:
+    """Support polygon of the soles in contact: each an (n_i, 3) array of world points, m."""
+    pts3: list[list[float]] = []
+    for s in soles_world:
+        pts3.extend(np.asarray(s, dtype=float).reshape(-1, 3).tolist())
+    if not pts3:
+        return SupportPolygon(np.zeros((0, 3)), Stance.NONE)
+    idx = _hull_indices([(p[0], p[1]) for p in pts3])
+    return SupportPolygon(np.asarray([pts3[i] for i in idx], dtype=float), stance)
+
+
+def cop_from_wrenches(
+    points: ArrayLike,
+    forces: ArrayLike,
+    torques: ArrayLike,
+    height: float,
+    min_normal_force: float = 1.0,
+) -> tuple[FloatArray, bool]:
+    """COP on the horizontal plane z = ``height`` from contact wrenches.
+
+    Each contact i acts with force f_i (N) and torque τ_i (N·m) about point p_i (m), world frame.
+    With F = Σ f_i and M = Σ (p_i × f_i + τ_i) about the origin, the COP P = (x, y, z0) makes the
+    horizontal moment about P vanish: x = (z0 F_x − M_y)/F_z, y = (z0 F_y + M_x)/F_z.
+
+    Returns:
+        (cop, valid): ``valid`` is False (and cop = mean of the points) when F_z is below
+        ``min_normal_force`` N.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    f = np.asarray(forces, dtype=float).reshape(-1, 3)
+    t = np.asarray(torques, dtype=float).reshape(-1, 3)
+    if p.shape[0] == 0:
+        return np.zeros(3), False
+    F = f.sum(axis=0)
+    M = (np.cross(p, f) + t).sum(axis=0)
+    if not (np.isfinite(F).all() and np.isfinite(M).all()) or F[2] < min_normal_force:
+        return p.mean(axis=0), False
+    z0 = float(height)
+    return np.array([(z0 * F[0] - M[1]) / F[2], (z0 * F[1] + M[0]) / F[2], z0]), True
+
+
+def sole_points_from_mjcf(path: str | Path, body: str) -> FloatArray:
+    """Sole corners (k, 3) of ``body`` in its own frame, from its MJCF collision geometry.
+
+    Boxes contribute their bottom-face corners, spheres their lowest point (centre − r ẑ);
+    the points on the lowest level (within 1 mm) are kept and reduced to their convex hull.
+    Geoms must be axis-aligned with the body (identity quaternion), as in the bundled models.
+
+    Raises:
+        ModelError: the body does not exist or has no box/sphere geometry.
+    """
+    import mujoco
+
+    mj = mujoco.MjModel.from_xml_path(str(path))
+    bid = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, body)
+    if bid < 0:
+        raise ModelError(f'body "{body}" is not in {path}')
+    pts: list[list[float]] = []
+    for g in range(mj.ngeom):
+        if int(mj.geom_bodyid[g]) != bid:
+            continue
+        pos = mj.geom_pos[g]
+        size = mj.geom_size[g]
+        gtype = int(mj.geom_type[g])
+        if gtype == int(mujoco.mjtGeom.mjGEOM_BOX):
+            for sx in (-1.0, 1.0):
+                for sy in (-1.0, 1.0):
+                    pts.append([pos[0] + sx * size[0], pos[1] + sy * size[1], pos[2] - size[2]])
+        elif gtype == int(mujoco.mjtGeom.mjGEOM_SPHERE):
+            pts.append([pos[0], pos[1], pos[2] - size[0]])
+    if not pts:
+        raise ModelError(f'body "{body}" in {path} has no box or sphere geoms to define a sole')
+    a = np.asarray(pts, dtype=float)
+    low = a[a[:, 2] <= a[:, 2].min() + 1e-3]
+    hull = _hull_indices([(float(x), float(y)) for x, y in low[:, :2]])
+    return np.asarray(low[hull], dtype=float)
