@@ -44,6 +44,7 @@ class Mechanism:
         n_virtual: number of virtual prismatic joints (0 or 3).
         n_passive_v: velocity dimension of the passive contact (1 in 2D, 3 in 3D).
         spherical: True when the passive contact is one spherical joint.
+        free_flyer: True when that joint is a free flyer (a floating-base robot model).
     """
 
     model: pin.Model
@@ -51,6 +52,7 @@ class Mechanism:
     n_virtual: int
     n_passive_v: int
     spherical: bool
+    free_flyer: bool = False
 
     @property
     def na(self) -> int:
@@ -66,6 +68,8 @@ class Mechanism:
             for j in range(3):
                 R = R @ rotation_about(self.tree.axis[j], angles[j : j + 1])[0]
             quat = pin.Quaternion(R)
+            if self.free_flyer:
+                parts.append(np.zeros(3))
             parts.append(np.array([quat.x, quat.y, quat.z, quat.w]))
             parts.append(angles[3:])
         else:
@@ -81,12 +85,18 @@ def _revolute(axis: FloatArray) -> pin.JointModel:
     return pin.JointModelRevoluteUnaligned(np.asarray(axis, dtype=np.float64))
 
 
-def build_mechanism(tree: KinematicTree, virtual: bool = True) -> Mechanism:
+def build_mechanism(
+    tree: KinematicTree, virtual: bool = True, free_flyer: bool = False
+) -> Mechanism:
     """Pinocchio model of ``tree``; with ``virtual`` the three joints ``0`` of eq. (2.12).
 
     In 3D the first three (concurrent, massless-connector) revolutes of the tree are merged
-    into one spherical joint, the passive contact of section 6.3.
+    into one spherical joint, the passive contact of section 6.3. With ``free_flyer`` (3D
+    only, no virtual joints) that joint is a free flyer instead and a frame ``"contact"``
+    marks the contact point: the model a robot description would give.
     """
+    if free_flyer and (virtual or tree.n_passive != 3):
+        raise GainError("tree: a free-flyer root needs a 3D tree and virtual=False")
     model = pin.Model()
     model.gravity = pin.Motion(
         np.array([0.0, -9.81, 0.0]) if tree.planar else np.array([0.0, 0.0, -9.81]), np.zeros(3)
@@ -105,9 +115,10 @@ def build_mechanism(tree: KinematicTree, virtual: bool = True) -> Mechanism:
             raise GainError("tree: a spherical contact needs three concurrent leading joints")
         if np.any(tree.mass[:2] != 0.0):
             raise GainError("tree: the spherical contact's connector bodies must be massless")
-        jid = model.addJoint(
-            parent_id, pin.JointModelSpherical(), pin.SE3(np.eye(3), tree.offset[0]), "contact"
-        )
+        root = pin.JointModelFreeFlyer() if free_flyer else pin.JointModelSpherical()
+        jid = model.addJoint(parent_id, root, pin.SE3(np.eye(3), tree.offset[0]), "contact")
+        if free_flyer:
+            model.addFrame(pin.Frame("contact", jid, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
         for j in range(3):
             joint_id[j] = jid
         model.appendBodyToJoint(
@@ -135,6 +146,7 @@ def build_mechanism(tree: KinematicTree, virtual: bool = True) -> Mechanism:
         n_virtual=n_virtual,
         n_passive_v=3 if spherical else tree.n_passive,
         spherical=spherical,
+        free_flyer=free_flyer,
     )
 
 
