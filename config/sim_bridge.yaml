@@ -1,0 +1,34 @@
+# Parameters of the sim_bridge node and of sim_bridge.Simulation (ROS 2 parameter file).
+# Units: s, N, N·m/rad (kp), N·m·s/rad (kd).
+sim_bridge:
+  ros__parameters:
+    model: "biped"              # bundled model (biped, humanoid) or an MJCF path
+    keyframe: "standing"        # reset keyframe; "" = the model's qpos0
+    timestep: 0.001             # physics step, s (1 kHz)
+    pacing: "realtime"          # lockstep | fast | realtime
+    real_time_factor: 1.0       # sim seconds per wall second under realtime pacing
+    viewer: false               # MuJoCo viewer; only opens when a display exists
+    contact_threshold: 1.0      # minimum foot normal force for in_contact, N
+    feet: ["left_foot", "right_foot"]
+    push_script: ""             # YAML file with a list of {time, body, force, point, duration}
+    # PD servo gains per model and joint group; a joint takes the longest group name its
+    # name contains (e.g. ankle_yaw before ankle). servo.default serves other models.
+    servo:
+      biped:
+        hip: {kp: 300.0, kd: 6.0}
+        knee: {kp: 400.0, kd: 8.0}
+        ankle: {kp: 300.0, kd: 5.0}
+        ankle_yaw: {kp: 100.0, kd: 2.0}
+      humanoid:
+        hip: {kp: 1500.0, kd: 30.0}
+        knee: {kp: 2000.0, kd: 40.0}
+        ankle: {kp: 1500.0, kd: 25.0}
+        ankle_yaw: {kp: 400.0, kd: 8.0}
+        waist: {kp: 1000.0, kd: 20.0}
+        neck: {kp: 50.0, kd: 1.0}
+        shoulder: {kp: 200.0, kd: 4.0}
+        elbow: {kp: 150.0, kd: 3.0}
+      default:
+        hip: {kp: 300.0, kd: 6.0}
+        knee: {kp: 400.0, kd: 8.0}
+        ankle: {kp: 300.0, kd: 5.0}

@@ -1,0 +1,267 @@
+"""Per-foot ground contact wrenches and centres of pressure from MuJoCo's contact forces.
+
+For every active contact i, ``mujoco.mj_contactForce`` gives the force in the contact frame
+(rows of ``contact.frame``: normal n_i, tangents t1_i, t2_i). In the world frame
+
+    f_i = f_n,i n_i + f_t1,i t1_i + f_t2,i t2_i                                [N]
+
+is the force geom1 exerts on geom2 (n points from geom1 to geom2). For a foot, with sign
+s_i = +1 when the foot owns geom2 and −1 when it owns geom1:
+
+    F = Σ_i s_i f_i,       τ_r = Σ_i s_i (p_i − r) × f_i,                     [N, N·m]
+    COP = Σ_i f_n,i p_i / Σ_i f_n,i                                             [m]
+
+with p_i the contact point (``contact.pos``, midway through the penetration) and r the sole
+centre (the ``<foot>_sole`` site, else the foot body origin). Everything is in the world frame.
+The combined COP of the support is the normal-force weighted mean of the per-foot COPs.
+
+Timing: after ``mj_step`` the contact arrays belong to the state at the start of that step,
+so these are the forces that acted over the last step [t − Δt, t] (the ones that produced the
+current velocities). The per-contact work is one ``mj_contactForce`` call; the rest is done on
+preallocated numpy arrays for all feet at once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_estimators.errors import ModelError
+
+__all__ = [
+    "ContactExtractor",
+    "Contacts",
+    "FootContact",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class FootContact:
+    """Ground contact of one foot, world frame.
+
+    Attributes:
+        name: foot body name.
+        in_contact: total normal force ≥ the extractor's threshold.
+        force: total contact force on the foot, N.
+        torque: total contact torque on the foot about ``reference``, N·m.
+        reference: the sole centre the torque is taken about, m.
+        cop: centre of pressure, m; equals ``reference`` when there is no normal force.
+        normal_force: Σ of the contact-normal force components, N (≥ 0).
+        num_points: number of active contact points on the foot.
+    """
+
+    name: str
+    in_contact: bool
+    force: FloatArray
+    torque: FloatArray
+    reference: FloatArray
+    cop: FloatArray
+    normal_force: float
+    num_points: int
+
+
+@dataclass(frozen=True)
+class Contacts:
+    """All ground contacts of one step.
+
+    Attributes:
+        feet: per-foot contacts, in the extractor's foot order.
+        cop: combined COP of the feet in contact, m (world); the mean of the sole centres
+            when no foot is in contact (then ``in_contact`` is False).
+        normal_force: Σ normal force over all feet, N.
+        in_contact: whether any foot is in contact.
+        other_force: total contact force on bodies that are not feet (a fall), N, world.
+    """
+
+    feet: tuple[FootContact, ...]
+    cop: FloatArray
+    normal_force: float
+    in_contact: bool
+    other_force: FloatArray
+
+    def foot(self, name: str) -> FootContact:
+        """The contact of foot ``name``; raises KeyError naming the known feet."""
+        for f in self.feet:
+            if f.name == name:
+                return f
+        raise KeyError(f'foot "{name}" is not tracked; feet: {[f.name for f in self.feet]}')
+
+    @property
+    def total_force(self) -> FloatArray:
+        """Total contact force on the robot (feet and other bodies), N, world."""
+        return np.sum([f.force for f in self.feet], axis=0) + self.other_force
+
+
+# a × b = [a]× b with [a]× = Σ_j a_j E_j; _SKEW stacks the three generators E_j as rows (3, 9).
+_SKEW = np.array(
+    [
+        [0, 0, 0, 0, 0, -1, 0, 1, 0],
+        [0, 0, 1, 0, 0, 0, -1, 0, 0],
+        [0, -1, 0, 1, 0, 0, 0, 0, 0],
+    ],
+    dtype=np.float64,
+)
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Row-wise cross product of (n, 3) arrays as two small matmuls (cheaper than np.cross)."""
+    return np.matmul((a @ _SKEW).reshape(-1, 3, 3), b[:, :, None])[:, :, 0]
+
+
+@dataclass(frozen=True)
+class _Pattern:
+    """Which foot owns which contact, for one list of contact geom pairs (cached)."""
+
+    S: FloatArray  # (nf, ncon) +1 foot owns geom2, −1 foot owns geom1
+    A: FloatArray  # (nf, ncon) 1 if the foot owns the contact
+    AT: FloatArray  # Aᵀ, contiguous
+    counts: list[int]
+    other: FloatArray | None  # (ncon,) sign of non-foot robot contacts, None if there are none
+    dim3: bool  # every contact has condim 3 (max of the two geoms' condim)
+
+
+class ContactExtractor:
+    """Computes :class:`Contacts` from a stepped ``MjData``.
+
+    Args:
+        model: the MuJoCo model.
+        feet: foot body names; a contact belongs to a foot when one of its geoms belongs to
+            that body.
+        threshold: minimum total normal force for ``in_contact``, N.
+
+    Raises:
+        ModelError: a foot body does not exist.
+    """
+
+    def __init__(self, model: mujoco.MjModel, feet: Sequence[str], threshold: float = 1.0) -> None:
+        self._model = model
+        self.feet: tuple[str, ...] = tuple(feet)
+        self.threshold = float(threshold)
+        bodies = [model.body(i).name for i in range(model.nbody)]
+        self._foot_geom = np.full(model.ngeom + 1, -1, dtype=np.int64)  # [-1] for geom -1
+        for k, foot in enumerate(self.feet):
+            if foot not in bodies:
+                raise ModelError(f'foot body "{foot}" is not in the model; bodies: {bodies}')
+            self._foot_geom[:-1][model.geom_bodyid == model.body(foot).id] = k
+        self._sites: list[int] = []
+        self._bodies: list[int] = []
+        for foot in self.feet:
+            site = foot.replace("_foot", "_sole")
+            sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site) if site != foot else -1
+            self._sites.append(int(sid))
+            self._bodies.append(int(model.body(foot).id))
+        self._nf = len(self.feet)
+        self._rows = np.arange(self._nf)[:, None]
+        self._site_idx = np.array(self._sites, dtype=np.int64)
+        self._all_sites = bool(np.all(self._site_idx >= 0))
+        self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+        self._k3 = np.arange(3)
+        self._buf = np.zeros((64, 6))
+        self._pattern: dict[bytes, _Pattern] = {}
+
+    def references(self, data: mujoco.MjData) -> FloatArray:
+        """Sole centres (nf, 3), m, world, from the last kinematics pass."""
+        if self._all_sites:
+            return data.site_xpos[self._site_idx]
+        out = np.empty((self._nf, 3))
+        for k in range(self._nf):
+            sid = self._sites[k]
+            out[k] = data.site_xpos[sid] if sid >= 0 else data.xpos[self._bodies[k]]
+        return out
+
+    def _owners(self, geom: NDArray[np.int32]) -> _Pattern:
+        """Sign matrix S (nf, ncon), membership A (nf, ncon) and Aᵀ, counts, non-foot signs."""
+        owner1 = self._foot_geom[geom[:, 0]]
+        owner2 = self._foot_geom[geom[:, 1]]
+        on2 = owner2[None, :] == self._rows
+        on1 = owner1[None, :] == self._rows
+        S = on2.astype(np.float64) - on1
+        A = (on2 | on1).astype(np.float64)
+        nonfoot = A.sum(axis=0) == 0
+        other = None
+        if nonfoot.any():  # force on the robot: +f on a robot geom2, −f on a robot geom1
+            body = self._model.geom_bodyid
+            other = (body[geom[:, 1]] > 0).astype(np.float64) - (body[geom[:, 0]] > 0)
+            other[~nonfoot] = 0.0
+        counts = [int(c) for c in A.sum(axis=1)]
+        dim = self._model.geom_condim
+        dim3 = bool(np.all(np.maximum(dim[geom[:, 0]], dim[geom[:, 1]]) == 3))
+        return _Pattern(S, A, np.ascontiguousarray(A.T), counts, other, dim3)
+
+    def contact_forces(self, data: mujoco.MjData, dim3: bool | None = None) -> FloatArray:
+        """Contact-frame forces (ncon, 3) = (normal, tangent 1, tangent 2), N.
+
+        Elliptic cones with condim 3 store exactly this in ``efc_force``; it is read in one
+        gather (identical to ``mj_contactForce``, see the tests). Other cones or condims
+        call ``mj_contactForce`` per contact. ``dim3``: whether every contact has condim 3
+        (computed when None).
+        """
+        con = data.contact
+        if dim3 is None:
+            dim3 = bool(con.dim.min() == 3 and con.dim.max() == 3)
+        if self._elliptic and dim3:
+            adr = con.efc_address
+            if adr.min() >= 0:
+                return data.efc_force[adr[:, None] + self._k3]
+        ncon = int(data.ncon)
+        if ncon > self._buf.shape[0]:
+            self._buf = np.zeros((2 * ncon, 6))
+        buf = self._buf
+        for i in range(ncon):
+            mujoco.mj_contactForce(self._model, data, i, buf[i])
+        return buf[:ncon, :3].copy()
+
+    def extract(self, data: mujoco.MjData) -> Contacts:
+        """The contacts of the last step (see the module docstring for the formulas)."""
+        ref = self.references(data)
+        if data.ncon == 0:
+            z = np.zeros((self._nf, 3))
+            return self._build(ref, z, z, np.zeros(self._nf), z, [0] * self._nf, np.zeros(3))
+        con = data.contact
+        geom = con.geom
+        key = geom.tobytes()
+        pat = self._pattern.get(key)
+        if pat is None:
+            if len(self._pattern) > 4096:
+                self._pattern.clear()
+            pat = self._pattern[key] = self._owners(geom)
+        fl = self.contact_forces(data, pat.dim3)
+        fw = np.matmul(fl[:, None, :], con.frame.reshape(-1, 3, 3))[:, 0, :]  # world, on geom2
+        pos = con.pos
+        F = pat.S @ fw
+        fn = pat.A * fl[:, 0]
+        N = fn.sum(axis=1)
+        tau = pat.S @ _cross(pos - pat.AT @ ref, fw)
+        other = np.zeros(3) if pat.other is None else pat.other @ fw
+        return self._build(ref, F, tau, N, fn @ pos, pat.counts, other)
+
+    def _build(
+        self,
+        ref: FloatArray,
+        F: FloatArray,
+        tau: FloatArray,
+        N: FloatArray,
+        copnum: FloatArray,
+        count: list[int],
+        other: FloatArray,
+    ) -> Contacts:
+        Nl = N.tolist()
+        thr = self.threshold
+        feet = []
+        total = 0.0
+        cop_sum = np.zeros(3)
+        for k in range(self._nf):
+            n = Nl[k]
+            cop = copnum[k] / n if n > 0.0 else ref[k]
+            if n >= thr:
+                total += n
+                cop_sum += copnum[k]
+            feet.append(FootContact(self.feet[k], n >= thr, F[k], tau[k], ref[k], cop, n, count[k]))
+        cop_all = cop_sum / total if total > 0.0 else ref.mean(axis=0)
+        return Contacts(tuple(feet), cop_all, float(sum(Nl)), total > 0.0, other)

@@ -1,0 +1,343 @@
+"""The in-process simulation: standing, pushes, contact wrenches, determinism, bad input.
+
+Real MuJoCo physics throughout (no mocks); durations are simulated seconds.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from balance_estimators.errors import SimError, StateError
+from balance_estimators.robot import load_robot
+from sim_bridge.contacts import Contacts
+from sim_bridge.sim import MODELS_DIR, Pacing, Simulation
+
+G = 9.81
+
+
+def _sole_polygon(sim: Simulation, foot: str) -> np.ndarray:
+    """World corners (4, 2) of a foot's contact rectangle (the lowest points of its spheres)."""
+    m, d = sim.model, sim.data
+    body = m.body(foot).id
+    pts = [
+        d.geom_xpos[g] - np.array([0.0, 0.0, m.geom_size[g, 0]])
+        for g in range(m.ngeom)
+        if m.geom_bodyid[g] == body and m.geom_contype[g] & 1
+    ]
+    return np.array(pts)[:, :2]
+
+
+def _inside_hull(point: np.ndarray, pts: np.ndarray, margin: float = 1e-9) -> bool:
+    """Whether the 2-D point lies in the convex hull of ``pts`` (gift wrapping, tiny n)."""
+    c = pts.mean(axis=0)
+    order = np.argsort(np.arctan2(pts[:, 1] - c[1], pts[:, 0] - c[0]))
+    hull = pts[order]
+    for a, b in zip(hull, np.roll(hull, -1, axis=0), strict=True):
+        cross = (b[0] - a[0]) * (point[1] - a[1]) - (b[1] - a[1]) * (point[0] - a[0])
+        if cross < -margin:
+            return False
+    return True
+
+
+@pytest.mark.parametrize("name", ["biped", "humanoid"])
+def test_standing_hold_does_not_fall(name: str) -> None:
+    """Holding the standing keyframe's joint angles for 10 s keeps the robot up, feet down.
+
+    Pelvis height stays within 2 cm of the keyframe, both feet stay in contact at every
+    sampled instant, and nothing but the feet touches the ground.
+    """
+    sim = Simulation(name, keyframe="standing")
+    z0 = sim.base_state().position[2]
+    sim.set_command(sim.joint_states().positions)
+    for _ in range(100):
+        sim.step(100)
+        c = sim.contacts()
+        assert abs(sim.base_state().position[2] - z0) < 0.02
+        assert all(f.in_contact for f in c.feet)
+        assert np.all(c.other_force == 0.0)
+    assert sim.time == pytest.approx(10.0)
+
+
+def test_single_support_keyframe_holds() -> None:
+    """The humanoid holds single_support_left for 2 s: only the left foot touches, no fall."""
+    sim = Simulation("humanoid", keyframe="single_support_left")
+    z0 = sim.base_state().position[2]
+    for _ in range(20):
+        sim.step(100)
+        c = sim.contacts()
+        assert c.foot("left_foot").in_contact and not c.foot("right_foot").in_contact
+        assert abs(sim.base_state().position[2] - z0) < 0.02
+        assert _inside_hull(c.cop[:2], _sole_polygon(sim, "left_foot"))
+
+
+def test_push_impulse_floating_without_gravity() -> None:
+    """With gravity off and the robot in the air, a 50 N × 0.1 s push at an offset point on
+    the torso changes total linear momentum (m × subtree COM velocity) by F·T within 2 %."""
+    sim = Simulation("biped")
+    sim.model.opt.gravity[:] = 0.0
+    sim.data.qpos[2] += 1.0
+    mujoco.mj_forward(sim.model, sim.data)
+    _, v0 = sim.center_of_mass()
+    rec = sim.apply_push("torso", [10.0, 50.0, -5.0], [0.05, 0.02, 0.06], 0.1)
+    sim.step(150)
+    _, v1 = sim.center_of_mass()
+    assert sim.contacts().normal_force == 0.0
+    dp = sim.total_mass * (v1 - v0)
+    impulse = rec.impulse
+    np.testing.assert_allclose(impulse, [1.0, 5.0, -0.5], rtol=1e-12)
+    # measured ≈ 0.1 %: the semi-implicit step conserves momentum only to O(Δt) because the
+    # COM Jacobian changes with q inside the step, and the servo damping is implicit
+    assert np.linalg.norm(dp - impulse) / np.linalg.norm(impulse) < 0.02
+
+
+def test_push_impulse_standing_balances_ground_and_gravity() -> None:
+    """Standing, Δ(linear momentum) over 0.3 s = push impulse + Σ contact force·Δt + m g T.
+
+    The contact forces come from the per-step foot contact extraction, so this also checks
+    that extraction is complete (every ground force is accounted for).
+    """
+    sim = Simulation("biped")
+    sim.step(500)
+    _, v0 = sim.center_of_mass()
+    rec = sim.apply_push("torso", [0.0, 50.0, 0.0], [0.0, 0.0, 0.0], 0.1)
+    ground = np.zeros(3)
+    n = 300
+    for _ in range(n):
+        sim.step()
+        ground += sim.contacts().total_force * sim.timestep
+    _, v1 = sim.center_of_mass()
+    gravity = np.array([0.0, 0.0, -G]) * sim.total_mass * n * sim.timestep
+    dp = sim.total_mass * (v1 - v0)
+    predicted = rec.impulse + ground + gravity
+    assert np.linalg.norm(dp - predicted) / np.linalg.norm(rec.impulse) < 0.02
+    assert abs(ground[1]) > 0.1  # the ground did resist: the test is not trivial
+
+
+@pytest.mark.parametrize("key", ["standing", "staggered"])
+def test_rest_contact_wrench_and_cop(key: str) -> None:
+    """At rest on a biped keyframe: Σ contact F_z = m g within 1 %, each foot's COP inside
+    its sole rectangle, the combined COP inside the support polygon (hull of both soles)."""
+    sim = Simulation("biped", keyframe=key)
+    sim.step(1000)
+    c = sim.contacts()
+    fz = sum(f.force[2] for f in c.feet)
+    assert abs(fz - sim.total_mass * G) / (sim.total_mass * G) < 0.01
+    corners = []
+    for f in c.feet:
+        poly = _sole_polygon(sim, f.name)
+        corners.append(poly)
+        assert f.in_contact and f.num_points == 4
+        assert _inside_hull(f.cop[:2], poly)
+    assert _inside_hull(c.cop[:2], np.vstack(corners))
+
+
+def test_contact_extraction_matches_mj_contact_force() -> None:
+    """Foot wrenches equal a direct sum over mj_contactForce (world frame), torque about the
+    sole centre, and the COP equals the normal-force weighted mean of the contact points."""
+    sim = Simulation("biped", keyframe="staggered")
+    sim.apply_push("torso", [30.0, 20.0, 0.0], duration=0.05)
+    sim.step(30)
+    m, d = sim.model, sim.data
+    c: Contacts = sim.contacts()
+    for f in c.feet:
+        body = m.body(f.name).id
+        F, tau, wsum, wpos = np.zeros(3), np.zeros(3), 0.0, np.zeros(3)
+        for i in range(d.ncon):
+            con = d.contact[i]
+            owners = m.geom_bodyid[con.geom]
+            if body not in owners:
+                continue
+            out = np.zeros(6)
+            mujoco.mj_contactForce(m, d, i, out)
+            fw = con.frame.reshape(3, 3).T @ out[:3]
+            sign = 1.0 if owners[1] == body else -1.0
+            F += sign * fw
+            tau += sign * np.cross(con.pos - f.reference, fw)
+            wsum += out[0]
+            wpos += out[0] * con.pos
+        np.testing.assert_allclose(f.force, F, atol=1e-9)
+        np.testing.assert_allclose(f.torque, tau, atol=1e-9)
+        np.testing.assert_allclose(f.cop, wpos / wsum, atol=1e-12)
+        np.testing.assert_allclose(f.reference, d.site(f.name.replace("foot", "sole")).xpos)
+
+
+def _scripted_run(sim: Simulation, bad: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Drive ``sim`` with a fixed command/push script; with ``bad``, interleave rejected calls."""
+    q0 = sim.joint_states().positions
+    names = list(sim.joint_names)
+    sim.apply_push("torso", [40.0, -30.0, 0.0], [0.0, 0.02, 0.05], 0.08, start_time=0.05)
+    for k in range(40):
+        if bad:
+            _all_bad_calls(sim)
+        target = q0 + 0.05 * np.sin(0.3 * k + np.arange(len(q0)))
+        sim.set_command(target[:7], names=names[:7], velocities=np.zeros(7), efforts=np.ones(7))
+        sim.set_command(target[7:], names=names[7:])
+        sim.step(10)
+    return sim.data.qpos.copy(), sim.data.qvel.copy()
+
+
+def _all_bad_calls(sim: Simulation) -> None:
+    """Every malformed call the API must reject, each checked for a clear message."""
+    n = len(sim.joint_names)
+    cases = [
+        (SimError, "not in the model", lambda: sim.apply_push("tail", [1, 0, 0], duration=0.1)),
+        (SimError, "duration", lambda: sim.apply_push("torso", [1, 0, 0], duration=-0.1)),
+        (SimError, "duration", lambda: sim.apply_push("torso", [1, 0, 0], duration=0.0)),
+        (SimError, "duration", lambda: sim.apply_push("torso", [1, 0, 0], duration=float("nan"))),
+        (SimError, "duration", lambda: sim.apply_push("torso", [1, 0, 0], duration=11.0)),
+        (SimError, "finite", lambda: sim.apply_push("torso", [float("nan"), 0, 0])),
+        (SimError, "10000", lambda: sim.apply_push("torso", [2e4, 0, 0])),
+        (SimError, "3 numbers", lambda: sim.apply_push("torso", [1, 0])),
+        (SimError, "before the current", lambda: sim.apply_push("torso", [1, 0, 0], start_time=-1)),
+        (StateError, "not in the model", lambda: sim.set_command([0.1], names=["left_tail"])),
+        (StateError, "length 2", lambda: sim.set_command([0.1], names=list(sim.joint_names[:2]))),
+        (StateError, f"length {n}", lambda: sim.set_command(np.zeros(n - 1))),
+        (StateError, "finite", lambda: sim.set_command(np.full(n, np.nan))),
+        (StateError, "finite", lambda: sim.set_command(np.zeros(n), efforts=np.full(n, np.inf))),
+        (StateError, "length", lambda: sim.set_command(np.zeros(n), velocities=np.zeros(3))),
+        (StateError, "repeat", lambda: sim.set_command([0, 0], names=["left_knee", "left_knee"])),
+        (StateError, "string", lambda: sim.set_command([0.0], names="left_knee")),  # type: ignore[arg-type]
+        (SimError, "positive integer", lambda: sim.step(0)),
+    ]  # fmt: skip
+    for exc, text, call in cases:
+        with pytest.raises(exc, match=text):
+            call()
+
+
+def test_lockstep_is_bit_identical() -> None:
+    """Two runs with the same commands and pushes give bit-identical qpos and qvel."""
+    a = _scripted_run(Simulation("biped"), bad=False)
+    b = _scripted_run(Simulation("biped"), bad=False)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+def test_bad_input_is_rejected_and_harmless() -> None:
+    """Malformed pushes/commands raise SimError/StateError naming what was expected, and the
+    simulation then gives exactly the trajectory it gives when those calls never happened."""
+    clean = _scripted_run(Simulation("biped"), bad=False)
+    sim = Simulation("biped")
+    dirty = _scripted_run(sim, bad=True)
+    assert np.array_equal(clean[0], dirty[0]) and np.array_equal(clean[1], dirty[1])
+    assert len(sim.pushes) == 1
+
+
+def test_reset_repeats_the_run() -> None:
+    """reset() restores keyframe, time 0 and step 0; the same script then repeats bit-exactly."""
+    sim = Simulation("biped")
+    a = _scripted_run(sim, bad=False)
+    sim.reset()
+    assert sim.step_count == 0 and sim.time == 0.0 and sim.pushes == ()
+    b = _scripted_run(sim, bad=False)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+def test_pacing_does_not_change_physics() -> None:
+    """run() under REALTIME and FAST pacing and step() give the same bit-exact trajectory."""
+    finals = []
+    for mode in (Pacing.REALTIME, Pacing.FAST, None):
+        sim = Simulation("biped")
+        sim.apply_push("torso", [20.0, 0.0, 0.0], duration=0.01)
+        if mode is None:
+            sim.step(30)
+        else:
+            stats = sim.run(0.03, pacing=mode, every=7)
+            assert stats.steps == 30
+        finals.append(sim.data.qpos.copy())
+    assert all(np.array_equal(finals[0], f) for f in finals[1:])
+
+
+@pytest.mark.parametrize("name", ["biped", "humanoid"])
+def test_joint_names_and_order_match_model(name: str) -> None:
+    """Exposed joint names are the model's hinge joints in MJCF order (= Pinocchio's), and
+    positions/velocities are read from those joints' qpos/qvel addresses."""
+    sim = Simulation(name)
+    m = sim.model
+    assert sim.joint_names == tuple(m.joint(j).name for j in range(1, m.njnt))
+    assert sim.joint_names == load_robot(MODELS_DIR / f"{name}.xml").joint_names
+    sim.data.qvel[6:] = np.linspace(-1, 1, m.nv - 6)
+    js = sim.joint_states()
+    for i, jn in enumerate(js.names):
+        assert js.positions[i] == sim.data.qpos[m.jnt_qposadr[m.joint(jn).id]]
+        assert js.velocities[i] == sim.data.qvel[m.jnt_dofadr[m.joint(jn).id]]
+
+
+def test_base_state_frames() -> None:
+    """BaseState: linear velocity of the pelvis origin in WORLD, angular velocity in BODY
+    frame, quaternion (w, x, y, z) — checked against mj_objectVelocity on a tumbling base."""
+    sim = Simulation("biped")
+    sim.model.opt.gravity[:] = 0.0
+    sim.data.qpos[2] += 1.0
+    sim.data.qpos[3:7] = [0.9, 0.1, -0.3, 0.2]
+    sim.data.qpos[3:7] /= np.linalg.norm(sim.data.qpos[3:7])
+    sim.data.qvel[:6] = [0.3, -0.2, 0.5, 1.0, -2.0, 0.7]
+    sim.step(20)
+    b = sim.base_state()
+    m = sim.model
+    scratch = mujoco.MjData(m)
+    scratch.qpos[:], scratch.qvel[:] = sim.data.qpos, sim.data.qvel
+    mujoco.mj_forward(m, scratch)
+    world = np.zeros(6)
+    mujoco.mj_objectVelocity(m, scratch, mujoco.mjtObj.mjOBJ_BODY, m.body("pelvis").id, world, 0)
+    local = np.zeros(6)
+    mujoco.mj_objectVelocity(m, scratch, mujoco.mjtObj.mjOBJ_BODY, m.body("pelvis").id, local, 1)
+    np.testing.assert_allclose(b.linear_velocity, world[3:], atol=1e-12)
+    np.testing.assert_allclose(b.angular_velocity, local[:3], atol=1e-12)
+    np.testing.assert_allclose(b.angular_velocity_world, world[:3], atol=1e-12)
+    np.testing.assert_allclose(b.linear_velocity_body, local[3:], atol=1e-12)
+    np.testing.assert_allclose(b.rotation.ravel(), scratch.xmat[m.body("pelvis").id], atol=1e-12)
+    np.testing.assert_allclose(b.orientation_xyzw, np.roll(b.orientation, -1))
+
+
+def test_servo_law_and_torque_limit() -> None:
+    """Exposed efforts follow τ = clamp(kp(q*−q) + kd(q̇*−q̇) + τ_ff, ±τ_max) of the state the
+    step started from; a far target saturates at the actuator's torque limit."""
+    sim = Simulation("biped")
+    sim.step(200)
+    kp, kd = sim.gains
+    lim = sim.torque_limits
+    js0 = sim.joint_states()
+    target = js0.positions + 0.01
+    vt = np.full(len(target), 0.2)
+    ff = np.linspace(-1.0, 1.0, len(target))
+    sim.set_command(target, velocities=vt, efforts=ff)
+    sim.step()
+    expected = np.clip(kp * (target - js0.positions) + kd * (vt - js0.velocities) + ff, -lim, lim)
+    np.testing.assert_allclose(sim.joint_states().efforts, expected, atol=1e-9)
+    knee = sim.joint_names.index("left_knee")
+    sim.set_command([3.0], names=["left_knee"])
+    sim.step()
+    assert sim.joint_states().efforts[knee] == pytest.approx(lim[knee])
+
+
+def test_push_script_from_yaml(tmp_path: Path) -> None:
+    """A YAML push script is scheduled on the step grid, recorded as ground truth, and
+    scheduled again after reset; the pushes it describes move the robot."""
+    script = tmp_path / "pushes.yaml"
+    script.write_text(
+        "pushes:\n"
+        "  - {time: 0.02, body: torso, force: [0, 60, 0], point: [0, 0, 0.05], duration: 0.05}\n"
+        "  - {time: 0.01, body: pelvis, force: [-20, 0, 0], duration: 0.0204}\n"
+    )
+    sim = Simulation("biped")
+    recs = sim.load_pushes(script)
+    assert [r.body for r in sim.pushes] == ["pelvis", "torso"]
+    assert [r.start_step for r in recs] == [10, 20]
+    assert recs[0].duration == pytest.approx(0.020) and recs[0].num_steps == 20
+    assert all(r.source == "script" for r in recs)
+    y0 = sim.center_of_mass()[1][1]
+    sim.step(100)
+    assert sim.center_of_mass()[1][1] - y0 > 0.05
+    sim.reset()
+    assert [r.start_step for r in sim.pushes] == [10, 20]
+
+
+def test_time_and_step_count() -> None:
+    """After n steps time is exactly n·Δt and step_count is n; the timestep parameter works."""
+    sim = Simulation("biped", timestep=0.002)
+    sim.step(7)
+    sim.step()
+    assert sim.step_count == 8 and sim.time == 8 * 0.002 and sim.timestep == 0.002
