@@ -13,18 +13,18 @@ gait_node:
     walk_offset: 0.02           # m, tracking point behind S when walking
     recover_offset: 0.03        # m, tracking point in front of S when recovering/stopping
     max_step_length: 0.32       # m
-    lift_height: 0.04           # m
-    lift_duration: 0.12         # s
-    drop_duration: 0.12         # s
-    swing_speed: 1.2            # m/s
-    min_swing_duration: 0.12    # s
+    lift_height: 0.05           # m
+    lift_duration: 0.08         # s
+    drop_duration: 0.08         # s
+    swing_speed: 1.5            # m/s
+    min_swing_duration: 0.1     # s
     walk_lift_advance: 0.03     # m
-    push_timeout: 0.35          # s
+    push_timeout: 0.05          # s
     lift_timeout: 0.3           # s
     swing_timeout: 0.6          # s
     drop_timeout: 0.4           # s
     settle_duration: 0.1        # s
-    settle_timeout: 0.6         # s
+    settle_timeout: 0.3         # s
     press_depth: 0.005          # m
     abort_margin: 0.02          # m
     # transition thresholds (section 3.2.1)

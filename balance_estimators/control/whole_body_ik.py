@@ -14,7 +14,7 @@ with J^# = Jᵀ(JJᵀ + λ²I)⁻¹ the damped pseudo-inverse and J^+ the exact 
 so a lower level never changes what a higher one achieves: J_1 N_1 = 0 exactly.
 
 Levels used here: 1 = both feet (6-D pose each), 2 = COM (3-D) and pelvis orientation,
-3 = joint posture (regularisation of what is left).
+3 = joint posture (``com_height_priority=3`` moves the COM height down to level 3).
 
 Closing the loop on a PD-servoed robot. The IK linearises at q_ik = (measured floating base,
 internal joint reference q_ref). The joint part of δv is integrated into q_ref (clamped to
@@ -81,6 +81,8 @@ class IkParameters:
         max_reference_deviation: |q_ref − q_measured| bound per joint [rad].
         feet_residual_tolerance: feet task residual [m/s, rad/s] above which INFEASIBLE is set.
         linearize_at: "internal" (measured base + q_ref) or "measured" (measured q).
+        com_height_priority: 2 = COM height with the horizontal COM (3-D COM task), 3 = with
+            the posture (it yields first when a long step makes the height unreachable).
     """
 
     dt: float = 0.005
@@ -96,6 +98,7 @@ class IkParameters:
     max_reference_deviation: float = 0.35
     feet_residual_tolerance: float = 0.05
     linearize_at: str = "internal"
+    com_height_priority: int = 2
 
     def __post_init__(self) -> None:
         if not self.dt > 0.0:
@@ -337,15 +340,16 @@ class WholeBodyIK:
         e_pel = _orientation_error(
             np.asarray(targets.pelvis_rotation, dtype=float), data.oMf[self.pelvis_id].rotation
         )
-        level2 = (
-            np.vstack([J_com, J_pel]),
-            np.concatenate(
-                [
-                    np.asarray(targets.com_velocity, dtype=float) + p.com_gain * e_com,
-                    p.pelvis_gain * e_pel,
-                ]
-            ),
-        )
+        xdot_com = np.asarray(targets.com_velocity, dtype=float) + p.com_gain * e_com
+        height: tuple[FloatArray, FloatArray] | None = None
+        if p.com_height_priority == 2:
+            level2 = (np.vstack([J_com, J_pel]), np.concatenate([xdot_com, p.pelvis_gain * e_pel]))
+        else:
+            level2 = (
+                np.vstack([J_com[:2], J_pel]),
+                np.concatenate([xdot_com[:2], p.pelvis_gain * e_pel]),
+            )
+            height = (J_com[2:3], xdot_com[2:3])
 
         posture = (
             self.posture if targets.posture is None else np.asarray(targets.posture, dtype=float)
@@ -354,6 +358,8 @@ class WholeBodyIK:
         J_post[np.arange(len(self.idx_v)), self.idx_v] = 1.0
         w = p.posture_weight
         level3 = (w * J_post, w * p.posture_gain * (posture - q[self.idx_q]))
+        if height is not None:
+            level3 = (np.vstack([height[0], level3[0]]), np.concatenate([height[1], level3[1]]))
         return [level1, level2, level3], errs
 
     def solve(self, q_measured: ArrayLike, targets: IkTargets) -> IkResult:

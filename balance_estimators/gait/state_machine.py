@@ -11,8 +11,9 @@ Leaning (Fig. 4.6b, section 4.3): the desired COM velocity is
 
 with S the low-pass filtered stepping reference (SFPE by default, or 3D FPE / ICP), S̄ its
 desired position and K = 5 s⁻¹. S̄ is the support centre in Stand and Settle, moves with
-v_cmd in Lean, and is the stance-foot centre in Push…Drop (where it also shifts the COP into
-the stance foot, "by augmenting the desired COM velocity", section 3.2.1). The COM position
+v_cmd in Lean, is the stance-foot centre in Push (which shifts the COP into the stance foot
+"by augmenting the desired COM velocity", section 3.2.1) and the centre of the coming double
+support (midway between the stance foot and the tracking point) in Lift/Swing/Drop. The COM position
 target integrates v̄_C and is kept within ``max_com_lead`` of the measured COM (anti-windup).
 
 Stepping (section 3.2.1): the swing foot F is chosen by TakeStep(F) once a step is needed
@@ -158,18 +159,18 @@ class GaitParameters:
     walk_offset: float = 0.02
     recover_offset: float = 0.03
     max_step_length: float = 0.32
-    lift_height: float = 0.04
-    lift_duration: float = 0.12
-    drop_duration: float = 0.12
-    swing_speed: float = 1.2
-    min_swing_duration: float = 0.12
+    lift_height: float = 0.05
+    lift_duration: float = 0.08
+    drop_duration: float = 0.08
+    swing_speed: float = 1.5
+    min_swing_duration: float = 0.1
     walk_lift_advance: float = 0.03
-    push_timeout: float = 0.35
+    push_timeout: float = 0.05
     lift_timeout: float = 0.3
     swing_timeout: float = 0.6
     drop_timeout: float = 0.4
     settle_duration: float = 0.1
-    settle_timeout: float = 0.6
+    settle_timeout: float = 0.3
     press_depth: float = 0.005
     abort_margin: float = 0.02
     transitions: tr.TransitionParameters = field(default_factory=tr.TransitionParameters)
@@ -449,8 +450,12 @@ class GaitStateMachine:
                 walking_cmd = np.zeros(3)
         elif self.state is GaitState.LEAN:
             self._desired = self._desired + walking_cmd * dt
-        else:
+        elif self.state is GaitState.PUSH:
             self._desired = inp.foot(self.foot.other).centre.copy()
+            self._desired[2] = p.transitions.ground_height
+        else:
+            # Single support: S̄ is the centre of the support polygon the step will make.
+            self._desired = 0.5 * (inp.foot(self.foot.other).centre + tp)
             self._desired[2] = p.transitions.ground_height
             gain = p.single_support_gain
         v_des = gain * (self._desired - S) + walking_cmd
@@ -588,7 +593,11 @@ class GaitStateMachine:
                 self._land(inp, F, t)
             return
         if state is GaitState.SETTLE:
-            settled = tr.full_contact(tin) and elapsed >= p.settle_duration
+            # Addition: a reference that already left the new support polygon ends Settle
+            # early so that the next recovery step is not delayed by the settle timeout.
+            settled = elapsed >= p.settle_duration and (
+                tr.full_contact(tin) or (p.stepping_enabled and tr.step_needed(tin))
+            )
             if settled or elapsed >= p.settle_timeout:
                 for f in (Foot.LEFT, Foot.RIGHT):
                     self._plans[f].hold_at(self._ground_pose(f, inp.foot(f)))

@@ -1,0 +1,333 @@
+"""In-process lockstep runner: simulator + estimator suite + gait state machine + IK.
+
+`run(scenario)` builds a `sim_bridge.Simulation`, a `BalanceEstimator` (all balance points from
+the ground-truth state) and a `BalanceController`, then alternates, every control period,
+
+    measure (q, v, contacts) → estimate (ICP … SFPE) → state machine → IK → servo command
+    → step the physics `control_period / timestep` times,
+
+with no DDS in between. Pushes are scheduled on the simulator (by time, or on the first entry
+into Swing after a time, for pushes "mid-swing while walking"). The result is a frozen
+`RunResult` with time series at the control rate, the footsteps, the pushes and whether the
+robot stayed up. Tests, the demo and the push campaign (`campaign.py`) call this.
+
+A fall is declared when the COM drops below ``fall_height_ratio`` of its initial height or a
+body other than the feet touches the ground.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from balance_estimators.control.whole_body_ik import IkParameters
+from balance_estimators.gait.controller import BalanceController, FootContactSample
+from balance_estimators.gait.feet import Foot
+from balance_estimators.gait.state_machine import FootGeometry, GaitParameters, ReferenceSample
+from balance_estimators.gait.targets import GaitState
+from balance_estimators.robot import load_robot, mujoco_to_pinocchio
+from balance_estimators.suite import BalanceEstimator, EstimatorConfig
+from balance_estimators.support_polygon import sole_points_from_mjcf
+
+__all__ = ["Push", "RunResult", "Scenario", "run"]
+
+FloatArray = NDArray[np.float64]
+POINTS = ("icp", "dcm", "fpe3d", "gfpe", "sfpe")
+
+
+@dataclass(frozen=True)
+class Push:
+    """An external push on a body.
+
+    Attributes:
+        time: start time [s] (or the earliest time, with ``during="swing"``).
+        force: world-frame force [N].
+        duration: [s].
+        body: body name (default the torso).
+        point: application point in the body frame [m].
+        during: "time" = at ``time``; "swing" = at the first Swing entry after ``time``.
+    """
+
+    time: float
+    force: tuple[float, float, float]
+    duration: float = 0.1
+    body: str = "torso"
+    point: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    during: str = "time"
+
+    @property
+    def impulse(self) -> FloatArray:
+        """F·T [N·s]."""
+        return np.asarray(self.force, dtype=float) * self.duration
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What to simulate.
+
+    Attributes:
+        model: bundled model name ("biped") or MJCF path.
+        keyframe: reset keyframe.
+        duration: simulated time [s].
+        pushes: pushes to apply.
+        cmd_vel: piecewise-constant walking command: (t_start, vx, vy) entries [s, m/s].
+        reference: stepping reference ("sfpe", "fpe3d", "icp").
+        stepping: False = leaning only.
+        control_period: controller period [s] (a multiple of the physics step).
+        gait: extra GaitParameters overrides (flat names, as in config/gait.yaml).
+        ik: extra IkParameters overrides.
+        fall_height_ratio: COM height fraction below which the robot has fallen.
+        stop_on_fall: end the run at the fall.
+    """
+
+    model: str = "biped"
+    keyframe: str = "standing"
+    duration: float = 3.0
+    pushes: tuple[Push, ...] = ()
+    cmd_vel: tuple[tuple[float, float, float], ...] = ()
+    reference: str = "sfpe"
+    stepping: bool = True
+    control_period: float = 0.005
+    gait: tuple[tuple[str, Any], ...] = ()
+    ik: tuple[tuple[str, Any], ...] = ()
+    fall_height_ratio: float = 0.7
+    stop_on_fall: bool = True
+
+    def command_at(self, t: float) -> FloatArray:
+        """cmd_vel (vx, vy, 0) in force at time t [m/s]."""
+        v = np.zeros(3)
+        for t0, vx, vy in sorted(self.cmd_vel):
+            if t >= t0:
+                v = np.array([vx, vy, 0.0])
+        return v
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """Time series of one run (control rate) and its outcome.
+
+    Attributes:
+        scenario: what was run.
+        time: (n,) [s].
+        states: state name per tick.
+        stance: stance foot label per tick ("left", "right", "none").
+        com, com_velocity: (n, 3) measured [m, m/s].
+        points: balance points by name (n, 3) [m]; "reference" is the filtered one.
+        tracking_point: (n, 3) [m].
+        com_target: (n, 3) [m].
+        left_foot, right_foot: (n, 3) measured sole centres [m].
+        ik_status: (n,) IkStatus flags.
+        footsteps: (time [s], foot label, sole centre (3,) [m]) per completed step.
+        pushes: the pushes actually applied: (start time [s], force (3,) [N], duration [s]).
+        survived: the robot did not fall.
+        fell_at: fall time [s] or None.
+        steps_taken: completed steps.
+        final_state: state name at the end.
+        wall_time: [s].
+    """
+
+    scenario: Scenario
+    time: FloatArray
+    states: tuple[str, ...]
+    stance: tuple[str, ...]
+    com: FloatArray
+    com_velocity: FloatArray
+    points: dict[str, FloatArray]
+    tracking_point: FloatArray
+    com_target: FloatArray
+    left_foot: FloatArray
+    right_foot: FloatArray
+    ik_status: NDArray[np.int64]
+    footsteps: tuple[tuple[float, str, FloatArray], ...]
+    pushes: tuple[tuple[float, FloatArray, float], ...]
+    survived: bool
+    fell_at: float | None
+    steps_taken: int
+    final_state: str
+    wall_time: float
+
+    @property
+    def state_sequence(self) -> list[str]:
+        """States in order of entry, consecutive repeats removed."""
+        out: list[str] = []
+        for s in self.states:
+            if not out or out[-1] != s:
+                out.append(s)
+        return out
+
+    @property
+    def ended_standing(self) -> bool:
+        """Survived, in Stand at the end, COM nearly at rest (|v| < 0.05 m/s)."""
+        return (
+            self.survived
+            and self.final_state == GaitState.STAND.value
+            and float(np.linalg.norm(self.com_velocity[-1])) < 0.05
+        )
+
+    def distance_travelled(self) -> float:
+        """Horizontal COM displacement from start to end [m]."""
+        return float(np.linalg.norm(self.com[-1, :2] - self.com[0, :2]))
+
+
+def _geometry(path: Path, body: str) -> FootGeometry:
+    return FootGeometry(np.asarray(sole_points_from_mjcf(path, body), dtype=float))
+
+
+def run(scenario: Scenario, sim: Any = None) -> RunResult:
+    """Simulate `scenario` in lockstep and return its `RunResult` (see the module docstring).
+
+    Args:
+        scenario: what to run.
+        sim: an existing `sim_bridge.Simulation` to reuse (it is reset), or None.
+    """
+    import time as _time
+
+    from sim_bridge.sim import Simulation
+
+    t_wall = _time.perf_counter()
+    if sim is None:
+        sim = Simulation(scenario.model, keyframe=scenario.keyframe, viewer=False)
+    else:
+        sim.reset(scenario.keyframe)
+    robot = load_robot(sim.path)
+    feet = ("left_foot", "right_foot")
+    suite = BalanceEstimator(robot, EstimatorConfig())
+    gait_values = dict(scenario.gait)
+    gait_values.setdefault("reference", scenario.reference)
+    gait_values.setdefault("stepping_enabled", scenario.stepping)
+    gait = GaitParameters.from_mapping(gait_values)
+    every = max(1, round(scenario.control_period / sim.timestep))
+    ik = IkParameters(dt=every * sim.timestep, **dict(scenario.ik))
+    controller = BalanceController(
+        robot, _geometry(sim.path, feet[0]), _geometry(sim.path, feet[1]), gait, ik
+    )
+    if list(sim.joint_names) != list(controller.joint_names):
+        raise ValueError(
+            f"simulator joints {sim.joint_names} differ from the model's {controller.joint_names}"
+        )
+    pending = sorted(scenario.pushes, key=lambda p: p.time)
+    applied: list[tuple[float, FloatArray, float]] = []
+    for p in pending:
+        if p.during == "time":
+            sim.apply_push(p.body, p.force, p.point, p.duration, start_time=p.time)
+            applied.append((p.time, np.asarray(p.force, dtype=float), p.duration))
+    swing_pushes = [p for p in pending if p.during == "swing"]
+
+    rows: dict[str, list[Any]] = {
+        k: []
+        for k in (
+            "t",
+            "state",
+            "stance",
+            "com",
+            "vcom",
+            "track",
+            "ctgt",
+            "left",
+            "right",
+            "ik",
+            "reference",
+            *POINTS,
+        )
+    }
+    n_ticks = max(1, round(scenario.duration / (every * sim.timestep)))
+    com0: float | None = None
+    fell_at: float | None = None
+    last_state = GaitState.STAND.value
+    for _ in range(n_ticks):
+        t = sim.time
+        st = mujoco_to_pinocchio(robot, sim.data.qpos, sim.data.qvel)
+        contacts = sim.contacts()
+        lf, rf = contacts.foot(feet[0]), contacts.foot(feet[1])
+        samples = {
+            Foot.LEFT: FootContactSample(lf.in_contact, lf.normal_force, lf.cop),
+            Foot.RIGHT: FootContactSample(rf.in_contact, rf.normal_force, rf.cop),
+        }
+        cop = contacts.cop if contacts.in_contact else None
+        est = suite.estimate(st.q, st.v, (lf.in_contact, rf.in_contact), cop)
+        estimates = {
+            name: ReferenceSample(
+                np.asarray(getattr(est, name).point, dtype=float),
+                bool(getattr(est, name).valid),
+                bool(getattr(est, name).step_needed),
+            )
+            for name in POINTS
+        }
+        cmd = controller.step(t, st.q, st.v, samples, cop, estimates, scenario.command_at(t))
+        sim.set_command(cmd.positions, cmd.joint_names, cmd.velocities, cmd.efforts)
+        tg = cmd.targets
+        if tg.state is GaitState.SWING and last_state != GaitState.SWING.value:
+            for p in [p for p in swing_pushes if t >= p.time]:
+                sim.apply_push(p.body, p.force, p.point, p.duration)
+                applied.append((t, np.asarray(p.force, dtype=float), p.duration))
+                swing_pushes.remove(p)
+        last_state = tg.state.value
+        if com0 is None:
+            com0 = float(cmd.com[2])
+        rows["t"].append(t)
+        rows["state"].append(tg.state.value)
+        rows["stance"].append(tg.stance_foot.label)
+        rows["com"].append(cmd.com)
+        rows["vcom"].append(cmd.com_velocity)
+        rows["track"].append(tg.tracking_point)
+        rows["ctgt"].append(tg.com_position)
+        rows["left"].append(cmd.left.centre)
+        rows["right"].append(cmd.right.centre)
+        rows["ik"].append(int(cmd.ik.status))
+        rows["reference"].append(tg.reference_point)
+        for name in POINTS:
+            rows[name].append(estimates[name].point)
+        fallen = (
+            cmd.com[2] < scenario.fall_height_ratio * com0
+            or float(np.linalg.norm(contacts.other_force)) > 1.0
+        )
+        if fallen and fell_at is None:
+            fell_at = t
+            if scenario.stop_on_fall:
+                break
+        sim.step(every)
+    footsteps = tuple((t, f.label, c) for t, f, c in controller.gait.footsteps)
+    return RunResult(
+        scenario=scenario,
+        time=np.asarray(rows["t"], dtype=float),
+        states=tuple(rows["state"]),
+        stance=tuple(rows["stance"]),
+        com=np.asarray(rows["com"], dtype=float),
+        com_velocity=np.asarray(rows["vcom"], dtype=float),
+        points={k: np.asarray(rows[k], dtype=float) for k in ("reference", *POINTS)},
+        tracking_point=np.asarray(rows["track"], dtype=float),
+        com_target=np.asarray(rows["ctgt"], dtype=float),
+        left_foot=np.asarray(rows["left"], dtype=float),
+        right_foot=np.asarray(rows["right"], dtype=float),
+        ik_status=np.asarray(rows["ik"], dtype=np.int64),
+        footsteps=footsteps,
+        pushes=tuple(applied),
+        survived=fell_at is None,
+        fell_at=fell_at,
+        steps_taken=controller.gait.steps_taken,
+        final_state=rows["state"][-1],
+        wall_time=_time.perf_counter() - t_wall,
+    )
+
+
+def _as_pairs(values: dict[str, Any] | None) -> tuple[tuple[str, Any], ...]:
+    return tuple(sorted((values or {}).items()))
+
+
+def scenario(
+    *,
+    pushes: Sequence[Push] = (),
+    gait: dict[str, Any] | None = None,
+    ik: dict[str, Any] | None = None,
+    **kwargs: Any,
+) -> Scenario:
+    """Convenience constructor taking dicts for the parameter overrides."""
+    return Scenario(pushes=tuple(pushes), gait=_as_pairs(gait), ik=_as_pairs(ik), **kwargs)
+
+
+__all__ += ["scenario"]
