@@ -22,12 +22,12 @@ CASES = [  # m (kg), h (m), ḣ (m/s), v (m/s), I_C (kg m²), ω (rad/s)
 ]
 
 
-def _post_impact(m: float, h: float, hd: float, v: float, I: float, w: float, d: float):
+def _post_impact(m: float, h: float, hd: float, v: float, Ic: float, w: float, d: float):
     """Impact at a foot d (m) ahead of G: angular momentum about the foot, computed as r × p."""
     r_u, r_z = -d, h  # C − F in the (û, k̂) plane
-    k_f = m * (r_z * v - r_u * hd) + I * w  # planar r × (m v) + I ω, positive moves C to +û
+    k_f = m * (r_z * v - r_u * hd) + Ic * w  # planar r × (m v) + Ic ω, positive moves C to +û
     leg = math.hypot(d, h)
-    inertia = I + m * leg * leg
+    inertia = Ic + m * leg * leg
     return math.atan2(-r_u, r_z) * -1.0, k_f / inertia, leg, inertia
 
 
@@ -55,35 +55,35 @@ def _rise(
     return "none", sol.y[0, -1], sol.y[1, -1]
 
 
-@pytest.mark.parametrize(("m", "h", "hd", "v", "I", "w"), CASES)
+@pytest.mark.parametrize(("m", "h", "hd", "v", "Ic", "w"), CASES)
 def test_solution_satisfies_printed_equation_2_10(
-    m: float, h: float, hd: float, v: float, I: float, w: float
+    m: float, h: float, hd: float, v: float, Ic: float, w: float
 ) -> None:
     """φ makes the printed left-hand side of eq. (2.10) equal to 1 (its lost right-hand side)."""
-    phi, no_root = fpe_angle(m, h, hd, v, I, w, G_ACC)
+    phi, no_root = fpe_angle(m, h, hd, v, Ic, w, G_ACC)
     assert not no_root
     c, s = math.cos(phi), math.sin(phi)
-    num = (m * h * c * (hd * s + v * c) + I * w * c * c) ** 2
-    den = 2 * m * G_ACC * h * c * (1 - c) * (m * h * h + I * c * c)
+    num = (m * h * c * (hd * s + v * c) + Ic * w * c * c) ** 2
+    den = 2 * m * G_ACC * h * c * (1 - c) * (m * h * h + Ic * c * c)
     assert num / den == pytest.approx(1.0, rel=1e-9)
 
 
-@pytest.mark.parametrize(("m", "h", "hd", "v", "I", "w"), CASES)
+@pytest.mark.parametrize(("m", "h", "hd", "v", "Ic", "w"), CASES)
 def test_simulated_pendulum_comes_to_rest_over_the_foot(
-    m: float, h: float, hd: float, v: float, I: float, w: float
+    m: float, h: float, hd: float, v: float, Ic: float, w: float
 ) -> None:
     """Impact at F (angular momentum about F) then free rotation: C stops right over F.
 
     Moving F 2 cm towards G makes C go over; 2 cm further makes it fall back."""
-    phi, _ = fpe_angle(m, h, hd, v, I, w, G_ACC)
+    phi, _ = fpe_angle(m, h, hd, v, Ic, w, G_ACC)
     d = h * math.tan(phi)
     sgn = 1.0 if d > 0 else -1.0
     results = {}
     for name, delta in (("exact", 0.0), ("closer", -0.02), ("further", 0.02)):
         dd = d + sgn * delta
-        theta0, omega0, leg, I_f = _post_impact(m, h, hd, v, I, w, dd)
+        theta0, omega0, leg, I_f = _post_impact(m, h, hd, v, Ic, w, dd)
         results[name] = _rise(m, I_f, leg, theta0, omega0)
-    event, theta, omega = results["exact"]
+    _, theta, omega = results["exact"]
     # the exact placement reaches the top with (numerically) zero speed
     assert abs(theta) < 2e-3 and abs(omega) < 2e-2, results["exact"]
     assert results["closer"][0] == "over" and abs(results["closer"][2]) > 0.05
@@ -101,14 +101,15 @@ def test_fpe_point_is_along_the_plane_direction() -> None:
 
 
 def test_planar_angular_momentum_sign_convention() -> None:
-    """With ω = −ω_C·n̂, the model's m h v + I ω equals −k_G·n̂ for a body spinning about n̂."""
+    """With ω = −ω_C·n̂, the model's m h v + Ic ω equals −k_G·n̂ for a body spinning about n̂."""
     inertia = np.diag([2.0, 3.0, 1.0])
     w_c = np.array([0.0, 0.7, 0.0])
     s = point_mass_state(30.0, [0, 0, 0.6], [0.3, 0.0, 0.1], inertia, inertia @ w_c)
     n = np.array([0.0, 1.0, 0.0])
     p = project_to_plane(s, [0, 0, 0], n)
-    L = p.mass * p.height * p.horizontal_velocity + p.inertia * p.angular_velocity
-    assert L == pytest.approx(-s.angular_momentum_about([0, 0, 0]) @ n)
+    model_l = p.mass * p.height * p.horizontal_velocity + p.inertia * p.angular_velocity
+    expected = -s.angular_momentum_about([0, 0, 0]) @ n
+    assert model_l == pytest.approx(expected)
 
 
 def test_degenerate_states_return_status_not_nan() -> None:

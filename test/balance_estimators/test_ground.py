@@ -45,7 +45,7 @@ def test_regions_take_the_highest_containing_patch() -> None:
 
 def test_bad_ground_config() -> None:
     """Unknown types and downward normals are ConfigErrors."""
-    with pytest.raises(ConfigError, match="ground.type"):
+    with pytest.raises(ConfigError, match=r"ground\.type"):
         ground_from_config({"type": "sphere"})
     with pytest.raises(ConfigError, match="point up"):
         InclinedPlane((0, 0, 0), (0, 0, -1))

@@ -142,7 +142,7 @@ def test_no_step_point_is_where_the_model_stops_with_cmp_at_anchor() -> None:
     r = sfpe(s, FOOT, FlatGround())
     assert r.status == Status.OK and not r.step_needed and r.energy < r.threshold
     sph = spherical_state(s, r.anchor)
-    ev, th, om, _ = _pendulum(
+    ev, th, _, _ = _pendulum(
         -sph.theta, -sph.omega, 0.0, sph.inertia_omega, sph.inertia_gamma, sph.l0, None
     )
     assert ev == "stop"
