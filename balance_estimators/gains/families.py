@@ -478,6 +478,20 @@ class Biped5Spatial(Family):
     def default_poses(self) -> FloatArray:
         return self.key_poses("lhs", 512, seed=0)
 
+    def step_poses(self, n: int = 9) -> FloatArray:
+        """Poses along one nominal swing phase within ranges (6.5) (for Fig. 6.6).
+
+        The stance leg pitches from π/6 behind to π/6 ahead of the foot, the swing leg from
+        π/4 behind to π/4 ahead, the knee flexes to π/3 at midswing, with a constant lateral
+        lean π/18 over the stance foot and the swing foot π/18 inwards.
+        """
+        s = np.linspace(0.0, 1.0, n)
+        qpx = np.pi / 6 * (1 - 2 * s)
+        qlx = -np.pi / 4 * (1 - 2 * s)
+        qk = np.pi / 3 * np.sin(np.pi * s)
+        z = np.zeros(n)
+        return np.stack([qpx, z + np.pi / 18, z, z, qlx, z - np.pi / 18, qk], axis=1)
+
 
 #: The built-in families by name.
 FAMILIES: dict[str, type[Family]] = {

@@ -1,0 +1,82 @@
+"""The optimizer: seeded reproducibility, executors (process pool, Dask), progress, cancel."""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+import pytest
+
+from balance_estimators.errors import GainError
+from balance_estimators.gains.families import get_family
+from balance_estimators.gains.optimizer import GenerationReport, SerialExecutor, optimize
+
+_POSES = get_family("ip2").key_poses("grid", 5)
+_KW = dict(poses=_POSES, gain="Go", seed=3, max_generations=15, population=12)
+
+
+def test_same_seed_same_result_across_executors() -> None:
+    """Seeded runs agree bit for bit inline and on a 2-process pool."""
+    a = optimize("ip2", executor=SerialExecutor(), **_KW)  # type: ignore[arg-type]
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        b = optimize("ip2", executor=pool, **_KW)  # type: ignore[arg-type]
+    np.testing.assert_array_equal(a.parameters, b.parameters)
+    assert a.objective == b.objective and a.evaluations == b.evaluations
+
+
+def test_dask_local_cluster_executor() -> None:
+    """A Dask LocalCluster(n_workers=2, processes=True) executor gives the same result."""
+    distributed = pytest.importorskip("distributed")
+    ref = optimize("ip2", executor=SerialExecutor(), polish=False, **_KW)  # type: ignore[arg-type]
+    with (
+        distributed.LocalCluster(
+            n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        res = optimize("ip2", executor=client.get_executor(), polish=False, **_KW)  # type: ignore[arg-type]
+    np.testing.assert_array_equal(res.parameters, ref.parameters)
+
+
+def test_progress_callback_and_cancellation() -> None:
+    """on_generation sees a non-decreasing best objective; returning True stops the run and
+    the best-so-far design is returned."""
+    seen: list[GenerationReport] = []
+
+    def cb(rep: GenerationReport) -> bool:
+        seen.append(rep)
+        return rep.generation >= 3
+
+    res = optimize("ip2", executor=SerialExecutor(), on_generation=cb, **_KW)  # type: ignore[arg-type]
+    assert res.canceled and res.generations == 3 and len(seen) == 3
+    best = [r.best_objective for r in seen]
+    assert best == sorted(best)
+    assert res.objective == seen[-1].best_objective
+    np.testing.assert_array_equal(res.parameters, seen[-1].best_parameters)
+    assert seen[-1].evaluations == 12 * 4  # initial population + 3 generations
+
+
+def test_fixed_parameters_and_cma() -> None:
+    """Equal bounds fix a parameter (section 5.4); CMA-ES respects bounds and is seeded."""
+    fam = get_family("ip2")
+    bounds = np.column_stack([fam.lower, fam.upper])
+    bounds[2] = (0.5, 0.5)
+    kw = dict(_KW, method="cma", max_generations=10, population=8)
+    a = optimize("ip2", bounds=bounds, executor=SerialExecutor(), **kw)  # type: ignore[arg-type]
+    b = optimize("ip2", bounds=bounds, executor=SerialExecutor(), **kw)  # type: ignore[arg-type]
+    assert a.parameters[2] == 0.5
+    assert np.all(a.parameters >= fam.lower) and np.all(a.parameters <= fam.upper)
+    np.testing.assert_array_equal(a.parameters, b.parameters)
+
+
+def test_bad_bounds_raise_naming_field() -> None:
+    """min > max bounds, wrong shapes and unknown methods raise GainError."""
+    fam = get_family("ip2")
+    bounds = np.column_stack([fam.lower, fam.upper])
+    bounds[1] = (0.9, 0.2)
+    with pytest.raises(GainError, match=r"bounds.*c1/l1"):
+        optimize("ip2", bounds=bounds, executor=SerialExecutor())
+    with pytest.raises(GainError, match="bounds"):
+        optimize("ip2", bounds=[(0, 1)], executor=SerialExecutor())
+    with pytest.raises(GainError, match="method"):
+        optimize("ip2", method="simplex", executor=SerialExecutor())
