@@ -197,12 +197,37 @@ def _vec3(value: Any, what: str) -> tuple[float, float, float]:
     return (a[0], a[1], a[2])
 
 
+def _flat_regions(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Regions from ROS-style flat arrays: ``region_points`` [x, y, z, …], ``region_normals``
+    [nx, ny, nz, …], ``region_polygon_sizes`` [k0, k1, …], ``region_polygons`` [x, y, …]."""
+    pts = [float(x) for x in cfg.get("region_points", ())]
+    nrm = [float(x) for x in cfg.get("region_normals", ())]
+    sizes = [int(k) for k in cfg.get("region_polygon_sizes", ())]
+    poly = [float(x) for x in cfg.get("region_polygons", ())]
+    n = len(sizes)
+    if len(pts) != 3 * n or len(nrm) != 3 * n or len(poly) != 2 * sum(sizes):
+        raise ConfigError(
+            f"ground regions: expected 3·{n} region_points/normals and 2·{sum(sizes)} "
+            f"region_polygons values; got {len(pts)}, {len(nrm)}, {len(poly)}"
+        )
+    out: list[dict[str, Any]] = []
+    off = 0
+    for i, k in enumerate(sizes):
+        xy = [[poly[off + 2 * j], poly[off + 2 * j + 1]] for j in range(k)]
+        off += 2 * k
+        out.append(
+            {"point": pts[3 * i : 3 * i + 3], "normal": nrm[3 * i : 3 * i + 3], "polygon": xy}
+        )
+    return out
+
+
 def ground_from_config(cfg: Mapping[str, Any]) -> GroundModel:
     """Build a ground model from a parameter mapping.
 
     ``{"type": "flat", "height": h}``, ``{"type": "inclined", "point": [x, y, z],
     "normal": [nx, ny, nz]}``, or ``{"type": "regions", "regions": [{"point": …, "normal": …,
-    "polygon": [[x, y], …]}, …]}``. The polygon is made convex and CCW.
+    "polygon": [[x, y], …]}, …]}`` (or the flat ROS-parameter form of :func:`_flat_regions`).
+    Each polygon is made convex and CCW.
 
     Raises:
         ConfigError: unknown type or malformed values.
@@ -219,7 +244,7 @@ def ground_from_config(cfg: Mapping[str, Any]) -> GroundModel:
         from balance_estimators.support_polygon import convex_hull_xy
 
         regions: list[PlanarRegion] = []
-        raw: Sequence[Mapping[str, Any]] = cfg.get("regions", ())
+        raw: Sequence[Mapping[str, Any]] = cfg.get("regions", ()) or _flat_regions(cfg)
         for i, r in enumerate(raw):
             poly = np.asarray(r.get("polygon", ()), dtype=float)
             if poly.ndim != 2 or poly.shape[0] < 3 or poly.shape[1] != 2:

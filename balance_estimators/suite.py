@@ -93,13 +93,15 @@ class EstimatorConfig:
         angular_momentum: SFPE momentum model, "thesis" or "measured".
         ground: the ground model.
         left_foot, right_foot: foot bodies and soles.
+        contact_min_normal_force: normal force (N) above which a foot counts as in contact
+            when only wrenches are known (see :meth:`BalanceEstimator.contacts_from_forces`).
     """
 
     enabled: frozenset[str] = frozenset(ESTIMATORS)
     gravity: float = 9.81
     dcm_time_constant: float | None = None
     fpe_plane_normal: tuple[float, float, float] = (0.0, 1.0, 0.0)
-    fpe_plane_frame: str = "world"
+    fpe_plane_frame: str = "base"
     phi_max: float = DEFAULT_PHI_MAX
     alpha_max: float = DEFAULT_ALPHA_MAX
     final_theta: float = 0.0
@@ -108,6 +110,7 @@ class EstimatorConfig:
     ground: GroundModel = field(default_factory=FlatGround)
     left_foot: FootConfig = FootConfig("left_foot")
     right_foot: FootConfig = FootConfig("right_foot")
+    contact_min_normal_force: float = 5.0
 
     def __post_init__(self) -> None:
         unknown = set(self.enabled) - set(ESTIMATORS)
@@ -257,6 +260,11 @@ class BalanceEstimator:
             local = sole @ np.asarray(pl.rotation).T + np.asarray(pl.translation)
             self._feet.append((int(frame.parentJoint), local))
         self._root_joint = 1
+
+    def contacts_from_forces(self, left_fz: float, right_fz: float) -> tuple[bool, bool]:
+        """Contact flags from the feet's normal forces (N) and ``contact_min_normal_force``."""
+        f = self.config.contact_min_normal_force
+        return (left_fz > f, right_fz > f)
 
     # -- one state ---------------------------------------------------------------------------
     def _centroidal(self, q: FloatArray, v: FloatArray) -> CentroidalState:
@@ -559,6 +567,7 @@ def config_from_params(params: Mapping[str, Any]) -> EstimatorConfig:
                 str(_get(params, "feet.right.body", "right_foot")),
                 _sole(_get(params, "feet.right.sole", None), "feet.right.sole"),
             ),
+            contact_min_normal_force=float(_get(params, "contact.min_normal_force", 5.0)),
         )
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"malformed estimator parameter: {exc}") from None
@@ -567,8 +576,13 @@ def config_from_params(params: Mapping[str, Any]) -> EstimatorConfig:
 def estimator_from_yaml(path: str | Path, models_dir: str | Path | None = None) -> BalanceEstimator:
     """Build the suite from a ROS 2 parameter file (``estimator_node: ros__parameters:``).
 
-    ``robot_description`` is a path (relative paths resolve against the YAML's directory's
-    parent) or, with ``robot_model``, a name under ``models_dir`` (default sim_bridge/models).
+    ``robot_model`` is a bundled model name (``<models_dir>/<name>.xml``, default
+    sim_bridge/models next to the config directory) or an MJCF/URDF path (relative paths
+    resolve against the repository root, the config directory's parent).
+
+    Raises:
+        ConfigError: the file lacks ``estimator_node: ros__parameters:`` or a value is bad.
+        ModelError: the robot description cannot be loaded.
     """
     import yaml
 
@@ -578,11 +592,18 @@ def estimator_from_yaml(path: str | Path, models_dir: str | Path | None = None) 
         params = doc["estimator_node"]["ros__parameters"]
     except (KeyError, TypeError):
         raise ConfigError(f"{p} must contain estimator_node: ros__parameters:") from None
-    desc = str(params.get("robot_description", ""))
-    if desc:
-        robot_path = Path(desc) if Path(desc).is_absolute() else p.parent.parent / desc
+    return BalanceEstimator(
+        _robot_from_params(params, p.parent.parent, models_dir), config_from_params(params)
+    )
+
+
+def _robot_from_params(
+    params: Mapping[str, Any], root: Path, models_dir: str | Path | None
+) -> Robot:
+    name = str(params.get("robot_model", "biped"))
+    if name.endswith((".xml", ".urdf")):
+        robot_path = Path(name) if Path(name).is_absolute() else root / name
     else:
-        base = Path(models_dir) if models_dir else p.parent.parent / "sim_bridge" / "models"
-        robot_path = base / f"{params.get('robot_model', 'biped')}.xml"
-    robot = load_robot(robot_path, root_body=str(params.get("root_body", "pelvis")))
-    return BalanceEstimator(robot, config_from_params(params))
+        base = Path(models_dir) if models_dir else root / "sim_bridge" / "models"
+        robot_path = base / f"{name}.xml"
+    return load_robot(robot_path, root_body=str(params.get("root_body", "pelvis")))

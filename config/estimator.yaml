@@ -1,0 +1,46 @@
+# Parameters of estimator_node (balance_estimators.suite.config_from_params reads the same keys).
+# Units: m, s, rad, m/s^2, N. Lists of points are flat [x, y, z, x, y, z, ...] double arrays
+# (ROS 2 parameters cannot hold nested lists).
+estimator_node:
+  ros__parameters:
+    # robot description: bundled model name (sim_bridge/models/<name>.xml) or an MJCF/URDF path
+    robot_model: "biped"
+    root_body: "pelvis"
+    # which balance points to compute; the others are published with status DISABLED
+    enabled_estimators: ["icp", "dcm", "fpe", "fpe3d", "gfpe", "sfpe"]
+    gravity: 9.81
+    feet:
+      left:
+        body: "left_foot"
+        # sole corners in the foot body frame (biped.xml: box bottom 0.18 m x 0.10 m at z = -0.05)
+        sole: [0.11, 0.05, -0.05, -0.07, 0.05, -0.05, -0.07, -0.05, -0.05, 0.11, -0.05, -0.05]
+      right:
+        body: "right_foot"
+        sole: [0.11, 0.05, -0.05, -0.07, 0.05, -0.05, -0.07, -0.05, -0.05, 0.11, -0.05, -0.05]
+    contact:
+      # a foot counts as in contact above this normal force (N) when only wrenches are known
+      min_normal_force: 5.0
+    dcm:
+      # DCM time constant b (s) in xi = C + b v_C; 0.0 means sqrt(h/g) from the current COM height
+      time_constant: 0.0
+    ground:
+      # "flat" (height), "inclined" (point, normal) or "regions" (flat arrays, see ground.py)
+      type: "flat"
+      height: 0.0
+      point: [0.0, 0.0, 0.0]
+      normal: [0.0, 0.0, 1.0]
+    fpe:
+      # vertical plane of the planar FPE: horizontal normal, fixed in the "world" or yawed with
+      # the "base"; (0, 1, 0) is the sagittal x-z plane
+      plane_normal: [0.0, 1.0, 0.0]
+      plane_frame: "base"
+      # bound of the leg angle phi in eq. (2.10), rad, in (0, pi/2)
+      phi_max: 1.2
+    sfpe:
+      # bound of the half leg separation alpha in eq. (4.14), rad, in (0, pi/2)
+      alpha_max: 1.2
+      # desired final state theta*, omega* (0, 0: COM at rest over the SFPE point)
+      final_theta: 0.0
+      final_omega: 0.0
+      # "thesis" (rigid-body momenta, eqs. 4.1-4.2) or "measured" (angular momentum about A0)
+      angular_momentum: "thesis"

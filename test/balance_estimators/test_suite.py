@@ -1,0 +1,190 @@
+"""The estimator suite on the bundled robots: invariances, mirror symmetry, robustness, batch."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from balance_estimators.robot import Robot, mujoco_to_pinocchio
+from balance_estimators.status import Status
+from balance_estimators.suite import (
+    ESTIMATORS,
+    BalanceEstimateResult,
+    BalanceEstimator,
+    EstimatorConfig,
+    estimator_from_yaml,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _standing_states(
+    robot: Robot, n: int, seed: int, scale: float = 0.6
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The 'standing' keyframe with random velocities (m/s, rad/s of order ``scale``)."""
+    mj = mujoco.MjModel.from_xml_path(str(robot.source))
+    md = mujoco.MjData(mj)
+    mujoco.mj_resetDataKeyframe(mj, md, 0)
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        qvel = rng.normal(scale=scale, size=mj.nv)
+        s = mujoco_to_pinocchio(robot, md.qpos, qvel)
+        out.append((s.q, s.v))
+    return out
+
+
+def _points(r: BalanceEstimateResult) -> np.ndarray:
+    return np.array([p.point for p in r.points])
+
+
+def _statuses(r: BalanceEstimateResult) -> list[Status]:
+    return [p.status for p in r.points]
+
+
+@pytest.fixture(scope="module")
+def biped_suite(biped: Robot) -> BalanceEstimator:
+    """The suite with default parameters on the bundled biped."""
+    return BalanceEstimator(biped)
+
+
+def test_translation_and_yaw_move_every_point_rigidly(biped_suite: BalanceEstimator) -> None:
+    """Translating the robot horizontally by d or yawing it by ψ about the world z axis maps
+    every balance point (and the anchor) by the same rigid motion (flat ground, base-yawed FPE
+    plane)."""
+    d = np.array([0.7, -0.4, 0.0])
+    psi = 0.9
+    Rz = pin.utils.rpyToMatrix(0.0, 0.0, psi)
+    for q, v in _standing_states(biped_suite.robot, 10, 0):
+        ref = biped_suite.estimate(q, v, (True, True))
+        qt = q.copy()
+        qt[0:3] += d
+        moved = biped_suite.estimate(qt, v, (True, True))
+        np.testing.assert_allclose(_points(moved), _points(ref) + d, atol=1e-9)
+        assert _statuses(moved) == _statuses(ref)
+        qy = q.copy()
+        qy[0:3] = Rz @ q[0:3]
+        quat = pin.Quaternion(Rz) * pin.Quaternion(q[6], q[3], q[4], q[5])
+        qy[3:7] = [quat.x, quat.y, quat.z, quat.w]
+        yawed = biped_suite.estimate(qy, v, (True, True))
+        np.testing.assert_allclose(_points(yawed), _points(ref) @ Rz.T, atol=1e-9)
+        np.testing.assert_allclose(yawed.anchor, Rz @ ref.anchor, atol=1e-9)
+
+
+def _mirror(robot: Robot, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mirror a state about the world x–z plane: y → −y, left ↔ right, roll/yaw angles negated."""
+    S = np.diag([1.0, -1.0, 1.0])
+    qm, vm = q.copy(), v.copy()
+    qm[0:3] = S @ q[0:3]
+    qm[3:7] = [-q[3], q[4], -q[5], q[6]]
+    vm[0:3] = S @ v[0:3]
+    vm[3:6] = -S @ v[3:6]
+    for j in robot.joints:
+        side, other = ("left", "right") if j.name.startswith("left") else ("right", "left")
+        if not j.name.startswith(side):
+            continue
+        o = robot.joint(other + j.name[len(side) :])
+        sign = -1.0 if ("roll" in j.name or "yaw" in j.name) else 1.0
+        qm[o.idx_q] = sign * q[j.idx_q]
+        vm[o.idx_v] = sign * v[j.idx_v]
+    return qm, vm
+
+
+@pytest.mark.parametrize("contacts", [(True, True), (True, False)])
+def test_mirrored_state_gives_mirrored_points(
+    biped_suite: BalanceEstimator, contacts: tuple[bool, bool]
+) -> None:
+    """The biped is left/right symmetric: the mirrored state (contacts swapped) yields the
+    mirrored COM, momentum and balance points."""
+    S = np.diag([1.0, -1.0, 1.0])
+    for q, v in _standing_states(biped_suite.robot, 8, 1):
+        ref = biped_suite.estimate(q, v, contacts)
+        qm, vm = _mirror(biped_suite.robot, q, v)
+        mir = biped_suite.estimate(qm, vm, contacts[::-1])
+        np.testing.assert_allclose(mir.com, S @ ref.com, atol=1e-12)
+        np.testing.assert_allclose(mir.angular_momentum, -S @ ref.angular_momentum, atol=1e-10)
+        np.testing.assert_allclose(_points(mir), _points(ref) @ S, atol=1e-9)
+        assert _statuses(mir) == _statuses(ref)
+
+
+def _random_state(robot: Robot, data: st.DataObject) -> tuple[np.ndarray, np.ndarray]:
+    nq, nv = robot.model.nq, robot.model.nv
+    floats = st.floats(-1.0, 1.0, allow_nan=False)
+    q = np.array(data.draw(st.lists(floats, min_size=nq, max_size=nq)))
+    q[2] = data.draw(st.floats(-0.2, 1.5))
+    quat = q[3:7] + np.array([0, 0, 0, 1.5])
+    q[3:7] = quat / np.linalg.norm(quat)
+    scale = data.draw(st.sampled_from([0.0, 1e-6, 0.3, 3.0, 30.0]))
+    v = scale * np.array(data.draw(st.lists(floats, min_size=nv, max_size=nv)))
+    return q, v
+
+
+@pytest.mark.parametrize("name", ["biped", "humanoid"])
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(data=st.data())
+def test_random_states_give_finite_points_or_a_status(
+    name: str, request: pytest.FixtureRequest, data: st.DataObject
+) -> None:
+    """Any state (random pose, speeds from 0 to 30, any contacts, with or without COP) gives
+    finite numbers and a Status for every point; never an exception."""
+    robot = request.getfixturevalue(name)
+    suite = BalanceEstimator(robot)
+    q, v = _random_state(robot, data)
+    contacts = (data.draw(st.booleans()), data.draw(st.booleans()))
+    cop = None if data.draw(st.booleans()) else np.array([q[0], q[1], 0.0])
+    r = suite.estimate(q, v, contacts, cop)
+    for p in r.points:
+        assert np.isfinite(p.point).all() and isinstance(p.status, Status)
+    for x in (r.com, r.cog, r.anchor, r.cop, r.sfpe_energy, r.sfpe_threshold, r.sfpe_alpha):
+        assert np.isfinite(x).all()
+    if not any(contacts):
+        assert r.sfpe.status == Status.NO_CONTACT
+
+
+def test_invalid_input_is_a_status(biped_suite: BalanceEstimator) -> None:
+    """NaN in q or a wrong size → every point INVALID_INPUT, finite zeros."""
+    q, v = _standing_states(biped_suite.robot, 1, 2)[0]
+    bad = q.copy()
+    bad[9] = math.nan
+    for r in (biped_suite.estimate(bad, v), biped_suite.estimate(q[:-1], v)):
+        assert all(p.status == Status.INVALID_INPUT for p in r.points)
+        assert np.isfinite(_points(r)).all()
+
+
+def test_disabled_estimators_report_disabled(biped: Robot) -> None:
+    """Estimators not enabled by configuration report Status.DISABLED."""
+    suite = BalanceEstimator(biped, EstimatorConfig(enabled=frozenset({"icp", "sfpe"})))
+    q, v = _standing_states(biped, 1, 3)[0]
+    r = suite.estimate(q, v)
+    assert r.dcm.status == r.fpe.status == r.fpe3d.status == r.gfpe.status == Status.DISABLED
+    assert r.icp.status != Status.DISABLED and r.sfpe.status != Status.DISABLED
+
+
+def test_batch_equals_per_state(biped_suite: BalanceEstimator) -> None:
+    """estimate_batch returns, row by row, what estimate returns."""
+    states = _standing_states(biped_suite.robot, 12, 4)
+    Q = np.array([s[0] for s in states])
+    V = np.array([s[1] for s in states])
+    C = np.array([[True, True], [True, False], [False, True], [False, False]] * 3)
+    b = biped_suite.estimate_batch(Q, V, C)
+    for i, (q, v) in enumerate(states):
+        r = biped_suite.estimate(q, v, tuple(C[i]))
+        np.testing.assert_allclose(b.points[i], _points(r), atol=1e-12)
+        assert list(b.status[i]) == [int(s) for s in _statuses(r)]
+        assert b.sfpe_alpha[i] == pytest.approx(r.sfpe_alpha)
+
+
+def test_config_file_builds_the_suite() -> None:
+    """config/estimator.yaml is a valid ROS 2 parameter file for every estimator."""
+    suite = estimator_from_yaml(ROOT / "config" / "estimator.yaml")
+    assert suite.config.enabled == frozenset(ESTIMATORS)
+    assert suite.robot.model.nv == 20
