@@ -157,6 +157,7 @@ class BagAnalysis:
     states: int
     duration: float
     t0_ns: int
+    """Time origin of the reported times, ns (see :func:`time_origin`)."""
     robot: str
     push_source: str
     pushes: tuple[PushOutcome, ...]
@@ -484,7 +485,7 @@ def analyze_bag(path: str | Path, options: AnalysisOptions | None = None) -> Bag
         path=rec.path,
         states=len(rec),
         duration=float(rec.t[-1]) if len(rec) else 0.0,
-        t0_ns=rec.t0_ns,
+        t0_ns=time_origin(rec),
         robot=str(model_path),
         push_source=source,
         pushes=outcomes,
@@ -500,6 +501,16 @@ def analyze_bag(path: str | Path, options: AnalysisOptions | None = None) -> Bag
 # -- outputs ---------------------------------------------------------------------------------
 def _fmt(x: float | None, unit: str = "", digits: int = 3) -> str:
     return "—" if x is None else f"{x:+.{digits}f}{unit}" if unit != "m" else f"{x:.{digits}f}"
+
+
+SIM_TIME_LIMIT_NS = 86_400 * 10**9
+"""Stamps below one day are taken as simulation time and reported as they are."""
+
+
+def time_origin(rec: Recording) -> int:
+    """Origin of reported times: 0 for simulation time (stamps < 1 day), else the first
+    state's stamp (wall-clock bags report seconds since their first state)."""
+    return 0 if rec.t0_ns < SIM_TIME_LIMIT_NS else rec.t0_ns
 
 
 def _seconds(stamp_ns: int | None, t0_ns: int) -> float | None:
@@ -623,6 +634,7 @@ def to_json(analysis: BagAnalysis) -> dict[str, Any]:
         "robot": analysis.robot,
         "states": analysis.states,
         "duration_s": analysis.duration,
+        "time_origin_ns": analysis.t0_ns,
         "push_source": analysis.push_source,
         "fall_s": _seconds(analysis.fall_ns, t0),
         "pushes": [

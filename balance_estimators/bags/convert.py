@@ -116,19 +116,18 @@ def foot_contacts_msg(contacts: Contacts, stamp: int) -> dict[str, Any]:
     The simulator reports the torque about the sole centre ``r``; the message carries it
     about the COP ``P``: ``τ_P = τ_r + (r − P) × F``.
     """
-    feet = []
-    for foot in contacts.feet:
-        force = np.asarray(foot.force, dtype=float)
-        lever = np.asarray(foot.reference, dtype=float) - np.asarray(foot.cop, dtype=float)
-        torque = np.asarray(foot.torque, dtype=float) + np.cross(lever, force)
-        feet.append(
-            {
-                "name": foot.name,
-                "in_contact": bool(foot.in_contact),
-                "wrench": {"force": _xyz(force), "torque": _xyz(torque)},
-                "cop": _xyz(foot.cop),
-            }
-        )
+    forces = np.asarray(contacts.forces, dtype=float)
+    levers = np.asarray(contacts.references, dtype=float) - np.asarray(contacts.cops, dtype=float)
+    torques = np.asarray(contacts.torques, dtype=float) + np.cross(levers, forces)
+    feet = [
+        {
+            "name": name,
+            "in_contact": bool(contacts.in_contact[k]),
+            "wrench": {"force": _xyz(forces[k]), "torque": _xyz(torques[k])},
+            "cop": _xyz(contacts.cops[k]),
+        }
+        for k, name in enumerate(contacts.names)
+    ]
     return {"header": _header(stamp), "feet": feet}
 
 

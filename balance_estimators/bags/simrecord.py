@@ -1,0 +1,110 @@
+"""Record a running :class:`sim_bridge.sim.Simulation` into a bag, without DDS.
+
+:class:`SimBagRecorder` is a ``Simulation.run`` callback: every call records the state
+topics (``/clock``, ``/joint_states``, ``/base_odom``, ``/foot_contacts``) and, at lower
+rates, the estimator suite's result (``/balance/estimate``, ``/balance/markers``); pushes
+accepted by the simulation are recorded on ``/sim/push`` as they appear. A gait runner
+adds ``/gait/targets`` through :meth:`SimBagRecorder.record_targets`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from types import TracebackType
+from typing import TYPE_CHECKING
+
+from balance_estimators.bags.convert import (
+    record_estimate,
+    record_gait_targets,
+    record_push,
+    record_sim_state,
+    stamp_ns,
+)
+from balance_estimators.bags.recorder import BagRecorder
+from balance_estimators.robot import mujoco_to_pinocchio
+
+if TYPE_CHECKING:
+    from balance_estimators.gait.targets import GaitTargets
+    from balance_estimators.suite import BalanceEstimateResult, BalanceEstimator
+    from sim_bridge.sim import Simulation
+
+__all__ = ["SimBagRecorder"]
+
+
+class SimBagRecorder:
+    """A ``Simulation.run`` callback that records the simulation into a new bag.
+
+    Args:
+        path: bag directory to create.
+        sim: the simulation (its model name goes into ``custom_data.robot_model``).
+        estimator: the suite to evaluate for ``/balance/estimate`` (None: not recorded).
+        estimate_every: record an estimate every this many callbacks.
+        markers_every: record ``/balance/markers`` every this many estimates (0: never).
+        custom_data: extra ``metadata.yaml`` custom data.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        sim: Simulation,
+        estimator: BalanceEstimator | None = None,
+        *,
+        estimate_every: int = 1,
+        markers_every: int = 4,
+        custom_data: dict[str, str] | None = None,
+    ) -> None:
+        data = {"robot_model": sim.name, "timestep": repr(sim.timestep)}
+        data.update(custom_data or {})
+        self.recorder = BagRecorder(path, custom_data=data)
+        self.estimator = estimator
+        self.estimate_every = max(1, estimate_every)
+        self.markers_every = markers_every
+        self._calls = 0
+        self._estimates = 0
+        self._pushes_seen = 0
+        self.last_estimate: BalanceEstimateResult | None = None
+
+    def estimate(self, sim: Simulation) -> BalanceEstimateResult:
+        """The suite's result for the current simulation state (measured COP when in contact)."""
+        assert self.estimator is not None
+        state = mujoco_to_pinocchio(self.estimator.robot, sim.data.qpos, sim.data.qvel)
+        contacts = sim.contacts()
+        flags = tuple(bool(c) for c in contacts.in_contact)
+        cop = contacts.cop if contacts.any_contact else None
+        return self.estimator.estimate(state.q, state.v, flags, cop)
+
+    def __call__(self, sim: Simulation) -> None:
+        """Record the current state (and, on schedule, an estimate and markers)."""
+        pushes = sim.pushes
+        for push in pushes[self._pushes_seen :]:
+            record_push(self.recorder, push)
+        self._pushes_seen = len(pushes)
+        stamp = record_sim_state(self.recorder, sim.state())
+        if self.estimator is not None and self._calls % self.estimate_every == 0:
+            result = self.estimate(sim)
+            self.last_estimate = result
+            markers = self.markers_every > 0 and self._estimates % self.markers_every == 0
+            record_estimate(self.recorder, result, stamp, markers=markers)
+            self._estimates += 1
+        self._calls += 1
+
+    def record_targets(self, targets: GaitTargets) -> None:
+        """Record the gait's targets of this tick on ``/gait/targets``."""
+        record_gait_targets(self.recorder, targets, stamp_ns(targets.time))
+
+    def close(self) -> None:
+        """Finish the bag."""
+        self.recorder.close()
+
+    def __enter__(self) -> SimBagRecorder:
+        """Return the open recorder."""
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        """Close the bag, also on error."""
+        self.close()

@@ -1,0 +1,174 @@
+#!/usr/bin/env python3
+"""Regenerate the sample recordings in ``bags/`` with the project's own simulation.
+
+Every bag is a rosbag2 MCAP directory written in-process (no DDS) by
+:class:`balance_estimators.bags.simrecord.SimBagRecorder`: state topics at 500 Hz, the
+estimator suite's ``/balance/estimate`` at 100 Hz, ``/balance/markers`` at 25 Hz, pushes on
+``/sim/push``. ``bags/README.md`` describes each scenario.
+
+Usage::
+
+    .venv/bin/python scripts/make_sample_bags.py            # all scenarios into bags/
+    .venv/bin/python scripts/make_sample_bags.py --only stand_push_forward_fall --force
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from balance_estimators.bags.simrecord import SimBagRecorder
+from balance_estimators.robot import load_robot
+from balance_estimators.suite import BalanceEstimator
+from sim_bridge.sim import Simulation
+
+ROOT = Path(__file__).resolve().parents[1]
+STATE_EVERY = 2
+"""Physics steps (1 ms) per recorded state: 500 Hz."""
+ESTIMATE_EVERY = 5
+"""Recorded states per estimate: 100 Hz."""
+MARKERS_EVERY = 4
+"""Estimates per marker array: 25 Hz."""
+
+
+@dataclass(frozen=True)
+class Push:
+    """A push: start time (s), body, world force (N), duration (s)."""
+
+    time: float
+    force: tuple[float, float, float]
+    duration: float = 0.1
+    body: str = "torso"
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One sample recording.
+
+    Attributes:
+        name: bag directory name.
+        description: one sentence for bags/README.md and the bag's custom_data.
+        duration: simulated seconds.
+        pushes: the pushes applied.
+        controller: ``"hold"`` — the servos hold the standing keyframe (no stepping).
+    """
+
+    name: str
+    description: str
+    duration: float
+    pushes: tuple[Push, ...] = field(default_factory=tuple)
+    controller: str = "hold"
+    keyframe: str = "standing"
+
+
+SCENARIOS: tuple[Scenario, ...] = (
+    Scenario(
+        "stand_push_forward_small",
+        "Standing biped, 5 N·s forward push on the torso, absorbed without a step "
+        "(servos hold the standing pose; the robot sways and settles).",
+        3.0,
+        (Push(0.5, (50.0, 0.0, 0.0)),),
+    ),
+    Scenario(
+        "stand_push_lateral_small",
+        "Standing biped, 6 N·s push to the left (+y) on the torso, absorbed without a step.",
+        3.0,
+        (Push(0.5, (0.0, 60.0, 0.0)),),
+    ),
+    Scenario(
+        "stand_push_backward_small",
+        "Standing biped, 4 N·s backward (−x) push on the torso, absorbed without a step.",
+        3.0,
+        (Push(0.5, (-40.0, 0.0, 0.0)),),
+    ),
+    Scenario(
+        "stand_push_forward_fall",
+        "Standing biped, 12 N·s forward push on the torso with no stepping controller: "
+        "the robot tips over its toes and falls (pelvis ends near the ground).",
+        3.0,
+        (Push(0.5, (120.0, 0.0, 0.0)),),
+    ),
+    Scenario(
+        "stand_push_sequence",
+        "Standing biped, three small pushes from different directions (forward-left, "
+        "backward, right), each absorbed without a step.",
+        4.5,
+        (
+            Push(0.5, (35.0, 35.0, 0.0)),
+            Push(1.8, (-40.0, 0.0, 0.0)),
+            Push(3.1, (0.0, -70.0, 0.0)),
+        ),
+    ),
+)
+
+
+def record(scenario: Scenario, out_dir: Path, *, force: bool = False) -> Path:
+    """Simulate one scenario and record it into ``out_dir/<name>``."""
+    path = out_dir / scenario.name
+    if path.exists():
+        if not force:
+            msg = f"{path} exists; use --force to regenerate it"
+            raise SystemExit(msg)
+        if not (path / "metadata.yaml").exists():
+            msg = f"{path} exists but is not a bag; not deleting it"
+            raise SystemExit(msg)
+        shutil.rmtree(path)
+    if scenario.controller != "hold":
+        msg = f"controller {scenario.controller!r} is not available in this script"
+        raise SystemExit(msg)
+    sim = Simulation("biped", keyframe=scenario.keyframe)
+    estimator = BalanceEstimator(load_robot(sim.path))
+    for push in scenario.pushes:
+        sim.apply_push(
+            push.body, np.asarray(push.force), duration=push.duration, start_time=push.time
+        )
+    custom = {
+        "scenario": scenario.name,
+        "description": scenario.description,
+        "controller": scenario.controller,
+        "generator": "scripts/make_sample_bags.py",
+    }
+    with SimBagRecorder(
+        path,
+        sim,
+        estimator,
+        estimate_every=ESTIMATE_EVERY,
+        markers_every=MARKERS_EVERY,
+        custom_data=custom,
+    ) as recorder:
+        sim.run(scenario.duration, callback=recorder, every=STATE_EVERY)
+    return path
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Regenerate the selected (default: all) sample bags."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "bags", help="output directory")
+    parser.add_argument("--only", nargs="*", help="scenario names (default: all)")
+    parser.add_argument("--force", action="store_true", help="replace existing bags")
+    parser.add_argument("--list", action="store_true", help="list the scenarios and exit")
+    args = parser.parse_args(argv)
+    if args.list:
+        for s in SCENARIOS:
+            print(f"{s.name}: {s.description}")
+        return 0
+    chosen = [s for s in SCENARIOS if not args.only or s.name in args.only]
+    if args.only and (unknown := set(args.only) - {s.name for s in SCENARIOS}):
+        print(f"unknown scenarios {sorted(unknown)}; known: {[s.name for s in SCENARIOS]}")
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    for scenario in chosen:
+        path = record(scenario, args.out, force=args.force)
+        size = sum(f.stat().st_size for f in path.iterdir())
+        print(f"{path}: {size / 1e6:.2f} MB")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
