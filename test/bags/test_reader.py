@@ -26,7 +26,10 @@ def _clock_bag(path: Path, n: int = N) -> Path:
                 "/joint_states",
                 "sensor_msgs/msg/JointState",
                 stamp,
-                {"name": [f"joint_{k}" for k in range(12)], "position": [0.1 * k for k in range(12)]},
+                {
+                    "name": [f"joint_{k}" for k in range(12)],
+                    "position": [0.1 * k for k in range(12)],
+                },
             )
     return path
 
@@ -79,7 +82,7 @@ def test_not_an_mcap_file_raises_bag_format_error(tmp_path: Path) -> None:
     """A file that is not MCAP at all: BagFormatError (a BalanceError) naming the file."""
     bogus = tmp_path / "bogus.mcap"
     bogus.write_bytes(b"this is not an mcap file at all" * 10)
-    with pytest.raises(BagFormatError, match="bogus.mcap") as info:
+    with pytest.raises(BagFormatError, match=r"bogus\.mcap") as info:
         list(BagReader(bogus).messages())
     assert isinstance(info.value, BagError) and isinstance(info.value, BalanceError)
 

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 import yaml
-from bag_helpers import plain, random_message
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
@@ -35,38 +36,44 @@ def _topic(msgtype: str) -> str:
 
 
 @pytest.fixture
-def roundtrip_bag(tmp_path: Path, rng: np.random.Generator) -> tuple[Path, dict[str, list]]:
+def roundtrip_bag(
+    tmp_path: Path, rng: np.random.Generator, make_message: Callable[..., dict[str, Any]]
+) -> tuple[Path, dict[str, list]]:
     """A bag with 3 random messages of every project message type, and what was written."""
     written: dict[str, list] = {}
     path = tmp_path / "roundtrip"
     with BagWriter(path, custom_data={"robot_model": "biped"}) as bag:
         for i in range(3):
             for msgtype in ALL_TYPES:
-                data = random_message(msgtype, rng)
+                data = make_message(msgtype, rng)
                 bag.write(_topic(msgtype), msgtype, 1_000 + 10 * i, data)
                 expected = message_to_dict(build_message(msgtype, data))
                 written.setdefault(_topic(msgtype), []).append(expected)
     return path, written
 
 
-def test_roundtrip_rosbags_anyreader(roundtrip_bag: tuple[Path, dict[str, list]]) -> None:
+def test_roundtrip_rosbags_anyreader(
+    roundtrip_bag: tuple[Path, dict[str, list]], to_plain: Callable[[Any], Any]
+) -> None:
     """Every message type read back with rosbags' AnyReader equals what was written."""
     path, written = roundtrip_bag
     got: dict[str, list] = {}
     with AnyReader([path], default_typestore=balance_typestore()) as reader:
         for conn, _, raw in reader.messages():
-            got.setdefault(conn.topic, []).append(plain(reader.deserialize(raw, conn.msgtype)))
+            got.setdefault(conn.topic, []).append(to_plain(reader.deserialize(raw, conn.msgtype)))
     assert got == written
 
 
-def test_roundtrip_mcap_ros2_decoder(roundtrip_bag: tuple[Path, dict[str, list]]) -> None:
+def test_roundtrip_mcap_ros2_decoder(
+    roundtrip_bag: tuple[Path, dict[str, list]], to_plain: Callable[[Any], Any]
+) -> None:
     """Decoding with mcap + mcap_ros2 (from the schemas in the file alone) gives the same data."""
     path, written = roundtrip_bag
     got: dict[str, list] = {}
     with (path / "roundtrip_0.mcap").open("rb") as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _, channel, _, decoded in reader.iter_decoded_messages():
-            got.setdefault(channel.topic, []).append(plain(decoded))
+            got.setdefault(channel.topic, []).append(to_plain(decoded))
     assert got == written
 
 
