@@ -5,12 +5,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+for _p in (ROOT, Path(__file__).resolve().parent):  # the package, and estimator_states.py
+    if str(_p) not in sys.path:
+        sys.path.insert(0, str(_p))
 
 from balance_estimators.robot import Robot, load_robot  # noqa: E402
 
@@ -89,17 +89,3 @@ def biped(biped_path: Path) -> Robot:
 def humanoid(humanoid_path: Path) -> Robot:
     """The bundled humanoid, loaded."""
     return load_robot(humanoid_path)
-
-
-def random_mujoco_state(
-    mj_model: object, rng: np.random.Generator
-) -> tuple[np.ndarray, np.ndarray]:
-    """Random qpos (unit root quaternion, joints ±1 rad) and qvel (±1) for a MuJoCo model."""
-    nq = mj_model.nq  # type: ignore[attr-defined]
-    nv = mj_model.nv  # type: ignore[attr-defined]
-    qpos = rng.uniform(-1.0, 1.0, nq)
-    qpos[2] += 1.0
-    quat = rng.normal(size=4)
-    qpos[3:7] = quat / np.linalg.norm(quat)
-    qvel = rng.uniform(-1.0, 1.0, nv)
-    return qpos, qvel

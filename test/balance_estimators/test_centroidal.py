@@ -7,7 +7,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-from conftest import random_mujoco_state
+from estimator_states import random_mujoco_state
 
 from balance_estimators.centroidal import centroidal_state, point_mass_state
 from balance_estimators.robot import load_robot, mujoco_to_pinocchio

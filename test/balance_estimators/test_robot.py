@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import random_mujoco_state
+from estimator_states import random_mujoco_state
 
 from balance_estimators.errors import ModelError, StateError
 from balance_estimators.robot import (
