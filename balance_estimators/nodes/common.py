@@ -1,0 +1,224 @@
+"""What every balance_estimation node shares: set-up check, parameters, diagnostics, main loop.
+
+Nodes are thin adapters (STYLE.md §1): they declare their parameters here, convert messages
+to library inputs and back, and spin. Parameter *defaults* live in ``config/<node>.yaml``
+(ROS 2 parameter-file format); *descriptions and ranges* live next to the code that reads them,
+in a list of :class:`ParamSpec`. A key in one place but not the other is an error at start-up.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from balance_estimators.errors import ConfigError
+
+if TYPE_CHECKING:
+    from rclpy.node import Node
+
+__all__ = [
+    "DiagnosticsCounter",
+    "ParamSpec",
+    "config_path",
+    "declare_parameters",
+    "load_defaults",
+    "require_ros",
+    "run_node",
+]
+
+PACKAGE = "balance_estimation"
+SETUP_HINT = (
+    "balance_estimation is not set up in this Python ({python}): {error}.\n"
+    "Set it up with `make venv` (or `make test` / `make demo`, which do it first) in the\n"
+    "repository, then run the node as `.venv/bin/{exe}` or `ros2 run balance_estimation {exe}`."
+)
+
+
+def require_ros(exe: str = "<node>") -> None:
+    """Exit with set-up instructions (not a stack trace) when rclpy or balance_msgs is missing."""
+    try:
+        import balance_msgs.msg  # noqa: F401
+        import rclpy  # noqa: F401
+    except ImportError as exc:
+        print(SETUP_HINT.format(python=sys.executable, error=exc, exe=exe), file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """A ROS parameter's description, optional numeric range and read-only flag.
+
+    The default value comes from ``config/<node>.yaml``; its type fixes the parameter type.
+    """
+
+    name: str
+    description: str
+    min: float | None = None
+    max: float | None = None
+    read_only: bool = False
+    choices: tuple[str, ...] = ()
+
+
+def config_path(filename: str) -> Path:
+    """Locate ``config/<filename>``: installed share directory first, then the source tree."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        installed = Path(get_package_share_directory(PACKAGE)) / "config" / filename
+        if installed.is_file():
+            return installed
+    except Exception:  # not installed in an ament prefix: fall back to the source tree
+        pass
+    source = Path(__file__).resolve().parents[2] / "config" / filename
+    if source.is_file():
+        return source
+    raise ConfigError(
+        f'parameter file "{filename}" not found in the package share or {source.parent}'
+    )
+
+
+def load_defaults(node_name: str, filename: str) -> dict[str, Any]:
+    """Read ``<node_name>: ros__parameters: {...}`` from a parameter file, flattening nested keys."""
+    import yaml
+
+    path = config_path(filename)
+    data = yaml.safe_load(path.read_text()) or {}
+    try:
+        params = data[node_name]["ros__parameters"]
+    except (KeyError, TypeError):
+        raise ConfigError(f'{path}: expected top-level "{node_name}: ros__parameters:"') from None
+    flat: dict[str, Any] = {}
+
+    def walk(prefix: str, value: Any) -> None:
+        if isinstance(value, dict):
+            for k, v in value.items():
+                walk(f"{prefix}{k}.", v)
+        else:
+            flat[prefix[:-1]] = value
+
+    walk("", params)
+    return flat
+
+
+def declare_parameters(
+    node: Node, specs: Sequence[ParamSpec], defaults: dict[str, Any], allow_extra: bool = False
+) -> dict[str, Any]:
+    """Declare every parameter with its descriptor and YAML default; return the current values.
+
+    ``allow_extra`` (skeleton nodes only) declares YAML keys without a spec as
+    "not used yet" instead of failing.
+    """
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+    names = {s.name for s in specs}
+    missing = sorted(names - defaults.keys())
+    extra = sorted(defaults.keys() - names - {"use_sim_time"})
+    if missing:
+        raise ConfigError(f"{node.get_name()}: no YAML default for parameters {missing}")
+    if extra and not allow_extra:
+        raise ConfigError(f"{node.get_name()}: YAML has parameters the node does not know: {extra}")
+    values: dict[str, Any] = {}
+    for spec in specs:
+        default = defaults[spec.name]
+        desc = ParameterDescriptor(description=spec.description, read_only=spec.read_only)
+        if spec.choices:
+            desc.additional_constraints = "one of: " + ", ".join(spec.choices)
+        if spec.min is not None and spec.max is not None:
+            if isinstance(default, bool) or not isinstance(default, int | float):
+                raise ConfigError(f'parameter "{spec.name}" has a range but a non-numeric default')
+            if isinstance(default, int):
+                desc.integer_range = [
+                    IntegerRange(from_value=int(spec.min), to_value=int(spec.max), step=1)
+                ]
+            else:
+                desc.floating_point_range = [
+                    FloatingPointRange(
+                        from_value=float(spec.min), to_value=float(spec.max), step=0.0
+                    )
+                ]
+        values[spec.name] = node.declare_parameter(spec.name, default, desc).value
+    for name in extra if allow_extra else []:
+        desc = ParameterDescriptor(description="(declared in the YAML; not used by this node yet)")
+        values[name] = node.declare_parameter(name, defaults[name], desc).value
+    return values
+
+
+class DiagnosticsCounter:
+    """Counts dropped/invalid inputs by reason and publishes them on /diagnostics at a fixed rate."""
+
+    def __init__(self, node: Node, name: str, period: float = 1.0) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        self._node = node
+        self._name = name
+        self.counts: Counter[str] = Counter()
+        self.values: dict[str, str] = {}
+        self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._timer = node.create_timer(period, self.publish)
+
+    def count(self, reason: str, message: str | None = None) -> None:
+        """Count one event; log it throttled (at most once per 5 s per reason)."""
+        self.counts[reason] += 1
+        if message:
+            self._node.get_logger().warning(
+                f"{message} (seen {self.counts[reason]} times)", throttle_duration_sec=5.0
+            )
+
+    def publish(self) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        status = DiagnosticStatus(name=f"{self._node.get_name()}: {self._name}")
+        status.hardware_id = self._node.get_name()
+        bad = sum(v for k, v in self.counts.items() if not k.startswith("ok"))
+        status.level = DiagnosticStatus.WARN if bad else DiagnosticStatus.OK
+        status.message = f"{bad} inputs dropped or invalid" if bad else "ok"
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(self.counts.items())]
+        status.values += [KeyValue(key=k, value=v) for k, v in sorted(self.values.items())]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        self._pub.publish(msg)
+
+
+def run_node(exe: str, make_node: Callable[[], Node], args: Sequence[str] | None = None) -> int:
+    """Standard main: init, build the node, spin with the events executor, shut down cleanly.
+
+    Ctrl-C (SIGINT) and external shutdown end the spin without a stack trace and return 0.
+    A configuration error is printed as one line and returns 2.
+    """
+    require_ros(exe)
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=list(args) if args is not None else sys.argv)
+    node = None
+    try:
+        node = make_node()
+        executor = _make_executor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ConfigError as exc:
+        print(f"{exe}: configuration error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def _make_executor() -> Any:
+    """The events executor holds 1 kHz input (p99 ≈ 0.7 ms here vs ≈ 7 ms single-threaded)."""
+    try:
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    except ImportError:  # pragma: no cover - older rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        return SingleThreadedExecutor()

@@ -1,0 +1,3 @@
+gain_optimizer_node:
+  ros__parameters:
+    method: "differential_evolution"

@@ -1,0 +1,3 @@
+bag_recorder:
+  ros__parameters:
+    output_dir: "bags"

@@ -1,0 +1,3 @@
+bag_replay:
+  ros__parameters:
+    rate: 1.0

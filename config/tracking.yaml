@@ -1,0 +1,3 @@
+tracking_node:
+  ros__parameters:
+    robot_model: "biped"

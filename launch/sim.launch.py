@@ -1,0 +1,59 @@
+"""Full closed loop on a full ROS 2 install: MuJoCo sim bridge, estimator, gait and tracking.
+
+    ros2 launch balance_estimation sim.launch.py model:=biped record:=true
+
+All nodes use sim time (/clock from the sim bridge) and their YAML defaults from
+share/balance_estimation/config.
+"""
+
+from pathlib import Path
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+
+def generate_launch_description() -> LaunchDescription:
+    config = Path(get_package_share_directory("balance_estimation")) / "config"
+    sim_time = {"use_sim_time": True}
+    model = LaunchConfiguration("model")
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument("model", default_value="biped", description="bundled robot model"),
+            DeclareLaunchArgument("record", default_value="false", description="record an MCAP bag"),
+            Node(
+                package="balance_estimation",
+                executable="sim_bridge",
+                parameters=[str(config / "sim_bridge.yaml"), sim_time, {"model": model}],
+                output="screen",
+            ),
+            Node(
+                package="balance_estimation",
+                executable="estimator_node",
+                parameters=[str(config / "estimator.yaml"), sim_time, {"robot_model": model}],
+                output="screen",
+            ),
+            Node(
+                package="balance_estimation",
+                executable="gait_node",
+                parameters=[str(config / "gait.yaml"), sim_time],
+                output="screen",
+            ),
+            Node(
+                package="balance_estimation",
+                executable="tracking_node",
+                parameters=[str(config / "tracking.yaml"), sim_time, {"robot_model": model}],
+                output="screen",
+            ),
+            Node(
+                package="balance_estimation",
+                executable="bag_recorder",
+                parameters=[str(config / "recorder.yaml"), sim_time],
+                condition=IfCondition(LaunchConfiguration("record")),
+                output="screen",
+            ),
+        ]
+    )
