@@ -99,6 +99,10 @@ def newton_bracketed(
         tol: absolute tolerance on x.
         max_iter: iteration cap (bisection alone halves the bracket each step).
     """
+    if xp is SCALAR:
+        return _newton_scalar(
+            fdf, float(lo), float(hi), float(x0), bool(f_lo_positive), tol, max_iter
+        )
     x = xp.minimum(xp.maximum(x0, lo), hi)
     for _ in range(max_iter):
         f, df = fdf(x)
@@ -115,4 +119,32 @@ def newton_bracketed(
         x = xp.where(f == 0.0, x, xn)
         if xp.all(done):
             break
+    return x
+
+
+def _newton_scalar(
+    fdf: Callable[[float], tuple[float, float]],
+    lo: float,
+    hi: float,
+    x: float,
+    f_lo_positive: bool,
+    tol: float,
+    max_iter: int,
+) -> float:
+    """The same iteration as :func:`newton_bracketed` with plain branches (per-state speed)."""
+    x = min(max(x, lo), hi)
+    for _ in range(max_iter):
+        f, df = fdf(x)
+        if f == 0.0:
+            return x
+        if (f > 0.0) == f_lo_positive:
+            lo = x
+        else:
+            hi = x
+        xn = x - f / df if df != 0.0 else 0.5 * (lo + hi)
+        if not lo < xn < hi:  # also catches NaN
+            xn = 0.5 * (lo + hi)
+        if abs(xn - x) <= tol:
+            return xn
+        x = xn
     return x
