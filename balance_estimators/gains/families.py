@@ -11,7 +11,11 @@ the angular gains, total length -- section 5.3):
 * ``biped3`` 3-link planar biped with identical legs, x = [m1/m, c1/l1, l1, l2]
   (m2 = m − 2 m1, c2/l2 = 1, c1 measured from the foot, c1/l1 ≤ 1 − ε); poses
   (q1, q2, q3): stance leg from vertical, body angle from vertical, swing hip angle
-  relative to the body with 0 pointing down (section 6.1);
+  relative to the stance leg, "flipped so that 0 points down" (legs together) --
+  section 6.1. (Of the readings tried -- swing leg relative to the body or to the
+  stance leg, body angle absolute or relative -- this one reproduces the interior Gω
+  optimum of Table 6.3, l2/l1 = 3.10, on the same 7-point grid that reproduces
+  Table 6.4's l1 = .115; see test/gains/test_tables.py.)
 * ``biped5_2d`` 2D 5-link biped, Table 6.5, m = 50 kg, l = 2 m; poses [qp, qb, ql, qk]
   (Fig. 6.2a, stance knee 0), ranges (6.1); default key poses sampled on the step
   trajectories (6.3) as section 6.2.2 prescribes;
@@ -278,7 +282,11 @@ class IP3(Family):
 
 
 class Biped3(Family):
-    """3-link planar biped with identical legs, section 6.1.2 (point masses)."""
+    """3-link planar biped with identical legs, section 6.1.2 (point masses).
+
+    Tree: stance leg (passive contact) → {body (actuated, pose angle from the vertical),
+    swing leg (actuated, hung from the hip, angle relative to the stance leg)}.
+    """
 
     name = "biped3"
     description = "3-link planar biped (section 6.1.2)"
@@ -297,7 +305,7 @@ class Biped3(Family):
             [
                 LinkSpec("q1", -1, _Z, (0, 0, 0), m1, (0, c1 * l1, 0), _POINT),
                 LinkSpec("q2", 0, _Z, (0, l1, 0), 1 - 2 * m1, (0, l2, 0), _POINT),
-                LinkSpec("q3", 1, _Z, (0, 0, 0), m1, (0, -(1 - c1) * l1, 0), _POINT),
+                LinkSpec("q3", 0, _Z, (0, l1, 0), m1, (0, -(1 - c1) * l1, 0), _POINT),
             ],
             1,
             True,

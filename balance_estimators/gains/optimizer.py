@@ -23,7 +23,7 @@ import os
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -31,8 +31,8 @@ from scipy.optimize import differential_evolution, minimize
 from scipy.stats import qmc
 
 from balance_estimators.errors import GainError
-from balance_estimators.gains.evaluate import GainObjective, WeightsLike, make_objective
-from balance_estimators.gains.families import Family
+from balance_estimators.gains.evaluate import WeightsLike, make_objective
+from balance_estimators.gains.families import Family, get_family
 
 __all__ = [
     "METHODS",
@@ -135,11 +135,18 @@ def check_bounds(family: Family, bounds: ArrayLike | None) -> tuple[FloatArray, 
     return B[:, 0].copy(), B[:, 1].copy()
 
 
+class _Objective(Protocol):
+    @property
+    def family(self) -> Family: ...
+
+    def __call__(self, x: FloatArray) -> float: ...
+
+
 @dataclass(frozen=True, eq=False)
 class _Reduced:
     """Objective on the free parameters, normalised to [0, 1], negated for minimization."""
 
-    objective: GainObjective
+    objective: _Objective
     lower: FloatArray
     upper: FloatArray
     free: NDArray[np.intp]
@@ -207,7 +214,9 @@ def optimize(
         bounds: (n, 2) (min, max) per parameter; None: the family's bounds. Equal bounds fix
             a parameter.
         poses: key poses Q (None: the family's default set).
-        gain, norm, weights, aggregate: the objective, as in :func:`evaluate`.
+        gain, norm, weights, aggregate: the objective, as in :func:`evaluate`; ``gain="CoT"``
+            selects the cost-of-transport objective (6.4) of ``biped5_2d``, with ``poses``
+            then the (M, 3) step parameters (θp, θk, θb) of eq. (6.3).
         method: ``differential_evolution`` (default) or ``cma``.
         seed: random seed; the same seed gives the same result.
         max_generations: generation budget.
@@ -221,7 +230,16 @@ def optimize(
             CMA-ES ``tolfun``).
         chunks: executor tasks per generation (None: 2 × the executor's workers, at least 2).
     """
-    obj = make_objective(family, poses, gain, norm, weights, aggregate)
+    obj: _Objective
+    if gain.lower() == "cot":
+        from balance_estimators.gains.cot import CotObjective, default_steps
+        from balance_estimators.gains.poses import check_poses
+
+        fam = get_family(family)
+        steps = default_steps() if poses is None else check_poses(poses, 3, "biped5_2d steps")
+        obj = CotObjective(fam, steps)
+    else:
+        obj = make_objective(family, poses, gain, norm, weights, aggregate)
     fam = obj.family
     lower, upper = check_bounds(fam, bounds)
     if method not in METHODS:

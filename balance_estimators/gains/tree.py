@@ -27,7 +27,7 @@ __all__ = ["ImpulseTerms", "KinematicTree", "impulse_terms", "rotation_about"]
 
 FloatArray = NDArray[np.float64]
 
-_CHUNK = 8192
+_CHUNK = 2048
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,22 +114,35 @@ def rotation_about(axis: FloatArray, angle: FloatArray) -> FloatArray:
     return np.eye(3) + s * k + (1.0 - c) * (k @ k)
 
 
-def _inertia_sqrt(inertia: FloatArray) -> FloatArray:
-    """Per-body L with ``L Lᵀ = I`` (symmetric square root; handles point masses)."""
-    w, v = np.linalg.eigh(inertia)
-    w = np.clip(w, 0.0, None)
-    return np.einsum("bij,bj,bkj->bik", v, np.sqrt(w), v)
+def _rotate(parent: FloatArray, axis: FloatArray, angle: FloatArray) -> FloatArray:
+    """``parent @ Rot(axis, angle)`` batched; elementwise for axis-aligned joints."""
+    k = int(np.argmax(np.abs(axis)))
+    if axis[k] == 1.0 and np.count_nonzero(axis) == 1:
+        i1, i2 = (k + 1) % 3, (k + 2) % 3
+        c = np.cos(angle)[:, None]
+        s = np.sin(angle)[:, None]
+        out = np.empty_like(parent)
+        out[:, :, k] = parent[:, :, k]
+        out[:, :, i1] = c * parent[:, :, i1] + s * parent[:, :, i2]
+        out[:, :, i2] = c * parent[:, :, i2] - s * parent[:, :, i1]
+        return out
+    return np.asarray(parent @ rotation_about(axis, angle))
 
 
 def impulse_terms(tree: KinematicTree, q: FloatArray) -> ImpulseTerms:
     """Blocks ``H``, ``H0`` and ``c`` of ``H'`` (eq. 2.12) for a batch of poses.
 
+    Composite-rigid-body form, vectorised over poses: with world joint axes ``a_j``,
+    origins ``o_j``, motion subspaces ``s_j = [a_j; o_j × a_j]`` (Plücker, at the contact)
+    and subtree composites (mass ``M_j``, first moment ``h_j``, rotational inertia ``Ī_j``
+    about the contact), the subtree momentum per unit ``q̇_j`` is
+    ``f_j = [Ī_j a_j + h_j × (o_j × a_j); M_j (o_j × a_j) + a_j × h_j]``; then
+    ``H_ij = s_iᵀ f_j`` for i an ancestor of j (CRBA), and the linear part of ``f_j`` is
+    the virtual-joint column ``H0[:, j] = m ∂c/∂q_j``.
+
     Args:
         tree: the mechanism.
         q: (N, nv) joint angles (rad), or (nv,) for one pose.
-
-    Returns:
-        The batched :class:`ImpulseTerms`, one vectorised pass per chunk of 8192 poses.
     """
     q = np.atleast_2d(np.asarray(q, dtype=np.float64))
     if q.shape[0] > _CHUNK:
@@ -143,34 +156,58 @@ def impulse_terms(tree: KinematicTree, q: FloatArray) -> ImpulseTerms:
             planar=tree.planar,
         )
     n, nj = q.shape[0], tree.nv
-    rot = np.empty((n, nj, 3, 3))
-    org = np.empty((n, nj, 3))
+    eye = np.broadcast_to(np.eye(3), (n, 3, 3))
+    rot: list[FloatArray] = []
+    org: list[FloatArray] = []
     for j in range(nj):
-        rj = rotation_about(tree.axis[j], q[:, j])
         pj = tree.parent[j]
-        if pj < 0:
-            rot[:, j] = rj
-            org[:, j] = tree.offset[j]
-        else:
-            rot[:, j] = rot[:, pj] @ rj
-            org[:, j] = org[:, pj] + rot[:, pj] @ tree.offset[j]
-    axis_w = np.einsum("njik,jk->nji", rot, tree.axis)
-
-    massive = np.flatnonzero((tree.mass > 0.0) | (np.abs(tree.inertia).sum(axis=(1, 2)) > 0.0))
-    anc = tree.support()[massive].astype(np.float64)  # (nb, nj)
-    m_b = tree.mass[massive]
-    p_b = org[:, massive] + np.einsum("nbik,bk->nbi", rot[:, massive], tree.com[massive])
-    diff = p_b[:, :, None, :] - org[:, None, :, :]  # (n, nb, nj, 3)
-    jv = np.cross(axis_w[:, None, :, :], diff) * anc[None, :, :, None]  # (n, nb, nj, 3)
-    jw = axis_w[:, None, :, :] * anc[None, :, :, None]
-    sq = _inertia_sqrt(tree.inertia[massive])  # (nb, 3, 3)
-    lw = np.einsum("nbik,bkl->nbil", rot[:, massive], sq)  # world sqrt inertia
-    rows_v = np.sqrt(m_b)[None, :, None, None] * jv  # (n, nb, nj, 3)
-    rows_w = np.einsum("nbki,nbjk->nbji", lw, jw)  # (n, nb, nj, 3): (Lᵀ Jω) per column
-    stack = np.concatenate([rows_v, rows_w], axis=1)  # (n, 2nb, nj, 3)
-    stack = stack.transpose(0, 1, 3, 2).reshape(n, -1, nj)
-    H = np.matmul(stack.transpose(0, 2, 1), stack)
-    H0 = np.einsum("b,nbjk->nkj", m_b, jv)
-    mass = float(np.sum(m_b))
-    c = np.einsum("b,nbi->ni", m_b, p_b) / mass
-    return ImpulseTerms(H=H, H0=H0, c=c, mass=mass, n_passive=tree.n_passive, planar=tree.planar)
+        parent_rot = eye if pj < 0 else rot[pj]
+        rot.append(_rotate(parent_rot, tree.axis[j], q[:, j]))
+        org.append(
+            np.broadcast_to(tree.offset[j], (n, 3)).copy()
+            if pj < 0
+            else org[pj] + parent_rot @ tree.offset[j]
+        )
+    axis_w = np.stack([rot[j] @ tree.axis[j] for j in range(nj)], axis=1)  # (n, nj, 3)
+    o = np.stack(org, axis=1)
+    # per-body first moments and rotational inertias about the contact
+    h = np.zeros((n, nj, 3))
+    inertia = np.zeros((n, nj, 3, 3))
+    for j in range(nj):
+        m = tree.mass[j]
+        has_inertia = bool(np.any(tree.inertia[j]))
+        if m == 0.0 and not has_inertia:
+            continue
+        p = org[j] + rot[j] @ tree.com[j]
+        h[:, j] = m * p
+        Ij = rot[j] @ tree.inertia[j] @ rot[j].transpose(0, 2, 1) if has_inertia else 0.0
+        pp = np.einsum("ni,nk->nik", p, p)
+        inertia[:, j] = Ij + m * (np.einsum("ni,ni->n", p, p)[:, None, None] * np.eye(3) - pp)
+    mass_c = tree.mass.copy()
+    for j in range(nj - 1, -1, -1):  # accumulate subtree composites, leaves first
+        pj = tree.parent[j]
+        if pj >= 0:
+            h[:, pj] += h[:, j]
+            inertia[:, pj] += inertia[:, j]
+            mass_c[pj] += mass_c[j]
+    v0 = np.cross(o, axis_w)  # linear part of s_j at the contact
+    f_lin = mass_c[None, :, None] * v0 + np.cross(axis_w, h)
+    f_ang = (inertia @ axis_w[..., None])[..., 0] + np.cross(h, v0)
+    S = np.concatenate([axis_w, v0], axis=2)  # (n, nj, 6)
+    F = np.concatenate([f_ang, f_lin], axis=2)
+    SF = S @ F.transpose(0, 2, 1)  # SF[i, j] = s_i · f_j
+    anc = tree.support()  # anc[b, j]: joint j supports body b
+    upper = anc.T  # upper[i, j]: i is an ancestor of (or equal to) j
+    H = np.where(upper, SF, 0.0)
+    H = H + np.where(upper.T & ~np.eye(nj, dtype=bool), SF.transpose(0, 2, 1), 0.0)
+    roots = [j for j in range(nj) if tree.parent[j] < 0]
+    mass = float(sum(mass_c[r] for r in roots))
+    c = sum(h[:, r] for r in roots) / mass
+    return ImpulseTerms(
+        H=H,
+        H0=f_lin.transpose(0, 2, 1).copy(),
+        c=np.asarray(c),
+        mass=mass,
+        n_passive=tree.n_passive,
+        planar=tree.planar,
+    )
