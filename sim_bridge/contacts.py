@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -66,36 +67,74 @@ class FootContact:
     num_points: int
 
 
-@dataclass(frozen=True)
-class Contacts:
-    """All ground contacts of one step.
+class Contacts(NamedTuple):
+    """All foot contacts of one step, as per-foot arrays (row k = foot k).
+
+    An immutable NamedTuple rather than a frozen dataclass because one is built every
+    step (a NamedTuple is built ~5× faster); per-foot :class:`FootContact` records are made
+    on demand by :attr:`feet`, :meth:`foot` and :meth:`foot_at`.
 
     Attributes:
-        feet: per-foot contacts, in the extractor's foot order.
+        names: foot body names.
+        forces: (nf, 3) total contact force per foot, N, world.
+        torques: (nf, 3) contact torque per foot about its sole centre, N·m, world.
+        references: (nf, 3) sole centres, m, world.
+        cops: (nf, 3) centre of pressure per foot, m, world (the sole centre when the foot
+            carries no normal force).
+        normal_forces: (nf,) Σ contact-normal force per foot, N.
+        in_contact: (nf,) normal force ≥ threshold.
+        num_points: active contact points per foot.
         cop: combined COP of the feet in contact, m (world); the mean of the sole centres
-            when no foot is in contact (then ``in_contact`` is False).
+            when no foot is in contact.
         normal_force: Σ normal force over all feet, N.
-        in_contact: whether any foot is in contact.
-        other_force: total contact force on bodies that are not feet (a fall), N, world.
+        other_force: total contact force on robot bodies that are not feet (a fall), N.
     """
 
-    feet: tuple[FootContact, ...]
+    names: tuple[str, ...]
+    forces: FloatArray
+    torques: FloatArray
+    references: FloatArray
+    cops: FloatArray
+    normal_forces: FloatArray
+    in_contact: NDArray[np.bool_]
+    num_points: tuple[int, ...]
     cop: FloatArray
     normal_force: float
-    in_contact: bool
     other_force: FloatArray
 
+    @property
+    def any_contact(self) -> bool:
+        """Whether any foot is in contact."""
+        return bool(self.in_contact.any())
+
+    @property
+    def feet(self) -> tuple[FootContact, ...]:
+        """Per-foot records, in foot order."""
+        return tuple(self.foot_at(k) for k in range(len(self.names)))
+
+    def foot_at(self, k: int) -> FootContact:
+        """The record of foot number ``k``."""
+        return FootContact(
+            self.names[k],
+            bool(self.in_contact[k]),
+            self.forces[k],
+            self.torques[k],
+            self.references[k],
+            self.cops[k],
+            float(self.normal_forces[k]),
+            self.num_points[k],
+        )
+
     def foot(self, name: str) -> FootContact:
-        """The contact of foot ``name``; raises KeyError naming the known feet."""
-        for f in self.feet:
-            if f.name == name:
-                return f
-        raise KeyError(f'foot "{name}" is not tracked; feet: {[f.name for f in self.feet]}')
+        """The record of foot ``name``; raises KeyError naming the known feet."""
+        if name not in self.names:
+            raise KeyError(f'foot "{name}" is not tracked; feet: {list(self.names)}')
+        return self.foot_at(self.names.index(name))
 
     @property
     def total_force(self) -> FloatArray:
         """Total contact force on the robot (feet and other bodies), N, world."""
-        return np.sum([f.force for f in self.feet], axis=0) + self.other_force
+        return self.forces.sum(axis=0) + self.other_force
 
 
 # a × b = [a]× b with [a]× = Σ_j a_j E_j; _SKEW stacks the three generators E_j as rows (3, 9).
@@ -107,6 +146,9 @@ _SKEW = np.array(
     ],
     dtype=np.float64,
 )
+
+
+_EYE9 = np.eye(3).ravel()
 
 
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -121,7 +163,7 @@ class _Pattern:
     S: FloatArray  # (nf, ncon) +1 foot owns geom2, −1 foot owns geom1
     A: FloatArray  # (nf, ncon) 1 if the foot owns the contact
     AT: FloatArray  # Aᵀ, contiguous
-    counts: list[int]
+    counts: tuple[int, ...]
     other: FloatArray | None  # (ncon,) sign of non-foot robot contacts, None if there are none
     dim3: bool  # every contact has condim 3 (max of the two geoms' condim)
 
@@ -160,13 +202,21 @@ class ContactExtractor:
         self._rows = np.arange(self._nf)[:, None]
         self._site_idx = np.array(self._sites, dtype=np.int64)
         self._all_sites = bool(np.all(self._site_idx >= 0))
+        consecutive = self._all_sites and np.array_equal(
+            self._site_idx, np.arange(self._sites[0], self._sites[0] + self._nf)
+        )
+        self._site_slice = slice(self._sites[0], self._sites[0] + self._nf) if consecutive else None
+        self._foot_bodies = np.array(self._bodies, dtype=np.int64)
+        self._root_list = [int(r) for r in model.body_rootid[self._foot_bodies]]
+        self._wrench_in_c = model.neq == 0
+        self._ones = np.ones(self._nf)
         self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
         self._k3 = np.arange(3)
         self._buf = np.zeros((64, 6))
         self._pattern: dict[bytes, _Pattern] = {}
 
     def references(self, data: mujoco.MjData) -> FloatArray:
-        """Sole centres (nf, 3), m, world, from the last kinematics pass."""
+        """Sole centres (nf, 3), m, world, from the last kinematics pass (a copy)."""
         if self._all_sites:
             return data.site_xpos[self._site_idx]
         out = np.empty((self._nf, 3))
@@ -189,7 +239,7 @@ class ContactExtractor:
             body = self._model.geom_bodyid
             other = (body[geom[:, 1]] > 0).astype(np.float64) - (body[geom[:, 0]] > 0)
             other[~nonfoot] = 0.0
-        counts = [int(c) for c in A.sum(axis=1)]
+        counts = tuple(int(c) for c in A.sum(axis=1))
         dim = self._model.geom_condim
         dim3 = bool(np.all(np.maximum(dim[geom[:, 0]], dim[geom[:, 1]]) == 3))
         return _Pattern(S, A, np.ascontiguousarray(A.T), counts, other, dim3)
@@ -217,29 +267,61 @@ class ContactExtractor:
             mujoco.mj_contactForce(self._model, data, i, buf[i])
         return buf[:ncon, :3].copy()
 
-    def extract(self, data: mujoco.MjData) -> Contacts:
-        """The contacts of the last step (see the module docstring for the formulas)."""
-        ref = self.references(data)
-        if data.ncon == 0:
+    def extract(self, data: mujoco.MjData, feet_pushed: bool = False) -> Contacts:
+        """The contacts of the last step (see the module docstring for the formulas).
+
+        Args:
+            data: the stepped data.
+            feet_pushed: whether ``xfrc_applied`` acts on a foot body this step (then the
+                per-contact path is used, see below).
+
+        Fast path (elliptic cones, condim 3, no equality constraints, no applied force on a
+        foot, only foot contacts): ``mj_rnePostConstraint`` sums each foot's contact wrench
+        in C (``cfrc_ext``, about the subtree COM), shifted here to the sole centre; the COP
+        uses the normal components read from ``efc_force``. Otherwise every contact force is
+        rotated to the world frame and summed in numpy. Both paths give the same numbers
+        (see the tests).
+        """
+        if self._site_slice is not None:
+            ref = data.site_xpos[self._site_slice].copy()
+        else:
+            ref = self.references(data)
+        ncon = int(data.ncon)
+        if ncon == 0:
             z = np.zeros((self._nf, 3))
-            return self._build(ref, z, z, np.zeros(self._nf), z, [0] * self._nf, np.zeros(3))
+            return self._build(ref, z, z, np.zeros(self._nf), z, (0,) * self._nf, np.zeros(3))
         con = data.contact
-        geom = con.geom
-        key = geom.tobytes()
+        key = con.geom.tobytes()
         pat = self._pattern.get(key)
         if pat is None:
             if len(self._pattern) > 4096:
                 self._pattern.clear()
-            pat = self._pattern[key] = self._owners(geom)
-        fl = self.contact_forces(data, pat.dim3)
-        fw = np.matmul(fl[:, None, :], con.frame.reshape(-1, 3, 3))[:, 0, :]  # world, on geom2
+            pat = self._pattern[key] = self._owners(con.geom)
+        adr = con.efc_address
+        a0 = int(adr[0])
         pos = con.pos
+        if self._elliptic and pat.dim3 and a0 >= 0 and int(adr[-1]) == a0 + 3 * (ncon - 1):
+            fl = data.efc_force[a0 : a0 + 3 * ncon].reshape(ncon, 3)  # rows are consecutive
+            if self._wrench_in_c and pat.other is None and not feet_pushed:
+                mujoco.mj_rnePostConstraint(self._model, data)
+                ext = data.cfrc_ext[self._foot_bodies]  # (torque about c, force), world
+                com = data.subtree_com
+                tau = np.empty((self._nf, 6))
+                for k in range(self._nf):  # τ_ref = τ_c + (c − ref) × F, in C
+                    c = com[self._root_list[k]]
+                    mujoco.mju_transformSpatial(tau[k], ext[k], 1, ref[k], c, _EYE9)
+                F = ext[:, 3:]
+                tau = tau[:, :3]
+                fn = pat.A * fl[:, 0]
+                return self._build(ref, F, tau, fn.sum(axis=1), fn @ pos, pat.counts, np.zeros(3))
+        else:
+            fl = self.contact_forces(data, pat.dim3)
+        fw = np.matmul(fl[:, None, :], con.frame.reshape(-1, 3, 3))[:, 0, :]  # world, on geom2
         F = pat.S @ fw
         fn = pat.A * fl[:, 0]
-        N = fn.sum(axis=1)
         tau = pat.S @ _cross(pos - pat.AT @ ref, fw)
         other = np.zeros(3) if pat.other is None else pat.other @ fw
-        return self._build(ref, F, tau, N, fn @ pos, pat.counts, other)
+        return self._build(ref, F, tau, fn.sum(axis=1), fn @ pos, pat.counts, other)
 
     def _build(
         self,
@@ -248,20 +330,25 @@ class ContactExtractor:
         tau: FloatArray,
         N: FloatArray,
         copnum: FloatArray,
-        count: list[int],
+        count: tuple[int, ...],
         other: FloatArray,
     ) -> Contacts:
         Nl = N.tolist()
+        if min(Nl) > 0.0:
+            cops = copnum / N[:, None]
+        else:
+            cops = ref.copy()
+            for k, n in enumerate(Nl):
+                if n > 0.0:
+                    cops[k] = copnum[k] / n
         thr = self.threshold
-        feet = []
-        total = 0.0
-        cop_sum = np.zeros(3)
-        for k in range(self._nf):
-            n = Nl[k]
-            cop = copnum[k] / n if n > 0.0 else ref[k]
-            if n >= thr:
-                total += n
-                cop_sum += copnum[k]
-            feet.append(FootContact(self.feet[k], n >= thr, F[k], tau[k], ref[k], cop, n, count[k]))
-        cop_all = cop_sum / total if total > 0.0 else ref.mean(axis=0)
-        return Contacts(tuple(feet), cop_all, float(sum(Nl)), total > 0.0, other)
+        inc = [n >= thr for n in Nl]
+        if all(inc):
+            cop = (self._ones @ copnum) / sum(Nl)
+        elif any(inc):
+            w = np.array(inc, dtype=np.float64)
+            cop = (w @ copnum) / float(w @ N)
+        else:
+            cop = ref.mean(axis=0)
+        in_contact = np.array(inc, dtype=bool)
+        return Contacts(self.feet, F, tau, ref, cops, N, in_contact, count, cop, sum(Nl), other)

@@ -126,6 +126,8 @@ class PushScheduler:
         self._active: list[tuple[PushRecord, int]] = []
         self.next_event: int = 2**62  # step index of the next start or end, else "never"
         self._dirty = False
+        self.idle_until: int = 2**62
+        self.applied_bodies: frozenset[int] = frozenset()  # bodies pushed in the last step
 
     @property
     def body_names(self) -> tuple[str, ...]:
@@ -139,6 +141,7 @@ class PushScheduler:
         self._active.clear()
         self.next_event = 2**62
         self._dirty = True
+        self._refresh_idle()
 
     def schedule(
         self,
@@ -195,6 +198,11 @@ class PushScheduler:
         events = [r.start_step for r, _ in self._pending[:1]]
         events += [r.start_step + r.num_steps for r, _ in self._active]
         self.next_event = min(events) if events else 2**62
+        self._refresh_idle()
+
+    def _refresh_idle(self) -> None:
+        # steps before idle_until need no push work at all (nothing active, nothing to clear)
+        self.idle_until = -1 if (self._active or self._dirty) else self.next_event
 
     @property
     def active(self) -> bool:
@@ -217,12 +225,14 @@ class PushScheduler:
         if not self._dirty and not self._active:
             return
         data.xfrc_applied[:] = 0.0
+        self.applied_bodies = frozenset(b for _, b in self._active)
         for rec, b in self._active:
             F = np.asarray(rec.force)
             p_w = data.xpos[b] + data.xmat[b].reshape(3, 3) @ np.asarray(rec.point)
             data.xfrc_applied[b, :3] += F
             data.xfrc_applied[b, 3:] += np.cross(p_w - data.xipos[b], F)
         self._dirty = bool(self._active)
+        self._refresh_idle()
 
 
 def parse_push_script(entries: Sequence[Mapping[str, Any]]) -> list[ScriptedPush]:

@@ -244,6 +244,7 @@ class Simulation:
         )
         self._servo = ServoBank(m, self.joint_names, kp, kd)
         self._contacts = ContactExtractor(m, self.config.feet, self.config.contact_threshold)
+        self._foot_ids = frozenset(int(m.body(f).id) for f in self.config.feet)
         self._pushes = PushScheduler(m)
         self._script: list[ScriptedPush] = []
         self._step = 0
@@ -336,9 +337,16 @@ class Simulation:
         Raises:
             SimError: ``n`` is not a positive integer.
         """
+        p = self._pushes
+        if n == 1 and type(n) is int and p.idle_until > self._step:  # fast path: no push event
+            mujoco.mj_step(self.model, self.data)
+            self._step += 1
+            if self._cache:
+                self._cache.clear()
+            return
         if not isinstance(n, int | np.integer) or isinstance(n, bool) or n < 1:
             raise SimError(f"step count must be a positive integer; got {n!r}")
-        m, d, p = self.model, self.data, self._pushes
+        m, d = self.model, self.data
         end = self._step + int(n)
         while self._step < end:
             if p.next_event <= self._step:
@@ -548,7 +556,8 @@ class Simulation:
         """Foot contacts of the last step (cached until the next step)."""
         c = self._cache.get("contacts")
         if c is None:
-            c = self._cache["contacts"] = self._contacts.extract(self.data)
+            pushed = bool(self._pushes.applied_bodies & self._foot_ids)
+            c = self._cache["contacts"] = self._contacts.extract(self.data, pushed)
         return c
 
     def state(self) -> SimState:

@@ -13,7 +13,7 @@ import pytest
 
 from balance_estimators.errors import SimError, StateError
 from balance_estimators.robot import load_robot
-from sim_bridge.contacts import Contacts
+from sim_bridge.contacts import ContactExtractor, Contacts
 from sim_bridge.sim import MODELS_DIR, Pacing, Simulation
 
 G = 9.81
@@ -135,15 +135,24 @@ def test_rest_contact_wrench_and_cop(key: str) -> None:
     assert _inside_hull(c.cop[:2], np.vstack(corners))
 
 
-def test_contact_extraction_matches_mj_contact_force() -> None:
+@pytest.mark.parametrize("pushed_foot", [False, True])
+def test_contact_extraction_matches_mj_contact_force(pushed_foot: bool) -> None:
     """Foot wrenches equal a direct sum over mj_contactForce (world frame), torque about the
-    sole centre, and the COP equals the normal-force weighted mean of the contact points."""
+    sole centre, and the COP equals the normal-force weighted mean of the contact points.
+
+    Checked for both extraction paths: the C wrench path (cfrc_ext) used when no foot is
+    pushed, and the per-contact numpy path used when a push acts on a foot.
+    """
     sim = Simulation("biped", keyframe="staggered")
     sim.apply_push("torso", [30.0, 20.0, 0.0], duration=0.05)
+    if pushed_foot:
+        sim.apply_push("left_foot", [0.0, 0.0, 15.0], [0.05, 0.0, -0.04], duration=0.05)
     sim.step(30)
     m, d = sim.model, sim.data
     c: Contacts = sim.contacts()
-    for f in c.feet:
+    extractor = ContactExtractor(m, ("left_foot", "right_foot"))
+    other_path = extractor.extract(d, feet_pushed=True)  # always the per-contact path
+    for k, f in enumerate(c.feet):
         body = m.body(f.name).id
         F, tau, wsum, wpos = np.zeros(3), np.zeros(3), 0.0, np.zeros(3)
         for i in range(d.ncon):
@@ -159,10 +168,25 @@ def test_contact_extraction_matches_mj_contact_force() -> None:
             tau += sign * np.cross(con.pos - f.reference, fw)
             wsum += out[0]
             wpos += out[0] * con.pos
+        assert wsum > 10.0
         np.testing.assert_allclose(f.force, F, atol=1e-9)
         np.testing.assert_allclose(f.torque, tau, atol=1e-9)
         np.testing.assert_allclose(f.cop, wpos / wsum, atol=1e-12)
         np.testing.assert_allclose(f.reference, d.site(f.name.replace("foot", "sole")).xpos)
+        np.testing.assert_allclose(other_path.forces[k], F, atol=1e-9)
+        np.testing.assert_allclose(other_path.torques[k], tau, atol=1e-9)
+
+
+def test_observing_does_not_perturb_physics() -> None:
+    """Reading contacts/state every step leaves the trajectory bit-identical to not reading."""
+    a, b = Simulation("biped"), Simulation("biped")
+    for sim in (a, b):
+        sim.apply_push("torso", [40.0, 0.0, 0.0], duration=0.05)
+    for _ in range(100):
+        a.step()
+        a.state()
+    b.step(100)
+    assert np.array_equal(a.data.qpos, b.data.qpos) and np.array_equal(a.data.qvel, b.data.qvel)
 
 
 def _scripted_run(sim: Simulation, bad: bool) -> tuple[np.ndarray, np.ndarray]:
