@@ -478,6 +478,9 @@ def analyze_bag(path: str | Path, options: AnalysisOptions | None = None) -> Bag
     else:
         pushes = pushes_from_momentum(rec, est.robot.mass, batch.com_velocity)
         source = "momentum"
+        fall_idx = detect_fall(rec, height_fraction=opts.fall_height_fraction)
+        if fall_idx is not None:  # after a fall the body's ground contact looks like pushes
+            pushes = [p for p in pushes if p.start_ns < rec.stamps_ns[fall_idx]]
     outcomes, fall_ns = analyze_recording(
         rec, batch, pushes, fall_height_fraction=opts.fall_height_fraction
     )

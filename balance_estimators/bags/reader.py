@@ -192,7 +192,8 @@ class BagReader:
     def _file_messages(
         self, file: Path, wanted: set[str] | None, *, raw: bool
     ) -> Iterator[BagMessage | None]:
-        """Messages of one MCAP file; ``None`` items only signal 'a record was read'."""
+        """Messages of one MCAP file; ``None`` items only signal 'this file is readable'
+        (a channel was read, or the file was read to its end)."""
         try:
             stream = file.open("rb")
         except OSError as err:
@@ -260,6 +261,7 @@ class BagReader:
                         elif isinstance(item, Channel):
                             add_channel(item)
                             yield None
+                yield None  # read to the end: readable, even if it holds no message
             except Exception as err:  # damaged input: mcap, zstd, struct, CRC errors
                 kind = type(err).__name__
                 detail = str(err) or "unexpected end of data"

@@ -1,0 +1,167 @@
+"""Offline analysis (balance-analyze) on the sample bags and on damaged or partial bags."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from balance_estimators.bags.analyze import AnalysisOptions, BagAnalysis, analyze_bag, main
+from balance_estimators.bags.errors import MissingTopicError
+from balance_estimators.bags.reader import BagReader
+from balance_estimators.bags.recorder import BagRecorder
+from balance_estimators.bags.recording import load_recording
+from balance_estimators.bags.writer import BagWriter
+from balance_estimators.robot import load_robot, state_from_joint_state
+from balance_estimators.suite import ESTIMATORS
+
+BAGS = Path(__file__).resolve().parents[2] / "bags"
+NO_PLOTS = AnalysisOptions(plots=False)
+
+
+def _analyze(name: str) -> BagAnalysis:
+    return analyze_bag(BAGS / name, NO_PLOTS)
+
+
+def _copy_without(src: Path, dst: Path, topics: set[str]) -> Path:
+    """Re-write a bag without some topics (raw CDR forwarded, as a recorder node would)."""
+    reader = BagReader(src)
+    with BagWriter(dst, custom_data=reader.custom_data) as writer:
+        for m in reader.messages(raw=True):
+            if m.topic not in topics:
+                writer.write_raw(m.topic, m.msgtype, m.stamp_ns, m.msg)
+    return dst
+
+
+def test_small_push_is_found_with_its_direction_and_impulse() -> None:
+    """stand_push_forward_small: one 5 N·s push towards +x at 0.5 s, absorbed (no fall)."""
+    analysis = _analyze("stand_push_forward_small")
+    assert analysis.push_source == "sim"
+    (p,) = analysis.pushes
+    np.testing.assert_allclose(p.push.impulse, [5.0, 0.0, 0.0], atol=1e-9)
+    assert p.push.direction_deg == pytest.approx(0.0, abs=1e-6)
+    assert (p.push.start_ns - analysis.t0_ns) * 1e-9 == pytest.approx(0.5)
+    assert p.recovered and p.outcome == "leaned" and analysis.fall_ns is None
+
+
+def test_push_sequence_directions_and_impulses() -> None:
+    """stand_push_sequence: three pushes towards 45°, 180° and −90° with |J| 4.95, 4, 7 N·s."""
+    pushes = _analyze("stand_push_sequence").pushes
+    assert [round(p.push.direction_deg) for p in pushes] == [45, 180, -90]
+    got = [p.push.horizontal_impulse for p in pushes]
+    np.testing.assert_allclose(got, [3.5 * math.sqrt(2), 4.0, 7.0], rtol=1e-9)
+    assert all(p.recovered for p in pushes)
+
+
+def test_fall_bag_is_reported_as_a_fall_with_warnings_before_it() -> None:
+    """stand_push_forward_fall: a fall after the push; every estimator flagged step_needed
+    after the push and before the pelvis dropped (positive lead to the fall)."""
+    analysis = _analyze("stand_push_forward_fall")
+    (p,) = analysis.pushes
+    assert p.outcome == "fell" and not p.recovered
+    assert analysis.fall_ns is not None and analysis.fall_ns > p.push.start_ns
+    for e in p.estimators:
+        assert e.first_flag is not None and e.first_flag >= 0.0, e.name
+        assert e.lead_to_fall is not None and e.lead_to_fall > 0.2, e.name
+
+
+def test_pushes_from_momentum_without_ground_truth(tmp_path: Path) -> None:
+    """Without /sim/push, the momentum balance finds the same pushes (|J| within 2 %, 2°)."""
+    bag = _copy_without(BAGS / "stand_push_sequence", tmp_path / "nopush", {"/sim/push"})
+    analysis = analyze_bag(bag, NO_PLOTS)
+    truth = _analyze("stand_push_sequence")
+    assert analysis.push_source == "momentum"
+    assert len(analysis.pushes) == len(truth.pushes) == 3
+    for got, want in zip(analysis.pushes, truth.pushes, strict=True):
+        assert got.push.horizontal_impulse == pytest.approx(want.push.horizontal_impulse, rel=0.02)
+        assert got.push.direction_deg == pytest.approx(want.push.direction_deg, abs=2.0)
+        assert abs(got.push.start_ns - want.push.start_ns) <= 4_000_000
+
+
+def test_batched_state_conversion_matches_the_single_state_one() -> None:
+    """states_from_recording rows equal balance_estimators.robot.state_from_joint_state."""
+    from balance_estimators.bags.analyze import states_from_recording
+
+    rec = load_recording(BAGS / "stand_push_lateral_small")
+    robot = load_robot(BAGS.parent / "sim_bridge" / "models" / "biped.xml")
+    Q, V = states_from_recording(robot, rec)
+    for i in (0, 250, len(rec) - 1):
+        one = state_from_joint_state(
+            robot,
+            rec.joint_names,
+            rec.joint_positions[i],
+            rec.joint_velocities[i],
+            rec.base_position[i],
+            rec.base_orientation[i],
+            rec.base_linear_velocity[i],
+            rec.base_angular_velocity[i],
+        )
+        np.testing.assert_allclose(Q[i], one.q, atol=1e-12)
+        np.testing.assert_allclose(V[i], one.v, atol=1e-12)
+
+
+def test_truncated_bag_still_gives_results_for_its_readable_part(tmp_path: Path) -> None:
+    """Cutting a bag's MCAP file: the states before the cut are analysed, the cut is named."""
+    bag = _copy_without(BAGS / "stand_push_forward_fall", tmp_path / "cut", set())
+    mcap = bag / "cut_0.mcap"
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[: int(len(data) * 0.7)])
+    full = _analyze("stand_push_forward_fall")
+    analysis = analyze_bag(bag, NO_PLOTS)
+    assert 0 < analysis.states < full.states
+    assert len(analysis.pushes) == 1
+    assert any("cut_0.mcap" in p and "truncated" in p for p in analysis.problems)
+
+
+def test_missing_topics_raise_a_clear_error(tmp_path: Path) -> None:
+    """A bag without /base_odom and /foot_contacts: MissingTopicError naming file and topics."""
+    bag = _copy_without(
+        BAGS / "stand_push_forward_small", tmp_path / "partial", {"/base_odom", "/foot_contacts"}
+    )
+    with pytest.raises(MissingTopicError) as info:
+        analyze_bag(bag, NO_PLOTS)
+    text = str(info.value)
+    assert "partial" in text and "/base_odom" in text and "/foot_contacts" in text
+    assert "/joint_states" in text  # says what the bag does hold
+
+
+def test_cli_reports_errors_without_traceback_and_exit_codes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """CLI: an unreadable bag is an 'error:' line (no traceback); exit 1 only if none was
+    readable; results of readable bags are still written, and the JSON lists the failures."""
+    bogus = tmp_path / "bogus.mcap"
+    bogus.write_bytes(b"\x00" * 100)
+    empty = tmp_path / "empty"
+    BagRecorder(empty).close()
+    out = tmp_path / "out"
+    assert main([str(bogus), str(empty), "-o", str(out), "--no-plots"]) == 1
+    err = capsys.readouterr().err
+    assert "error:" in err and "bogus.mcap" in err and "Traceback" not in err
+    good = BAGS / "stand_push_forward_small"
+    assert main([str(bogus), str(good), "-o", str(out), "--no-plots"]) == 0
+    doc = json.loads((out / "analysis.json").read_text())
+    assert [b["bag"] for b in doc["bags"]] == [str(good)]
+    assert doc["unreadable"][0]["bag"] == str(bogus)
+
+
+def test_cli_writes_table_csv_json_and_plots(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """balance-analyze writes a table, one CSV row per push and estimator, JSON and PNGs."""
+    bag = BAGS / "stand_push_forward_fall"
+    assert main([str(bag), "-o", str(tmp_path)]) == 0
+    table = capsys.readouterr().out
+    assert "fell" in table and "sfpe" in table
+    with (tmp_path / "analysis.csv").open() as stream:
+        rows = list(csv.DictReader(stream))
+    assert [r["estimator"] for r in rows] == list(ESTIMATORS)
+    assert all(r["outcome"] == "fell" for r in rows)
+    doc = json.loads((tmp_path / "analysis.json").read_text())
+    assert doc["bags"][0]["fall_s"] is not None
+    for png in ("stand_push_forward_fall_points.png", "stand_push_forward_fall_topdown.png"):
+        assert (tmp_path / png).stat().st_size > 10_000
