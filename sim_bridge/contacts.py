@@ -17,8 +17,17 @@ The combined COP of the support is the normal-force weighted mean of the per-foo
 
 Timing: after ``mj_step`` the contact arrays belong to the state at the start of that step,
 so these are the forces that acted over the last step [t − Δt, t] (the ones that produced the
-current velocities). The per-contact work is one ``mj_contactForce`` call; the rest is done on
-preallocated numpy arrays for all feet at once.
+current velocities).
+
+Cost (it runs every step at 1 kHz): with elliptic cones and condim 3 the contact-frame forces
+are a slice of ``efc_force`` (what ``mj_contactForce`` returns, without a Python loop); the
+per-foot (F, τ) sums are done in C by ``mj_rnePostConstraint`` (``cfrc_ext``, the external
+wrench on each foot body about its subtree COM) and shifted to r with
+``mju_transformSpatial``; the COP sums are two small matmuls with a cached contact→foot
+matrix. ``cfrc_ext`` also contains ``xfrc_applied`` and equality-constraint forces, so when a
+foot is pushed, the model has equality constraints, a non-foot body touches the ground, or the
+cone is pyramidal, the formulas above are evaluated per contact instead (``mj_contactForce``
+for pyramidal cones). The tests check both paths against ``mj_contactForce``.
 """
 
 from __future__ import annotations
@@ -82,7 +91,7 @@ class Contacts(NamedTuple):
         cops: (nf, 3) centre of pressure per foot, m, world (the sole centre when the foot
             carries no normal force).
         normal_forces: (nf,) Σ contact-normal force per foot, N.
-        in_contact: (nf,) normal force ≥ threshold.
+        in_contact: per foot, normal force ≥ threshold.
         num_points: active contact points per foot.
         cop: combined COP of the feet in contact, m (world); the mean of the sole centres
             when no foot is in contact.
@@ -96,7 +105,7 @@ class Contacts(NamedTuple):
     references: FloatArray
     cops: FloatArray
     normal_forces: FloatArray
-    in_contact: NDArray[np.bool_]
+    in_contact: tuple[bool, ...]
     num_points: tuple[int, ...]
     cop: FloatArray
     normal_force: float
@@ -105,7 +114,7 @@ class Contacts(NamedTuple):
     @property
     def any_contact(self) -> bool:
         """Whether any foot is in contact."""
-        return bool(self.in_contact.any())
+        return any(self.in_contact)
 
     @property
     def feet(self) -> tuple[FootContact, ...]:
@@ -116,7 +125,7 @@ class Contacts(NamedTuple):
         """The record of foot number ``k``."""
         return FootContact(
             self.names[k],
-            bool(self.in_contact[k]),
+            self.in_contact[k],
             self.forces[k],
             self.torques[k],
             self.references[k],
@@ -149,6 +158,8 @@ _SKEW = np.array(
 
 
 _EYE9 = np.eye(3).ravel()
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
 
 
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -289,7 +300,7 @@ class ContactExtractor:
         ncon = int(data.ncon)
         if ncon == 0:
             z = np.zeros((self._nf, 3))
-            return self._build(ref, z, z, np.zeros(self._nf), z, (0,) * self._nf, np.zeros(3))
+            return self._build(ref, z, z, np.zeros(self._nf), z, (0,) * self._nf, _ZERO3)
         con = data.contact
         key = con.geom.tobytes()
         pat = self._pattern.get(key)
@@ -310,18 +321,19 @@ class ContactExtractor:
                 for k in range(self._nf):  # τ_ref = τ_c + (c − ref) × F, in C
                     c = com[self._root_list[k]]
                     mujoco.mju_transformSpatial(tau[k], ext[k], 1, ref[k], c, _EYE9)
-                F = ext[:, 3:]
-                tau = tau[:, :3]
-                fn = pat.A * fl[:, 0]
-                return self._build(ref, F, tau, fn.sum(axis=1), fn @ pos, pat.counts, np.zeros(3))
+                fn = fl[:, 0]
+                A = pat.A
+                copnum = A @ (fn[:, None] * pos)
+                return self._build(ref, ext[:, 3:], tau[:, :3], A @ fn, copnum, pat.counts, _ZERO3)
         else:
             fl = self.contact_forces(data, pat.dim3)
         fw = np.matmul(fl[:, None, :], con.frame.reshape(-1, 3, 3))[:, 0, :]  # world, on geom2
         F = pat.S @ fw
-        fn = pat.A * fl[:, 0]
+        fn = fl[:, 0]
         tau = pat.S @ _cross(pos - pat.AT @ ref, fw)
-        other = np.zeros(3) if pat.other is None else pat.other @ fw
-        return self._build(ref, F, tau, fn.sum(axis=1), fn @ pos, pat.counts, other)
+        other = _ZERO3 if pat.other is None else pat.other @ fw
+        copnum = pat.A @ (fn[:, None] * pos)
+        return self._build(ref, F, tau, pat.A @ fn, copnum, pat.counts, other)
 
     def _build(
         self,
@@ -334,21 +346,18 @@ class ContactExtractor:
         other: FloatArray,
     ) -> Contacts:
         Nl = N.tolist()
-        if min(Nl) > 0.0:
+        thr = self.threshold
+        inc = [n >= thr for n in Nl]
+        total = sum(Nl)
+        if thr > 0.0 and all(inc):  # common case: every foot loaded
             cops = copnum / N[:, None]
+            cop = (self._ones @ copnum) / total
         else:
             cops = ref.copy()
             for k, n in enumerate(Nl):
                 if n > 0.0:
                     cops[k] = copnum[k] / n
-        thr = self.threshold
-        inc = [n >= thr for n in Nl]
-        if all(inc):
-            cop = (self._ones @ copnum) / sum(Nl)
-        elif any(inc):
             w = np.array(inc, dtype=np.float64)
-            cop = (w @ copnum) / float(w @ N)
-        else:
-            cop = ref.mean(axis=0)
-        in_contact = np.array(inc, dtype=bool)
-        return Contacts(self.feet, F, tau, ref, cops, N, in_contact, count, cop, sum(Nl), other)
+            loaded = float(w @ N)
+            cop = (w @ copnum) / loaded if loaded > 0.0 else ref.mean(axis=0)
+        return Contacts(self.feet, F, tau, ref, cops, N, tuple(inc), count, cop, total, other)
