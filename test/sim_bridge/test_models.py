@@ -119,3 +119,16 @@ def test_keyframes_rest_flat_on_ground(name: str) -> None:
             assert left.xpos[0] - right.xpos[0] > 0.1
         if key == "single_support_left":
             assert right.xpos[2] > 0.05
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_pinocchio_reads_the_keyframes(name: str) -> None:
+    """Pinocchio's referenceConfigurations hold every keyframe, quaternion reordered (xyzw)."""
+    path = MODELS / f"{name}.xml"
+    mj = mujoco.MjModel.from_xml_path(str(path))
+    robot = load_robot(path)
+    for key in KEYFRAMES[name]:
+        qpos = mj.key(key).qpos
+        q_pin = np.asarray(robot.model.referenceConfigurations[key])
+        expected = mujoco_to_pinocchio(robot, qpos, np.zeros(mj.nv)).q
+        np.testing.assert_allclose(q_pin, expected, atol=1e-12)

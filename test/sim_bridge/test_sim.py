@@ -117,11 +117,13 @@ def test_push_impulse_standing_balances_ground_and_gravity() -> None:
     assert abs(ground[1]) > 0.1  # the ground did resist: the test is not trivial
 
 
-@pytest.mark.parametrize("key", ["standing", "staggered"])
-def test_rest_contact_wrench_and_cop(key: str) -> None:
-    """At rest on a biped keyframe: Σ contact F_z = m g within 1 %, each foot's COP inside
-    its sole rectangle, the combined COP inside the support polygon (hull of both soles)."""
-    sim = Simulation("biped", keyframe=key)
+@pytest.mark.parametrize(
+    ("name", "key"), [("biped", "standing"), ("biped", "staggered"), ("humanoid", "standing")]
+)
+def test_rest_contact_wrench_and_cop(name: str, key: str) -> None:
+    """At rest on a keyframe: Σ contact F_z = m g within 1 %, each foot's COP inside its sole
+    rectangle, the combined COP inside the support polygon (hull of both soles)."""
+    sim = Simulation(name, keyframe=key)
     sim.step(1000)
     c = sim.contacts()
     fz = sum(f.force[2] for f in c.feet)
@@ -175,6 +177,23 @@ def test_contact_extraction_matches_mj_contact_force(pushed_foot: bool) -> None:
         np.testing.assert_allclose(f.reference, d.site(f.name.replace("foot", "sole")).xpos)
         np.testing.assert_allclose(other_path.forces[k], F, atol=1e-9)
         np.testing.assert_allclose(other_path.torques[k], tau, atol=1e-9)
+
+
+def test_pyramidal_cone_fallback_matches_mj_contact_force() -> None:
+    """With pyramidal friction cones (efc_force is not the contact-frame force) the extractor
+    falls back to mj_contactForce; the foot wrench still sums to the reference and to m g."""
+    sim = Simulation("biped")
+    sim.model.opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+    sim.step(300)
+    m, d = sim.model, sim.data
+    c = ContactExtractor(m, ("left_foot", "right_foot")).extract(d)
+    total = np.zeros(3)
+    out = np.zeros(6)
+    for i in range(d.ncon):
+        mujoco.mj_contactForce(m, d, i, out)
+        total += d.contact[i].frame.reshape(3, 3).T @ out[:3]
+    np.testing.assert_allclose(c.forces.sum(axis=0), total, atol=1e-9)
+    assert abs(total[2] - sim.total_mass * G) / (sim.total_mass * G) < 0.01
 
 
 def test_observing_does_not_perturb_physics() -> None:
