@@ -530,6 +530,12 @@ class Simulation:
         ]
 
     @property
+    def applied_pushes(self) -> tuple[PushRecord, ...]:
+        """Pushes that have started acting (start step < step_count), in order of start."""
+        done = [r for r in self._pushes.records if r.start_step < self._step]
+        return tuple(sorted(done, key=lambda r: r.start_step))
+
+    @property
     def pushes(self) -> tuple[PushRecord, ...]:
         """Every push accepted since the last reset (applied or scheduled), in order."""
         return tuple(self._pushes.records)

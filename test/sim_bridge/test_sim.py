@@ -246,9 +246,13 @@ def _all_bad_calls(sim: Simulation) -> None:
         (StateError, "string", lambda: sim.set_command([0.0], names="left_knee")),  # type: ignore[arg-type]
         (SimError, "positive integer", lambda: sim.step(0)),
     ]  # fmt: skip
+    before = sim.command
     for exc, text, call in cases:
         with pytest.raises(exc, match=text):
             call()
+    after = sim.command
+    for a, b in ((before.positions, after.positions), (before.efforts, after.efforts)):
+        assert np.array_equal(a, b)  # the previous command stays in force
 
 
 def test_lockstep_is_bit_identical() -> None:
@@ -369,10 +373,13 @@ def test_push_script_from_yaml(tmp_path: Path) -> None:
     recs = sim.load_pushes(script)
     assert [r.body for r in sim.pushes] == ["pelvis", "torso"]
     assert [r.start_step for r in recs] == [10, 20]
+    assert sim.applied_pushes == ()
     assert recs[0].duration == pytest.approx(0.020) and recs[0].num_steps == 20
     assert all(r.source == "script" for r in recs)
     y0 = sim.center_of_mass()[1][1]
-    sim.step(100)
+    sim.step(15)
+    assert [r.body for r in sim.applied_pushes] == ["pelvis"]
+    sim.step(85)
     assert sim.center_of_mass()[1][1] - y0 > 0.05
     sim.reset()
     assert [r.start_step for r in sim.pushes] == [10, 20]
