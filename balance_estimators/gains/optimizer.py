@@ -153,8 +153,10 @@ class _Reduced:
 
     def full(self, z: FloatArray) -> FloatArray:
         x = self.lower.copy()
-        span = self.upper[self.free] - self.lower[self.free]
-        x[self.free] = self.lower[self.free] + np.clip(z, 0.0, 1.0) * span
+        lo, hi = self.lower[self.free], self.upper[self.free]
+        z = np.clip(z, 0.0, 1.0)
+        # exact bound values at z = 0 and z = 1 (optima on bounds match them exactly)
+        x[self.free] = np.where(z >= 1.0, hi, np.where(z <= 0.0, lo, lo + z * (hi - lo)))
         return self.objective.family.repair(x)
 
     def __call__(self, z: FloatArray) -> float:
@@ -225,7 +227,8 @@ def optimize(
         executor: where to evaluate candidates (None: a ProcessPoolExecutor with
             ``os.cpu_count()`` workers, created and shut down here).
         on_generation: called after each generation; returning True cancels the run.
-        polish: finish with a bounded L-BFGS-B from the best design.
+        polish: finish with a bounded L-BFGS-B from the best design, then snap coordinates
+            within 0.1 % of a bound onto it when that does not worsen J.
         tol: convergence tolerance (relative spread of the DE population's objectives,
             CMA-ES ``tolfun``).
         chunks: executor tasks per generation (None: 2 × the executor's workers, at least 2).
@@ -285,6 +288,8 @@ def optimize(
             evaluations += int(res.nfev)
             if res.fun <= f:
                 z, f = np.asarray(res.x), float(res.fun)
+            z, f, snaps = _snap_to_bounds(red, z, f)
+            evaluations += snaps
     finally:
         if own:
             ex.shutdown(wait=True)
@@ -301,6 +306,31 @@ def optimize(
         seed=seed,
         history=tuple(history),
     )
+
+
+def _snap_to_bounds(
+    red: _Reduced, z: FloatArray, f: float, tol: float = 1e-3
+) -> tuple[FloatArray, float, int]:
+    """Put coordinates within ``tol`` (of the range) of a bound exactly on it, all at once
+    and then one by one, keeping every snap that does not worsen the objective."""
+    z = np.asarray(z, dtype=np.float64).copy()
+    near = np.where(z < tol, 0.0, np.where(z > 1.0 - tol, 1.0, z))
+    idx = np.flatnonzero(near != z)
+    count = 0
+    if idx.size == 0:
+        return z, f, count
+    f_all = red(near)
+    count += 1
+    if f_all <= f:
+        return near, f_all, count
+    for i in idx:
+        trial = z.copy()
+        trial[i] = near[i]
+        f_i = red(trial)
+        count += 1
+        if f_i <= f:
+            z, f = trial, f_i
+    return z, f, count
 
 
 def _run_de(
