@@ -6,7 +6,8 @@ gait_node:
     lean_gain: 5.0              # K of v_C = K (S_bar - S) + v_cmd, 1/s (Fig. 4.6b)
     single_support_gain: 5.0    # K during Push..Drop, 1/s
     max_com_speed: 0.5          # m/s
-    max_com_lead: 0.05          # m, |c_target - c| bound (anti-windup)
+    max_com_lead: 0.0           # m, |c_target - c| bound; 0 = pure velocity reference
+    max_walk_lead: 0.08         # m, |S_bar - S| bound while walking
     com_height: 0.0             # m, 0 = height measured at start
     filter_time_constant: 0.02  # s, first-order low-pass on S
     estimate_timeout: 0.2       # s
@@ -27,6 +28,8 @@ gait_node:
     settle_timeout: 0.3         # s
     press_depth: 0.005          # m
     abort_margin: 0.02          # m
+    step_confirm_time: 0.01     # s, step needed this long before Push
+    use_step_flag: false        # also trust the estimator's unfiltered step_needed flag
     # transition thresholds (section 3.2.1)
     tie_tolerance: 0.005        # m
     cop_margin: 0.01            # m
@@ -36,7 +39,8 @@ gait_node:
     min_normal_force: 5.0       # N
     walking_speed: 0.02         # m/s
     retarget_distance: 0.02     # m
-    pushed_away_distance: 0.08  # m
+    pushed_away_distance: 0.15  # m
     min_step_width: 0.12        # m
     crossing_margin: 0.04       # m
     ground_height: 0.0          # m
+    step_margin: 0.01           # m, S this far outside the support polygon needs a step

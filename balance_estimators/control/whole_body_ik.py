@@ -13,8 +13,10 @@ free-flyer first). For levels 1…n (stacked tasks of equal priority):
 with J^# = Jᵀ(JJᵀ + λ²I)⁻¹ the damped pseudo-inverse and J^+ the exact (truncated-SVD) one,
 so a lower level never changes what a higher one achieves: J_1 N_1 = 0 exactly.
 
-Levels used here: 1 = both feet (6-D pose each), 2 = COM (3-D) and pelvis orientation,
-3 = joint posture (``com_height_priority=3`` moves the COM height down to level 3).
+Levels used here: 1 = both feet (6-D pose each), 2 = horizontal COM and pelvis orientation,
+3 = COM height and joint posture (``com_height_priority=2`` moves the height up to level 2).
+The height yields first: after a long step the legs cannot reach the Stand height, and a
+height task above the feet' null space would pull the rear foot off the ground.
 
 Closing the loop on a PD-servoed robot. The IK linearises at q_ik = (measured floating base,
 internal joint reference q_ref). The joint part of δv is integrated into q_ref (clamped to
@@ -98,7 +100,7 @@ class IkParameters:
     max_reference_deviation: float = 0.35
     feet_residual_tolerance: float = 0.05
     linearize_at: str = "internal"
-    com_height_priority: int = 2
+    com_height_priority: int = 3
 
     def __post_init__(self) -> None:
         if not self.dt > 0.0:

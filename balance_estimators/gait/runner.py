@@ -122,6 +122,7 @@ class RunResult:
         com_target: (n, 3) [m].
         left_foot, right_foot: (n, 3) measured sole centres [m].
         ik_status: (n,) IkStatus flags.
+        contacts: (n, 2) measured (left, right) foot contact.
         footsteps: (time [s], foot label, sole centre (3,) [m]) per completed step.
         pushes: the pushes actually applied: (start time [s], force (3,) [N], duration [s]).
         survived: the robot did not fall.
@@ -143,6 +144,7 @@ class RunResult:
     left_foot: FloatArray
     right_foot: FloatArray
     ik_status: NDArray[np.int64]
+    contacts: NDArray[np.bool_]
     footsteps: tuple[tuple[float, str, FloatArray], ...]
     pushes: tuple[tuple[float, FloatArray, float], ...]
     survived: bool
@@ -232,6 +234,7 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
             "right",
             "ik",
             "reference",
+            "contact",
             *POINTS,
         )
     }
@@ -248,7 +251,7 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
             Foot.LEFT: FootContactSample(lf.in_contact, lf.normal_force, lf.cop),
             Foot.RIGHT: FootContactSample(rf.in_contact, rf.normal_force, rf.cop),
         }
-        cop = contacts.cop if contacts.in_contact else None
+        cop = contacts.cop if bool(np.any(contacts.in_contact)) else None
         est = suite.estimate(st.q, st.v, (lf.in_contact, rf.in_contact), cop)
         estimates = {
             name: ReferenceSample(
@@ -279,6 +282,7 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         rows["left"].append(cmd.left.centre)
         rows["right"].append(cmd.right.centre)
         rows["ik"].append(int(cmd.ik.status))
+        rows["contact"].append((bool(lf.in_contact), bool(rf.in_contact)))
         rows["reference"].append(tg.reference_point)
         for name in POINTS:
             rows[name].append(estimates[name].point)
@@ -305,6 +309,7 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         left_foot=np.asarray(rows["left"], dtype=float),
         right_foot=np.asarray(rows["right"], dtype=float),
         ik_status=np.asarray(rows["ik"], dtype=np.int64),
+        contacts=np.asarray(rows["contact"], dtype=bool).reshape(-1, 2),
         footsteps=footsteps,
         pushes=tuple(applied),
         survived=fell_at is None,

@@ -14,7 +14,10 @@ desired position and K = 5 s⁻¹. S̄ is the support centre in Stand and Settle
 v_cmd in Lean, is the stance-foot centre in Push (which shifts the COP into the stance foot
 "by augmenting the desired COM velocity", section 3.2.1) and the centre of the coming double
 support (midway between the stance foot and the tracking point) in Lift/Swing/Drop. The COM position
-target integrates v̄_C and is kept within ``max_com_lead`` of the measured COM (anti-windup).
+target integrates v̄_C and is kept within ``max_com_lead`` of the measured COM; the default
+0 makes it a pure velocity reference (target = measured COM, feed-forward v̄_C), as the
+momentum reference of Fig. 4.6b: an integrated position target adds a lagged integrator to
+the loop and made quiet standing oscillate with growing amplitude in MuJoCo.
 
 Stepping (section 3.2.1): the swing foot F is chosen by TakeStep(F) once a step is needed
 (the reference left the support polygon or the estimator flags step_needed) or the robot is
@@ -128,6 +131,7 @@ class GaitParameters:
         single_support_gain: K used in Push…Drop [1/s].
         max_com_speed: bound on |v̄_C| [m/s].
         max_com_lead: bound on |c_target − c_measured| horizontally [m].
+        max_walk_lead: bound on |S̄ − S| while walking [m] (S̄ waits for a slow robot).
         com_height: Stand COM height [m]; 0 = the height measured at reset.
         filter_time_constant: first-order low-pass on S [s].
         estimate_timeout: hold Stand after this long without a valid estimate [s].
@@ -144,6 +148,10 @@ class GaitParameters:
         press_depth: how far below the ground the Drop/Settle target asks the sole to go [m].
         abort_margin: Push returns to Stand if no step is needed and S is this far inside the
             support polygon [m].
+        step_confirm_time: a step is needed for at least this long before Push starts [s]
+            (rejects single-tick excursions of S at the support polygon edge).
+        use_step_flag: also trust the estimator's own (unfiltered) step_needed flag; by
+            default only the filtered S leaving the support polygon calls for a step.
         transitions: thresholds of the transition functions.
     """
 
@@ -152,7 +160,8 @@ class GaitParameters:
     lean_gain: float = 5.0
     single_support_gain: float = 5.0
     max_com_speed: float = 0.5
-    max_com_lead: float = 0.05
+    max_com_lead: float = 0.0
+    max_walk_lead: float = 0.08
     com_height: float = 0.0
     filter_time_constant: float = 0.02
     estimate_timeout: float = 0.2
@@ -173,6 +182,8 @@ class GaitParameters:
     settle_timeout: float = 0.3
     press_depth: float = 0.005
     abort_margin: float = 0.02
+    step_confirm_time: float = 0.01
+    use_step_flag: bool = False
     transitions: tr.TransitionParameters = field(default_factory=tr.TransitionParameters)
 
     def __post_init__(self) -> None:
@@ -281,6 +292,7 @@ class GaitStateMachine:
         self._planned_target: FloatArray | None = None
         self._tie_breaker = Foot.LEFT
         self._step_flag = False
+        self._need_since: float | None = None
         self.steps_taken = 0
         self.footsteps: list[tuple[float, Foot, FloatArray]] = []
         self.transitions_log: list[tuple[float, str, Foot]] = []
@@ -424,7 +436,7 @@ class GaitStateMachine:
             left=inp.left,
             right=inp.right,
             reference_point=S,
-            reference_step_needed=self._step_flag and estimate_ok,
+            reference_step_needed=self._step_flag and estimate_ok and p.use_step_flag,
             tracking_point=tp,
             cop=inp.cop,
             commanded_velocity=np.asarray(inp.cmd_vel, dtype=float),
@@ -443,19 +455,45 @@ class GaitStateMachine:
 
         # --------------------------------------------- desired reference S̄ and eq. (L)
         walking_cmd = np.array([inp.cmd_vel[0], inp.cmd_vel[1], 0.0], dtype=float)
+        walk_dir = _unit_xy(walking_cmd) if tr.walking(tin) else None
         gain = p.lean_gain
-        if self.state is GaitState.STAND or self.state is GaitState.SETTLE or not estimate_ok:
+        stance_centre = None
+        if self.foot is not Foot.NONE:
+            stance_centre = inp.foot(self.foot.other).centre.copy()
+            stance_centre[2] = p.transitions.ground_height
+        if self.state is GaitState.STAND or not estimate_ok:
             self._desired = self._support_centre(inp)
-            if self.state is GaitState.STAND:
-                walking_cmd = np.zeros(3)
-        elif self.state is GaitState.LEAN:
+            walking_cmd = np.zeros(3)
+        elif walk_dir is not None:
+            # Walking: S̄ moves with v_cmd (set to S on entering Lean); across the walking
+            # direction it goes to the stance foot in Push, to the coming support centre in
+            # single support and to the support centre in Settle.
             self._desired = self._desired + walking_cmd * dt
-        elif self.state is GaitState.PUSH:
-            self._desired = inp.foot(self.foot.other).centre.copy()
+            lag = self._desired[:2] - S[:2]
+            n_lag = float(np.linalg.norm(lag))
+            if n_lag > p.max_walk_lead:
+                self._desired[:2] = S[:2] + lag * (p.max_walk_lead / n_lag)
+            side = np.array([-walk_dir[1], walk_dir[0], 0.0])
+            if self.state is GaitState.PUSH and stance_centre is not None:
+                lateral_goal: FloatArray | None = stance_centre
+            elif stance_centre is not None:
+                lateral_goal = 0.5 * (stance_centre + tp)
+            elif self.state is GaitState.SETTLE:
+                lateral_goal = self._support_centre(inp)
+            else:
+                lateral_goal = None
+            if lateral_goal is not None:
+                self._desired = self._desired + side * float(
+                    np.dot(lateral_goal - self._desired, side)
+                )
             self._desired[2] = p.transitions.ground_height
-        else:
+        elif self.state is GaitState.LEAN or self.state is GaitState.SETTLE:
+            self._desired = self._support_centre(inp)
+        elif self.state is GaitState.PUSH and stance_centre is not None:
+            self._desired = stance_centre
+        elif stance_centre is not None:
             # Single support: S̄ is the centre of the support polygon the step will make.
-            self._desired = 0.5 * (inp.foot(self.foot.other).centre + tp)
+            self._desired = 0.5 * (stance_centre + tp)
             self._desired[2] = p.transitions.ground_height
             gain = p.single_support_gain
         v_des = gain * (self._desired - S) + walking_cmd
@@ -532,13 +570,20 @@ class GaitStateMachine:
         if state in (GaitState.STAND, GaitState.LEAN):
             need = tr.step_needed(tin)
             walk = tr.walking(tin)
-            if stepping and (need or (walk and state is GaitState.LEAN)):
+            if need:
+                if self._need_since is None:
+                    self._need_since = t
+            else:
+                self._need_since = None
+            since = t if self._need_since is None else self._need_since
+            confirmed = need and t - since >= p.step_confirm_time - 1e-9
+            if stepping and confirmed:
                 foot = tr.choose_swing_foot(tin)
                 for f in (Foot.LEFT, Foot.RIGHT):
                     self._plans[f].hold_at(self._plans[f].sample(t))
                 self._enter(GaitState.PUSH, foot, t)
             elif state is GaitState.STAND and walk:
-                self._desired = self._support_centre(inp)
+                self._desired = tin.reference_point.copy()
                 self._enter(GaitState.LEAN, Foot.NONE, t)
             elif state is GaitState.LEAN and not walk and not need:
                 self._enter(GaitState.STAND, Foot.NONE, t)
@@ -602,7 +647,6 @@ class GaitStateMachine:
                 for f in (Foot.LEFT, Foot.RIGHT):
                     self._plans[f].hold_at(self._ground_pose(f, inp.foot(f)))
                 if tr.walking(tin):
-                    self._desired = self._support_centre(inp)
                     self._enter(GaitState.LEAN, Foot.NONE, t)
                 else:
                     self._enter(GaitState.STAND, Foot.NONE, t)

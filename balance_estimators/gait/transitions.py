@@ -79,6 +79,7 @@ class TransitionParameters:
         crossing_margin: how far past the stance foot's centre line (to the far side) the
             tracking point must be before wrong_foot fires [m].
         ground_height: height of the (flat) ground [m].
+        step_margin: how far outside the support polygon S must be for step_needed [m].
     """
 
     tie_tolerance: float = 0.005
@@ -89,10 +90,11 @@ class TransitionParameters:
     min_normal_force: float = 5.0
     walking_speed: float = 0.02
     retarget_distance: float = 0.02
-    pushed_away_distance: float = 0.08
+    pushed_away_distance: float = 0.15
     min_step_width: float = 0.12
     crossing_margin: float = 0.02
     ground_height: float = 0.0
+    step_margin: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -169,15 +171,17 @@ def choose_swing_foot(inp: TransitionInputs) -> Foot:
 def step_needed(inp: TransitionInputs) -> bool:
     """A recovery step is needed: the estimator says so, or S is outside the support polygon.
 
-    The support polygon is the convex hull of the corners of the feet in contact; without any
-    contact a step is always needed.
+    "Outside" means more than ``step_margin`` beyond the convex hull of the corners of the
+    feet in contact (a point on the edge, where the SFPE sits when the COM just comes to rest
+    over the anchor, is not a step); without any contact a step is always needed.
     """
     if inp.reference_step_needed:
         return True
     corners = [f.corners for f in (inp.left, inp.right) if f.in_contact]
     if not corners:
         return True
-    return signed_distance_inside(inp.reference_point, np.vstack(corners)) < 0.0
+    margin = inp.params.step_margin
+    return signed_distance_inside(inp.reference_point, np.vstack(corners)) < -margin
 
 
 def cop_in_foot(foot: Foot, inp: TransitionInputs) -> bool:

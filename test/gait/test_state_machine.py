@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from gait_factories import SOLE_LOCAL, foot_from_pose, make_foot
+from gait.gait_factories import SOLE_LOCAL, foot_from_pose, make_foot
 
 from balance_estimators.errors import ConfigError
 from balance_estimators.gait.feet import Foot
@@ -153,17 +153,21 @@ def test_stepping_disabled_never_leaves_stand_or_lean():
     assert sm.steps_taken == 0
 
 
-def test_walking_command_leans_then_steps():
-    """A commanded velocity leads Stand → Lean → Push (the walking cycle starts)."""
+def test_walking_command_leans_then_steps_when_falling():
+    """Walking: Stand → Lean at once; Lean → Push only when S leaves the support polygon."""
     sm = machine()
     left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
     names = []
-    for k in range(40):
-        out = sm.update(gait_inputs(k * DT, left, right, [0.02, 0.0, 0.0], cmd=(0.2, 0.0, 0.0)))
+    for k in range(60):
+        ref = [0.02, 0.0, 0.0] if k < 30 else [0.2, 0.0, 0.0]
+        out = sm.update(gait_inputs(k * DT, left, right, ref, cmd=(0.2, 0.0, 0.0)))
         if not names or names[-1] != out.state_name:
             names.append(out.state_name)
+        if k == 29:
+            assert out.state_name == "Lean"
+            # S̄ moves with v_cmd: the COM velocity target leads towards +x.
+            assert out.com_velocity[0] > 0.0
     assert [s for _, s, _ in sm.transitions_log][:3] == ["Stand", "Lean", "Push"]
-    assert names[:2] == ["Lean", "Push"]
 
 
 def test_reference_choice_selects_the_named_estimate():
@@ -178,7 +182,7 @@ def test_reference_choice_selects_the_named_estimate():
 
 
 def test_drop_returns_to_swing_when_pushed_away():
-    """Failure mode 3: the reference jumps 15 cm while the foot drops → back to Swing."""
+    """Failure mode 3: the reference jumps 25 cm while the foot drops → back to Swing."""
     sm = machine()
     left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
     t, seen, jumped = 0.0, [], False
@@ -188,7 +192,7 @@ def test_drop_returns_to_swing_when_pushed_away():
         cop = right.centre if (targets is not None and targets.state is GaitState.PUSH) else None
         targets = sm.update(gait_inputs(t, left, right, ref, step=True, cop=cop))
         if targets.state is GaitState.DROP and not jumped:
-            ref = ref + np.array([0.0, 0.15, 0.0])
+            ref = ref + np.array([0.0, 0.25, 0.0])
             jumped = True
         if not seen or seen[-1] != targets.state_name:
             seen.append(targets.state_name)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from gait_factories import make_foot
+from gait.gait_factories import make_foot
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -111,9 +111,9 @@ def test_step_needed_when_the_reference_leaves_the_support_polygon():
 
 
 def test_pushed_away_sends_drop_back_to_swing_only_in_the_air():
-    """Failure mode 3: tracking point 10 cm from the airborne foot → back to Swing."""
+    """Failure mode 3: tracking point 20 cm from the airborne foot → back to Swing."""
     raised = make_foot(0.2, 0.07, 0.07, in_contact=False)
-    away = raised.centre + np.array([0.10, 0.0, 0.0])
+    away = raised.centre + np.array([0.20, 0.0, 0.0])
     assert tr.pushed_away(Foot.LEFT, inputs(left=raised, tracking_point=away))
     landed = make_foot(0.2, 0.07)
     assert not tr.pushed_away(Foot.LEFT, inputs(left=landed, tracking_point=away))

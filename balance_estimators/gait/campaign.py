@@ -1,0 +1,277 @@
+"""Push campaign: the largest impulse the closed loop survives, per direction and reference.
+
+A grid of pushes (thesis section 3.3: 0.1 s at the centre of the torso) in ``directions``
+evenly spaced horizontal directions (0° = from behind, pushing +x; 90° = pushing +y, to the
+left) with increasing impulse J, applied
+
+* ``standing``: at t = 0.3 s while standing still, and
+* ``walking``: at the first Swing entry after t = 1 s while walking at ``walk_speed``,
+
+for each stepping reference (``sfpe``, ``fpe3d``, ``icp``) and for leaning only (``lean``,
+stepping disabled). One task = one (condition, reference, direction) series, run with
+increasing J until the first fall. The largest survived impulse is reported in N·s and as
+the COM velocity change Δv = J / m [m/s].
+
+Tasks run through a `concurrent.futures.Executor`: a `ProcessPoolExecutor` by default, a
+thread pool, or a Dask ``distributed`` cluster (``--executor dask``, ``--scheduler`` address;
+a local cluster when omitted). Results: ``campaign.json`` and a polar plot ``campaign.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from collections.abc import Iterator, Sequence
+from concurrent.futures import (
+    Executor,
+    Future,
+    ProcessPoolExecutor,
+    ThreadPoolExecutor,
+    as_completed,
+)
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["CampaignTask", "SeriesResult", "main", "run_series", "summarize", "tasks_for"]
+
+REFERENCES = ("sfpe", "fpe3d", "icp", "lean")
+CONDITIONS = ("standing", "walking")
+PUSH_DURATION = 0.1
+
+
+@dataclass(frozen=True)
+class CampaignTask:
+    """One series: a condition, a reference ("lean" = stepping off) and a direction [deg]."""
+
+    condition: str
+    reference: str
+    direction_deg: float
+    impulses: tuple[float, ...]
+    duration: float = 2.5
+    walk_speed: float = 0.15
+    model: str = "biped"
+
+
+@dataclass(frozen=True)
+class SeriesResult:
+    """Outcome of one series.
+
+    Attributes:
+        task: the series.
+        survived: per impulse tried, in order (the series stops at the first fall).
+        steps: steps taken per impulse tried.
+        largest_survived: largest J [N·s] survived before the first fall (0 if none).
+    """
+
+    task: CampaignTask
+    survived: tuple[bool, ...]
+    steps: tuple[int, ...]
+    largest_survived: float
+
+
+def tasks_for(
+    impulses: Sequence[float],
+    directions: int = 8,
+    references: Sequence[str] = REFERENCES,
+    conditions: Sequence[str] = CONDITIONS,
+    duration: float = 2.5,
+    walk_speed: float = 0.15,
+) -> list[CampaignTask]:
+    """The grid of series (impulses sorted increasing)."""
+    js = tuple(sorted(float(j) for j in impulses))
+    return [
+        CampaignTask(c, r, 360.0 * k / directions, js, duration, walk_speed)
+        for c in conditions
+        for r in references
+        for k in range(directions)
+    ]
+
+
+def run_series(task: CampaignTask) -> SeriesResult:
+    """Run one series with increasing impulse until the first fall (in this process)."""
+    from balance_estimators.gait.runner import Push, run, scenario
+    from sim_bridge.sim import Simulation
+
+    sim = Simulation(task.model, keyframe="standing", viewer=False)
+    a = math.radians(task.direction_deg)
+    survived: list[bool] = []
+    steps: list[int] = []
+    best = 0.0
+    stepping = task.reference != "lean"
+    reference = task.reference if stepping else "sfpe"
+    for J in task.impulses:
+        F = J / PUSH_DURATION
+        force = (F * math.cos(a), F * math.sin(a), 0.0)
+        if task.condition == "standing":
+            pushes = [Push(0.3, force, PUSH_DURATION)]
+            cmd: tuple[tuple[float, float, float], ...] = ()
+            duration = task.duration
+        else:
+            pushes = [Push(1.0, force, PUSH_DURATION, during="swing")]
+            cmd = ((0.3, task.walk_speed, 0.0),)
+            duration = task.duration + 1.0
+        r = run(
+            scenario(
+                duration=duration,
+                pushes=pushes,
+                cmd_vel=cmd,
+                reference=reference,
+                stepping=stepping,
+                model=task.model,
+            ),
+            sim,
+        )
+        ok = r.survived and (task.condition == "standing" or len(r.pushes) > 0)
+        survived.append(ok)
+        steps.append(r.steps_taken)
+        if not ok:
+            break
+        best = J
+    return SeriesResult(task, tuple(survived), tuple(steps), best)
+
+
+def summarize(results: Sequence[SeriesResult], mass: float) -> dict[str, Any]:
+    """condition → reference → direction (deg, str) → {impulse_Ns, delta_v_mps, …}."""
+    out: dict[str, Any] = {}
+    for r in sorted(
+        results, key=lambda x: (x.task.condition, x.task.reference, x.task.direction_deg)
+    ):
+        t = r.task
+        entry = {
+            "impulse_Ns": r.largest_survived,
+            "delta_v_mps": r.largest_survived / mass,
+            "tried": list(t.impulses[: len(r.survived)]),
+            "survived": list(r.survived),
+            "steps": list(r.steps),
+        }
+        out.setdefault(t.condition, {}).setdefault(t.reference, {})[f"{t.direction_deg:g}"] = entry
+    return out
+
+
+def plot(summary: dict[str, Any], path: Path) -> None:
+    """Polar plot of the largest survived Δv per direction, one panel per condition."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    conditions = list(summary)
+    fig, axes = plt.subplots(
+        1,
+        max(1, len(conditions)),
+        subplot_kw={"projection": "polar"},
+        figsize=(5 * max(1, len(conditions)), 5),
+    )
+    axes_list = np.atleast_1d(axes)
+    for ax, cond in zip(axes_list, conditions, strict=False):
+        for ref, by_dir in summary[cond].items():
+            dirs = sorted(by_dir, key=float)
+            th = [math.radians(float(d)) for d in dirs] + [math.radians(float(dirs[0]))]
+            dv = [by_dir[d]["delta_v_mps"] for d in dirs] + [by_dir[dirs[0]]["delta_v_mps"]]
+            ax.plot(th, dv, marker="o", label=ref)
+        ax.set_title(f"{cond}: largest survived Δv [m/s]")
+        ax.legend(loc="lower left", fontsize="small")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+@contextmanager
+def make_executor(kind: str, workers: int, scheduler: str | None) -> Iterator[Executor]:
+    """A concurrent.futures Executor: "process" (default), "thread" or "dask"."""
+    if kind == "process":
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            yield ex
+    elif kind == "thread":
+        with ThreadPoolExecutor(max_workers=workers) as ex:
+            yield ex
+    elif kind == "dask":
+        from distributed import Client, LocalCluster
+
+        if scheduler:
+            client = Client(scheduler)
+            cluster = None
+        else:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True)
+            client = Client(cluster)
+        try:
+            yield client.get_executor()
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    else:
+        raise ValueError(f'executor must be "process", "thread" or "dask"; got "{kind}"')
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console entry point (``balance-campaign``): run the grid, write JSON + PNG."""
+    ap = argparse.ArgumentParser(prog="balance-campaign", description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=Path("campaign"), help="output directory")
+    ap.add_argument(
+        "--impulses",
+        type=str,
+        default="3,6,9,12,15,18,21,24",
+        help="impulses J [N·s], comma separated",
+    )
+    ap.add_argument("--directions", type=int, default=8)
+    ap.add_argument("--references", type=str, default=",".join(REFERENCES))
+    ap.add_argument("--conditions", type=str, default=",".join(CONDITIONS))
+    ap.add_argument("--duration", type=float, default=2.5, help="simulated time after the push [s]")
+    ap.add_argument("--walk-speed", type=float, default=0.15, help="walking command [m/s]")
+    ap.add_argument("--executor", choices=("process", "thread", "dask"), default="process")
+    ap.add_argument("--scheduler", type=str, default=None, help="Dask scheduler address")
+    ap.add_argument("--workers", type=int, default=max(1, (os.cpu_count() or 2) - 1))
+    args = ap.parse_args(argv)
+
+    from tqdm import tqdm
+
+    from balance_estimators.robot import load_robot
+    from sim_bridge.sim import resolve_model
+
+    refs = [r for r in args.references.split(",") if r]
+    conds = [c for c in args.conditions.split(",") if c]
+    bad = [r for r in refs if r not in REFERENCES] + [c for c in conds if c not in CONDITIONS]
+    if bad:
+        ap.error(
+            f"unknown references/conditions {bad}; known {list(REFERENCES)} / {list(CONDITIONS)}"
+        )
+    impulses = [float(x) for x in args.impulses.split(",") if x]
+    tasks = tasks_for(impulses, args.directions, refs, conds, args.duration, args.walk_speed)
+    mass = load_robot(resolve_model("biped")).mass
+    results: list[SeriesResult] = []
+    with make_executor(args.executor, args.workers, args.scheduler) as ex:
+        futures: list[Future[SeriesResult]] = [ex.submit(run_series, t) for t in tasks]
+        for fut in tqdm(
+            as_completed(futures), total=len(futures), desc="push series", file=sys.stderr
+        ):
+            results.append(fut.result())
+    summary = summarize(results, mass)
+    args.out.mkdir(parents=True, exist_ok=True)
+    doc = {
+        "mass_kg": mass,
+        "push_duration_s": PUSH_DURATION,
+        "push_body": "torso",
+        "impulses_Ns": impulses,
+        "directions_deg": "0 = pushing +x (from behind), counter-clockwise",
+        "tasks": [asdict(t) for t in tasks[:1]],
+        "largest_survived": summary,
+    }
+    (args.out / "campaign.json").write_text(json.dumps(doc, indent=2), encoding="utf-8")
+    plot(summary, args.out / "campaign.png")
+    for cond, by_ref in summary.items():
+        for ref, by_dir in by_ref.items():
+            cells = " ".join(f"{d:>5}°:{v['impulse_Ns']:5.1f}" for d, v in by_dir.items())
+            print(f"{cond:9s} {ref:6s} J_max [N·s] {cells}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

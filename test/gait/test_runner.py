@@ -1,0 +1,68 @@
+"""Closed loop in lockstep: real MuJoCo (sim_bridge.Simulation) + estimator suite + gait + IK.
+
+Pushes are 0.1 s at the torso centre (thesis section 3.3); the biped weighs about 30 kg, so
+an impulse J gives the COM Δv = J / m.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from balance_estimators.gait.runner import Push, run, scenario
+
+
+@pytest.fixture(scope="module")
+def sim():
+    from sim_bridge.sim import Simulation
+
+    return Simulation("biped", keyframe="standing", viewer=False)
+
+
+def test_quiet_standing_for_five_seconds_stays_up(sim):
+    """No disturbance: 5 s in Stand, COM drifts < 1 cm horizontally and < 1 cm in height."""
+    r = run(scenario(duration=5.0), sim)
+    assert r.survived and r.steps_taken == 0
+    assert set(r.states) == {"Stand"}
+    assert np.max(np.linalg.norm(r.com[:, :2] - r.com[0, :2], axis=1)) < 0.01
+    assert np.max(np.abs(r.com[:, 2] - r.com[0, 2])) < 0.01
+
+
+def test_small_push_is_absorbed_by_leaning_without_a_step(sim):
+    """60 N × 0.1 s from behind (6 N·s, Δv ≈ 0.2 m/s): no step, SFPE leaning brings it back."""
+    r = run(scenario(duration=2.5, pushes=[Push(0.3, (60.0, 0.0, 0.0))]), sim)
+    assert r.survived
+    assert r.steps_taken == 0 and set(r.states) == {"Stand"}
+    # Leaning (Fig. 4.6b) moved the COM backwards against the push before it came to rest.
+    assert np.max(r.com[:, 0]) < 0.06
+    assert np.linalg.norm(r.com_velocity[-1]) < 0.05
+
+
+def test_moderate_push_triggers_exactly_one_recovery_step_and_ends_standing(sim):
+    """90 N × 0.1 s from behind (9 N·s, Δv ≈ 0.3 m/s): one step, then Stand at rest."""
+    r = run(scenario(duration=3.0, pushes=[Push(0.3, (90.0, 0.0, 0.0))]), sim)
+    assert r.survived
+    assert r.steps_taken == 1
+    seq = r.state_sequence
+    i = seq.index("Push")
+    assert seq[i : i + 6] == ["Push", "Lift", "Swing", "Drop", "Settle", "Stand"]
+    assert r.ended_standing
+    # The step went forward, in the direction of the push.
+    _, _, where = r.footsteps[0]
+    assert where[0] > 0.05
+
+
+def test_stepping_disabled_falls_where_stepping_recovers(sim):
+    """Same moderate push with leaning only: the robot falls (a step was really needed)."""
+    r = run(scenario(duration=2.0, pushes=[Push(0.3, (100.0, 0.0, 0.0))], stepping=False), sim)
+    assert not r.survived
+    assert r.steps_taken == 0
+
+
+@pytest.mark.xfail(strict=False, reason="walking gait not yet stable beyond two steps")
+def test_walking_run_covers_the_commanded_distance(sim):
+    """cmd_vel 0.15 m/s for 3 s: the COM advances at least half the commanded 0.45 m."""
+    r = run(scenario(duration=3.5, cmd_vel=((0.5, 0.15, 0.0),)), sim)
+    assert r.survived
+    assert r.com[-1, 0] - r.com[0, 0] > 0.5 * 0.15 * 3.0
+    assert r.steps_taken >= 2
