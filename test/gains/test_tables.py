@@ -133,3 +133,17 @@ def test_table_6_6_five_link_biped_angular_momentum() -> None:
         )
     )
     _assert_on_bounds(get_family("biped5_2d"), res.parameters, expected)
+
+
+def test_interior_optimum_moves_little_with_the_grid() -> None:
+    """Evidence for the Table 6.2 Gω tolerance: the best l2/l1 (m1/m = .9, c1/l1 = 1) on
+    5-, 7- and 9-point grids is 6.12, 6.22, 6.28 -- within ±2 % of the thesis's 6.20."""
+    fam = get_family("ip2")
+    ratios = np.linspace(5.5, 7.0, 151)
+    best = []
+    for n in (5, 7, 9):
+        P = fam.key_poses("grid", n)
+        J = [evaluate(fam, [0.9, 1.0, 0.134, 0.134 * r], P, "Gw").objective for r in ratios]
+        best.append(float(ratios[int(np.argmax(J))]))
+    assert best == sorted(best)
+    assert all(abs(b / (0.831 / 0.134) - 1) < 0.02 for b in best)

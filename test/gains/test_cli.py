@@ -1,0 +1,57 @@
+"""The balance-gains command line: evaluate, optimize, plot; clear errors on bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from balance_estimators.gains.cli import main
+
+
+def test_evaluate_prints_json(capsys: pytest.CaptureFixture[str]) -> None:
+    """evaluate prints the objective of a design as JSON."""
+    assert main(["evaluate", "--family", "ip2", "--parameters", "0.1,1,1,1", "--gain", "Gv",
+                 "--grid", "5"]) == 0  # fmt: skip
+    out = json.loads(capsys.readouterr().out)
+    assert out["family"] == "ip2" and out["objective"] > 0 and out["n_poses"] == 25
+
+
+@pytest.mark.parametrize(
+    ("argv", "field"),
+    [
+        (["evaluate", "--family", "hexapod"], "family"),
+        (["evaluate", "--family", "ip2", "--parameters", "0.1,x"], "parameters"),
+        (["evaluate", "--family", "biped5_3d", "--gain", "Go:xy", "--output-weights", "1,-1"],
+         "output_weights"),
+        (["optimize", "--family", "ip2", "--bounds", "0.9:0.1,0.1:1,0.1:1,0.1:1", "--workers",
+          "0", "--quiet"], "bounds"),
+    ],
+)  # fmt: skip
+def test_bad_input_is_one_line_error(
+    argv: list[str], field: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Bad input exits with status 2 and a one-line message naming the field."""
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert field in err and "Traceback" not in err and err.count("\n") == 1
+
+
+def test_optimize_writes_result(tmp_path: Path) -> None:
+    """optimize writes the best design as JSON (inline executor, small budget)."""
+    out = tmp_path / "best.json"
+    argv = ["optimize", "--family", "ip2", "--gain", "Gv", "--grid", "5", "--generations", "5",
+            "--population", "8", "--workers", "0", "--quiet", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    res = json.loads(out.read_text())
+    assert res["generations"] == 5 and set(res["parameters"]) == {"m1/m", "c1/l1", "l1", "l2"}
+
+
+def test_plots_write_png(tmp_path: Path) -> None:
+    """plot diagram and plot ellipses write PNG files."""
+    d = tmp_path / "d.png"
+    e = tmp_path / "e.png"
+    assert main(["plot", "diagram", "--family", "biped5_2d", "--out", str(d)]) == 0
+    assert main(["plot", "ellipses", "--family", "biped5_3d", "--out", str(e)]) == 0
+    assert d.read_bytes()[:4] == b"\x89PNG" and e.read_bytes()[:4] == b"\x89PNG"
