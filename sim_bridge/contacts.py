@@ -177,6 +177,7 @@ class _Pattern:
     counts: tuple[int, ...]
     other: FloatArray | None  # (ncon,) sign of non-foot robot contacts, None if there are none
     dim3: bool  # every contact has condim 3 (max of the two geoms' condim)
+    foot_only: bool  # every contact involves a foot
 
 
 class ContactExtractor:
@@ -218,7 +219,8 @@ class ContactExtractor:
         )
         self._site_slice = slice(self._sites[0], self._sites[0] + self._nf) if consecutive else None
         self._foot_bodies = np.array(self._bodies, dtype=np.int64)
-        self._root_list = [int(r) for r in model.body_rootid[self._foot_bodies]]
+        roots = [int(r) for r in model.body_rootid[self._foot_bodies]]
+        self._body_root = list(zip(self._bodies, roots, strict=True))
         self._wrench_in_c = model.neq == 0
         self._ones = np.ones(self._nf)
         self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
@@ -253,7 +255,7 @@ class ContactExtractor:
         counts = tuple(int(c) for c in A.sum(axis=1))
         dim = self._model.geom_condim
         dim3 = bool(np.all(np.maximum(dim[geom[:, 0]], dim[geom[:, 1]]) == 3))
-        return _Pattern(S, A, np.ascontiguousarray(A.T), counts, other, dim3)
+        return _Pattern(S, A, np.ascontiguousarray(A.T), counts, other, dim3, other is None)
 
     def contact_forces(self, data: mujoco.MjData, dim3: bool | None = None) -> FloatArray:
         """Contact-frame forces (ncon, 3) = (normal, tangent 1, tangent 2), N.
@@ -313,18 +315,19 @@ class ContactExtractor:
         pos = con.pos
         if self._elliptic and pat.dim3 and a0 >= 0 and int(adr[-1]) == a0 + 3 * (ncon - 1):
             fl = data.efc_force[a0 : a0 + 3 * ncon].reshape(ncon, 3)  # rows are consecutive
-            if self._wrench_in_c and pat.other is None and not feet_pushed:
+            if pat.foot_only and self._wrench_in_c and not feet_pushed:
                 mujoco.mj_rnePostConstraint(self._model, data)
-                ext = data.cfrc_ext[self._foot_bodies]  # (torque about c, force), world
+                ext = data.cfrc_ext  # per body: (torque about the subtree COM c, force), world
                 com = data.subtree_com
-                tau = np.empty((self._nf, 6))
-                for k in range(self._nf):  # τ_ref = τ_c + (c − ref) × F, in C
-                    c = com[self._root_list[k]]
-                    mujoco.mju_transformSpatial(tau[k], ext[k], 1, ref[k], c, _EYE9)
+                wrench = np.empty((self._nf, 6))
+                for k, (body, root) in enumerate(self._body_root):
+                    # (τ_ref, F) = (τ_c + (c − ref) × F, F), in C
+                    mujoco.mju_transformSpatial(wrench[k], ext[body], 1, ref[k], com[root], _EYE9)
                 fn = fl[:, 0]
                 A = pat.A
-                copnum = A @ (fn[:, None] * pos)
-                return self._build(ref, ext[:, 3:], tau[:, :3], A @ fn, copnum, pat.counts, _ZERO3)
+                return self._build(
+                    ref, wrench[:, 3:], wrench[:, :3], A @ fn, A @ (fn[:, None] * pos), pat.counts
+                )
         else:
             fl = self.contact_forces(data, pat.dim3)
         fw = np.matmul(fl[:, None, :], con.frame.reshape(-1, 3, 3))[:, 0, :]  # world, on geom2
@@ -343,7 +346,7 @@ class ContactExtractor:
         N: FloatArray,
         copnum: FloatArray,
         count: tuple[int, ...],
-        other: FloatArray,
+        other: FloatArray = _ZERO3,
     ) -> Contacts:
         Nl = N.tolist()
         thr = self.threshold
