@@ -49,11 +49,15 @@ class CentroidalState:
 
     def angular_momentum_about(self, point: ArrayLike) -> FloatArray:
         """k_P = k_C + (C − P) × m v_C, N·m·s: angular momentum about a fixed point P (m)."""
-        p = np.asarray(point, dtype=float)
-        k: FloatArray = self.angular_momentum + np.cross(
-            self.com - p, self.mass * self.com_velocity
-        )
-        return k
+        px, py, pz = np.asarray(point, dtype=float).tolist()
+        cx, cy, cz = self.com.tolist()
+        rx, ry, rz = cx - px, cy - py, cz - pz
+        m = self.mass
+        vx, vy, vz = self.com_velocity.tolist()
+        vx, vy, vz = m * vx, m * vy, m * vz
+        kx, ky, kz = self.angular_momentum.tolist()
+        # r × (m v) by hand: np.cross costs tens of µs per call on 3-vectors, this ~1 µs
+        return np.array([kx + ry * vz - rz * vy, ky + rz * vx - rx * vz, kz + rx * vy - ry * vx])
 
 
 def centroidal_state(

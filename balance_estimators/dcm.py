@@ -53,17 +53,17 @@ def dcm(
 ) -> DcmResult:
     """ξ = C + b v_C. ``b`` in s (None → sqrt(h/g)); status COM_BELOW_ANCHOR if h ≤ 0 and b is
     not given (then ξ = C, invalid), ZERO_VELOCITY at rest, else OK."""
-    cx, cy, cz = (float(x) for x in state.com)
+    cx, cy, cz = state.com.tolist()
     h = cz - ground.height(cx, cy)
     if b is None:
         if not h > 0.0:
             p = np.array([cx, cy, ground.height(cx, cy)])
             return DcmResult(state.com.copy(), p, 0.0, False, False, Status.COM_BELOW_ANCHOR)
         b = math.sqrt(h / g)
-    vx, vy, vz = (float(x) for x in state.com_velocity)
+    vx, vy, vz = state.com_velocity.tolist()
     x, y = cx + b * vx, cy + b * vy
     xi = np.array([x, y, cz + b * vz])
     point = np.array([x, y, ground.height(x, y)])
     status = Status.ZERO_VELOCITY if vx == 0.0 and vy == 0.0 and vz == 0.0 else Status.OK
-    step = support is not None and (support.empty or support.signed_distance(point) > 0.0)
-    return DcmResult(xi, point, float(b), True, bool(step), status)
+    step = support is not None and support.closest_xy(x, y)[3] > 0.0
+    return DcmResult(xi, point, float(b), True, step, status)

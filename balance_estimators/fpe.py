@@ -119,23 +119,22 @@ def project_to_plane(state: CentroidalState, cog: ArrayLike, normal: ArrayLike) 
     ω = −ω_C·n̂, I_C = n̂ᵀĨ_C n̂, ḣ = v_C·k̂, v = v_C·û with û = k̂ × n̂ (section 3.1).
     ``normal`` is made horizontal and unit; a zero horizontal part gives n̂ = ŷ.
     """
-    n = np.asarray(normal, dtype=float)
+    n = normal if isinstance(normal, tuple) else np.asarray(normal, dtype=float).tolist()
     nx, ny = float(n[0]), float(n[1])
     norm = math.hypot(nx, ny)
     nx, ny = (nx / norm, ny / norm) if norm > 0.0 else (0.0, 1.0)
     ux, uy = -ny, nx  # û = k̂ × n̂
     g = np.asarray(cog, dtype=float)
-    vc = state.com_velocity
-    wc = state.average_angular_velocity
-    Ic = state.inertia
-    inertia = nx * nx * Ic[0, 0] + 2.0 * nx * ny * Ic[0, 1] + ny * ny * Ic[1, 1]
+    vx, vy, vz = state.com_velocity.tolist()
+    wx, wy, _ = state.average_angular_velocity.tolist()
+    (i00, i01, _), (_, i11, _), _ = state.inertia.tolist()
     return PlanarState(
         mass=state.mass,
         height=float(state.com[2] - g[2]),
-        vertical_velocity=float(vc[2]),
-        horizontal_velocity=float(vc[0] * ux + vc[1] * uy),
-        inertia=float(inertia),
-        angular_velocity=-float(wc[0] * nx + wc[1] * ny),
+        vertical_velocity=vz,
+        horizontal_velocity=vx * ux + vy * uy,
+        inertia=nx * nx * i00 + 2.0 * nx * ny * i01 + ny * ny * i11,
+        angular_velocity=-(wx * nx + wy * ny),
         cog=g,
         direction=np.array([ux, uy, 0.0]),
         normal=np.array([nx, ny, 0.0]),
@@ -232,10 +231,11 @@ def planar_fpe(
         phi_max,
     )
     d = p.height * math.tan(phi)
-    point = np.array([G[0] + d * p.direction[0], G[1] + d * p.direction[1], G[2]])
-    step = support is not None and (support.empty or support.signed_distance(point) > 0.0)
+    gx, gy, gz = G.tolist()
+    x, y = gx + d * float(p.direction[0]), gy + d * float(p.direction[1])
+    step = support is not None and support.closest_xy(x, y)[3] > 0.0
     status = Status.NO_ROOT if no_root else Status.OK
-    return FpeResult(point, float(phi), not no_root, bool(step), status, p.normal)
+    return FpeResult(np.array([x, y, gz]), phi, not no_root, step, status, p.normal)
 
 
 def fpe(
@@ -251,6 +251,6 @@ def fpe(
     The default normal ŷ is the world sagittal plane (û = k̂ × ŷ = −x̂; φ is signed along û).
     The ground height under C sets G and h; F is placed at G's height (flat ground, section 2.2).
     """
-    c = state.com
-    G = np.array([c[0], c[1], ground.height(float(c[0]), float(c[1]))])
+    cx, cy, _ = state.com.tolist()
+    G = np.array([cx, cy, ground.height(cx, cy)])
     return planar_fpe(project_to_plane(state, G, normal), g, phi_max, support)

@@ -29,13 +29,15 @@ __all__ = ["fpe3d", "fpe3d_plane_normal"]
 _K_EPS = 1e-12  # N·m·s: below this |k_G,h| defines no plane
 
 
-def fpe3d_plane_normal(state: CentroidalState, cog: np.ndarray) -> np.ndarray | None:
+def fpe3d_plane_normal(
+    state: CentroidalState, cog: np.ndarray
+) -> tuple[float, float, float] | None:
     """n̂ = horizontal part of k_G, normalized (section 3.1); None if it vanishes."""
-    kg = state.angular_momentum_about(cog)
-    n = math.hypot(float(kg[0]), float(kg[1]))
+    kx, ky, _ = state.angular_momentum_about(cog).tolist()
+    n = math.hypot(kx, ky)
     if n <= _K_EPS * max(1.0, state.mass):
         return None
-    return np.array([kg[0] / n, kg[1] / n, 0.0])
+    return (kx / n, ky / n, 0.0)
 
 
 def fpe3d(
@@ -46,14 +48,14 @@ def fpe3d(
     support: SupportPolygon | None = None,
 ) -> FpeResult:
     """3D FPE point (section 3.1): planar FPE (eq. 2.10) in the plane normal to k_G,h."""
-    c = state.com
-    G = np.array([c[0], c[1], ground.height(float(c[0]), float(c[1]))])
+    cx, cy, cz = state.com.tolist()
+    G = np.array([cx, cy, ground.height(cx, cy)])
     n = fpe3d_plane_normal(state, G)
     if n is None:
         at_rest = (state.com_velocity.tolist() + state.angular_momentum.tolist()).count(0.0) == 6
         status = Status.ZERO_VELOCITY if at_rest else Status.DEGENERATE
-        if not c[2] > G[2]:
+        if not cz > G[2]:
             status = Status.COM_BELOW_ANCHOR
-        step = support is not None and (support.empty or support.signed_distance(G) > 0.0)
-        return FpeResult(G, 0.0, at_rest, bool(step), status, np.array([0.0, 1.0, 0.0]))
+        step = support is not None and support.closest_xy(cx, cy)[3] > 0.0
+        return FpeResult(G, 0.0, at_rest, step, status, np.array([0.0, 1.0, 0.0]))
     return planar_fpe(project_to_plane(state, G, n), g, phi_max, support)

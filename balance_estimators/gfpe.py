@@ -86,45 +86,46 @@ def gfpe(
     Status: NO_CONTACT (no SP and no COP), ZERO_VELOCITY (no horizontal COM velocity: point G),
     COM_BELOW_ANCHOR, AT_THRESHOLD, NO_ROOT (best effort at α_max, invalid), OK.
     """
-    c = state.com
-    v = state.com_velocity
+    cx, cy, cz = state.com.tolist()
+    vx, vy, vz = state.com_velocity.tolist()
     m = state.mass
-    cx, cy, cz = float(c[0]), float(c[1]), float(c[2])
     G = np.array([cx, cy, ground.height(cx, cy)])
     if cop is None:
         if support.empty:
             return GfpeResult(G, False, True, Status.NO_CONTACT, G.copy(), np.zeros(3))
-        P = support.centroid
+        px, py, pz = support.centroid.tolist()
     else:
-        P = np.asarray(cop, dtype=float)
-    vx, vy, vz = float(v[0]), float(v[1]), float(v[2])
+        px, py, pz = np.asarray(cop, dtype=float).tolist()
     vh = math.hypot(vx, vy)
     if vh <= _VEL_EPS:
-        return GfpeResult(G, True, False, Status.ZERO_VELOCITY, P.copy(), np.zeros(3))
+        return GfpeResult(G, True, False, Status.ZERO_VELOCITY, np.array([px, py, pz]), np.zeros(3))
     ux, uy = vx / vh, vy / vh
     nx, ny = uy, -ux  # n̂ = û × k̂
-    off = (P[0] - cx) * nx + (P[1] - cy) * ny
-    A = np.array([P[0] - off * nx, P[1] - off * ny, P[2]])
+    off = (px - cx) * nx + (py - cy) * ny
+    A = (px - off * nx, py - off * ny, pz)
     ru = (cx - A[0]) * ux + (cy - A[1]) * uy
-    rz = cz - float(A[2])
+    rz = cz - pz
     normal = np.array([nx, ny, 0.0])
+    anchor = np.array(A)
     if not rz > 0.0:
-        return GfpeResult(A.copy(), False, True, Status.COM_BELOW_ANCHOR, A, normal)
+        return GfpeResult(anchor.copy(), False, True, Status.COM_BELOW_ANCHOR, anchor, normal)
     leg = math.hypot(ru, rz)
     theta0 = math.atan2(ru, rz)
     omega0 = (vh * math.cos(theta0) - vz * math.sin(theta0)) / leg
     E0 = 0.5 * m * leg * leg * omega0 * omega0 + m * g * rz
     threshold = m * g * leg
     if theta0 <= 0.0 and abs(E0 - threshold) <= THRESHOLD_RTOL * threshold:
-        return GfpeResult(A.copy(), True, False, Status.AT_THRESHOLD, A, normal, E0, threshold)
+        return GfpeResult(
+            anchor.copy(), True, False, Status.AT_THRESHOLD, anchor, normal, E0, threshold
+        )
     if theta0 <= 0.0 and threshold > E0:
-        point = no_step_point(G, A, E0, m, g, leg)
-        return GfpeResult(point, True, False, Status.OK, A, normal, E0, threshold)
+        point = no_step_point(G, anchor, E0, m, g, leg)
+        return GfpeResult(point, True, False, Status.OK, anchor, normal, E0, threshold)
     u = (ux, uy)
     beta = slope_angle(ground, A, u)
     alpha, no_root = solve_step_alpha(
         E0, 0.0, 0.0, 0.0, m, leg, g, beta, max(0.0, theta0 + beta), alpha_max
     )
-    point = step_point(A, u, leg, float(alpha), beta)
+    point = step_point(A, u, leg, alpha, beta)
     status = Status.NO_ROOT if no_root else Status.OK
-    return GfpeResult(point, not no_root, True, status, A, normal, E0, threshold, float(alpha))
+    return GfpeResult(point, not no_root, True, status, anchor, normal, E0, threshold, alpha)

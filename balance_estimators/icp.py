@@ -47,15 +47,15 @@ def icp(
         g: gravitational acceleration, m/s².
         support: if given, ``step_needed`` tells whether ξ_xy lies outside it.
     """
-    cx, cy, cz = (float(x) for x in state.com)
+    cx, cy, cz = state.com.tolist()
     zg = ground.height(cx, cy)
     h = cz - zg
     if not h > 0.0:
         return IcpResult(np.array([cx, cy, zg]), False, False, Status.COM_BELOW_ANCHOR)
-    vx, vy = float(state.com_velocity[0]), float(state.com_velocity[1])
+    vx, vy, _ = state.com_velocity.tolist()
     b = math.sqrt(h / g)
     x, y = cx + b * vx, cy + b * vy
     point = np.array([x, y, ground.height(x, y)])
     status = Status.ZERO_VELOCITY if vx == 0.0 and vy == 0.0 else Status.OK
-    step = support is not None and (support.empty or support.signed_distance(point) > 0.0)
-    return IcpResult(point, True, bool(step), status)
+    step = support is not None and support.closest_xy(x, y)[3] > 0.0
+    return IcpResult(point, True, step, status)

@@ -85,7 +85,7 @@ def newton_bracketed(
     x0: Any,
     f_lo_positive: Any,
     xp: Backend,
-    tol: float = 1e-12,
+    tol: float = 1e-10,
     max_iter: int = 60,
 ) -> Any:
     """Root of f in ``[lo, hi]`` (f(lo) and f(hi) of opposite signs), safeguarded Newton.
@@ -96,7 +96,7 @@ def newton_bracketed(
         x0: initial iterate (clipped into the bracket).
         f_lo_positive: whether f(lo) > 0 (then f(hi) < 0), elementwise.
         xp: the backend matching the number type.
-        tol: absolute tolerance on x.
+        tol: absolute tolerance on x (1e-10 rad ≈ 1e-10 m of step length per m of leg).
         max_iter: iteration cap (bisection alone halves the bracket each step).
     """
     if xp is SCALAR:

@@ -152,16 +152,15 @@ def select_anchor(
     (b) otherwise: the closest perimeter point to ξ's ground projection. With ξ = G (at rest)
     the closest perimeter point to G is used. ``support`` must not be empty.
     """
-    closest, dist = support.closest_point(xi)
-    inside = dist <= 0.0 and support.vertices.shape[0] >= 3
-    if inside:
-        g = np.asarray(cog, dtype=float)
-        x = np.asarray(xi, dtype=float)
-        exit_point = support.ray_exit(g, x - g)
-        if exit_point is not None:
-            return exit_point, True
-        return support.closest_point(g)[0], True
-    return closest, False
+    g = np.asarray(cog, dtype=float).tolist()
+    x = np.asarray(xi, dtype=float).tolist()
+    px, py, pz, dist = support.closest_xy(x[0], x[1])
+    if dist <= 0.0 and len(support.vertices) >= 3:
+        hit = support.ray_exit_xy(g[0], g[1], x[0] - g[0], x[1] - g[1])
+        if hit is None:
+            hit = support.closest_xy(g[0], g[1])[:3]
+        return np.array(hit), True
+    return np.array([px, py, pz]), False
 
 
 def spherical_state(
@@ -171,15 +170,14 @@ def spherical_state(
     angular_momentum: AngularMomentumModel = "thesis",
 ) -> SphericalState:
     """(θ, ω, γ), l0, I^ω_C, I^γ_C, k^ω, k^γ and E0 of C about the anchor (eqs. 4.1–4.4)."""
-    a = np.asarray(anchor, dtype=float)
-    c = state.com
-    v = state.com_velocity
+    ax, ay, az = np.asarray(anchor, dtype=float).tolist()
+    cx, cy, cz = state.com.tolist()
+    vx, vy, vz = state.com_velocity.tolist()
     m = state.mass
-    rx, ry, rz = float(c[0] - a[0]), float(c[1] - a[1]), float(c[2] - a[2])
+    rx, ry, rz = cx - ax, cy - ay, cz - az
     rho = math.hypot(rx, ry)
     l0 = math.sqrt(rho * rho + rz * rz)
     theta = math.atan2(rho, rz)
-    vx, vy, vz = float(v[0]), float(v[1]), float(v[2])
     if rho > _EPS:
         ex, ey = rx / rho, ry / rho
     else:  # C right above Â0: take the plane along the horizontal velocity
@@ -191,14 +189,13 @@ def spherical_state(
     v_phi = vx * px + vy * py
     omega = v_theta / l0 if l0 > _EPS else 0.0
     gamma = v_phi / rho if rho > _EPS else 0.0
-    Ic = state.inertia
-    i_w = px * px * Ic[0, 0] + 2.0 * px * py * Ic[0, 1] + py * py * Ic[1, 1]
-    i_g = float(Ic[2, 2])
+    (i00, i01, _), (_, i11, _), (_, _, i_g) = state.inertia.tolist()
+    i_w = px * px * i00 + 2.0 * px * py * i01 + py * py * i11
     M = m * l0 * l0
     if angular_momentum == "measured":
-        k_a = state.angular_momentum_about(a)
-        k_w = float(k_a[0] * px + k_a[1] * py)
-        k_g = float(k_a[2])
+        kax, kay, kaz = state.angular_momentum_about((ax, ay, az)).tolist()
+        k_w = kax * px + kay * py
+        k_g = kaz
     elif angular_momentum == "thesis":
         k_w = (i_w + M) * omega
         k_g = (i_g + M * st * st) * gamma
@@ -206,9 +203,7 @@ def spherical_state(
         raise ValueError(f'angular_momentum must be "thesis" or "measured"; got {angular_momentum}')
     j0 = max(i_g + M * st * st, _EPS)
     energy = k_w * k_w / (2.0 * (i_w + M)) + k_g * k_g / (2.0 * j0) + m * g * rz
-    return SphericalState(
-        l0, theta, omega, gamma, (ex, ey), (px, py), float(i_w), i_g, k_w, k_g, energy
-    )
+    return SphericalState(l0, theta, omega, gamma, (ex, ey), (px, py), i_w, i_g, k_w, k_g, energy)
 
 
 def sfpe_residual(
@@ -301,19 +296,29 @@ def solve_step_alpha(
     return alpha, no_root
 
 
-def slope_angle(ground: GroundModel, anchor: ArrayLike, direction: tuple[float, float]) -> float:
+def slope_angle(
+    ground: GroundModel,
+    anchor: ArrayLike | tuple[float, float, float],
+    direction: tuple[float, float],
+) -> float:
     """β: elevation angle of the ground along the horizontal unit ``direction`` at the anchor,
     tan β = −(n·û)/n_z for the ground normal n (rad, positive uphill; eq. 4.14, Fig. 4.5)."""
-    a = np.asarray(anchor, dtype=float)
-    nx, ny, nz = ground.normal(float(a[0]), float(a[1]))
+    a: list[float] = np.asarray(anchor, dtype=float).tolist()
+    nx, ny, nz = ground.normal(a[0], a[1])
+    if nx == 0.0 and ny == 0.0:
+        return 0.0
     return math.atan(-(nx * direction[0] + ny * direction[1]) / nz)
 
 
 def step_point(
-    anchor: ArrayLike, direction: tuple[float, float], leg: float, alpha: float, beta: float
+    anchor: ArrayLike | tuple[float, float, float],
+    direction: tuple[float, float],
+    leg: float,
+    alpha: float,
+    beta: float,
 ) -> FloatArray:
     """Ŝ = Â0 + 2 l sin α (cos β û + sin β k̂), m: the foot of the second leg (Fig. 4.5)."""
-    a = np.asarray(anchor, dtype=float)
+    a: list[float] = np.asarray(anchor, dtype=float).tolist()
     d = 2.0 * leg * math.sin(alpha)
     return np.array(
         [
@@ -329,30 +334,35 @@ def no_step_point(
 ) -> FloatArray:
     """No-step point (section 4.1.1, Fig. 4.3 bottom): l* = E0/(m g), d_min = sqrt(l0² − l*²),
     the point on the segment Â0 → G at horizontal distance d_min from Â0 (m)."""
-    a = np.asarray(anchor, dtype=float)
-    G = np.asarray(cog, dtype=float)
+    a = np.asarray(anchor, dtype=float).tolist()
+    G = np.asarray(cog, dtype=float).tolist()
     l_star = min(max(energy / (m * g), 0.0), l0)
     d_min = math.sqrt(max(l0 * l0 - l_star * l_star, 0.0))
-    dx, dy = float(G[0] - a[0]), float(G[1] - a[1])
+    dx, dy = G[0] - a[0], G[1] - a[1]
     dist = math.hypot(dx, dy)
     if dist <= _EPS:
-        return a.copy()
+        return np.array(a)
     s = min(d_min / dist, 1.0)
     return np.array([a[0] + s * dx, a[1] + s * dy, a[2] + s * (G[2] - a[2])])
 
 
 def _impact_direction(
-    anchor: FloatArray, xi: FloatArray, dcm_inside: bool, v: FloatArray, cog: FloatArray
+    anchor: tuple[float, float],
+    xi: tuple[float, float, float],
+    dcm_inside: bool,
+    v: tuple[float, float],
+    cog: tuple[float, float],
 ) -> tuple[float, float]:
-    dx, dy = float(xi[0] - anchor[0]), float(xi[1] - anchor[1])
+    """Horizontal unit û of the impact plane through Â0 and ξ, pointing where the step goes."""
+    dx, dy = xi[0] - anchor[0], xi[1] - anchor[1]
     if dcm_inside:  # Fig. 4.2a: ξ lies between G and Â0; the step goes on beyond Â0
         dx, dy = -dx, -dy
     n = math.hypot(dx, dy)
     if n <= 1e-9:
-        dx, dy = float(v[0]), float(v[1])
+        dx, dy = v
         n = math.hypot(dx, dy)
         if n <= _EPS:
-            dx, dy = float(anchor[0] - cog[0]), float(anchor[1] - cog[1])
+            dx, dy = anchor[0] - cog[0], anchor[1] - cog[1]
             n = math.hypot(dx, dy)
             if n <= _EPS:
                 return (1.0, 0.0)
@@ -385,61 +395,57 @@ def sfpe(
     Status: NO_CONTACT (empty SP: Ŝ = G, invalid), COM_BELOW_ANCHOR (Ŝ = Â0, invalid),
     ZERO_VELOCITY (Ŝ = G), AT_THRESHOLD (Ŝ = Â0), NO_ROOT (Ŝ at α_max, invalid), OK.
     """
-    c = state.com
-    v = state.com_velocity
+    cx, cy, cz = state.com.tolist()
+    vx, vy, vz = state.com_velocity.tolist()
     m = state.mass
-    cx, cy = float(c[0]), float(c[1])
-    G = np.array([cx, cy, ground.height(cx, cy)])
+    gz = ground.height(cx, cy)
+    G = np.array([cx, cy, gz])
     if support.empty:
         return SfpeResult(G, False, True, Status.NO_CONTACT, 0.0, 0.0, 0.0, G.copy())
-    h = float(c[2]) - float(G[2])
+    h = cz - gz
     bb = b if b is not None else (math.sqrt(h / g) if h > 0.0 else 0.0)
-    xi = np.array([cx + bb * v[0], cy + bb * v[1], G[2]])
+    xi = (cx + bb * vx, cy + bb * vy, gz)
     anchor, dcm_inside = select_anchor(support, G, xi)
+    ax, ay, az = anchor.tolist()
     sph = spherical_state(state, anchor, g, angular_momentum)
     l0 = sph.l0
     threshold = m * g * l0
     E0 = sph.energy
-    rz = float(c[2] - anchor[2])
-    base = {"theta": sph.theta, "omega": sph.omega, "gamma": sph.gamma}
+    rz = cz - az
+    th, om, ga = sph.theta, sph.omega, sph.gamma
     if not rz > 0.0:
         return SfpeResult(
-            anchor.copy(), False, True, Status.COM_BELOW_ANCHOR, E0, threshold, 0.0, anchor, **base
-        )
-    g_inside = support.signed_distance(G) <= 0.0
-    if (v.tolist() + state.angular_momentum.tolist()).count(0.0) == 6:
+            anchor.copy(), False, True, Status.COM_BELOW_ANCHOR, E0, threshold, 0.0, anchor, 0.0,
+            th, om, ga,
+        )  # fmt: skip
+    g_inside = support.closest_xy(cx, cy)[3] <= 0.0
+    if vx == 0.0 and vy == 0.0 and vz == 0.0 and state.angular_momentum.tolist().count(0.0) == 3:
         return SfpeResult(
-            G, True, not g_inside, Status.ZERO_VELOCITY, E0, threshold, 0.0, anchor, **base
-        )
+            G, True, not g_inside, Status.ZERO_VELOCITY, E0, threshold, 0.0, anchor, 0.0,
+            th, om, ga,
+        )  # fmt: skip
     if g_inside and abs(E0 - threshold) <= THRESHOLD_RTOL * threshold:
         return SfpeResult(
-            anchor.copy(), True, False, Status.AT_THRESHOLD, E0, threshold, 0.0, anchor, **base
-        )
+            anchor.copy(), True, False, Status.AT_THRESHOLD, E0, threshold, 0.0, anchor, 0.0,
+            th, om, ga,
+        )  # fmt: skip
     if g_inside and threshold > E0:
         point = no_step_point(G, anchor, E0, m, g, l0)
-        return SfpeResult(point, True, False, Status.OK, E0, threshold, 0.0, anchor, **base)
+        return SfpeResult(
+            point, True, False, Status.OK, E0, threshold, 0.0, anchor, 0.0, th, om, ga
+        )
     # step case, eqs. (4.5)–(4.14)
-    u = _impact_direction(anchor, xi, dcm_inside, v, G)
-    beta = slope_angle(ground, anchor, u)
-    theta_0i = math.atan2(float((c[0] - anchor[0]) * u[0] + (c[1] - anchor[1]) * u[1]), rz)
+    u = _impact_direction((ax, ay), xi, dcm_inside, (vx, vy), (cx, cy))
+    beta = slope_angle(ground, (ax, ay, az), u)
+    theta_0i = math.atan2((cx - ax) * u[0] + (cy - ay) * u[1], rz)
     alpha_lo = max(0.0, theta_0i + beta)
     K = 0.5 * sph.k_gamma * sph.k_gamma
     alpha, no_root = solve_step_alpha(
-        E0,
-        K,
-        sph.inertia_omega,
-        sph.inertia_gamma,
-        m,
-        l0,
-        g,
-        beta,
-        alpha_lo,
-        alpha_max,
-        final_theta,
-        final_omega,
-    )
-    point = step_point(anchor, u, l0, float(alpha), beta)
+        E0, K, sph.inertia_omega, sph.inertia_gamma, m, l0, g, beta, alpha_lo, alpha_max,
+        final_theta, final_omega,
+    )  # fmt: skip
+    point = step_point((ax, ay, az), u, l0, alpha, beta)
     status = Status.NO_ROOT if no_root else Status.OK
     return SfpeResult(
-        point, not no_root, True, status, E0, threshold, float(alpha), anchor, beta, **base
+        point, not no_root, True, status, E0, threshold, alpha, anchor, beta, th, om, ga
     )

@@ -242,7 +242,7 @@ class BalanceEstimator:
         self.robot = robot
         self.config = config or EstimatorConfig()
         self.data = robot.create_data()
-        self._feet: list[tuple[int, FloatArray]] = []
+        self._feet: list[tuple[int, list[list[float]]]] = []
         for foot in (self.config.left_foot, self.config.right_foot):
             if not robot.model.existFrame(foot.body):
                 raise ConfigError(f'foot body "{foot.body}" is not in the model {robot.source}')
@@ -258,7 +258,7 @@ class BalanceEstimator:
             # sole corners in the parent joint frame: oMi · (frame.placement · p)
             pl = frame.placement
             local = sole @ np.asarray(pl.rotation).T + np.asarray(pl.translation)
-            self._feet.append((int(frame.parentJoint), local))
+            self._feet.append((int(frame.parentJoint), local.tolist()))
         self._root_joint = 1
 
     def contacts_from_forces(self, left_fz: float, right_fz: float) -> tuple[bool, bool]:
@@ -272,23 +272,36 @@ class BalanceEstimator:
         pin.ccrba(model, data, q, v)
         ig = data.Ig
         mass = float(ig.mass)
-        hg = data.hg
-        inertia = np.array(ig.inertia)
-        k = hg.angular
-        lin = hg.linear
+        inertia = ig.inertia
+        lx, ly, lz, kx, ky, kz = data.hg.vector.tolist()
         inv = _inv3(inertia)
-        kx, ky, kz = float(k[0]), float(k[1]), float(k[2])
-        w = np.array([inv[i][0] * kx + inv[i][1] * ky + inv[i][2] * kz for i in range(3)])
+        w = [inv[i][0] * kx + inv[i][1] * ky + inv[i][2] * kz for i in range(3)]
         return CentroidalState(
-            mass, np.array(data.com[0]), np.array(lin) / mass, np.array(k), inertia, w
+            mass,
+            np.array(data.com[0]),
+            np.array([lx / mass, ly / mass, lz / mass]),
+            np.array([kx, ky, kz]),
+            inertia,
+            np.array(w),
         )
 
-    def _soles(self, contacts: Sequence[bool]) -> list[FloatArray]:
+    def _soles(self, contacts: Sequence[bool]) -> list[list[list[float]]]:
         out = []
         for (jid, local), on in zip(self._feet, contacts, strict=True):
             if on:
-                M = self.data.oMi[jid]
-                out.append(local @ M.rotation.T + M.translation)
+                (r0, r1, r2, t0), (r3, r4, r5, t1), (r6, r7, r8, t2), _ = self.data.oMi[
+                    jid
+                ].homogeneous.tolist()
+                out.append(
+                    [
+                        [
+                            r0 * x + r1 * y + r2 * z + t0,
+                            r3 * x + r4 * y + r5 * z + t1,
+                            r6 * x + r7 * y + r8 * z + t2,
+                        ]
+                        for x, y, z in local
+                    ]
+                )
         return out
 
     def _fpe_normal(self, q: FloatArray) -> tuple[float, float, float]:
@@ -322,10 +335,11 @@ class BalanceEstimator:
         qa = np.asarray(q, dtype=float)
         va = np.asarray(v, dtype=float)
         model = self.robot.model
+        # one dot product per vector flags NaN/inf (and absurd magnitudes > 1e150) cheaply
         if (
             qa.shape != (model.nq,)
             or va.shape != (model.nv,)
-            or not (np.isfinite(qa).all() and np.isfinite(va).all())
+            or not math.isfinite(float(qa @ qa) + float(va @ va))
             or len(contacts) != 2
             or (cop is not None and not np.isfinite(np.asarray(cop, dtype=float)).all())
         ):
@@ -336,7 +350,7 @@ class BalanceEstimator:
     def estimate_from_state(
         self,
         state: CentroidalState,
-        soles_world: Sequence[FloatArray],
+        soles_world: Sequence[Any],
         contacts: Sequence[bool],
         cop: ArrayLike | None = None,
         q: FloatArray | None = None,

@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -58,44 +59,13 @@ def stance_of(left: bool, right: bool) -> Stance:
     return Stance(int(left) + 2 * int(right))
 
 
-def _hull_indices(pts: list[tuple[float, float]]) -> list[int]:
-    """Andrew's monotone chain on (x, y) tuples; CCW indices, collinear points dropped."""
-    order = sorted(range(len(pts)), key=lambda i: pts[i])
-    uniq: list[int] = []
-    for i in order:
-        if not uniq or (
-            abs(pts[i][0] - pts[uniq[-1]][0]) > _EPS or abs(pts[i][1] - pts[uniq[-1]][1]) > _EPS
-        ):
-            uniq.append(i)
-    if len(uniq) <= 2:
-        return uniq
-
-    def cross(o: int, a: int, b: int) -> float:
-        return (pts[a][0] - pts[o][0]) * (pts[b][1] - pts[o][1]) - (pts[a][1] - pts[o][1]) * (
-            pts[b][0] - pts[o][0]
-        )
-
-    lower: list[int] = []
-    for i in uniq:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], i) <= _EPS:
-            lower.pop()
-        lower.append(i)
-    upper: list[int] = []
-    for i in reversed(uniq):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], i) <= _EPS:
-            upper.pop()
-        upper.append(i)
-    hull = lower[:-1] + upper[:-1]
-    if len(hull) < 2:  # all points collinear: keep the two extremes
-        return [uniq[0], uniq[-1]]
-    return hull
-
-
 def convex_hull_xy(points: ArrayLike) -> FloatArray:
     """Convex hull of horizontal points (n, 2) as CCW vertices (k, 2); k = 1 or 2 if degenerate."""
     a = np.asarray(points, dtype=float).reshape(-1, 2)
-    pts = [(float(x), float(y)) for x, y in a]
-    return a[_hull_indices(pts)] if pts else np.zeros((0, 2))
+    if a.shape[0] == 0:
+        return np.zeros((0, 2))
+    hull = _hull_points([[x, y, 0.0] for x, y in a.tolist()])
+    return np.array(hull)[:, :2]
 
 
 @dataclass(frozen=True)
@@ -139,55 +109,60 @@ class SupportPolygon:
     def _edges(self) -> list[tuple[float, float, float, float, float, float]]:
         return self._edge_list
 
-    def closest_point(self, point: ArrayLike) -> tuple[FloatArray, float]:
-        """Closest perimeter point (3,) to the horizontal position of ``point`` and the signed
-        horizontal distance (m, < 0 inside; a point or segment has no inside)."""
-        p = np.asarray(point, dtype=float)
-        x, y = float(p[0]), float(p[1])
+    def closest_xy(self, x: float, y: float) -> tuple[float, float, float, float]:
+        """Float version of :meth:`closest_point`: (px, py, pz, signed distance)."""
         best = math.inf
-        bp = (0.0, 0.0, 0.0)
-        inside = self.vertices.shape[0] >= 3
-        for ax, ay, az, bx, by, bz in self._edges():
-            ex, ey = bx - ax, by - ay
+        bx_, by_, bz_ = 0.0, 0.0, 0.0
+        inside = len(self._edge_list) >= 3
+        for ax, ay, az, bx, by, bz in self._edge_list:
+            ex = bx - ax
+            ey = by - ay
             L2 = ex * ex + ey * ey
-            t = (
-                0.0
-                if L2 <= _EPS * _EPS
-                else min(1.0, max(0.0, ((x - ax) * ex + (y - ay) * ey) / L2))
-            )
-            cx, cy = ax + t * ex, ay + t * ey
-            d = math.hypot(x - cx, y - cy)
-            if d < best:
-                best = d
-                bp = (cx, cy, az + t * (bz - az))
-            if ex * (y - ay) - ey * (x - ax) < 0.0:
+            wx = x - ax
+            wy = y - ay
+            t = (wx * ex + wy * ey) / L2 if L2 > 1e-24 else 0.0
+            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+            dx = wx - t * ex
+            dy = wy - t * ey
+            d2 = dx * dx + dy * dy
+            if d2 < best:
+                best = d2
+                bx_, by_, bz_ = ax + t * ex, ay + t * ey, az + t * (bz - az)
+            if ex * wy - ey * wx < 0.0:
                 inside = False
         if best == math.inf:
-            return np.zeros(3), math.inf
-        return np.array(bp), (-best if inside else best)
+            return 0.0, 0.0, 0.0, math.inf
+        d = math.sqrt(best)
+        return bx_, by_, bz_, (-d if inside else d)
+
+    def closest_point(self, point: ArrayLike) -> tuple[FloatArray, float]:
+        """Closest perimeter point (3,) to the horizontal position of ``point`` and the signed
+        horizontal distance (m, < 0 inside; a point or segment has no inside; inf if empty)."""
+        p = np.asarray(point, dtype=float)
+        px, py, pz, d = self.closest_xy(float(p[0]), float(p[1]))
+        return np.array([px, py, pz]), d
 
     def signed_distance(self, point: ArrayLike) -> float:
         """Horizontal signed distance to the perimeter, m (< 0 strictly inside); inf if empty."""
-        return self.closest_point(point)[1]
+        p = np.asarray(point, dtype=float)
+        return self.closest_xy(float(p[0]), float(p[1]))[3]
 
     def contains(self, point: ArrayLike, tol: float = 1e-9) -> bool:
         """Whether the horizontal position of ``point`` is in the polygon (within ``tol`` m)."""
         return self.signed_distance(point) <= tol
 
-    def ray_exit(self, origin: ArrayLike, direction: ArrayLike) -> FloatArray | None:
-        """Furthest intersection of the perimeter with the horizontal ray origin + s·direction
-        (s ≥ 0), as a 3D point on the perimeter; ``None`` if the ray misses the polygon."""
-        o = np.asarray(origin, dtype=float)
-        d = np.asarray(direction, dtype=float)
-        ox, oy, dx, dy = float(o[0]), float(o[1]), float(d[0]), float(d[1])
+    def ray_exit_xy(
+        self, ox: float, oy: float, dx: float, dy: float
+    ) -> tuple[float, float, float] | None:
+        """Float version of :meth:`ray_exit`."""
         n = math.hypot(dx, dy)
-        if n <= _EPS or self.empty:
+        if n <= _EPS or not self._edge_list:
             return None
         dx, dy = dx / n, dy / n
         best_s = -math.inf
         best = (0.0, 0.0, 0.0)
         tol = 1e-9
-        for ax, ay, az, bx, by, bz in self._edges():
+        for ax, ay, az, bx, by, bz in self._edge_list:
             ex, ey = bx - ax, by - ay
             den = dx * ey - dy * ex
             wx, wy = ax - ox, ay - oy
@@ -205,20 +180,61 @@ class SupportPolygon:
             if s >= -tol and -tol <= t <= 1.0 + tol and s > best_s:
                 t = min(1.0, max(0.0, t))
                 best_s, best = s, (ax + t * ex, ay + t * ey, az + t * (bz - az))
-        return None if best_s == -math.inf else np.array(best)
+        return None if best_s == -math.inf else best
+
+    def ray_exit(self, origin: ArrayLike, direction: ArrayLike) -> FloatArray | None:
+        """Furthest intersection of the perimeter with the horizontal ray origin + s·direction
+        (s ≥ 0), as a 3D point on the perimeter; ``None`` if the ray misses the polygon."""
+        o = np.asarray(origin, dtype=float)
+        d = np.asarray(direction, dtype=float)
+        r = self.ray_exit_xy(float(o[0]), float(o[1]), float(d[0]), float(d[1]))
+        return None if r is None else np.array(r)
 
 
-def support_polygon(
-    soles_world: Sequence[ArrayLike], stance: Stance = Stance.NONE
-) -> SupportPolygon:
-    """Support polygon of the soles in contact: each an (n_i, 3) array of world points, m."""
+def support_polygon(soles_world: Sequence[Any], stance: Stance = Stance.NONE) -> SupportPolygon:
+    """Support polygon of the soles in contact: each an (n_i, 3) array (or a list of [x, y, z]
+    lists) of world points, m."""
     pts3: list[list[float]] = []
     for s in soles_world:
-        pts3.extend(np.asarray(s, dtype=float).reshape(-1, 3).tolist())
+        pts3.extend(
+            s if isinstance(s, list) else np.asarray(s, dtype=float).reshape(-1, 3).tolist()
+        )
     if not pts3:
         return SupportPolygon(np.zeros((0, 3)), Stance.NONE)
-    idx = _hull_indices([(p[0], p[1]) for p in pts3])
-    return SupportPolygon(np.asarray([pts3[i] for i in idx], dtype=float), stance)
+    hull = _hull_points(pts3)
+    return SupportPolygon(np.array(hull), stance)
+
+
+def _hull_points(pts3: list[list[float]]) -> list[list[float]]:
+    """Monotone chain on [x, y, z] lists (hull in x, y); CCW, collinear points dropped.
+
+    Runs on every state, so it works on Python lists (numpy is slower at this size)."""
+    pts = sorted(pts3)
+    uniq = [pts[0]]
+    for p in pts[1:]:
+        q = uniq[-1]
+        if abs(p[0] - q[0]) > _EPS or abs(p[1] - q[1]) > _EPS:
+            uniq.append(p)
+    if len(uniq) <= 2:
+        return uniq
+    lower: list[list[float]] = []
+    for p in uniq:
+        while len(lower) >= 2:
+            o, a = lower[-2], lower[-1]
+            if (a[0] - o[0]) * (p[1] - o[1]) - (a[1] - o[1]) * (p[0] - o[0]) > _EPS:
+                break
+            lower.pop()
+        lower.append(p)
+    upper: list[list[float]] = []
+    for p in reversed(uniq):
+        while len(upper) >= 2:
+            o, a = upper[-2], upper[-1]
+            if (a[0] - o[0]) * (p[1] - o[1]) - (a[1] - o[1]) * (p[0] - o[0]) > _EPS:
+                break
+            upper.pop()
+        upper.append(p)
+    hull = lower[:-1] + upper[:-1]
+    return hull if len(hull) >= 2 else [uniq[0], uniq[-1]]
 
 
 def cop_from_wrenches(
@@ -284,5 +300,4 @@ def sole_points_from_mjcf(path: str | Path, body: str) -> FloatArray:
         raise ModelError(f'body "{body}" in {path} has no box or sphere geoms to define a sole')
     a = np.asarray(pts, dtype=float)
     low = a[a[:, 2] <= a[:, 2].min() + 1e-3]
-    hull = _hull_indices([(float(x), float(y)) for x, y in low[:, :2]])
-    return np.asarray(low[hull], dtype=float)
+    return np.array(_hull_points(low.tolist()))

@@ -19,6 +19,7 @@ import argparse
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
@@ -50,14 +51,17 @@ def states(robot: Robot, n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.
     return Q, V, C
 
 
-def per_state_median(fn, n: int, repeats: int) -> float:  # type: ignore[no-untyped-def]
-    """Median over passes of (pass time / n), seconds."""
+def per_state_median(fn: Callable[[], None], n: int, repeats: int) -> float:
+    """Median over passes of (pass CPU time / n), seconds.
+
+    CPU time of this process (``time.process_time``), not wall time: the machine is shared, and
+    waiting for a core is not a cost of the estimator."""
     fn()  # warm-up
     samples = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        samples.append((time.perf_counter() - t0) / n)
+        samples.append((time.process_time() - t0) / n)
     return statistics.median(samples)
 
 
@@ -84,7 +88,7 @@ def bench(name: str, n_states: int, repeats: int, n_batch: int) -> dict[str, flo
     suite.estimate_batch(QB[:10], VB[:10], CB[:10])
     t0 = time.perf_counter()
     suite.estimate_batch(QB, VB, CB)
-    rate = n_batch / (time.perf_counter() - t0)
+    rate = n_batch / (time.perf_counter() - t0)  # wall clock: the batch may use several cores
     return {"floor_us": t_floor * 1e6, "suite_us": t_suite * 1e6, "batch_per_s": rate}
 
 
@@ -95,7 +99,9 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--batch", type=int, default=5000)
     args = ap.parse_args()
-    print(f"{'robot':10s} {'floor µs':>9s} {'suite µs':>9s} {'ratio':>6s} {'target':>7s} {'batch/s':>9s}")
+    print(
+        f"{'robot':10s} {'floor µs':>9s} {'suite µs':>9s} {'ratio':>6s} {'target':>7s} {'batch/s':>9s}"
+    )
     for name in ("biped", "humanoid"):
         r = bench(name, args.states, args.repeats, args.batch)
         print(
