@@ -141,6 +141,7 @@ class PushScheduler:
         self._active.clear()
         self.next_event = 2**62
         self._dirty = True
+        self.applied_bodies = frozenset()
         self._refresh_idle()
 
     def schedule(

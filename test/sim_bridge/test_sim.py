@@ -391,3 +391,36 @@ def test_time_and_step_count() -> None:
     sim.step(7)
     sim.step()
     assert sim.step_count == 8 and sim.time == 8 * 0.002 and sim.timestep == 0.002
+
+
+def _momenta(sim: Simulation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(COM, linear momentum, angular momentum about the COM) of the current state."""
+    m = sim.model
+    s = mujoco.MjData(m)
+    s.qpos[:], s.qvel[:] = sim.data.qpos, sim.data.qvel
+    mujoco.mj_forward(m, s)
+    mujoco.mj_subtreeVel(m, s)
+    return s.subtree_com[1].copy(), sim.total_mass * s.subtree_linvel[1], s.subtree_angmom[1].copy()
+
+
+def test_push_point_offset_adds_the_lever_torque() -> None:
+    """A one-step push at a body-frame point off the COM changes the angular momentum about
+    the whole-body COM by (p_w − c) × F Δt (xfrc_applied acts at the body COM, so the offset
+    must enter as a torque), and the linear momentum by F Δt; gravity off, in the air."""
+    sim = Simulation("biped")
+    sim.model.opt.gravity[:] = 0.0
+    sim.data.qpos[2] += 1.0
+    mujoco.mj_forward(sim.model, sim.data)
+    c0, p0, L0 = _momenta(sim)
+    F = np.array([0.0, 400.0, 100.0])
+    point = np.array([0.07, -0.05, 0.08])  # body frame of the torso
+    torso = sim.model.body("torso").id
+    p_w = sim.data.xpos[torso] + sim.data.xmat[torso].reshape(3, 3) @ point
+    sim.apply_push("torso", F, point, duration=sim.timestep)
+    sim.step()
+    _, p1, L1 = _momenta(sim)
+    dt = sim.timestep
+    # momentum is measured at q(t+Δt) but integrated with M(q(t)): an O(Δt·v²) difference
+    assert np.linalg.norm(p1 - p0 - F * dt) / np.linalg.norm(F * dt) < 1e-3
+    expected = np.cross(p_w - c0, F) * dt
+    assert np.linalg.norm(L1 - L0 - expected) / np.linalg.norm(expected) < 0.01
