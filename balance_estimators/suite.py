@@ -13,10 +13,13 @@ returns arrays (:class:`BatchEstimate`).
 
 from __future__ import annotations
 
+import itertools
 import math
+import multiprocessing as mp
+import os
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -458,10 +461,15 @@ class BalanceEstimator:
         vs: ArrayLike,
         contacts: ArrayLike | None = None,
         cops: ArrayLike | None = None,
+        workers: int | None = None,
     ) -> BatchEstimate:
         """Evaluate N states: ``qs`` (N, nq), ``vs`` (N, nv), ``contacts`` (N, 2) bool
         (default both feet), ``cops`` (N, 3) m or None. Rows with invalid input get
         Status.INVALID_INPUT.
+
+        The rows are split over ``workers`` forked processes (None → every core for N ≥ 2000,
+        else 1); each runs exactly :meth:`estimate`, so batch and per-state results are equal.
+        Do not fork from a process that runs ROS executors: pass ``workers=1`` there.
 
         Raises:
             StateError: the arrays do not have matching leading sizes / widths.
@@ -482,13 +490,43 @@ class BalanceEstimator:
         P = None if cops is None else np.asarray(cops, dtype=float)
         if P is not None and P.shape != (N, 3):
             raise StateError(f"cops must be (N, 3) = ({N}, 3); got {P.shape}")
-        out = _BatchBuffers(N)
-        for i in range(N):
-            r = self.estimate(
-                Q[i], V[i], (bool(C[i, 0]), bool(C[i, 1])), None if P is None else P[i]
-            )
-            out.put(i, r)
+        n_workers = (os.cpu_count() or 1) if workers is None and N >= 2000 else (workers or 1)
+        n_workers = max(1, min(n_workers, N))
+        if n_workers == 1 or "fork" not in mp.get_all_start_methods():
+            return self._batch_rows(Q, V, C, P)
+        global _FORKED_SUITE
+        _FORKED_SUITE = self
+        bounds = np.linspace(0, N, n_workers + 1).astype(int)
+        jobs = [(int(a), int(b), Q[a:b], V[a:b], C[a:b], None if P is None else P[a:b])
+                for a, b in itertools.pairwise(bounds.tolist())]  # fmt: skip
+        try:
+            with mp.get_context("fork").Pool(n_workers) as pool:
+                parts = pool.map(_batch_job, jobs)
+        finally:
+            _FORKED_SUITE = None
+        return BatchEstimate(*(np.concatenate(arrays) for arrays in zip(*parts, strict=True)))
+
+    def _batch_rows(
+        self, Q: FloatArray, V: FloatArray, C: NDArray[np.bool_], P: FloatArray | None
+    ) -> BatchEstimate:
+        out = _BatchBuffers(Q.shape[0])
+        for i in range(Q.shape[0]):
+            c = (bool(C[i, 0]), bool(C[i, 1]))
+            out.put(i, self.estimate(Q[i], V[i], c, None if P is None else P[i]))
         return out.freeze()
+
+
+_FORKED_SUITE: BalanceEstimator | None = None
+
+
+def _batch_job(job: tuple[int, int, Any, Any, Any, Any]) -> tuple[Any, ...]:
+    """Worker side of :meth:`BalanceEstimator.estimate_batch` (runs in a forked child)."""
+    _, _, Q, V, C, P = job
+    suite = _FORKED_SUITE
+    if suite is None:  # pragma: no cover - only reachable without fork
+        raise StateError("batch worker started without a suite")
+    b = suite._batch_rows(Q, V, C, P)
+    return tuple(getattr(b, f.name) for f in fields(b))
 
 
 class _BatchBuffers:

@@ -85,11 +85,18 @@ def bench(name: str, n_states: int, repeats: int, n_batch: int) -> dict[str, flo
     t_floor = per_state_median(floor, n_states, repeats)
     t_suite = per_state_median(full, n_states, repeats)
     QB, VB, CB = states(robot, n_batch, 1)
-    suite.estimate_batch(QB[:10], VB[:10], CB[:10])
-    t0 = time.perf_counter()
-    suite.estimate_batch(QB, VB, CB)
-    rate = n_batch / (time.perf_counter() - t0)  # wall clock: the batch may use several cores
-    return {"floor_us": t_floor * 1e6, "suite_us": t_suite * 1e6, "batch_per_s": rate}
+    suite.estimate_batch(QB[:10], VB[:10], CB[:10], workers=1)
+    rates = {}
+    for workers in (1, 2):
+        t0 = time.perf_counter()  # wall clock: the batch may use several cores
+        suite.estimate_batch(QB, VB, CB, workers=workers)
+        rates[workers] = n_batch / (time.perf_counter() - t0)
+    return {
+        "floor_us": t_floor * 1e6,
+        "suite_us": t_suite * 1e6,
+        "batch1_per_s": rates[1],
+        "batch2_per_s": rates[2],
+    }
 
 
 def main() -> int:
@@ -100,13 +107,15 @@ def main() -> int:
     ap.add_argument("--batch", type=int, default=5000)
     args = ap.parse_args()
     print(
-        f"{'robot':10s} {'floor µs':>9s} {'suite µs':>9s} {'ratio':>6s} {'target':>7s} {'batch/s':>9s}"
+        f"{'robot':10s} {'floor µs':>9s} {'suite µs':>9s} {'ratio':>6s} {'target':>7s} "
+        f"{'batch/s 1 proc':>15s} {'batch/s 2 procs':>16s}"
     )
     for name in ("biped", "humanoid"):
         r = bench(name, args.states, args.repeats, args.batch)
         print(
             f"{name:10s} {r['floor_us']:9.2f} {r['suite_us']:9.2f} "
-            f"{r['suite_us'] / r['floor_us']:6.1f} {TARGET_US[name]:7.0f} {r['batch_per_s']:9.0f}"
+            f"{r['suite_us'] / r['floor_us']:6.1f} {TARGET_US[name]:7.0f} "
+            f"{r['batch1_per_s']:15.0f} {r['batch2_per_s']:16.0f}"
         )
     return 0
 

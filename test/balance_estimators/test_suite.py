@@ -175,12 +175,23 @@ def test_batch_equals_per_state(biped_suite: BalanceEstimator) -> None:
     Q = np.array([s[0] for s in states])
     V = np.array([s[1] for s in states])
     C = np.array([[True, True], [True, False], [False, True], [False, False]] * 3)
-    b = biped_suite.estimate_batch(Q, V, C)
+    b = biped_suite.estimate_batch(Q, V, C, workers=1)
     for i, (q, v) in enumerate(states):
         r = biped_suite.estimate(q, v, tuple(C[i]))
         np.testing.assert_allclose(b.points[i], _points(r), atol=1e-12)
         assert list(b.status[i]) == [int(s) for s in _statuses(r)]
         assert b.sfpe_alpha[i] == pytest.approx(r.sfpe_alpha)
+
+
+def test_forked_batch_equals_serial_batch(biped_suite: BalanceEstimator) -> None:
+    """Splitting the rows over 2 forked workers returns exactly the serial result."""
+    states = _standing_states(biped_suite.robot, 40, 5)
+    Q = np.array([s[0] for s in states])
+    V = np.array([s[1] for s in states])
+    serial = biped_suite.estimate_batch(Q, V, workers=1)
+    forked = biped_suite.estimate_batch(Q, V, workers=2)
+    np.testing.assert_array_equal(serial.points, forked.points)
+    np.testing.assert_array_equal(serial.status, forked.status)
 
 
 def test_config_file_builds_the_suite() -> None:
