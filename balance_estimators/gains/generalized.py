@@ -132,7 +132,10 @@ class GeneralizedGain:
 
 
 def generalized_gain(
-    hb: HBar, spec: GainSpec, spatial_velocity: FloatArray | None = None
+    hb: HBar,
+    spec: GainSpec,
+    spatial_velocity: FloatArray | None = None,
+    spatial_impulse: FloatArray | None = None,
 ) -> GeneralizedGain:
     """``G_a = k_G I_G Gha(Δq̇a) S_a⁻¹`` (eq. 5.18, Table 5.1) for every pose of ``hb``.
 
@@ -140,7 +143,13 @@ def generalized_gain(
         hb: batched H-bar blocks.
         spec: the gain (see :func:`parse_gain`).
         spatial_velocity: optional precomputed ``Gha(Δq̇a)`` (N, 6, na) to share between gains.
+        spatial_impulse: optional precomputed ``Gha(ιa) = Gha(Δq̇a) H̄aa⁻¹`` (5.14), so that
+            every momentum gain is a row selection and scaling (no solve).
     """
+    if spec.impulse and spatial_impulse is not None and spec.scale in ("one", "neg_one"):
+        G = spatial_impulse[:, list(spec.rows), :]
+        G = -G if spec.scale == "neg_one" else G.copy()
+        return GeneralizedGain(spec=spec, G=G, singular=np.zeros(hb.n_poses, dtype=bool))
     Gh = spatial_gain_matrix(hb) if spatial_velocity is None else spatial_velocity
     G = Gh[:, list(spec.rows), :]
     singular = np.zeros(hb.n_poses, dtype=bool)

@@ -319,16 +319,17 @@ def _snap_to_bounds(
     count = 0
     if idx.size == 0:
         return z, f, count
+    slack = 1e-12 * max(1.0, abs(f))
     f_all = red(near)
     count += 1
-    if f_all <= f:
+    if f_all <= f + slack:
         return near, f_all, count
     for i in idx:
         trial = z.copy()
         trial[i] = near[i]
         f_i = red(trial)
         count += 1
-        if f_i <= f:
+        if f_i <= f + slack:
             z, f = trial, f_i
     return z, f, count
 

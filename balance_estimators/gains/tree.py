@@ -114,27 +114,44 @@ def rotation_about(axis: FloatArray, angle: FloatArray) -> FloatArray:
     return np.eye(3) + s * k + (1.0 - c) * (k @ k)
 
 
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Cross product of (3, n) column stacks."""
+    return np.stack(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+def _mat_vec(R: FloatArray, v: FloatArray) -> FloatArray:
+    """``R v`` for R (3, 3, n) and a constant 3-vector v: a sum of scaled columns."""
+    out = np.zeros(R.shape[::2])
+    for k in range(3):
+        if v[k] != 0.0:
+            out += R[:, k] * v[k]
+    return out
+
+
 def _rotate(parent: FloatArray, axis: FloatArray, angle: FloatArray) -> FloatArray:
-    """``parent @ Rot(axis, angle)`` batched; elementwise for axis-aligned joints."""
+    """``parent @ Rot(axis, angle)`` for (3, 3, n) stacks; column updates for x/y/z axes."""
     k = int(np.argmax(np.abs(axis)))
     if axis[k] == 1.0 and np.count_nonzero(axis) == 1:
         i1, i2 = (k + 1) % 3, (k + 2) % 3
-        c = np.cos(angle)[:, None]
-        s = np.sin(angle)[:, None]
+        c, s = np.cos(angle), np.sin(angle)
         out = np.empty_like(parent)
-        out[:, :, k] = parent[:, :, k]
-        out[:, :, i1] = c * parent[:, :, i1] + s * parent[:, :, i2]
-        out[:, :, i2] = c * parent[:, :, i2] - s * parent[:, :, i1]
+        out[:, k] = parent[:, k]
+        out[:, i1] = c * parent[:, i1] + s * parent[:, i2]
+        out[:, i2] = c * parent[:, i2] - s * parent[:, i1]
         return out
-    return np.asarray(parent @ rotation_about(axis, angle))
+    Rj = rotation_about(axis, angle).transpose(1, 2, 0)  # (3, 3, n)
+    return np.einsum("ikn,kjn->ijn", parent, Rj)
 
 
 def impulse_terms(tree: KinematicTree, q: FloatArray) -> ImpulseTerms:
     """Blocks ``H``, ``H0`` and ``c`` of ``H'`` (eq. 2.12) for a batch of poses.
 
-    Composite-rigid-body form, vectorised over poses: with world joint axes ``a_j``,
-    origins ``o_j``, motion subspaces ``s_j = [a_j; o_j × a_j]`` (Plücker, at the contact)
-    and subtree composites (mass ``M_j``, first moment ``h_j``, rotational inertia ``Ī_j``
+    Composite-rigid-body form, vectorised over poses (arrays are laid out pose-last so
+    every step is an elementwise numpy operation): with world joint axes ``a_j``, origins
+    ``o_j``, motion subspaces ``s_j = [a_j; o_j × a_j]`` (Plücker, at the contact) and
+    subtree composites (mass ``M_j``, first moment ``h_j``, rotational inertia ``Ī_j``
     about the contact), the subtree momentum per unit ``q̇_j`` is
     ``f_j = [Ī_j a_j + h_j × (o_j × a_j); M_j (o_j × a_j) + a_j × h_j]``; then
     ``H_ij = s_iᵀ f_j`` for i an ancestor of j (CRBA), and the linear part of ``f_j`` is
@@ -156,57 +173,69 @@ def impulse_terms(tree: KinematicTree, q: FloatArray) -> ImpulseTerms:
             planar=tree.planar,
         )
     n, nj = q.shape[0], tree.nv
-    eye = np.broadcast_to(np.eye(3), (n, 3, 3))
+    qt = np.ascontiguousarray(q.T)
+    eye = np.repeat(np.eye(3)[:, :, None], n, axis=2)
     rot: list[FloatArray] = []
     org: list[FloatArray] = []
     for j in range(nj):
         pj = tree.parent[j]
         parent_rot = eye if pj < 0 else rot[pj]
-        rot.append(_rotate(parent_rot, tree.axis[j], q[:, j]))
-        org.append(
-            np.broadcast_to(tree.offset[j], (n, 3)).copy()
-            if pj < 0
-            else org[pj] + parent_rot @ tree.offset[j]
-        )
-    axis_w = np.stack([rot[j] @ tree.axis[j] for j in range(nj)], axis=1)  # (n, nj, 3)
-    o = np.stack(org, axis=1)
-    # per-body first moments and rotational inertias about the contact
-    h = np.zeros((n, nj, 3))
-    inertia = np.zeros((n, nj, 3, 3))
+        rot.append(_rotate(parent_rot, tree.axis[j], qt[j]))
+        base = np.zeros((3, n)) if pj < 0 else org[pj]
+        org.append(base + _mat_vec(parent_rot, tree.offset[j]) if np.any(tree.offset[j]) else
+                   base.copy())  # fmt: skip
+    axis_w = [_mat_vec(rot[j], tree.axis[j]) for j in range(nj)]
+    # per-body first moments h = m p and rotational inertias about the contact
+    h = [np.zeros((3, n)) for _ in range(nj)]
+    inertia = [np.zeros((3, 3, n)) for _ in range(nj)]
     for j in range(nj):
-        m = tree.mass[j]
+        m = float(tree.mass[j])
         has_inertia = bool(np.any(tree.inertia[j]))
         if m == 0.0 and not has_inertia:
             continue
-        p = org[j] + rot[j] @ tree.com[j]
-        h[:, j] = m * p
-        Ij = rot[j] @ tree.inertia[j] @ rot[j].transpose(0, 2, 1) if has_inertia else 0.0
-        pp = np.einsum("ni,nk->nik", p, p)
-        inertia[:, j] = Ij + m * (np.einsum("ni,ni->n", p, p)[:, None, None] * np.eye(3) - pp)
+        p = org[j] + _mat_vec(rot[j], tree.com[j])
+        h[j] = m * p
+        Ij = inertia[j]
+        if has_inertia:
+            d, V = np.linalg.eigh(tree.inertia[j])
+            for k in range(3):
+                if d[k] > 0.0:
+                    col = _mat_vec(rot[j], V[:, k])
+                    Ij += d[k] * col[:, None, :] * col[None, :, :]
+        if m > 0.0:
+            Ij -= m * p[:, None, :] * p[None, :, :]
+            diag = m * (p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
+            for k in range(3):
+                Ij[k, k] += diag
     mass_c = tree.mass.copy()
     for j in range(nj - 1, -1, -1):  # accumulate subtree composites, leaves first
         pj = tree.parent[j]
         if pj >= 0:
-            h[:, pj] += h[:, j]
-            inertia[:, pj] += inertia[:, j]
+            h[pj] = h[pj] + h[j]
+            inertia[pj] = inertia[pj] + inertia[j]
             mass_c[pj] += mass_c[j]
-    v0 = np.cross(o, axis_w)  # linear part of s_j at the contact
-    f_lin = mass_c[None, :, None] * v0 + np.cross(axis_w, h)
-    f_ang = (inertia @ axis_w[..., None])[..., 0] + np.cross(h, v0)
-    S = np.concatenate([axis_w, v0], axis=2)  # (n, nj, 6)
-    F = np.concatenate([f_ang, f_lin], axis=2)
-    SF = S @ F.transpose(0, 2, 1)  # SF[i, j] = s_i · f_j
+    S = np.empty((nj, 6, n))
+    F = np.empty((nj, 6, n))
+    for j in range(nj):
+        a = axis_w[j]
+        v0 = _cross(org[j], a)
+        S[j, :3], S[j, 3:] = a, v0
+        F[j, 3:] = mass_c[j] * v0 + _cross(a, h[j])
+        Ia = inertia[j][:, 0] * a[0] + inertia[j][:, 1] * a[1] + inertia[j][:, 2] * a[2]
+        F[j, :3] = Ia + _cross(h[j], v0)
     anc = tree.support()  # anc[b, j]: joint j supports body b
-    upper = anc.T  # upper[i, j]: i is an ancestor of (or equal to) j
-    H = np.where(upper, SF, 0.0)
-    H = H + np.where(upper.T & ~np.eye(nj, dtype=bool), SF.transpose(0, 2, 1), 0.0)
+    H = np.zeros((nj, nj, n))
+    for j in range(nj):
+        for i in np.flatnonzero(anc[j]):  # i ancestor of (or equal to) j
+            H[i, j] = np.einsum("rn,rn->n", S[i], F[j])
+            H[j, i] = H[i, j]
     roots = [j for j in range(nj) if tree.parent[j] < 0]
     mass = float(sum(mass_c[r] for r in roots))
-    c = sum(h[:, r] for r in roots) / mass
+    c = sum(h[r] for r in roots) / mass
     return ImpulseTerms(
-        H=H,
-        H0=f_lin.transpose(0, 2, 1).copy(),
-        c=np.asarray(c),
+        H=np.ascontiguousarray(H.transpose(2, 0, 1)),
+        H0=np.ascontiguousarray(F[:, 3:].transpose(2, 1, 0)),
+        c=np.ascontiguousarray(np.asarray(c).T),
         mass=mass,
         n_passive=tree.n_passive,
         planar=tree.planar,
