@@ -8,6 +8,7 @@ gait_node:
     max_com_speed: 0.5          # m/s
     max_com_lead: 0.0           # m, |c_target - c| bound; 0 = pure velocity reference
     max_walk_lead: 0.08         # m, |S_bar - S| bound while walking
+    max_height_lead: 0.01       # m, |c_target_z - c_z| bound (no hop back to Stand height)
     com_height: 0.0             # m, 0 = height measured at start
     filter_time_constant: 0.02  # s, first-order low-pass on S
     estimate_timeout: 0.2       # s
@@ -41,6 +42,6 @@ gait_node:
     retarget_distance: 0.02     # m
     pushed_away_distance: 0.15  # m
     min_step_width: 0.12        # m
-    crossing_margin: 0.04       # m
+    crossing_margin: 0.02       # m
     ground_height: 0.0          # m
     step_margin: 0.01           # m, S this far outside the support polygon needs a step

@@ -34,8 +34,11 @@ Failures never leak: NaN/inf in the inputs or the solution returns the last good
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, fields
 from enum import IntFlag
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -112,6 +115,32 @@ class IkParameters:
         for name in ("damping", "foot_gain", "com_gain", "pelvis_gain", "posture_gain"):
             if not getattr(self, name) >= 0.0:
                 raise ConfigError(f"{name} must be ≥ 0; got {getattr(self, name)}")
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any]) -> IkParameters:
+        """Build from a flat mapping of field names (unknown keys are a ConfigError)."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ConfigError(f"unknown IK parameters {unknown}; known: {sorted(known)}")
+        return cls(**dict(values))
+
+    @classmethod
+    def from_yaml(
+        cls, path: str | Path, node: str = "tracking_node", ignore: Sequence[str] = ("robot_model",)
+    ) -> IkParameters:
+        """Read ``<node>: ros__parameters:`` of a ROS 2 parameter file (``ignore`` skipped)."""
+        import yaml
+
+        with open(path, encoding="utf-8") as fh:
+            doc = yaml.safe_load(fh)
+        try:
+            values = dict(doc[node]["ros__parameters"])
+        except (KeyError, TypeError):
+            raise ConfigError(f'{path}: expected "{node}: ros__parameters:" at the top') from None
+        for key in ignore:
+            values.pop(key, None)
+        return cls.from_mapping(values)
 
 
 @dataclass(frozen=True)

@@ -132,6 +132,9 @@ class GaitParameters:
         max_com_speed: bound on |v̄_C| [m/s].
         max_com_lead: bound on |c_target − c_measured| horizontally [m].
         max_walk_lead: bound on |S̄ − S| while walking [m] (S̄ waits for a slow robot).
+        max_height_lead: bound on |c_target,z − c_z| [m]: after a long step the COM sits
+            low; returning to the Stand height is rate-limited so the stance leg never
+            extends fast enough to hop off the ground.
         com_height: Stand COM height [m]; 0 = the height measured at reset.
         filter_time_constant: first-order low-pass on S [s].
         estimate_timeout: hold Stand after this long without a valid estimate [s].
@@ -162,6 +165,7 @@ class GaitParameters:
     max_com_speed: float = 0.5
     max_com_lead: float = 0.0
     max_walk_lead: float = 0.08
+    max_height_lead: float = 0.01
     com_height: float = 0.0
     filter_time_constant: float = 0.02
     estimate_timeout: float = 0.2
@@ -478,6 +482,7 @@ class GaitStateMachine:
                 lateral_goal: FloatArray | None = stance_centre
             elif stance_centre is not None:
                 lateral_goal = 0.5 * (stance_centre + tp)
+                gain = p.single_support_gain
             elif self.state is GaitState.SETTLE:
                 lateral_goal = self._support_centre(inp)
             else:
@@ -506,7 +511,10 @@ class GaitStateMachine:
             self._com_target[:2] = np.asarray(inp.com[:2], dtype=float) + lead * (
                 p.max_com_lead / n
             )
-        self._com_target[2] = self._com_height
+        z = float(inp.com[2])
+        self._com_target[2] = min(
+            max(self._com_height, z - p.max_height_lead), z + p.max_height_lead
+        )
 
         if self.foot is Foot.NONE:
             stance, swing = Foot.NONE, Foot.NONE

@@ -155,3 +155,14 @@ def test_velocity_limit_scales_the_whole_joint_step(robot, standing):
     res = ik.solve(standing, jump)
     assert res.status & IkStatus.VELOCITY_LIMIT
     assert np.max(np.abs(res.velocities)) == pytest.approx(0.5, rel=1e-6)
+
+
+def test_tracking_config_file_loads_into_ik_parameters():
+    """config/tracking.yaml (ROS 2 parameter file) maps onto IkParameters; typos are rejected."""
+    from balance_estimators.errors import ConfigError
+
+    cfg = Path(__file__).resolve().parents[2] / "config" / "tracking.yaml"
+    p = IkParameters.from_yaml(cfg)
+    assert p == IkParameters()
+    with pytest.raises(ConfigError, match="unknown IK parameters"):
+        IkParameters.from_mapping({"foot_gian": 1.0})

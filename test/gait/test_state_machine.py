@@ -207,6 +207,7 @@ def test_config_file_loads_into_parameters():
     """config/gait.yaml (ROS 2 parameter file) maps onto GaitParameters."""
     p = GaitParameters.from_yaml(CONFIG)
     assert p.reference == "sfpe" and p.lean_gain == 5.0
+    assert p == GaitParameters()  # the file documents the defaults
     with pytest.raises(ConfigError, match="unknown gait parameters"):
         GaitParameters.from_mapping({"lean_gian": 5.0})
     assert dataclasses.is_dataclass(p)

@@ -1,0 +1,50 @@
+"""Push campaign: grid construction, summary arithmetic and one end-to-end run of main()."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from balance_estimators.gait.campaign import (
+    CampaignTask,
+    SeriesResult,
+    main,
+    summarize,
+    tasks_for,
+)
+
+
+def test_grid_has_one_series_per_condition_reference_and_direction():
+    """8 directions × 4 references × 2 conditions = 64 series, directions 45° apart."""
+    tasks = tasks_for([6.0, 3.0], directions=8)
+    assert len(tasks) == 64
+    assert sorted({t.direction_deg for t in tasks}) == [45.0 * k for k in range(8)]
+    assert all(t.impulses == (3.0, 6.0) for t in tasks)
+
+
+def test_summary_reports_impulse_and_delta_v():
+    """Δv = J / m: 9 N·s on a 30 kg robot is 0.3 m/s."""
+    task = CampaignTask("standing", "sfpe", 90.0, (3.0, 6.0, 9.0, 12.0))
+    res = SeriesResult(task, (True, True, True, False), (0, 0, 1, 1), 9.0)
+    out = summarize([res], mass=30.0)
+    cell = out["standing"]["sfpe"]["90"]
+    assert cell["impulse_Ns"] == 9.0
+    assert cell["delta_v_mps"] == pytest.approx(0.3)
+    assert cell["survived"] == [True, True, True, False]
+
+
+def test_main_runs_a_tiny_campaign_and_writes_json_and_plot(tmp_path):
+    """One direction, leaning only, 3 N·s (Δv ≈ 0.1 m/s): survived; JSON and PNG written."""
+    rc = main(
+        [
+            "--out", str(tmp_path), "--impulses", "3", "--directions", "1",
+            "--references", "lean", "--conditions", "standing", "--duration", "1.5",
+            "--executor", "thread", "--workers", "1",
+        ]
+    )  # fmt: skip
+    assert rc == 0
+    doc = json.loads((tmp_path / "campaign.json").read_text())
+    cell = doc["largest_survived"]["standing"]["lean"]["0"]
+    assert cell["impulse_Ns"] == 3.0
+    assert (tmp_path / "campaign.png").stat().st_size > 0
