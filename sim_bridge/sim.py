@@ -248,7 +248,8 @@ class Simulation:
         self._pushes = PushScheduler(m)
         self._script: list[ScriptedPush] = []
         self._step = 0
-        self._cache: dict[str, Any] = {}
+        self._contacts_at = -1  # step count at which _contacts_val was extracted
+        self._contacts_val: Contacts | None = None
         self._viewer: Any = None
         self._keyframe = self.config.keyframe if keyframe is None else keyframe
         if self.config.push_script:
@@ -281,7 +282,7 @@ class Simulation:
         self._keyframe = key
         d.qvel[:] = 0.0
         self._step = 0
-        self._cache.clear()
+        self._contacts_at = -1
         self._pushes.clear()
         d.xfrc_applied[:] = 0.0
         self._servo.set_command(d, None, d.qpos[self._qsel])
@@ -290,6 +291,15 @@ class Simulation:
             self._pushes.schedule(
                 p.body, p.force, p.point, p.duration, self._step_of(p.time), "script"
             )
+
+    def forward(self) -> None:
+        """Recompute derived quantities after editing ``data.qpos``/``qvel`` by hand.
+
+        Runs ``mj_forward`` (kinematics, contacts, constraint forces of the current state)
+        and drops the cached contacts; time and step count are unchanged.
+        """
+        mujoco.mj_forward(self.model, self.data)
+        self._contacts_at = -1
 
     def close(self) -> None:
         """Close the viewer, if open."""
@@ -341,8 +351,6 @@ class Simulation:
         if n == 1 and type(n) is int and p.idle_until > self._step:  # fast path: no push event
             mujoco.mj_step(self.model, self.data)
             self._step += 1
-            if self._cache:
-                self._cache.clear()
             return
         if not isinstance(n, int | np.integer) or isinstance(n, bool) or n < 1:
             raise SimError(f"step count must be a positive integer; got {n!r}")
@@ -361,8 +369,6 @@ class Simulation:
                 k = min(end, p.next_event) - self._step
                 mujoco.mj_step(m, d, k)
                 self._step += k
-        if self._cache:
-            self._cache.clear()
 
     def run(
         self,
@@ -560,10 +566,11 @@ class Simulation:
 
     def contacts(self) -> Contacts:
         """Foot contacts of the last step (cached until the next step)."""
-        c = self._cache.get("contacts")
-        if c is None:
+        c = self._contacts_val
+        if self._contacts_at != self._step or c is None:
             pushed = bool(self._pushes.applied_bodies & self._foot_ids)
-            c = self._cache["contacts"] = self._contacts.extract(self.data, pushed)
+            c = self._contacts_val = self._contacts.extract(self.data, pushed)
+            self._contacts_at = self._step
         return c
 
     def state(self) -> SimState:

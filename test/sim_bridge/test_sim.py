@@ -80,7 +80,7 @@ def test_push_impulse_floating_without_gravity() -> None:
     sim = Simulation("biped")
     sim.model.opt.gravity[:] = 0.0
     sim.data.qpos[2] += 1.0
-    mujoco.mj_forward(sim.model, sim.data)
+    sim.forward()
     _, v0 = sim.center_of_mass()
     rec = sim.apply_push("torso", [10.0, 50.0, -5.0], [0.05, 0.02, 0.06], 0.1)
     sim.step(150)
@@ -410,7 +410,7 @@ def test_push_point_offset_adds_the_lever_torque() -> None:
     sim = Simulation("biped")
     sim.model.opt.gravity[:] = 0.0
     sim.data.qpos[2] += 1.0
-    mujoco.mj_forward(sim.model, sim.data)
+    sim.forward()
     c0, p0, L0 = _momenta(sim)
     F = np.array([0.0, 400.0, 100.0])
     point = np.array([0.07, -0.05, 0.08])  # body frame of the torso
