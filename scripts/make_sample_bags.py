@@ -4,7 +4,10 @@
 Every bag is a rosbag2 MCAP directory written in-process (no DDS) by
 :class:`balance_estimators.bags.simrecord.SimBagRecorder`: state topics at 500 Hz, the
 estimator suite's ``/balance/estimate`` at 100 Hz, ``/balance/markers`` at 25 Hz, pushes on
-``/sim/push``. ``bags/README.md`` describes each scenario.
+``/sim/push``. Two controllers: ``hold`` (the servos hold the standing keyframe; the
+simulator alone) and ``gait`` (the closed loop of ``balance_estimators.gait.runner``: suite
+→ state machine → IK, stepping with the SFPE as reference; its targets go to
+``/gait/targets``). ``bags/README.md`` describes each scenario.
 
 Usage::
 
@@ -23,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from balance_estimators.bags.simrecord import SimBagRecorder
+from balance_estimators.bags.simrecord import RecordingSimulation, SimBagRecorder
 from balance_estimators.robot import load_robot
 from balance_estimators.suite import BalanceEstimator
 from sim_bridge.sim import Simulation
@@ -56,7 +59,9 @@ class Scenario:
         description: one sentence for bags/README.md and the bag's custom_data.
         duration: simulated seconds.
         pushes: the pushes applied.
-        controller: ``"hold"`` — the servos hold the standing keyframe (no stepping).
+        controller: ``"hold"`` — the servos hold the standing keyframe (no stepping);
+            ``"gait"`` — the gait runner's closed loop (stepping enabled).
+        cmd_vel: walking command for ``gait``: (t_start, vx, vy) entries.
     """
 
     name: str
@@ -65,6 +70,7 @@ class Scenario:
     pushes: tuple[Push, ...] = field(default_factory=tuple)
     controller: str = "hold"
     keyframe: str = "standing"
+    cmd_vel: tuple[tuple[float, float, float], ...] = ()
 
 
 SCENARIOS: tuple[Scenario, ...] = (
@@ -80,12 +86,6 @@ SCENARIOS: tuple[Scenario, ...] = (
         "Standing biped, 6 N·s push to the left (+y) on the torso, absorbed without a step.",
         3.0,
         (Push(0.5, (0.0, 60.0, 0.0)),),
-    ),
-    Scenario(
-        "stand_push_backward_small",
-        "Standing biped, 4 N·s backward (−x) push on the torso, absorbed without a step.",
-        3.0,
-        (Push(0.5, (-40.0, 0.0, 0.0)),),
     ),
     Scenario(
         "stand_push_forward_fall",
@@ -105,6 +105,46 @@ SCENARIOS: tuple[Scenario, ...] = (
             Push(3.1, (0.0, -70.0, 0.0)),
         ),
     ),
+    Scenario(
+        "gait_push_left_9Ns",
+        "Standing biped under the balance controller (SFPE stepping reference), 9 N·s push to "
+        "the left (+y) on the torso: absorbed by leaning, no step.",
+        2.5,
+        (Push(0.5, (0.0, 90.0, 0.0)),),
+        controller="gait",
+    ),
+    Scenario(
+        "gait_push_forward_11Ns",
+        "Standing biped under the balance controller, 11 N·s forward push: one step forward, "
+        "then standing again.",
+        3.0,
+        (Push(0.5, (110.0, 0.0, 0.0)),),
+        controller="gait",
+    ),
+    Scenario(
+        "gait_push_forward_left_11Ns",
+        "Standing biped under the balance controller, 11 N·s push towards 45° (forward-left): "
+        "one step, then standing again.",
+        3.0,
+        (Push(0.5, (77.78, 77.78, 0.0)),),
+        controller="gait",
+    ),
+    Scenario(
+        "gait_push_forward_right_11Ns",
+        "Standing biped under the balance controller, 11 N·s push towards −45° "
+        "(forward-right): one step, then standing again.",
+        3.0,
+        (Push(0.5, (77.78, -77.78, 0.0)),),
+        controller="gait",
+    ),
+    Scenario(
+        "gait_push_forward_20Ns_fall",
+        "Standing biped under the balance controller, 20 N·s forward push: the controller "
+        "steps but cannot catch the fall.",
+        2.5,
+        (Push(0.5, (200.0, 0.0, 0.0)),),
+        controller="gait",
+    ),
 )
 
 
@@ -119,15 +159,11 @@ def record(scenario: Scenario, out_dir: Path, *, force: bool = False) -> Path:
             msg = f"{path} exists but is not a bag; not deleting it"
             raise SystemExit(msg)
         shutil.rmtree(path)
-    if scenario.controller != "hold":
-        msg = f"controller {scenario.controller!r} is not available in this script"
+    if scenario.controller not in ("hold", "gait"):
+        msg = f"controller {scenario.controller!r} is not one of hold, gait"
         raise SystemExit(msg)
     sim = Simulation("biped", keyframe=scenario.keyframe)
     estimator = BalanceEstimator(load_robot(sim.path))
-    for push in scenario.pushes:
-        sim.apply_push(
-            push.body, np.asarray(push.force), duration=push.duration, start_time=push.time
-        )
     custom = {
         "scenario": scenario.name,
         "description": scenario.description,
@@ -141,8 +177,34 @@ def record(scenario: Scenario, out_dir: Path, *, force: bool = False) -> Path:
         estimate_every=ESTIMATE_EVERY,
         markers_every=MARKERS_EVERY,
         custom_data=custom,
+        ordered=scenario.controller == "gait",
     ) as recorder:
-        sim.run(scenario.duration, callback=recorder, every=STATE_EVERY)
+        if scenario.controller == "hold":
+            for push in scenario.pushes:
+                sim.apply_push(
+                    push.body, np.asarray(push.force), duration=push.duration, start_time=push.time
+                )
+            sim.run(scenario.duration, callback=recorder, every=STATE_EVERY)
+        else:
+            from balance_estimators.gait import runner
+
+            result = runner.run(
+                runner.scenario(
+                    duration=scenario.duration,
+                    keyframe=scenario.keyframe,
+                    pushes=[
+                        runner.Push(p.time, p.force, p.duration, p.body) for p in scenario.pushes
+                    ],
+                    cmd_vel=scenario.cmd_vel,
+                    reference="sfpe",
+                    stepping=True,
+                    stop_on_fall=False,
+                ),
+                RecordingSimulation(sim, recorder, STATE_EVERY),
+            )
+            recorder.record_run_targets(result)
+            recorder.recorder.set_custom_data("gait_survived", str(result.survived).lower())
+            recorder.recorder.set_custom_data("gait_steps_taken", str(result.steps_taken))
     return path
 
 

@@ -16,9 +16,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from balance_estimators.bags.messages import ns_to_time
-from balance_estimators.bags.recorder import TOPIC_TYPES, BagRecorder
+from balance_estimators.bags.recorder import TOPIC_TYPES, MessageSink
 
 if TYPE_CHECKING:
+    from balance_estimators.gait.runner import RunResult
     from balance_estimators.gait.targets import GaitTargets
     from balance_estimators.suite import BalanceEstimateResult, BalancePoint
     from sim_bridge.contacts import Contacts
@@ -40,6 +41,7 @@ __all__ = [
     "record_gait_targets",
     "record_push",
     "record_sim_state",
+    "run_targets_messages",
     "stamp_ns",
 ]
 
@@ -295,7 +297,7 @@ def gait_targets_msg(targets: GaitTargets, stamp: int) -> dict[str, Any]:
 
 
 # -- recording helpers -------------------------------------------------------------------
-def record_sim_state(recorder: BagRecorder, state: SimState, *, clock: bool = True) -> int:
+def record_sim_state(recorder: MessageSink, state: SimState, *, clock: bool = True) -> int:
     """Record ``/clock``, ``/joint_states``, ``/base_odom`` and ``/foot_contacts`` of one
     simulation state, all stamped with its simulation time; returns the stamp (ns)."""
     stamp = stamp_ns(state.time)
@@ -314,7 +316,7 @@ def record_sim_state(recorder: BagRecorder, state: SimState, *, clock: bool = Tr
     return stamp
 
 
-def record_push(recorder: BagRecorder, push: PushRecord) -> None:
+def record_push(recorder: MessageSink, push: PushRecord) -> None:
     """Record a push on ``/sim/push`` (start and end samples, see :func:`push_messages`).
 
     Bags are written in time order by convention but MCAP does not require it: calling
@@ -325,7 +327,7 @@ def record_push(recorder: BagRecorder, push: PushRecord) -> None:
 
 
 def record_estimate(
-    recorder: BagRecorder, result: BalanceEstimateResult, stamp: int, *, markers: bool = True
+    recorder: MessageSink, result: BalanceEstimateResult, stamp: int, *, markers: bool = True
 ) -> None:
     """Record ``/balance/estimate`` (and ``/balance/markers``) of one suite result."""
     recorder.write(
@@ -343,8 +345,43 @@ def record_estimate(
         )
 
 
-def record_gait_targets(recorder: BagRecorder, targets: GaitTargets, stamp: int) -> None:
+def record_gait_targets(recorder: MessageSink, targets: GaitTargets, stamp: int) -> None:
     """Record ``/gait/targets``."""
     recorder.write(
         "/gait/targets", TOPIC_TYPES["/gait/targets"], stamp, gait_targets_msg(targets, stamp)
     )
+
+
+_SINGLE_SUPPORT = {"Push", "Lift", "Swing", "Drop"}
+_FOOT_VALUE = {"left": 1, "right": 2}
+
+
+def run_targets_messages(result: RunResult) -> list[tuple[int, dict[str, Any]]]:
+    """balance_msgs/GaitTargets per control tick of a gait runner's ``RunResult``.
+
+    The runner's result keeps, per tick, the state, the stance foot, the COM target, the
+    filtered reference point and the tracking point; those fields are filled. The foot pose
+    targets are not part of ``RunResult`` and stay at their defaults (zero pose).
+    """
+    out = []
+    for k, t in enumerate(result.time):
+        stamp = stamp_ns(float(t))
+        state = result.states[k]
+        stance = _FOOT_VALUE.get(result.stance[k], 0)
+        swing = (3 - stance) if stance and state in _SINGLE_SUPPORT else 0
+        out.append(
+            (
+                stamp,
+                {
+                    "header": _header(stamp),
+                    "state": state,
+                    "stance_foot": stance,
+                    "swing_foot": swing,
+                    "com_position": _xyz(result.com_target[k]),
+                    "reference_estimator": result.scenario.reference,
+                    "reference_point": _xyz(result.points["reference"][k]),
+                    "tracking_point": _xyz(result.tracking_point[k]),
+                },
+            )
+        )
+    return out

@@ -11,14 +11,14 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import Any, Protocol
 
 from rosbags.interfaces import Qos
 
 from balance_estimators.bags.errors import BagError
 from balance_estimators.bags.writer import BagWriter, TopicInfo
 
-__all__ = ["TOPIC_TYPES", "BagRecorder"]
+__all__ = ["TOPIC_TYPES", "BagRecorder", "MessageSink", "OrderedBuffer"]
 
 TOPIC_TYPES: dict[str, str] = {
     "/joint_states": "sensor_msgs/msg/JointState",
@@ -31,6 +31,39 @@ TOPIC_TYPES: dict[str, str] = {
     "/clock": "rosgraph_msgs/msg/Clock",
 }
 """The project's recorded topics and their message types (the design's node graph)."""
+
+
+class MessageSink(Protocol):
+    """Anything messages can be recorded into (a :class:`BagRecorder`, an :class:`OrderedBuffer`)."""
+
+    def write(self, topic: str, msgtype: str, stamp_ns: int, msg: Any) -> None:
+        """Record one message."""
+
+
+class OrderedBuffer:
+    """Collects messages and writes them into a recorder sorted by stamp.
+
+    For producers that learn about some messages late (e.g. a controller's targets known
+    only after a run): rosbag2 and Foxglove read bags in log-time order, so keeping the file
+    in that order is the safe choice. Equal stamps keep their arrival order.
+    """
+
+    def __init__(self) -> None:
+        self._items: list[tuple[int, int, str, str, Any]] = []
+
+    def __len__(self) -> int:
+        """Number of buffered messages."""
+        return len(self._items)
+
+    def write(self, topic: str, msgtype: str, stamp_ns: int, msg: Any) -> None:
+        """Buffer one message."""
+        self._items.append((int(stamp_ns), len(self._items), topic, msgtype, msg))
+
+    def flush(self, recorder: MessageSink) -> None:
+        """Write every buffered message into ``recorder`` in stamp order, then forget them."""
+        for stamp, _, topic, msgtype, msg in sorted(self._items, key=lambda i: (i[0], i[1])):
+            recorder.write(topic, msgtype, stamp, msg)
+        self._items.clear()
 
 
 class BagRecorder:

@@ -165,3 +165,34 @@ def test_cli_writes_table_csv_json_and_plots(
     assert doc["bags"][0]["fall_s"] is not None
     for png in ("stand_push_forward_fall_points.png", "stand_push_forward_fall_topdown.png"):
         assert (tmp_path / png).stat().st_size > 10_000
+
+
+def test_stepping_bag_has_step_needed_lead_times() -> None:
+    """gait_push_forward_11Ns: the controller stepped and recovered; every estimator flagged
+    step_needed after the push and before the lift-off, and predicted a step location."""
+    (p,) = _analyze("gait_push_forward_11Ns").pushes
+    assert p.outcome == "stepped" and p.recovered
+    assert p.liftoff is not None and p.touchdown is not None and p.landing_point is not None
+    for e in p.estimators:
+        assert e.first_flag is not None and e.first_flag >= 0.0, e.name
+        assert e.lead_to_liftoff is not None and e.lead_to_liftoff > 0.0, e.name
+        assert e.step_error is not None and e.step_error < 0.5, e.name
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "gait_push_left_9Ns",
+        "gait_push_forward_11Ns",
+        "gait_push_forward_left_11Ns",
+        "gait_push_forward_right_11Ns",
+        "gait_push_forward_20Ns_fall",
+    ],
+)
+def test_recovery_agrees_with_the_gait_runner(name: str) -> None:
+    """The analysis' fall verdict (pelvis height) agrees with the gait runner's own
+    (COM height / body contact) recorded in the bag's custom_data."""
+    analysis = _analyze(name)
+    runner_survived = BagReader(BAGS / name).custom_data["gait_survived"] == "true"
+    assert all(p.recovered for p in analysis.pushes) == runner_survived
+    assert (analysis.fall_ns is None) == runner_survived

@@ -2,14 +2,14 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 2998000000
+    nanoseconds: 3000000000
   starting_time:
-    nanoseconds_since_epoch: 2000000
-  message_count: 6377
+    nanoseconds_since_epoch: 0
+  message_count: 6977
   topics_with_message_count:
   - topic_metadata:
-      name: /sim/push
-      type: geometry_msgs/msg/WrenchStamped
+      name: /gait/targets
+      type: balance_msgs/msg/GaitTargets
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
@@ -27,8 +27,8 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-    message_count: 2
+      type_description_hash: RIHS01_b676086f269242fa0ca10e0e301a16e5a64ea96ab8b60b02d6b886f69b1d2e37
+    message_count: 600
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -161,24 +161,48 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
     message_count: 75
+  - topic_metadata:
+      name: /sim/push
+      type: geometry_msgs/msg/WrenchStamped
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 10
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
+    message_count: 2
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
-  - stand_push_backward_small_0.mcap
+  - gait_push_forward_right_11Ns_0.mcap
   files:
-  - path: stand_push_backward_small_0.mcap
+  - path: gait_push_forward_right_11Ns_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 2000000
+      nanoseconds_since_epoch: 0
     duration:
-      nanoseconds: 2998000000
-    message_count: 6377
+      nanoseconds: 3000000000
+    message_count: 6977
   custom_data:
     recorded_by: balance_estimation
     robot_model: biped
     timestep: '0.001'
-    scenario: stand_push_backward_small
-    description: "Standing biped, 4 N\xB7s backward (\u2212x) push on the torso, absorbed\
-      \ without a step."
-    controller: hold
+    scenario: gait_push_forward_right_11Ns
+    description: "Standing biped under the balance controller, 11 N\xB7s push towards\
+      \ \u221245\xB0 (forward-right): one step, then standing again."
+    controller: gait
     generator: scripts/make_sample_bags.py
+    gait_survived: 'true'
+    gait_steps_taken: '1'
   ros_distro: jazzy
