@@ -595,8 +595,17 @@ class Simulation:
         return s.subtree_com[self._root].copy(), s.subtree_linvel[self._root].copy()
 
     # ------------------------------------------------------------------ viewer
+    def sync_viewer(self) -> None:
+        """Redraw the viewer (if open) with the current state; ``run`` does this at 60 Hz."""
+        if self._viewer is not None:
+            self._viewer.sync()
+
     def open_viewer(self) -> bool:
-        """Open the passive MuJoCo viewer if a display exists; returns whether it is open."""
+        """Open the passive MuJoCo viewer if a display exists; returns whether it is open.
+
+        Headless (no ``DISPLAY``/``WAYLAND_DISPLAY``): warns and returns False; the
+        simulation is unaffected. The viewer only reads the data (physics stays lockstep).
+        """
         if self._viewer is not None:
             return True
         if not _display_available():
