@@ -9,7 +9,7 @@ inertia ``Ĩ_C`` (rotational 3×3 block of the CIM, eq. 2.5), and the average an
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -22,8 +22,7 @@ __all__ = ["CentroidalState", "centroidal_state", "point_mass_state"]
 FloatArray = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class CentroidalState:
+class CentroidalState(NamedTuple):
     """Centroidal state of the whole robot, world frame, SI units.
 
     Attributes:

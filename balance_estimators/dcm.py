@@ -12,7 +12,7 @@ gravity (which equals the ICP when the ICP's assumptions hold, section 2.2.1).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,8 +27,7 @@ __all__ = ["DcmResult", "dcm", "dcm_time_constant"]
 FloatArray = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class DcmResult:
+class DcmResult(NamedTuple):
     """DCM: ``xi`` (3D, m), ``point`` (its ground projection, m), ``b`` (s), flags and status."""
 
     xi: FloatArray

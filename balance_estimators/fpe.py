@@ -37,8 +37,7 @@ This module also holds the projection of the centroidal state into a vertical pl
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -65,8 +64,7 @@ DEFAULT_PHI_MAX = 1.2  # rad (≈ 69°): F at most h·tan(1.2) ≈ 2.6 h from G
 _VEL_EPS = 1e-9  # m/s, rad/s: below this the state is "at rest"
 
 
-@dataclass(frozen=True)
-class PlanarState:
+class PlanarState(NamedTuple):
     """The centroidal state projected into a vertical plane through C (section 3.1).
 
     Attributes:
@@ -92,8 +90,7 @@ class PlanarState:
     normal: FloatArray
 
 
-@dataclass(frozen=True)
-class FpeResult:
+class FpeResult(NamedTuple):
     """A planar (or 3D) FPE point.
 
     Attributes:

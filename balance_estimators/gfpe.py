@@ -28,7 +28,7 @@ The thesis describes the GFPE [14] only briefly; this module implements that cha
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -52,8 +52,7 @@ FloatArray = NDArray[np.float64]
 _VEL_EPS = 1e-9
 
 
-@dataclass(frozen=True)
-class GfpeResult:
+class GfpeResult(NamedTuple):
     """GFPE point and its model quantities.
 
     Attributes:

@@ -8,7 +8,7 @@ on flat ground is z_G as in eq. 2.9).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,8 +23,7 @@ __all__ = ["IcpResult", "icp"]
 FloatArray = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class IcpResult:
+class IcpResult(NamedTuple):
     """ICP point (m, (3,)), validity, whether it lies outside the support polygon, status."""
 
     point: FloatArray

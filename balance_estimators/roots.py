@@ -110,12 +110,13 @@ def newton_bracketed(
         same_as_lo = xp.where(f_lo_positive, f > 0.0, f < 0.0)
         lo = xp.where(same_as_lo, x, lo)
         hi = xp.where(same_as_lo, hi, x)
-        safe_df = xp.where(df == 0.0, 1.0, df)
-        xn = x - f / safe_df
+        step = f / xp.where(df == 0.0, 1.0, df)
+        xn = x - step
+        done = xp.logical_and(abs(step) <= tol, df != 0.0)
         outside = xp.logical_or(xn <= lo, xn >= hi)
         bad = xp.logical_or(xp.logical_or(df == 0.0, xp.logical_not(xp.isfinite(xn))), outside)
-        xn = xp.where(bad, 0.5 * (lo + hi), xn)
-        done = xp.logical_or(abs(xn - x) <= tol, f == 0.0)
+        xn = xp.where(xp.logical_and(bad, xp.logical_not(done)), 0.5 * (lo + hi), xn)
+        done = xp.logical_or(done, f == 0.0)
         x = xp.where(f == 0.0, x, xn)
         if xp.all(done):
             break
@@ -141,10 +142,14 @@ def _newton_scalar(
             lo = x
         else:
             hi = x
-        xn = x - f / df if df != 0.0 else 0.5 * (lo + hi)
-        if not lo < xn < hi:  # also catches NaN
+        if df != 0.0:
+            step = f / df
+            xn = x - step
+            if abs(step) <= tol:  # converged (before the bracket test: xn may round onto it)
+                return xn
+            if not lo < xn < hi:  # also catches NaN
+                xn = 0.5 * (lo + hi)
+        else:
             xn = 0.5 * (lo + hi)
-        if abs(xn - x) <= tol:
-            return xn
         x = xn
     return x

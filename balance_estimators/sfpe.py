@@ -53,8 +53,7 @@ k^γ = k_A·k̂, so the body's own spin about its COM (ignored by the thesis's m
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -87,8 +86,7 @@ _EPS = 1e-12
 AngularMomentumModel = Literal["thesis", "measured"]
 
 
-@dataclass(frozen=True)
-class SfpeResult:
+class SfpeResult(NamedTuple):
     """SFPE point Ŝ and the quantities it came from.
 
     Attributes:
@@ -118,8 +116,7 @@ class SfpeResult:
     gamma: float = 0.0
 
 
-@dataclass(frozen=True)
-class SphericalState:
+class SphericalState(NamedTuple):
     """Spherical state of C about the anchor (Fig. 4.1b) with the inertia projections.
 
     Attributes:
@@ -287,7 +284,10 @@ def solve_step_alpha(
     small = f_lo >= 0.0
     ok = xp.logical_not(xp.logical_or(no_root, small))
     denom = xp.where(ok, f_hi - f_lo, 1.0)
-    seed = xp.where(ok, alpha_lo - f_lo * (hi - alpha_lo) / denom, alpha_lo)
+    # near α_lo the residual grows quadratically (f ≈ f_lo + c (α − α_lo)²), so interpolate
+    # in (α − α_lo)² rather than linearly: a far better Newton seed for small steps
+    ratio = xp.where(ok, -f_lo / denom, 0.0)
+    seed = alpha_lo + xp.sqrt(xp.maximum(ratio, 0.0)) * (hi - alpha_lo)
     if xp is SCALAR and not ok:
         alpha = alpha_lo
     else:

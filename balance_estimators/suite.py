@@ -16,12 +16,11 @@ from __future__ import annotations
 import itertools
 import math
 import multiprocessing as mp
-import os
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -61,8 +60,7 @@ FloatArray = NDArray[np.float64]
 ESTIMATORS = ("icp", "dcm", "fpe", "fpe3d", "gfpe", "sfpe")
 
 
-@dataclass(frozen=True)
-class BalancePoint:
+class BalancePoint(NamedTuple):
     """One balance point (balance_msgs/BalancePoint): name, point (m, (3,)), flags, status."""
 
     name: str
@@ -142,8 +140,7 @@ class EstimatorConfig:
             raise ConfigError(f"fpe_plane_normal needs a horizontal part; got {list(n)}")
 
 
-@dataclass(frozen=True)
-class BalanceEstimateResult:
+class BalanceEstimateResult(NamedTuple):
     """Every balance point from one state (balance_msgs/BalanceEstimate, field for field).
 
     Units: m, m/s, N·m·s, rad/s, J, rad, s. ``support_polygon`` is (k, 3) CCW world vertices.
@@ -461,15 +458,15 @@ class BalanceEstimator:
         vs: ArrayLike,
         contacts: ArrayLike | None = None,
         cops: ArrayLike | None = None,
-        workers: int | None = None,
+        workers: int = 1,
     ) -> BatchEstimate:
         """Evaluate N states: ``qs`` (N, nq), ``vs`` (N, nv), ``contacts`` (N, 2) bool
         (default both feet), ``cops`` (N, 3) m or None. Rows with invalid input get
         Status.INVALID_INPUT.
 
-        The rows are split over ``workers`` forked processes (None → every core for N ≥ 2000,
-        else 1); each runs exactly :meth:`estimate`, so batch and per-state results are equal.
-        Do not fork from a process that runs ROS executors: pass ``workers=1`` there.
+        With ``workers`` > 1 the rows are split over that many forked processes (default 1:
+        serial, safe inside callers' own worker pools and ROS processes); each runs exactly
+        :meth:`estimate`, so batch and per-state results are equal.
 
         Raises:
             StateError: the arrays do not have matching leading sizes / widths.
@@ -490,8 +487,7 @@ class BalanceEstimator:
         P = None if cops is None else np.asarray(cops, dtype=float)
         if P is not None and P.shape != (N, 3):
             raise StateError(f"cops must be (N, 3) = ({N}, 3); got {P.shape}")
-        n_workers = (os.cpu_count() or 1) if workers is None and N >= 2000 else (workers or 1)
-        n_workers = max(1, min(n_workers, N))
+        n_workers = max(1, min(int(workers), N))
         if n_workers == 1 or "fork" not in mp.get_all_start_methods():
             return self._batch_rows(Q, V, C, P)
         global _FORKED_SUITE
