@@ -34,6 +34,8 @@ __all__ = [
     "KeyframeSpec",
     "keyframe_xml",
     "main",
+    "model_specs",
+    "sole_depth",
     "solve_keyframe",
     "write_keyframes",
 ]
@@ -204,63 +206,44 @@ def _leg_posture(knee: float) -> dict[str, float]:
     return out
 
 
-def main() -> None:
-    """Regenerate the keyframes of ``biped.xml`` and ``humanoid.xml``."""
-    biped = MODELS_DIR / "biped.xml"
+def model_specs() -> dict[str, list[KeyframeSpec]]:
+    """The keyframe specifications of the bundled models, by model name."""
     posture = _leg_posture(0.4)
-    write_keyframes(
-        biped,
-        [
+    hp = _leg_posture(0.4)
+    hp.update({"left_shoulder_roll": 0.15, "right_shoulder_roll": -0.15})
+    hp.update({"left_elbow": -0.3, "right_elbow": -0.3})
+    single = dict(hp)
+    single.update({"right_hip_pitch": -0.6, "right_knee": 1.0, "right_ankle_pitch": -0.4})
+
+    def feet(
+        left: tuple[float, float, float], right: tuple[float, float, float]
+    ) -> tuple[FootTarget, FootTarget]:
+        return (FootTarget("left_sole", left), FootTarget("right_sole", right))
+
+    return {
+        "biped": [
             KeyframeSpec(
-                "standing",
-                (
-                    FootTarget("left_sole", (0.0, 0.07, 0.0)),
-                    FootTarget("right_sole", (0.0, -0.07, 0.0)),
-                ),
-                (0.0, 0.0),
-                posture,
+                "standing", feet((0.0, 0.07, 0.0), (0.0, -0.07, 0.0)), (0.0, 0.0), posture
             ),
+            # thesis section 3.3: static staggered stance, left foot forward, both feet flat
             KeyframeSpec(
-                "staggered",
-                (
-                    FootTarget("left_sole", (0.08, 0.07, 0.0)),
-                    FootTarget("right_sole", (-0.08, -0.07, 0.0)),
-                ),
-                (0.0, 0.0),
-                posture,
+                "staggered", feet((0.08, 0.07, 0.0), (-0.08, -0.07, 0.0)), (0.0, 0.0), posture
             ),
         ],
-    )
-    humanoid = MODELS_DIR / "humanoid.xml"
-    if humanoid.exists():
-        hp = _leg_posture(0.4)
-        hp.update({"left_shoulder_roll": 0.15, "right_shoulder_roll": -0.15})
-        hp.update({"left_elbow": -0.3, "right_elbow": -0.3})
-        single = dict(hp)
-        single.update({"right_hip_pitch": -0.6, "right_knee": 1.0, "right_ankle_pitch": -0.4})
-        write_keyframes(
-            humanoid,
-            [
-                KeyframeSpec(
-                    "standing",
-                    (
-                        FootTarget("left_sole", (0.0, 0.1, 0.0)),
-                        FootTarget("right_sole", (0.0, -0.1, 0.0)),
-                    ),
-                    (0.0, 0.0),
-                    hp,
-                ),
-                KeyframeSpec(
-                    "single_support_left",
-                    (
-                        FootTarget("left_sole", (0.0, 0.1, 0.0)),
-                        FootTarget("right_sole", (0.0, -0.1, 0.08)),
-                    ),
-                    (0.0, 0.1),
-                    single,
-                ),
-            ],
-        )
+        "humanoid": [
+            KeyframeSpec("standing", feet((0.0, 0.1, 0.0), (0.0, -0.1, 0.0)), (0.0, 0.0), hp),
+            # thesis section 4.2: standing in single support at rest on the left foot
+            KeyframeSpec(
+                "single_support_left", feet((0.0, 0.1, 0.0), (0.0, -0.1, 0.08)), (0.0, 0.1), single
+            ),
+        ],
+    }
+
+
+def main() -> None:
+    """Regenerate the keyframes of ``biped.xml`` and ``humanoid.xml``."""
+    for name, specs in model_specs().items():
+        write_keyframes(MODELS_DIR / f"{name}.xml", specs)
 
 
 if __name__ == "__main__":

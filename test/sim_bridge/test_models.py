@@ -10,6 +10,7 @@ import pinocchio as pin
 import pytest
 
 from balance_estimators.robot import load_robot, mujoco_to_pinocchio
+from sim_bridge.keyframes import FootTarget, KeyframeSpec, model_specs, sole_depth, solve_keyframe
 
 MODELS = Path(__file__).resolve().parents[2] / "sim_bridge" / "models"
 NAMES = ("biped", "humanoid")
@@ -132,3 +133,14 @@ def test_pinocchio_reads_the_keyframes(name: str) -> None:
         q_pin = np.asarray(robot.model.referenceConfigurations[key])
         expected = mujoco_to_pinocchio(robot, qpos, np.zeros(mj.nv)).q
         np.testing.assert_allclose(q_pin, expected, atol=1e-12)
+
+
+def test_biped_standing_keyframe_is_the_solver_output() -> None:
+    """The committed biped `standing` keyframe is what sim_bridge.keyframes solves (to 1e-8):
+    soles flat at the static contact depth, COM over the midpoint of the sole centres."""
+    mj = mujoco.MjModel.from_xml_path(str(MODELS / "biped.xml"))
+    spec = model_specs()["biped"][0]
+    depth = sole_depth(mj, solve_keyframe(mj, spec))
+    lowered = tuple(FootTarget(f.site, (*f.position[:2], f.position[2] - depth)) for f in spec.feet)
+    qpos = solve_keyframe(mj, KeyframeSpec(spec.name, lowered, spec.com_xy, spec.posture))
+    np.testing.assert_allclose(mj.key("standing").qpos, qpos, atol=1e-8)
