@@ -223,7 +223,6 @@ class ContactExtractor:
         self._body_root = list(zip(self._bodies, roots, strict=True))
         self._wrench_in_c = model.neq == 0
         self._ones = np.ones(self._nf)
-        self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
         self._k3 = np.arange(3)
         self._buf = np.zeros((64, 6))
         self._pattern: dict[bytes, _Pattern] = {}
@@ -238,7 +237,7 @@ class ContactExtractor:
             out[k] = data.site_xpos[sid] if sid >= 0 else data.xpos[self._bodies[k]]
         return out
 
-    def _owners(self, geom: NDArray[np.int32]) -> _Pattern:
+    def _owners(self, geom: NDArray[np.int32], dims: NDArray[np.int32]) -> _Pattern:
         """Sign matrix S (nf, ncon), membership A (nf, ncon) and Aᵀ, counts, non-foot signs."""
         owner1 = self._foot_geom[geom[:, 0]]
         owner2 = self._foot_geom[geom[:, 1]]
@@ -253,8 +252,7 @@ class ContactExtractor:
             other = (body[geom[:, 1]] > 0).astype(np.float64) - (body[geom[:, 0]] > 0)
             other[~nonfoot] = 0.0
         counts = tuple(int(c) for c in A.sum(axis=1))
-        dim = self._model.geom_condim
-        dim3 = bool(np.all(np.maximum(dim[geom[:, 0]], dim[geom[:, 1]]) == 3))
+        dim3 = bool(np.all(dims == 3))  # condim of a geom pair is fixed by the model
         return _Pattern(S, A, np.ascontiguousarray(A.T), counts, other, dim3, other is None)
 
     def contact_forces(self, data: mujoco.MjData, dim3: bool | None = None) -> FloatArray:
@@ -268,7 +266,7 @@ class ContactExtractor:
         con = data.contact
         if dim3 is None:
             dim3 = bool(con.dim.min() == 3 and con.dim.max() == 3)
-        if self._elliptic and dim3:
+        if self._model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and dim3:
             adr = con.efc_address
             if adr.min() >= 0:
                 return data.efc_force[adr[:, None] + self._k3]
@@ -309,11 +307,12 @@ class ContactExtractor:
         if pat is None:
             if len(self._pattern) > 4096:
                 self._pattern.clear()
-            pat = self._pattern[key] = self._owners(con.geom)
+            pat = self._pattern[key] = self._owners(con.geom, con.dim)
         adr = con.efc_address
         a0 = int(adr[0])
         pos = con.pos
-        if self._elliptic and pat.dim3 and a0 >= 0 and int(adr[-1]) == a0 + 3 * (ncon - 1):
+        elliptic = self._model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+        if elliptic and pat.dim3 and a0 >= 0 and int(adr[-1]) == a0 + 3 * (ncon - 1):
             fl = data.efc_force[a0 : a0 + 3 * ncon].reshape(ncon, 3)  # rows are consecutive
             if pat.foot_only and self._wrench_in_c and not feet_pushed:
                 mujoco.mj_rnePostConstraint(self._model, data)

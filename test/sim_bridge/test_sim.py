@@ -186,7 +186,7 @@ def test_pyramidal_cone_fallback_matches_mj_contact_force() -> None:
     sim.model.opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
     sim.step(300)
     m, d = sim.model, sim.data
-    c = ContactExtractor(m, ("left_foot", "right_foot")).extract(d)
+    c = sim.contacts()  # the simulation's own extractor notices the changed cone
     total = np.zeros(3)
     out = np.zeros(6)
     for i in range(d.ncon):
