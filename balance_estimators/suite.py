@@ -364,8 +364,8 @@ class BalanceEstimator:
         en = cfg.enabled
         stance = stance_of(bool(contacts[0]), bool(contacts[1]))
         sp = support_polygon(soles_world, stance)
-        c = state.com
-        G = np.array([c[0], c[1], ground.height(float(c[0]), float(c[1]))])
+        cx, cy, _ = state.com.tolist()
+        G = np.array([cx, cy, ground.height(cx, cy)])
         if cop is not None:
             cop_a = np.asarray(cop, dtype=float)
             cop_valid = True
@@ -420,27 +420,11 @@ class BalanceEstimator:
             if name not in pts:
                 pts[name] = _disabled(name, G)
         return BalanceEstimateResult(
-            com=state.com,
-            com_velocity=state.com_velocity,
-            angular_momentum=state.angular_momentum,
-            average_angular_velocity=state.average_angular_velocity,
-            cog=G,
-            cop=cop_a,
-            cop_valid=cop_valid,
-            support_polygon=sp.vertices,
-            stance=stance,
-            anchor=anchor,
-            icp=pts["icp"],
-            dcm=pts["dcm"],
-            fpe=pts["fpe"],
-            fpe3d=pts["fpe3d"],
-            gfpe=pts["gfpe"],
-            sfpe=pts["sfpe"],
-            sfpe_energy=float(energy),
-            sfpe_threshold=float(threshold),
-            sfpe_alpha=float(alpha),
-            compute_time=time.perf_counter() - t0,
-        )
+            state.com, state.com_velocity, state.angular_momentum,
+            state.average_angular_velocity, G, cop_a, cop_valid, sp.vertices, stance, anchor,
+            pts["icp"], pts["dcm"], pts["fpe"], pts["fpe3d"], pts["gfpe"], pts["sfpe"],
+            float(energy), float(threshold), float(alpha), time.perf_counter() - t0,
+        )  # fmt: skip
 
     def _invalid(self, t0: float) -> BalanceEstimateResult:
         z = np.zeros(3)

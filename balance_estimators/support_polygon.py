@@ -54,9 +54,12 @@ class Stance(IntEnum):
     DOUBLE = 3
 
 
+_STANCES = ((Stance.NONE, Stance.RIGHT), (Stance.LEFT, Stance.DOUBLE))  # [left][right]
+
+
 def stance_of(left: bool, right: bool) -> Stance:
     """Stance from the two contact flags."""
-    return Stance(int(left) + 2 * int(right))
+    return _STANCES[bool(left)][bool(right)]
 
 
 def convex_hull_xy(points: ArrayLike) -> FloatArray:
