@@ -263,8 +263,10 @@ class Simulation:
     def reset(self, keyframe: str | None = None) -> None:
         """Reset to ``keyframe`` (default: the constructor's), at rest, time 0, step 0.
 
-        The servos hold the keyframe's joint positions (zero velocity target and
-        feed-forward). API pushes are forgotten; the push script is scheduled again.
+        The servos hold the keyframe's joint positions with zero velocity target and the
+        static torques (:meth:`static_torques`) as feed-forward, so a keyframe that is in
+        static equilibrium starts exactly at rest (no PD sag transient). API pushes are
+        forgotten; the push script is scheduled again.
 
         Raises:
             SimError: unknown keyframe (the message lists the model's keyframes).
@@ -285,7 +287,7 @@ class Simulation:
         self._contacts_at = -1
         self._pushes.clear()
         d.xfrc_applied[:] = 0.0
-        self._servo.set_command(d, None, d.qpos[self._qsel])
+        self._servo.set_command(d, None, d.qpos[self._qsel], efforts=self.static_torques())
         mujoco.mj_forward(m, d)
         for p in self._script:
             self._pushes.schedule(
@@ -468,9 +470,27 @@ class Simulation:
             raise StateError(f"names must be a sequence of joint names, not the string {names!r}")
         self._servo.set_command(self.data, names, positions, velocities, efforts)
 
-    def hold(self) -> None:
-        """Command the current joint positions with zero velocity and feed-forward."""
-        self._servo.set_command(self.data, None, self.data.qpos[self._qsel])
+    def hold(self, feedforward: bool = True) -> None:
+        """Command the current joint positions, zero velocity, and (``feedforward``) the
+        static torques of the current posture (else zero feed-forward)."""
+        tau = self.static_torques() if feedforward else None
+        self._servo.set_command(self.data, None, self.data.qpos[self._qsel], efforts=tau)
+
+    def static_torques(self) -> FloatArray:
+        """Joint torques (N·m, model order) that hold the current posture still.
+
+        Inverse dynamics (``mj_inverse``) of the current qpos with q̇ = q̈ = 0: gravity
+        against the contact forces MuJoCo's soft contacts produce at the current
+        penetration. Clipped to the torque limits. Meaningful when the base residual is
+        small, i.e. the posture is supported (a keyframe at its contact depth).
+        """
+        m, s = self.model, self._scratch
+        s.qpos[:] = self.data.qpos
+        s.qvel[:] = 0.0
+        s.qacc[:] = 0.0
+        mujoco.mj_inverse(m, s)
+        lim = self._servo.torque_limits
+        return np.clip(s.qfrc_inverse[self._vsel], -lim, lim)
 
     # ------------------------------------------------------------------ pushes
     def apply_push(

@@ -424,3 +424,27 @@ def test_push_point_offset_adds_the_lever_torque() -> None:
     assert np.linalg.norm(p1 - p0 - F * dt) / np.linalg.norm(F * dt) < 1e-3
     expected = np.cross(p_w - c0, F) * dt
     assert np.linalg.norm(L1 - L0 - expected) / np.linalg.norm(expected) < 0.01
+
+
+@pytest.mark.parametrize(
+    ("name", "key"),
+    [
+        ("biped", "standing"),
+        ("biped", "staggered"),
+        ("humanoid", "standing"),
+        ("humanoid", "single_support_left"),
+    ],
+)
+def test_reset_starts_at_rest(name: str, key: str) -> None:
+    """After reset() the keyframe is in static equilibrium: the servos' feed-forward is the
+    inverse-dynamics holding torque, so Σ F_z = m g within 0.5 % from the first step and the
+    pelvis moves less than 0.1 mm and 1e-3 m/s over 1 s."""
+    sim = Simulation(name, keyframe=key)
+    p0 = sim.base_state().position
+    mg = sim.total_mass * G
+    assert abs(sim.contacts().forces[:, 2].sum() - mg) / mg < 0.005
+    for _ in range(10):
+        sim.step(100)
+        assert abs(sim.contacts().forces[:, 2].sum() - mg) / mg < 0.005
+    assert np.linalg.norm(sim.base_state().position - p0) < 1e-4
+    assert np.abs(sim.data.qvel).max() < 1e-3
