@@ -38,7 +38,15 @@ from balance_estimators.gains.mechanism import build_mechanism, full_crba
 from balance_estimators.gains.poses import check_poses, uniform_grid
 from balance_estimators.gains.step import STEP_LOWER, STEP_UPPER, step_trajectory
 
-__all__ = ["CotObjective", "CotResult", "StepDynamics", "cost_of_transport", "default_steps"]
+__all__ = [
+    "CotObjective",
+    "CotResult",
+    "StepDynamics",
+    "cost_of_transport",
+    "default_steps",
+    "shoot_step",
+    "simulate_step",
+]
 
 FloatArray = NDArray[np.float64]
 GRAVITY = 9.81

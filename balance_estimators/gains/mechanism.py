@@ -23,7 +23,7 @@ from balance_estimators.errors import GainError
 from balance_estimators.gains.hbar import HBar, hbar_block
 from balance_estimators.gains.tree import KinematicTree, rotation_about
 
-__all__ = ["Mechanism", "augmented_inertia_hbar", "build_mechanism"]
+__all__ = ["Mechanism", "augmented_inertia_hbar", "build_mechanism", "full_crba"]
 
 FloatArray = NDArray[np.float64]
 
