@@ -74,8 +74,8 @@ def plot_mechanisms(
     plt = _pyplot()
     if pose is not None:
         q = np.asarray(pose, dtype=np.float64)
-    elif family.name.startswith("biped5"):
-        q = family.default_poses()[len(family.default_poses()) // 3]
+    elif callable(getattr(family, "step_poses", None)):  # early swing of the nominal step
+        q = family.step_poses(9)[2]  # type: ignore[attr-defined]
     else:  # a gently bent pose shows every link
         q = 0.3 * family.pose_upper
     angles = family.joint_angles(q[None, :])[0]
