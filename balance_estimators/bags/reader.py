@@ -6,8 +6,9 @@ definition the bag carries (or its topic is skipped), a message that fails to de
 counted and skipped. Every such event is recorded in :attr:`BagReader.problems` as a
 sentence naming the file and what was lost; only a bag with nothing readable raises.
 
-Records are streamed with ``mcap.stream_reader.StreamReader`` (chunk CRCs validated);
-CDR is deserialized with the project's typestore (rosbags).
+The data section is parsed here (chunks decompressed, chunk CRCs validated, index records
+skipped) rather than with ``mcap``'s StreamReader, which is several times slower on long
+bags; CDR is deserialized with the project's typestore (rosbags).
 """
 
 from __future__ import annotations
@@ -16,11 +17,11 @@ import contextlib
 import struct
 import zlib
 from collections import Counter
-from collections.abc import Collection, Iterator
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass
 from io import BytesIO
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any, BinaryIO, NamedTuple
 
 import lz4.frame
 import yaml
@@ -28,7 +29,6 @@ import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Message, Schema
-from mcap.stream_reader import StreamReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
@@ -76,7 +76,8 @@ def resolve_bag_files(path: str | Path) -> tuple[list[Path], dict[str, Any] | No
     files: list[Path] = []
     if meta_path.is_file():
         try:
-            loaded = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
+            loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when present
+            loaded = yaml.load(meta_path.read_text(encoding="utf-8"), Loader=loader)
             meta = loaded["rosbag2_bagfile_information"]
             files = [path / Path(name).name for name in meta["relative_file_paths"]]
         except (yaml.YAMLError, KeyError, TypeError):
@@ -109,6 +110,8 @@ class BagReader:
         self._private: Typestore | None = None
         self._counts: Counter[str] = Counter()
         self._types: dict[str, str] = {}
+        self.progress: Callable[[int], None] | None = None
+        """Called with the number of bytes read since the last call (for progress bars)."""
 
     @property
     def custom_data(self) -> dict[str, str]:
@@ -174,37 +177,70 @@ class BagReader:
         Raises:
             BagFormatError: no file of the bag had a single readable record.
         """
+        failed: Counter[str] = Counter()
+        first_error: dict[str, str] = {}
+        for batch in self._batches(topics):
+            for (topic, msgtype, store), stamp, payload in batch:
+                if raw:
+                    yield BagMessage(topic, msgtype, stamp, payload)
+                    continue
+                try:
+                    decoded = store.deserialize_cdr(payload, msgtype)
+                except Exception as err:  # generated code raises assorted errors
+                    failed[topic] += 1
+                    first_error.setdefault(topic, f"{type(err).__name__}: {err}")
+                    self._counts[topic] -= 1
+                    continue
+                yield BagMessage(topic, msgtype, stamp, decoded)
+        for topic, count in failed.items():
+            self._problem(
+                f"{self.path} topic {topic!r}: {count} messages could not be decoded "
+                f"(first: {first_error[topic]}); skipped"
+            )
+
+    def collect_raw(self, topics: Collection[str]) -> dict[str, tuple[list[int], list[bytes]]]:
+        """Log times and CDR payloads of ``topics``, per topic (the fast path of analysis).
+
+        Raises:
+            BagFormatError: no file of the bag had a single readable record.
+        """
+        out: dict[str, tuple[list[int], list[bytes]]] = {t: ([], []) for t in topics}
+        for batch in self._batches(topics):
+            for (topic, _, _), stamp, payload in batch:
+                stamps, payloads = out[topic]
+                stamps.append(stamp)
+                payloads.append(payload)
+        return out
+
+    def _batches(self, topics: Collection[str] | None) -> Iterator[list[Any]]:
+        """Batches of ``((topic, msgtype, store), log_time, payload)`` of every file."""
         wanted = set(topics) if topics is not None else None
         readable_files = 0
         for file in self.files:
-            any_record = False
-            for item in self._file_messages(file, wanted, raw=raw):
-                if item is None:
-                    any_record = True
-                    continue
-                any_record = True
-                yield item
-            readable_files += any_record
+            readable = False
+            for batch in self._file_batches(file, wanted):
+                readable = True
+                yield batch
+            readable_files += readable
         if readable_files == 0:
             msg = f"bag {str(self.path)!r}: nothing readable; " + "; ".join(self.problems)
             raise BagFormatError(msg)
 
-    def _file_messages(
-        self, file: Path, wanted: set[str] | None, *, raw: bool
-    ) -> Iterator[BagMessage | None]:
-        """Messages of one MCAP file; ``None`` items only signal 'this file is readable'
-        (a channel was read, or the file was read to its end)."""
+    def _file_batches(self, file: Path, wanted: set[str] | None) -> Iterator[list[Any]]:
+        """Message batches (one per chunk) of one MCAP file. Any batch, even an empty one,
+        means the file is readable (a channel was read, or the file was read to its end)."""
         try:
             stream = file.open("rb")
         except OSError as err:
             self._problem(f"{file}: cannot open ({err}); skipped")
             return
         schemas: dict[int, Schema] = {}
-        # channel id -> (topic, msgtype, store or None when the topic is not yielded)
+        # channel id -> (topic, msgtype, store); store None: the topic is not yielded
         channels: dict[int, tuple[str, str, Typestore | None]] = {}
-        failed: Counter[str] = Counter()
-        first_error: dict[str, str] = {}
+        counts = self._counts
+        unknown = 0
         read = 0
+        position = 0
 
         def add_channel(record: Channel) -> None:
             schema = schemas.get(record.schema_id)
@@ -225,43 +261,51 @@ class BagReader:
             self._types.setdefault(record.topic, msgtype)
 
         with contextlib.closing(stream):
-            reader = StreamReader(stream, emit_chunks=True, record_size_limit=2**31)
             try:
-                for record in reader.records:
+                for record in _top_level_records(stream):
+                    batch: list[Any] = []
                     if isinstance(record, Chunk):
-                        items: Iterator[Any] = _chunk_records(record, self.validate_crcs)
+                        data = _chunk_data(record, self.validate_crcs)
+                        pos = 0
+                        end = len(data)
+                        while pos < end:
+                            opcode, length = _RECORD_HEADER.unpack_from(data, pos)
+                            body = pos + 9
+                            pos = body + length
+                            if pos > end:
+                                msg = f"record of {length} bytes overruns its chunk"
+                                raise BagFormatError(msg)
+                            if opcode == Opcode.MESSAGE:
+                                channel = channels.get(_UINT16.unpack_from(data, body)[0])
+                                if channel is None:
+                                    unknown += 1
+                                elif channel[2] is not None:
+                                    stamp = _UINT64.unpack_from(data, body + 6)[0]
+                                    batch.append((channel, stamp, data[body + 22 : pos]))
+                            elif opcode == Opcode.SCHEMA:
+                                schema = Schema.read(ReadDataStream(BytesIO(data[body:pos])))
+                                schemas[schema.id] = schema
+                            elif opcode == Opcode.CHANNEL:
+                                add_channel(Channel.read(ReadDataStream(BytesIO(data[body:pos]))))
                     elif isinstance(record, Message):  # unchunked file
-                        items = iter(((record.channel_id, record.log_time, record.data),))
-                    else:
-                        items = iter((record,))
-                    for item in items:
-                        if type(item) is tuple:  # (channel_id, log_time, payload)
-                            channel = channels.get(item[0])
-                            if channel is None:
-                                failed["<unknown channel>"] += 1
-                                continue
-                            topic, msgtype, store = channel
-                            if store is None:
-                                continue
-                            payload = item[2]
-                            if raw:
-                                decoded: Any = payload
-                            else:
-                                try:
-                                    decoded = store.deserialize_cdr(payload, msgtype)
-                                except Exception as err:  # generated code: assorted errors
-                                    failed[topic] += 1
-                                    first_error.setdefault(topic, f"{type(err).__name__}: {err}")
-                                    continue
-                            read += 1
-                            self._counts[topic] += 1
-                            yield BagMessage(topic, msgtype, item[1], decoded)
-                        elif isinstance(item, Schema):
-                            schemas[item.id] = item
-                        elif isinstance(item, Channel):
-                            add_channel(item)
-                            yield None
-                yield None  # read to the end: readable, even if it holds no message
+                        channel = channels.get(record.channel_id)
+                        if channel is None:
+                            unknown += 1
+                        elif channel[2] is not None:
+                            batch.append((channel, record.log_time, record.data))
+                    elif isinstance(record, Schema):
+                        schemas[record.id] = record
+                    elif isinstance(record, Channel):
+                        add_channel(record)
+                    for (topic, _, _), _, _ in batch:
+                        counts[topic] += 1
+                    read += len(batch)
+                    if self.progress is not None:
+                        here = stream.tell()
+                        self.progress(here - position)
+                        position = here
+                    yield batch
+                yield []  # read to the end: readable, even if it holds no message
             except Exception as err:  # damaged input: mcap, zstd, struct, CRC errors
                 kind = type(err).__name__
                 detail = str(err) or "unexpected end of data"
@@ -269,21 +313,100 @@ class BagReader:
                     f"{file}: truncated or corrupted after {read} readable messages "
                     f"({kind}: {detail}); the rest of the file is skipped"
                 )
-        for topic, count in failed.items():
-            self._problem(
-                f"{file} topic {topic!r}: {count} messages could not be decoded "
-                f"(first: {first_error.get(topic, 'no channel record')}); skipped"
-            )
+        if unknown:
+            self._problem(f"{file}: {unknown} messages on channels never defined; skipped")
 
 
-def _chunk_records(chunk: Chunk, validate_crc: bool) -> Iterator[Any]:
-    """Records of one chunk: messages as ``(channel_id, log_time, payload)``, others parsed.
+_MAGIC = b"\x89MCAP0\r\n"
+_CHUNK_HEADER = struct.Struct("<QQQI")
+_SKIPPED = {
+    Opcode.MESSAGE_INDEX,
+    Opcode.CHUNK_INDEX,
+    Opcode.ATTACHMENT,
+    Opcode.ATTACHMENT_INDEX,
+    Opcode.METADATA,
+    Opcode.METADATA_INDEX,
+    Opcode.STATISTICS,
+    Opcode.SUMMARY_OFFSET,
+    Opcode.HEADER,
+}
 
-    Parsing message records with ``struct`` here is several times faster than building
-    ``mcap.records.Message`` objects, which matters for long bags.
+
+def _read_exactly(stream: BinaryIO, size: int, what: str) -> bytes:
+    data = stream.read(size)
+    if len(data) != size:
+        msg = f"file ends inside {what} ({len(data)} of {size} bytes)"
+        raise BagFormatError(msg)
+    return data
+
+
+def _top_level_records(stream: BinaryIO) -> Iterator[Any]:
+    """The data section's records: chunks, schemas, channels, unchunked messages.
+
+    Index, statistics and metadata records are skipped without parsing (their per-entry
+    parsing in ``mcap``'s StreamReader is slow for long bags); reading stops at DataEnd,
+    before the summary section.
 
     Raises:
-        BagFormatError: unknown compression, CRC mismatch or a record overrunning the chunk.
+        BagFormatError: bad magic, or the file ends inside a record.
+    """
+    magic = stream.read(len(_MAGIC))
+    if magic != _MAGIC:
+        msg = f"not an MCAP file (magic {magic!r}, expected {_MAGIC!r})"
+        raise BagFormatError(msg)
+    unpack_header = _RECORD_HEADER.unpack
+    while True:
+        head = stream.read(9)
+        if not head:
+            msg = "file ends without a DataEnd record (truncated)"
+            raise BagFormatError(msg)
+        if len(head) != 9:
+            msg = "file ends inside a record header (truncated)"
+            raise BagFormatError(msg)
+        opcode, length = unpack_header(head)
+        if length > 2**31:
+            msg = f"record of {length} bytes (opcode {opcode:#x}) is implausible (corrupted)"
+            raise BagFormatError(msg)
+        if opcode == Opcode.CHUNK:
+            body = _read_exactly(stream, length, "a chunk")
+            start, end, size, crc = _CHUNK_HEADER.unpack_from(body, 0)
+            (name_len,) = struct.unpack_from("<I", body, 28)
+            compression = body[32 : 32 + name_len].decode()
+            pos = 32 + name_len
+            (data_len,) = struct.unpack_from("<Q", body, pos)
+            data = body[pos + 8 : pos + 8 + data_len]
+            if len(data) != data_len:
+                msg = "chunk data overruns its record (corrupted)"
+                raise BagFormatError(msg)
+            yield Chunk(
+                compression=compression,
+                data=data,
+                message_end_time=end,
+                message_start_time=start,
+                uncompressed_crc=crc,
+                uncompressed_size=size,
+            )
+        elif opcode in _SKIPPED:
+            stream.seek(length, 1)
+        elif opcode == Opcode.DATA_END:
+            return
+        else:
+            body = _read_exactly(stream, length, f"a record (opcode {opcode:#x})")
+            reader = ReadDataStream(BytesIO(body))
+            if opcode == Opcode.SCHEMA:
+                yield Schema.read(reader)
+            elif opcode == Opcode.CHANNEL:
+                yield Channel.read(reader)
+            elif opcode == Opcode.MESSAGE:
+                yield Message.read(reader, length)
+            # unknown opcodes are skipped, as the MCAP specification asks
+
+
+def _chunk_data(chunk: Chunk, validate_crc: bool) -> bytes:
+    """A chunk's records, decompressed (zstd, lz4 or none) and CRC-checked.
+
+    Raises:
+        BagFormatError: unknown compression, wrong size or CRC mismatch.
     """
     if chunk.compression == "zstd":
         data = zstandard.ZstdDecompressor().decompress(
@@ -302,29 +425,12 @@ def _chunk_records(chunk: Chunk, validate_crc: bool) -> Iterator[Any]:
     if validate_crc and chunk.uncompressed_crc != 0 and zlib.crc32(data) != chunk.uncompressed_crc:
         msg = "chunk CRC mismatch (corrupted data)"
         raise BagFormatError(msg)
-    view = memoryview(data)
-    pos = 0
-    end = len(data)
-    unpack_header = _RECORD_HEADER.unpack_from
-    unpack_message = _MESSAGE_HEADER.unpack_from
-    while pos < end:
-        opcode, length = unpack_header(data, pos)
-        body = pos + 9
-        pos = body + length
-        if pos > end:
-            msg = f"record of {length} bytes overruns its chunk"
-            raise BagFormatError(msg)
-        if opcode == Opcode.MESSAGE:
-            channel_id, _, log_time, _ = unpack_message(data, body)
-            yield (channel_id, log_time, bytes(view[body + 22 : pos]))
-        elif opcode == Opcode.SCHEMA:
-            yield Schema.read(ReadDataStream(BytesIO(data[body:pos])))
-        elif opcode == Opcode.CHANNEL:
-            yield Channel.read(ReadDataStream(BytesIO(data[body:pos])))
+    return bytes(data)
 
 
 _RECORD_HEADER = struct.Struct("<BQ")
-_MESSAGE_HEADER = struct.Struct("<HIQQ")
+_UINT16 = struct.Struct("<H")
+_UINT64 = struct.Struct("<Q")
 
 
 def read_all(path: str | Path) -> tuple[list[BagMessage], list[str]]:

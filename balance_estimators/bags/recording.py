@@ -178,28 +178,23 @@ def load_recording(
     store = balance_typestore()
     reader = BagReader(path)
     wanted = (*STATE_TOPICS, *_OPTIONAL_TOPICS)
-    payloads: dict[str, list[bytes]] = {topic: [] for topic in wanted}
-    log_times: dict[str, list[int]] = {topic: [] for topic in wanted}
     total = sum(f.stat().st_size for f in reader.files if f.exists())
-    bar = tqdm(
+    with tqdm(
         total=total,
         unit="B",
         unit_scale=True,
         desc=f"reading {reader.path.name}",
         disable=not progress,
         leave=False,
-    )
-    seen = 0
-    with bar:
-        for message in reader.messages(wanted, raw=True):
-            if message.msgtype != TOPIC_TYPES.get(message.topic, message.msgtype):
-                continue
-            payloads[message.topic].append(message.msg)
-            log_times[message.topic].append(message.stamp_ns)
-            seen += len(message.msg) + 30
-            if seen > 1 << 20:
-                bar.update(seen)
-                seen = 0
+    ) as bar:
+        reader.progress = bar.update
+        collected = reader.collect_raw(wanted)
+    payloads = {topic: collected[topic][1] for topic in wanted}
+    log_times = {topic: collected[topic][0] for topic in wanted}
+    for topic in wanted:  # a topic recorded with another type than the project's is ignored
+        have = reader.topics.get(topic)
+        if have is not None and have.msgtype != TOPIC_TYPES[topic]:
+            payloads[topic], log_times[topic] = [], []
     problems = list(reader.problems)
     for topic, have in reader.topics.items():
         expected = TOPIC_TYPES.get(topic)
