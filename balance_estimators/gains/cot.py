@@ -22,11 +22,22 @@ by symmetry, the end) of the step, ``d = 2 ll sin θp``, and
 Because the passive joint does no work, ``W`` equals the change of total mechanical
 energy over the step (tested); a step that cannot reach ``qp(T) = θp`` gets ``CoT = inf``
 and ``reached = False`` instead of an exception.
+
+``mode="pointwise"`` is the other reading: HD evaluated along the spline itself (passive
+angle from the spline too, ``τp = 0`` imposed at every sample, the resulting ``q̈p``
+discarded), no integration -- cheaper, but not a dynamically consistent motion.
+
+Observation (not a test): with the other parameters at the Go optimum of Table 6.6, both
+readings (and absolute or positive-only power) give a *lower* CoT for the heavier body,
+mb/m = 3/4 (J_CoT = −0.0043 integrated, −0.0046 pointwise) than for the thesis's CoT
+optimum mb/m = 1/2 (−0.0097, −0.0096), so the CoT column of Table 6.6 is not reproduced
+with these rest-to-rest quintic steps (T = 1 s).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import pinocchio as pin
@@ -44,6 +55,7 @@ __all__ = [
     "StepDynamics",
     "cost_of_transport",
     "default_steps",
+    "pointwise_work",
     "shoot_step",
     "simulate_step",
 ]
@@ -196,12 +208,29 @@ def shoot_step(
     return s1, bool(abs(f1) < 1e-6)
 
 
+def pointwise_work(
+    family: Biped5Planar, x: FloatArray, step: FloatArray, duration: float = 1.0,
+    n_steps: int = 100,
+) -> float:  # fmt: skip
+    """``∫ τa·q̇a dt`` with HD evaluated pointwise along the spline (``mode="pointwise"``)."""
+    mdl = _Model(family, x)
+    t = np.linspace(0.0, duration, n_steps + 1)
+    qa, va, aa = mdl.actuated(step, t, duration)
+    tr = step_trajectory(step[None, :], t, duration)
+    power = np.empty(t.size)
+    for i in range(t.size):
+        _, tau, _, _ = mdl.passive_acc(tr.q[0, i, 0], tr.qd[0, i, 0], qa[i], va[i], aa[i])
+        power[i] = tau @ va[i]
+    return float(np.trapezoid(power, t))
+
+
 def cost_of_transport(
     x: ArrayLike | None = None,
     steps: ArrayLike | None = None,
     duration: float = 1.0,
     n_steps: int = 100,
     family: Biped5Planar | None = None,
+    mode: Literal["integrated", "pointwise"] = "integrated",
 ) -> CotResult:
     """``J_CoT`` (6.4) of a 2D 5-link biped design over steps (θp, θk, θb) (6.3).
 
@@ -211,12 +240,15 @@ def cost_of_transport(
         duration: step duration T (s).
         n_steps: RK4 steps per step.
         family: the 2D 5-link family (its m = 50 kg, l = 2 m).
+        mode: ``integrated`` (passive joint integrated, shooting) or ``pointwise``.
     """
     fam = family or Biped5Planar()
     X = fam.repair(fam.check_parameters(x))
     S = default_steps() if steps is None else check_poses(steps, 3, "biped5_2d steps")
     if duration <= 0 or n_steps < 4:
         raise GainError("duration: expected T > 0 and at least 4 integration steps")
+    if mode not in ("integrated", "pointwise"):
+        raise GainError(f'mode "{mode}" is unknown; expected integrated or pointwise')
     g = fam.geometry(X)
     ll = g.lt + g.ls
     m = fam.mass
@@ -226,11 +258,13 @@ def cost_of_transport(
     v0 = np.empty(S.shape[0])
     reached = np.zeros(S.shape[0], dtype=bool)
     for i, step in enumerate(S):
-        dyn, ok = shoot_step(fam, X, step, duration, n_steps)
+        if mode == "pointwise":
+            ok, work[i], v0[i] = True, pointwise_work(fam, X, step, duration, n_steps), np.nan
+        else:
+            dyn, ok = shoot_step(fam, X, step, duration, n_steps)
+            work[i], v0[i] = dyn.work, dyn.qp_dot[0]
         reached[i] = ok
-        work[i] = dyn.work
-        v0[i] = dyn.qp_dot[0]
-        cot[i] = dyn.work / (m * GRAVITY * dist[i]) if ok else np.inf
+        cot[i] = work[i] / (m * GRAVITY * dist[i]) if ok else np.inf
     objective = -float(np.mean(cot)) if np.all(reached) else -np.inf
     return CotResult(objective=objective, cot=cot, work=work, distance=dist, qp_dot0=v0,
                      reached=reached)  # fmt: skip

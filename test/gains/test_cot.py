@@ -62,3 +62,12 @@ def test_bad_step_parameters_raise() -> None:
     """Step parameters of the wrong dimension raise GainError naming the poses."""
     with pytest.raises(GainError, match="poses"):
         cost_of_transport(None, np.zeros((2, 4)))
+
+
+def test_pointwise_reading_is_close_to_integrated_for_a_slow_step() -> None:
+    """Both hybrid-dynamics readings give finite CoTs of the same sign and magnitude."""
+    a = cost_of_transport(FAM.nominal, STEP[None, :], n_steps=60)
+    b = cost_of_transport(FAM.nominal, STEP[None, :], n_steps=60, mode="pointwise")
+    assert np.isfinite(a.cot[0]) and np.isfinite(b.cot[0])
+    assert np.sign(a.cot[0]) == np.sign(b.cot[0])
+    assert abs(b.cot[0]) < 5 * abs(a.cot[0]) and abs(a.cot[0]) < 5 * abs(b.cot[0])
