@@ -28,11 +28,13 @@ import argparse
 import csv
 import json
 import math
+import multiprocessing as mp
 import os
 import sys
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -181,7 +183,10 @@ def _robot_path(model: str) -> Path:
     raise BagError(msg)
 
 
+@lru_cache(maxsize=4)
 def _make_estimator(model_path: str, config_path: str | None) -> BalanceEstimator:
+    """The suite for a robot description and optional parameter file (cached: analysing
+    several bags of one robot loads it once; the suite is used by one caller at a time)."""
     if config_path:
         try:
             doc = yaml.safe_load(Path(config_path).read_text(encoding="utf-8"))
@@ -315,9 +320,16 @@ def estimate_recording(
     results: list[BatchEstimate] = []
     with bar:
         if nworkers > 1 and model_path is not None and len(tasks) > 1:
-            with ProcessPoolExecutor(
-                nworkers, initializer=_init_worker, initargs=(model_path, config_path)
-            ) as pool:
+            global _WORKER
+            if "fork" in mp.get_all_start_methods():
+                # forked workers inherit this estimator: no model loading per worker
+                _WORKER = est
+                pool = ProcessPoolExecutor(nworkers, mp_context=mp.get_context("fork"))
+            else:
+                pool = ProcessPoolExecutor(
+                    nworkers, initializer=_init_worker, initargs=(model_path, config_path)
+                )
+            with pool:
                 for sel, res in zip(slices, pool.map(_run_chunk, tasks), strict=True):
                     results.append(res)
                     bar.update(sel.size)
