@@ -6,7 +6,8 @@ Measured in the same run, trials interleaved so machine load hits all variants a
 * api step: ``Simulation.step()`` (contacts computed lazily, not requested);
 * api step+contacts: ``Simulation.step()`` then ``Simulation.contacts()`` every step
   (per-foot wrench and COP extraction, what a 1 kHz publisher needs);
-* api step+state: ``step()`` then ``state()`` (base, joints and contacts) every step.
+* api step+state: ``step()`` then ``state()`` (base, joints and contacts) every step;
+* contacts() alone: the extraction on an already stepped state (cache dropped each call).
 
 Figures are medians over trials of the mean per-step time; speed ratio = raw / variant
 (target ≥ 0.5 for step+contacts). Usage: ``python benchmarks/bench_sim.py [--quick]``.
@@ -68,11 +69,17 @@ def main(argv: list[str] | None = None) -> int:
         s.step()
         s.state()
 
+    def extract_only() -> None:
+        s = sims["contacts"]
+        s._contacts_at = -1  # drop the per-step cache so the extraction runs again
+        s.contacts()
+
     variants: dict[str, Callable[[], None]] = {
         "raw mj_step": raw,
         "api step": api_step,
         "api step+contacts": api_contacts,
         "api step+state": api_state,
+        "contacts() alone": extract_only,
     }
     results: dict[str, list[float]] = {k: [] for k in variants}
     for fn in variants.values():  # warm-up
