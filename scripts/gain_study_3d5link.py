@@ -103,6 +103,7 @@ def main() -> None:
     parser.add_argument("--poses", type=int, default=None, help="number of LHS key poses")
     parser.add_argument("--generations", type=int, default=None)
     parser.add_argument("--population", type=int, default=None)
+    parser.add_argument("--no-polish", action="store_true", help="skip the L-BFGS-B polish")
     args = parser.parse_args()
     n_poses = args.poses or (128 if args.quick else 512)
     generations = args.generations or (15 if args.quick else 150)
@@ -119,7 +120,8 @@ def main() -> None:
             t0 = time.perf_counter()
             res = optimize(FAMILY, None, poses, f"{gain}:{obj.directions}", obj.norm,
                            GainWeights(obj.output, obj.input), "mean", "differential_evolution",
-                           args.seed, generations, population, executor)  # fmt: skip
+                           args.seed, generations, population, executor,
+                           polish=not args.no_polish)  # fmt: skip
             runs.append({
                 "label": _label(gain, obj),
                 "gain": f"{gain}:{obj.directions}",

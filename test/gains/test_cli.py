@@ -55,3 +55,13 @@ def test_plots_write_png(tmp_path: Path) -> None:
     assert main(["plot", "diagram", "--family", "biped5_2d", "--out", str(d)]) == 0
     assert main(["plot", "ellipses", "--family", "biped5_3d", "--out", str(e)]) == 0
     assert d.read_bytes()[:4] == b"\x89PNG" and e.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_evaluate_project_robot_model(capsys: pytest.CaptureFixture[str]) -> None:
+    """--model evaluates a robot description (free flyer) standing on --contact-frame."""
+    model = Path(__file__).resolve().parents[2] / "sim_bridge" / "models" / "biped.xml"
+    if not model.is_file():
+        pytest.skip("biped.xml not committed")
+    argv = ["evaluate", "--model", str(model), "--contact-frame", "left_sole", "--gain", "Go:xy"]
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["objective"] > 0
