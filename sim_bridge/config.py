@@ -9,6 +9,7 @@ the longest group name its name contains; ``servo.default`` serves unknown model
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,11 +23,27 @@ from sim_bridge.servo import ServoGains
 __all__ = [
     "DEFAULT_CONFIG",
     "SimConfig",
+    "default_config_path",
     "load_config",
 ]
 
 DEFAULT_CONFIG = Path(__file__).resolve().parents[1] / "config" / "sim_bridge.yaml"
-"""The package's parameter file."""
+"""The package's parameter file (source tree)."""
+
+_PACKAGE = "balance_estimation"
+
+
+def default_config_path() -> Path:
+    """The parameter file: the source tree's, else ``share/balance_estimation/config`` of
+    each prefix in ``AMENT_PREFIX_PATH`` (an installed package)."""
+    if DEFAULT_CONFIG.is_file():
+        return DEFAULT_CONFIG
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        candidate = Path(prefix) / "share" / _PACKAGE / "config" / "sim_bridge.yaml"
+        if prefix and candidate.is_file():
+            return candidate
+    return DEFAULT_CONFIG
+
 
 _PACINGS = ("lockstep", "fast", "realtime")
 
@@ -103,12 +120,12 @@ def _gains(raw: Any) -> dict[str, dict[str, ServoGains]]:
 
 
 def load_config(path: str | Path | None = None) -> SimConfig:
-    """Read the ``sim_bridge`` parameters from ``path`` (default: the package's file).
+    """Read the ``sim_bridge`` parameters from ``path`` (default: :func:`default_config_path`).
 
     Raises:
         ConfigError: missing file, not the ROS 2 parameter layout, or a value out of range.
     """
-    p = Path(path) if path is not None else DEFAULT_CONFIG
+    p = Path(path) if path is not None else default_config_path()
     try:
         doc = yaml.safe_load(p.read_text())
     except (OSError, yaml.YAMLError) as exc:
