@@ -100,7 +100,7 @@ def _build_field(
         dtype = _NUMPY_DTYPES[elem_detail[0]]
         if not present:
             return np.zeros(length if fixed else 0, dtype=dtype)
-        arr = np.asarray(value, dtype=dtype).reshape(-1)
+        arr = np.ascontiguousarray(value, dtype=dtype).reshape(-1)  # serializer needs it
         if fixed and arr.size != length:
             msg = f"{where}: expected {length} values, got {arr.size}"
             raise BagError(msg)

@@ -1,0 +1,94 @@
+"""Push, foot and fall events on synthetic recordings (analytic cases)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from balance_estimators.bags.events import (
+    detect_fall,
+    foot_events,
+    pushes_from_momentum,
+    pushes_from_samples,
+)
+from balance_estimators.bags.recording import PushSamples, Recording
+
+MS = 1_000_000
+
+
+def _recording(
+    n: int,
+    *,
+    contact: np.ndarray | None = None,
+    force: np.ndarray | None = None,
+    z: np.ndarray | None = None,
+) -> Recording:
+    """A 1 kHz recording of two feet with given contact flags, foot forces, base heights."""
+    nf = 2
+    return Recording(
+        path=Path("synthetic"),
+        stamps_ns=np.arange(n, dtype=np.int64) * MS,
+        joint_names=(),
+        joint_positions=np.zeros((n, 0)),
+        joint_velocities=np.zeros((n, 0)),
+        base_position=np.column_stack(
+            [np.zeros(n), np.zeros(n), z if z is not None else np.ones(n)]
+        ),
+        base_orientation=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)),
+        base_linear_velocity=np.zeros((n, 3)),
+        base_angular_velocity=np.zeros((n, 3)),
+        foot_names=("left_foot", "right_foot"),
+        in_contact=contact if contact is not None else np.ones((n, nf), dtype=bool),
+        contact_force=force if force is not None else np.zeros((n, nf, 3)),
+        contact_torque=np.zeros((n, nf, 3)),
+        cop=np.zeros((n, nf, 3)),
+        pushes=None,
+    )
+
+
+def test_push_samples_hold_each_force_until_the_next_sample() -> None:
+    """Samples F=(10, 5, 0) at 1.0 s and 0 at 1.2 s: one push of 0.2 s, J = (2, 1, 0) N·s."""
+    stamps = np.array([1000, 1200, 3000, 3100], dtype=np.int64) * MS
+    force = np.array([[10.0, 5.0, 0.0], [0, 0, 0], [0.0, -3.0, 0.0], [0, 0, 0]])
+    a, b = pushes_from_samples(PushSamples(stamps, force, np.zeros_like(force)))
+    np.testing.assert_allclose(a.impulse, [2.0, 1.0, 0.0])
+    assert a.duration == pytest.approx(0.2) and a.source == "sim"
+    assert b.direction_deg == pytest.approx(-90.0) and b.horizontal_impulse == pytest.approx(0.3)
+
+
+def test_momentum_balance_recovers_an_unexplained_force() -> None:
+    """Static robot (contacts carry m g) whose COM gains 0.1 m/s in x over 50 ms with no
+    contact force to explain it: a 20 N push of 1 N·s (m = 10 kg)."""
+    n, m = 400, 10.0
+    force = np.zeros((n, 2, 3))
+    force[:, :, 2] = m * 9.81 / 2
+    v = np.zeros((n, 3))
+    ramp = np.arange(n) - 100
+    v[:, 0] = np.clip(ramp, 0, 50) * (0.1 / 50)
+    (push,) = pushes_from_momentum(_recording(n, force=force), m, v)
+    assert push.source == "momentum"
+    assert push.horizontal_impulse == pytest.approx(1.0, rel=1e-9)
+    assert push.direction_deg == pytest.approx(0.0)
+    assert push.start_ns == 100 * MS and push.end_ns == 150 * MS
+
+
+def test_contact_chatter_is_not_a_step() -> None:
+    """Lift-offs shorter than the debounce are ignored; a held lift-off and touchdown count."""
+    n = 500
+    contact = np.ones((n, 2), dtype=bool)
+    contact[100:105, 0] = False  # 5 ms chatter
+    contact[200:300, 1] = False  # a 100 ms step of the right foot
+    events = foot_events(_recording(n, contact=contact))
+    assert [(e.foot, e.kind, e.index) for e in events] == [
+        ("right_foot", "liftoff", 200),
+        ("right_foot", "touchdown", 300),
+    ]
+
+
+def test_fall_is_the_first_state_below_the_height_fraction() -> None:
+    """Base height falling linearly from 1 m: first state below 0.6 m is the fall."""
+    z = np.linspace(1.0, 0.2, 81)
+    assert detect_fall(_recording(81, z=z), height_fraction=0.6) == 41
+    assert detect_fall(_recording(10)) is None
