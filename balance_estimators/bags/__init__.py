@@ -1,7 +1,8 @@
 """MCAP bags in rosbag2's layout: typestore, writer, in-process recorder, reader, analysis.
 
-No rclpy here: a ROS recorder node forwards serialized CDR into :class:`BagRecorder`, and
-the offline analysis (``balance-analyze``) reads bags with rosbags/mcap only.
+No rclpy here: a ROS recorder node forwards serialized CDR into :class:`BagRecorder`
+(``write_raw``), a replay node publishes what :class:`BagReplay` hands it, and the offline
+analysis (``balance-analyze``, :mod:`balance_estimators.bags.analyze`) needs no ROS at all.
 """
 
 from balance_estimators.bags.errors import (
@@ -12,7 +13,8 @@ from balance_estimators.bags.errors import (
 )
 from balance_estimators.bags.messages import build_message, message_to_dict
 from balance_estimators.bags.reader import BagMessage, BagReader, BagTopic
-from balance_estimators.bags.recorder import TOPIC_TYPES, BagRecorder
+from balance_estimators.bags.recorder import TOPIC_TYPES, BagRecorder, OrderedBuffer
+from balance_estimators.bags.replay import BagReplay, ReplayItem, ReplayStats
 from balance_estimators.bags.typestore import balance_typestore, message_definition, type_hash
 from balance_estimators.bags.writer import BagWriter
 
@@ -23,9 +25,13 @@ __all__ = [
     "BagMessage",
     "BagReader",
     "BagRecorder",
+    "BagReplay",
     "BagTopic",
     "BagWriter",
     "MissingTopicError",
+    "OrderedBuffer",
+    "ReplayItem",
+    "ReplayStats",
     "UnknownSchemaError",
     "balance_typestore",
     "build_message",
