@@ -31,7 +31,7 @@ from balance_estimators.gains.evaluate import make_objective
 from balance_estimators.gains.families import Biped5Spatial
 from balance_estimators.gains.generalized import generalized_gain, parse_gain
 from balance_estimators.gains.hbar import hbar
-from balance_estimators.gains.optimizer import optimize
+from balance_estimators.gains.optimizer import GenerationReport, optimize
 from balance_estimators.gains.spatial import spatial_gain_matrix
 from balance_estimators.gains.tree import impulse_terms
 
@@ -99,13 +99,26 @@ def main() -> None:
         if args.quick
         else dict(max_generations=150, population=60)
     )
+    stamps: list[tuple[float, float]] = []
+
+    def on_generation(rep: GenerationReport) -> bool:
+        stamps.append((time.perf_counter(), rep.best_objective))
+        return False
+
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=2) as pool:
         res = optimize(FAMILY, poses=None, gain="Go:xy", norm="2", seed=0, executor=pool,
-                       tol=1e-6, **budget)  # type: ignore[arg-type]  # fmt: skip
+                       tol=1e-6, on_generation=on_generation, **budget)  # type: ignore[arg-type]  # fmt: skip
     elapsed = time.perf_counter() - t0
+    # first generation whose best is within 1e-6 (relative) of the final optimum
+    first = next(
+        (i for i, (_, best) in enumerate(stamps) if best >= res.objective * (1 - 1e-6)),
+        len(stamps) - 1,
+    )
     print("time to solution: Go:xy 2-norm, 512 LHS key poses, DE on a 2-process pool")
-    print(f"  {elapsed:.1f} s (target <= 60 s); {res.generations} generations, "
+    print(f"  optimum (within 1e-6) reached after {stamps[first][0] - t0:.1f} s, generation "
+          f"{first + 1} of {len(stamps)}")  # fmt: skip
+    print(f"  whole run {elapsed:.1f} s (target <= 60 s); {res.generations} generations, "
           f"{res.evaluations} evaluations, J = {res.objective:.6g}; {res.message}")  # fmt: skip
     names = FAMILY.parameter_names
     print("  x = " + ", ".join(f"{k}={v:.4g}" for k, v in zip(names, res.parameters, strict=True)))
