@@ -107,12 +107,12 @@ class SerialExecutor(Executor):
 
 
 def check_bounds(family: Family, bounds: ArrayLike | None) -> tuple[FloatArray, FloatArray]:
-    """Validate bounds: (n, 2) pairs, or (lower, upper); None: the family's defaults.
+    """Validate bounds: (n, 2) pairs, or (lower, upper); None or empty: the family's defaults.
 
     Raises:
         GainError: naming ``bounds`` (and the parameter) on shape errors or min > max.
     """
-    if bounds is None:
+    if bounds is None or np.asarray(bounds, dtype=np.float64).size == 0:
         return family.lower.copy(), family.upper.copy()
     B = np.asarray(bounds, dtype=np.float64)
     n = family.n_parameters
@@ -222,8 +222,8 @@ def optimize(
         method: ``differential_evolution`` (default) or ``cma``.
         seed: random seed; the same seed gives the same result.
         max_generations: generation budget.
-        population: candidates per generation (None: 15 per free parameter for DE, the
-            CMA-ES default otherwise); at least 5.
+        population: candidates per generation (None or 0: 15 per free parameter for DE,
+            the CMA-ES default otherwise); at least 5.
         executor: where to evaluate candidates (None: a ProcessPoolExecutor with
             ``os.cpu_count()`` workers, created and shut down here).
         on_generation: called after each generation; returning True cancels the run.
@@ -256,7 +256,7 @@ def optimize(
         return OptimizeResult(x, obj(x), 0, 1, False, True, "all parameters fixed", method,
                               seed, ())  # fmt: skip
     n = int(free.size)
-    pop = int(population) if population is not None else (15 * n if method != "cma" else 0)
+    pop = int(population) if population else (15 * n if method != "cma" else 0)
     if method != "cma" and pop < 5:
         raise GainError("population: differential evolution needs at least 5 candidates")
     own = executor is None

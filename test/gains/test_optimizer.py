@@ -80,3 +80,15 @@ def test_bad_bounds_raise_naming_field() -> None:
         optimize("ip2", bounds=[(0, 1)], executor=SerialExecutor())
     with pytest.raises(GainError, match="method"):
         optimize("ip2", method="simplex", executor=SerialExecutor())
+
+
+def test_ros_style_request_flat_arrays() -> None:
+    """A request as the action sends it: (lower, upper) rows, flat row-major poses and
+    weights, population 0 (default) -- runs and respects the bounds."""
+    fam = get_family("biped5_3d")
+    poses = fam.key_poses("lhs", 8).ravel()
+    res = optimize("biped5_3d", np.vstack([fam.lower, fam.upper]), poses, "Go:xy", "2",
+                   (np.eye(2).ravel(), np.ones(6)), "median", "differential_evolution", 1, 2,
+                   0, SerialExecutor(), None, polish=False)  # fmt: skip
+    assert np.all(res.parameters >= fam.lower) and np.all(res.parameters <= fam.upper)
+    assert res.evaluations == 3 * 15 * fam.n_parameters
