@@ -33,7 +33,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from balance_estimators.bags.errors import BagFormatError
-from balance_estimators.bags.typestore import balance_typestore, find_msg_dir
+from balance_estimators.bags.typestore import balance_typestore, find_msg_dir, type_hash
 
 __all__ = ["BagMessage", "BagReader", "BagTopic", "read_all", "resolve_bag_files"]
 
@@ -54,6 +54,10 @@ class BagTopic:
     name: str
     msgtype: str
     count: int
+    type_hash: str = ""
+    """The channel's ``topic_type_hash`` (REP-2011 RIHS01), empty when the writer gave none."""
+    foreign: bool = False
+    """The bag's definition of ``msgtype`` differs from this project's (decoded with the bag's)."""
 
 
 def resolve_bag_files(path: str | Path) -> tuple[list[Path], dict[str, Any] | None]:
@@ -110,6 +114,9 @@ class BagReader:
         self._private: Typestore | None = None
         self._counts: Counter[str] = Counter()
         self._types: dict[str, str] = {}
+        self._hashes: dict[str, str] = {}
+        self._foreign_topics: set[str] = set()
+        self._foreign_stores: dict[str, Typestore | None] = {}
         self.progress: Callable[[int], None] | None = None
         """Called with the number of bytes read since the last call (for progress bars)."""
 
@@ -123,7 +130,13 @@ class BagReader:
     def topics(self) -> dict[str, BagTopic]:
         """Topics seen so far by :meth:`messages`, with the counts actually read."""
         return {
-            name: BagTopic(name, msgtype, self._counts[name])
+            name: BagTopic(
+                name,
+                msgtype,
+                self._counts[name],
+                self._hashes.get(name, ""),
+                name in self._foreign_topics,
+            )
             for name, msgtype in self._types.items()
         }
 
@@ -131,9 +144,45 @@ class BagReader:
         if text not in self.problems:
             self.problems.append(text)
 
-    def _store_for(self, schema: Schema | None, msgtype: str, where: str) -> Typestore | None:
-        """The typestore that decodes ``msgtype``, registering the bag's definition if needed."""
+    def _foreign_store(self, schema: Schema | None, msgtype: str, where: str) -> Typestore | None:
+        """A typestore with the bag's own definition of a type whose hash differs from ours."""
+        if msgtype in self._foreign_stores:
+            return self._foreign_stores[msgtype]
+        store: Typestore | None = None
+        if schema is not None and schema.encoding == "ros2msg" and schema.data:
+            try:
+                store = get_typestore(Stores.EMPTY)
+                store.register(get_types_from_msg(schema.data.decode(), msgtype))
+            except Exception as err:  # rosbags raises several parser/typesys error types
+                self._problem(
+                    f"{where}: the bag's definition of {msgtype!r} differs from this project's "
+                    f"and does not parse ({type(err).__name__}: {err}); its messages are skipped"
+                )
+                store = None
+            else:
+                self._problem(
+                    f"{where}: the bag's definition of {msgtype!r} differs from this project's "
+                    "(type hash); decoded with the bag's definition"
+                )
+        else:
+            self._problem(
+                f"{where}: the bag's definition of {msgtype!r} differs from this project's "
+                "(type hash) and the bag carries no ros2msg schema; its messages are skipped"
+            )
+        self._foreign_stores[msgtype] = store
+        return store
+
+    def _store_for(
+        self, schema: Schema | None, msgtype: str, where: str, digest: str = ""
+    ) -> Typestore | None:
+        """The typestore that decodes ``msgtype``, registering the bag's definition if needed.
+
+        A known type whose recorded ``topic_type_hash`` differs from this project's is decoded
+        with the bag's own definition (a separate typestore), never with ours.
+        """
         if msgtype in self._store.fielddefs:
+            if digest and digest != type_hash(msgtype):
+                return self._foreign_store(schema, msgtype, where)
             return self._store
         if self._private is not None and msgtype in self._private.fielddefs:
             return self._private
@@ -254,7 +303,12 @@ class BagReader:
                 )
                 store = None
             else:
-                store = self._store_for(schema, msgtype, where)
+                digest = record.metadata.get("topic_type_hash", "")
+                store = self._store_for(schema, msgtype, where, digest)
+                if store is not None and store is not self._store and store is not self._private:
+                    self._foreign_topics.add(record.topic)
+                if digest:
+                    self._hashes.setdefault(record.topic, digest)
             if wanted is not None and record.topic not in wanted:
                 store = None
             channels[record.id] = (record.topic, msgtype, store)

@@ -23,7 +23,7 @@ from balance_estimators.bags.columnar import decode_columns
 from balance_estimators.bags.errors import BagError, MissingTopicError
 from balance_estimators.bags.reader import BagReader
 from balance_estimators.bags.recorder import TOPIC_TYPES
-from balance_estimators.bags.typestore import balance_typestore
+from balance_estimators.bags.typestore import balance_typestore, type_hash
 
 __all__ = ["STATE_TOPICS", "PushSamples", "Recording", "load_recording"]
 
@@ -191,9 +191,9 @@ def load_recording(
         collected = reader.collect_raw(wanted)
     payloads = {topic: collected[topic][1] for topic in wanted}
     log_times = {topic: collected[topic][0] for topic in wanted}
-    for topic in wanted:  # a topic recorded with another type than the project's is ignored
+    for topic in wanted:  # another type, or another definition of it: not usable here
         have = reader.topics.get(topic)
-        if have is not None and have.msgtype != TOPIC_TYPES[topic]:
+        if have is not None and (have.msgtype != TOPIC_TYPES[topic] or have.foreign):
             payloads[topic], log_times[topic] = [], []
     problems = list(reader.problems)
     for topic, have in reader.topics.items():
@@ -202,6 +202,12 @@ def load_recording(
             problems.append(
                 f"{reader.path}: topic {topic!r} has type {have.msgtype}, expected {expected}; "
                 "ignored"
+            )
+        elif topic in wanted and have.foreign:
+            problems.append(
+                f"{reader.path}: topic {topic!r} was recorded with another definition of "
+                f"{have.msgtype} (type hash {have.type_hash}, this project's "
+                f"{type_hash(have.msgtype)}); ignored"
             )
     if missing := [t for t in require if not payloads[t]]:
         present = {name: info.msgtype for name, info in reader.topics.items()}

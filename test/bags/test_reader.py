@@ -8,9 +8,10 @@ import pytest
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
-from balance_estimators.bags.errors import BagError, BagFormatError
+from balance_estimators.bags.errors import BagError, BagFormatError, MissingTopicError
 from balance_estimators.bags.reader import BagReader, read_all
 from balance_estimators.bags.recorder import BagRecorder
+from balance_estimators.bags.recording import load_recording
 from balance_estimators.errors import BalanceError
 
 N = 4000
@@ -127,3 +128,44 @@ def test_unknown_type_without_definition_is_skipped_with_a_reason(tmp_path: Path
     messages = list(reader.messages())
     assert [m.topic for m in messages] == ["/n"]
     assert any("/blob" in p and "skipped" in p for p in reader.problems)
+
+
+def test_other_definition_of_a_known_type_is_decoded_with_the_bags_own(tmp_path: Path) -> None:
+    """A bag whose FootContacts definition differs from the repo's (other type hash) is
+    decoded with the definition it carries, and flagged — never read with ours."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    old = "std_msgs/Header header\nuint8 count\n"  # an 'older' FootContacts
+    store = get_typestore(Stores.ROS2_JAZZY)
+    store.register(get_types_from_msg(old, "balance_msgs/msg/FootContacts"))
+    cls = store.types["balance_msgs/msg/FootContacts"]
+    header = store.types["std_msgs/msg/Header"]
+    time = store.types["builtin_interfaces/msg/Time"]
+    payload = bytes(
+        store.serialize_cdr(cls(header(time(1, 2), "world"), 7), "balance_msgs/msg/FootContacts")
+    )
+    path = tmp_path / "old.mcap"
+    with path.open("wb") as stream:
+        writer = Writer(stream)
+        writer.start(profile="ros2", library="test")
+        schema = writer.register_schema(
+            "balance_msgs/msg/FootContacts",
+            "ros2msg",
+            (
+                old + "=" * 80 + "\nMSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\n"
+                "string frame_id\n" + "=" * 80 + "\nMSG: builtin_interfaces/Time\nint32 sec\n"
+                "uint32 nanosec\n"
+            ).encode(),
+        )
+        channel = writer.register_channel(
+            "/foot_contacts", "cdr", schema, {"topic_type_hash": "RIHS01_" + "0" * 64}
+        )
+        writer.add_message(channel, 5, payload, 5)
+        writer.finish()
+    reader = BagReader(path)
+    (message,) = list(reader.messages())
+    assert message.msg.count == 7 and not hasattr(message.msg, "feet")
+    assert reader.topics["/foot_contacts"].foreign
+    assert any("differs from this project's" in p for p in reader.problems)
+    with pytest.raises(MissingTopicError, match="another definition"):
+        load_recording(path)
