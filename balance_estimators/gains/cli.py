@@ -232,7 +232,8 @@ def _cmd_plot(args: argparse.Namespace) -> int:
             poses = (
                 step(9) if callable(step) and fam.name == "biped5_3d" else fam.default_poses()[:9]
             )
-        gains = tuple(args.gain.split(",")) if args.gain else ("Gv:xy", "Gw:xy", "Gm:xy", "Go:xy")
+        default = ("Gl", "Gl_iota") if fam.planar else ("Gv:xy", "Gw:xy", "Gm:xy", "Go:xy")
+        gains = tuple(args.gain.split(",")) if args.gain else default
         out = plot_gain_ellipses(fam, designs[0], fam.check_poses(poses), args.out, gains,
                                  title=labels[0])  # fmt: skip
     print(out)
