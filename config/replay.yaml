@@ -1,3 +1,9 @@
+# bag_replay: replays an MCAP bag with its original timing (balance_estimators.bags.BagReplay).
 bag_replay:
   ros__parameters:
-    rate: 1.0
+    rate: 1.0                      # playback rate factor (> 0)
+    bag: ""                        # bag directory or .mcap file to play
+    start_offset: 0.0              # s skipped at the start of the bag
+    clock: "auto"                  # /clock: auto (from the bag, else generated), always, never
+    clock_rate: 100.0              # Hz of generated /clock messages
+    loop: false                    # start again at the end
