@@ -33,15 +33,43 @@ def test_free_flyer_model_reproduces_spherical_contact_gains() -> None:
         np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-9)
 
 
-@pytest.mark.skipif(not (MODELS / "biped.xml").is_file(), reason="biped.xml not committed")
-def test_project_biped_gains_on_either_foot() -> None:
-    """biped.xml: gains are finite at the neutral pose on either sole; the total angular
-    momentum about the stance sole is unchanged by any actuator impulse (Δk0 = 0)."""
+@pytest.mark.parametrize("robot", ["biped.xml", "humanoid.xml"])
+def test_project_robot_gains_on_either_foot(robot: str) -> None:
+    """The project robots: finite gains at the neutral pose and 16 random poses on either
+    sole; the angular momentum about the sole is unchanged by any actuator impulse."""
+    path = MODELS / robot
+    if not path.is_file():
+        pytest.skip(f"{robot} not committed")
     for foot in ("left_sole", "right_sole"):
-        fam = PinocchioFamily.from_mjcf(MODELS / "biped.xml", foot)
+        fam = PinocchioFamily.from_mjcf(path, foot)
         res = evaluate(fam, None, None, "Go:xy")
         assert np.all(np.isfinite(res.gains)) and res.objective > 0
         assert res.gains.shape == (1, 2, fam.model.nv - 6)
+        P = fam.key_poses("lhs", 16, seed=1)
+        assert np.all(np.isfinite(evaluate(fam, None, P, "Gh_iota").gains))
+        _check_impulse_response(fam, P[0])
+
+
+def _check_impulse_response(fam: PinocchioFamily, q: np.ndarray) -> None:
+    """Independent check of the contact-rooted reduction: solve the floating-base impulse
+    problem with the sole point fixed (KKT: H Δv − Jcᵀ λ = [0; ι], Jc Δv = 0) and compare
+    the linear momentum change with Gl(ι) ι (5.12) and Δk about the sole with 0 (5.10)."""
+    model = fam.model
+    data = model.createData()
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    H = np.array(pin.crba(model, data, q))
+    H = np.triu(H) + np.triu(H, 1).T
+    Jc = pin.getFrameJacobian(model, data, fam.frame_id, pin.LOCAL_WORLD_ALIGNED)[:3]
+    nv = model.nv
+    iota = np.random.default_rng(0).normal(size=nv - 6)
+    K = np.block([[H, -Jc.T], [Jc, np.zeros((3, 3))]])
+    dv = np.linalg.solve(K, np.concatenate([np.zeros(6), iota, np.zeros(3)]))[:nv]
+    h = pin.computeCentroidalMap(model, data, q) @ dv  # [l; k_C]
+    c = data.com[0] - data.oMf[fam.frame_id].translation
+    Gl = evaluate(fam, None, q[None, :], "Gl_iota").gains[0]
+    np.testing.assert_allclose(h[:3], Gl @ iota, atol=1e-8)
+    np.testing.assert_allclose(h[3:] + np.cross(c, h[:3]), 0.0, atol=1e-8)
 
 
 def test_bad_contact_frame_and_model_raise() -> None:
