@@ -11,6 +11,7 @@ gait_node:
     max_height_lead: 0.01       # m, |c_target_z - c_z| bound (no hop back to Stand height)
     com_height: 0.0             # m, 0 = height measured at start
     filter_time_constant: 0.02  # s, first-order low-pass on S
+    median_window: 1            # samples, running median before the low-pass (1 = off)
     estimate_timeout: 0.2       # s
     walk_offset: 0.02           # m, tracking point behind S when walking
     recover_offset: 0.03        # m, tracking point in front of S when recovering/stopping

@@ -17,3 +17,4 @@ tracking_node:
     feet_residual_tolerance: 0.05 # feet residual above which INFEASIBLE is flagged
     linearize_at: "internal"      # internal (measured base + q_ref) | measured
     com_height_priority: 3        # 2 = COM height with the horizontal COM, 3 = with the posture
+    base_weight: 10.0             # cost of base velocity vs joint velocity (weighted min norm)

@@ -88,6 +88,10 @@ class IkParameters:
         linearize_at: "internal" (measured base + q_ref) or "measured" (measured q).
         com_height_priority: 2 = COM height with the horizontal COM (3-D COM task), 3 = with
             the posture (it yields first when a long step makes the height unreachable).
+        base_weight: cost of floating-base velocity relative to joint velocity in the
+            minimum-norm solution. The base part of δv is not commanded (the real base only
+            moves through the legs), so with w_b = 1 a swing-foot lift is partly "solved" by
+            raising the base and extending the stance leg, which makes the robot hop.
     """
 
     dt: float = 0.005
@@ -104,13 +108,17 @@ class IkParameters:
     feet_residual_tolerance: float = 0.05
     linearize_at: str = "internal"
     com_height_priority: int = 3
+    base_weight: float = 10.0
 
     def __post_init__(self) -> None:
+        if not self.base_weight > 0.0:
+            raise ConfigError(f"base_weight must be > 0; got {self.base_weight}")
         if not self.dt > 0.0:
             raise ConfigError(f"IK dt must be > 0 s; got {self.dt}")
-        if self.linearize_at not in ("internal", "measured"):
+        if self.linearize_at not in ("internal", "measured", "hybrid"):
             raise ConfigError(
-                f'linearize_at must be "internal" or "measured"; got "{self.linearize_at}"'
+                'linearize_at must be "internal", "measured" or "hybrid"; '
+                f'got "{self.linearize_at}"'
             )
         for name in ("damping", "foot_gain", "com_gain", "pelvis_gain", "posture_gain"):
             if not getattr(self, name) >= 0.0:
@@ -156,6 +164,11 @@ class IkTargets:
         pelvis_rotation: pelvis orientation target (3×3).
         posture: joint posture target (robot.joint_names order) [rad], or None for the
             posture captured at reset.
+        support: (left, right) feet carrying load. Their pose error is measured on the real
+            robot (measured q) rather than on the linearisation point: with the internal
+            reference, servo lag makes FK(measured base, q_ref) of a sole that really lies
+            on the ground look displaced, and "correcting" that phantom error with the
+            stance leg fed back through the base and made the stance leg kick straight.
     """
 
     left_position: FloatArray
@@ -168,6 +181,7 @@ class IkTargets:
     right_velocity: FloatArray = field(default_factory=lambda: np.zeros(6))
     pelvis_rotation: FloatArray = field(default_factory=lambda: np.eye(3))
     posture: FloatArray | None = None
+    support: tuple[bool, bool] = (False, False)
 
     def is_finite(self) -> bool:
         """True when every number in the targets is finite."""
@@ -268,6 +282,7 @@ class WholeBodyIK:
         self.params = params
         self.model = robot.model
         self.data = robot.model.createData()
+        self.data_measured = robot.model.createData()
         self.left_id = robot.frame_id(left_frame)
         self.right_id = robot.frame_id(right_frame)
         self.pelvis_id = robot.frame_id(pelvis_frame or robot.root_body)
@@ -321,15 +336,28 @@ class WholeBodyIK:
         """q_ik: measured base with q_ref joints ("internal") or the measured q."""
         q = np.asarray(q_measured, dtype=float).copy()
         if self.params.linearize_at == "internal":
-            q[self.idx_q] = self.q_ref
+            q[self.idx_q] = self.q_ref  # "measured" and "hybrid" keep the measured joints
         return q
 
     def task_levels(
-        self, q: FloatArray, targets: IkTargets
+        self, q: FloatArray, targets: IkTargets, q_measured: FloatArray | None = None
     ) -> tuple[list[tuple[FloatArray, FloatArray]], dict[str, float]]:
-        """Build the (J, ẋ) levels of (IK) at configuration q."""
+        """Build the (J, ẋ) levels of (IK) at configuration q.
+
+        Feet flagged in ``targets.support`` take their pose error from ``q_measured`` (the
+        real sole on the ground) instead of from q (see `IkTargets.support`).
+        """
         p = self.params
         model, data = self.model, self.data
+        measured_poses: dict[str, pin.SE3] = {}
+        if q_measured is not None and any(targets.support):
+            pin.framesForwardKinematics(model, self.data_measured, q_measured)
+            for name, fid, flag in (
+                ("left", self.left_id, targets.support[0]),
+                ("right", self.right_id, targets.support[1]),
+            ):
+                if flag:
+                    measured_poses[name] = self.data_measured.oMf[fid]
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -352,7 +380,7 @@ class WholeBodyIK:
                 targets.right_velocity,
             ),
         ):
-            M = data.oMf[fid]
+            M = measured_poses.get(name, data.oMf[fid])
             J = pin.getFrameJacobian(model, data, fid, frame)
             e_lin = np.asarray(pos, dtype=float) - M.translation
             e_ang = _orientation_error(np.asarray(rot, dtype=float), M.rotation)
@@ -409,15 +437,21 @@ class WholeBodyIK:
         ):
             return self._held()
         q = self.linearization_point(q_meas)
-        levels, errs = self.task_levels(q, targets)
+        levels, errs = self.task_levels(q, targets, q_meas)
         nv = self.model.nv
         status = IkStatus.OK
         locked = np.zeros(nv, dtype=bool)
-        q_base_ref = self.q_ref if p.linearize_at == "internal" else q_meas[self.idx_q]
+        q_base_ref = q_meas[self.idx_q] if p.linearize_at == "measured" else self.q_ref
+        # Weighted minimum norm (cost w_b on base velocities): solve for u with dv = S u,
+        # S = diag(1/√w_b (base), 1 (joints)); the priorities are kept exactly in u.
+        column_scale = np.ones(nv)
+        column_scale[:6] = 1.0 / np.sqrt(p.base_weight)
+        scaled = [(J * column_scale, x) for J, x in levels]
         dv = np.zeros(nv)
         q_new = q_base_ref.copy()
         for _ in range(3):
-            dv, _proj = prioritized_solve(levels, nv, p.damping, p.rank_tolerance, locked)
+            u, _proj = prioritized_solve(scaled, nv, p.damping, p.rank_tolerance, locked)
+            dv = column_scale * u
             if not np.all(np.isfinite(dv)):
                 return self._held()
             dq = dv[self.idx_v]
@@ -433,7 +467,7 @@ class WholeBodyIK:
             # Lock the offending joints and re-solve so the other joints take over (section 3.2).
             locked[self.idx_v[out]] = True
         q_new = np.clip(q_new, self.lower, self.upper)
-        if p.linearize_at == "internal":
+        if p.linearize_at != "measured":
             lo = q_meas[self.idx_q] - p.max_reference_deviation
             hi = q_meas[self.idx_q] + p.max_reference_deviation
             if np.any(q_new < lo) or np.any(q_new > hi):

@@ -68,12 +68,14 @@ class SeriesResult:
         survived: per impulse tried, in order (the series stops at the first fall).
         steps: steps taken per impulse tried.
         largest_survived: largest J [N·s] survived before the first fall (0 if none).
+        error: the exception text if the series could not run (then it counts as 0).
     """
 
     task: CampaignTask
     survived: tuple[bool, ...]
     steps: tuple[int, ...]
     largest_survived: float
+    error: str | None = None
 
 
 def tasks_for(
@@ -150,6 +152,7 @@ def summarize(results: Sequence[SeriesResult], mass: float) -> dict[str, Any]:
             "tried": list(t.impulses[: len(r.survived)]),
             "survived": list(r.survived),
             "steps": list(r.steps),
+            "error": r.error,
         }
         out.setdefault(t.condition, {}).setdefault(t.reference, {})[f"{t.direction_deg:g}"] = entry
     return out
@@ -249,10 +252,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     results: list[SeriesResult] = []
     with make_executor(args.executor, args.workers, args.scheduler) as ex:
         futures: list[Future[SeriesResult]] = [ex.submit(run_series, t) for t in tasks]
+        pending = dict(zip(futures, tasks, strict=True))
         for fut in tqdm(
             as_completed(futures), total=len(futures), desc="push series", file=sys.stderr
         ):
-            results.append(fut.result())
+            try:
+                results.append(fut.result())
+            except Exception as exc:  # one broken series must not lose the campaign
+                task = pending[fut]
+                results.append(SeriesResult(task, (), (), 0.0, f"{type(exc).__name__}: {exc}"))
     summary = summarize(results, mass)
     args.out.mkdir(parents=True, exist_ok=True)
     doc = {

@@ -89,6 +89,7 @@ class BalanceController:
         left_frame: str = "left_foot",
         right_frame: str = "right_foot",
         feedforward: bool = True,
+        measured_support_error: bool | str = True,
     ) -> None:
         self.robot = robot
         self.geometry = {Foot.LEFT: left_geometry, Foot.RIGHT: right_geometry}
@@ -97,6 +98,7 @@ class BalanceController:
             robot, ik or IkParameters(), left_frame=left_frame, right_frame=right_frame
         )
         self.feedforward = feedforward
+        self.measured_support_error = measured_support_error
         self.data = robot.model.createData()
         self._ff_data = robot.model.createData()
         self._started = False
@@ -174,6 +176,7 @@ class BalanceController:
                 [targets.right_foot.linear_velocity, targets.right_foot.angular_velocity]
             ),
             pelvis_rotation=_yaw_rotation(yaw),
+            support=self._support(targets, left, right),
         )
         res = self.ik.solve(qa, ik_targets)
         efforts = np.zeros(len(res.positions))
@@ -191,6 +194,18 @@ class BalanceController:
             com=com,
             com_velocity=com_v,
         )
+
+    def _support(
+        self, targets: GaitTargets, left: FootState, right: FootState
+    ) -> tuple[bool, bool]:
+        """Feet that carry load: the stance foot in single support, feet in contact otherwise."""
+        if not self.measured_support_error:
+            return (False, False)
+        if targets.state in (GaitState.LIFT, GaitState.SWING, GaitState.DROP):
+            return (targets.stance_foot is Foot.LEFT, targets.stance_foot is Foot.RIGHT)
+        if self.measured_support_error == "all":
+            return (left.in_contact, right.in_contact)
+        return (False, False)
 
     def _feedforward(
         self, q: FloatArray, res: IkResult, targets: GaitTargets, left: FootState, right: FootState

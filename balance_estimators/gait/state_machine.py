@@ -137,6 +137,7 @@ class GaitParameters:
             extends fast enough to hop off the ground.
         com_height: Stand COM height [m]; 0 = the height measured at reset.
         filter_time_constant: first-order low-pass on S [s].
+        median_window: samples of the running median applied before the low-pass (1 = off).
         estimate_timeout: hold Stand after this long without a valid estimate [s].
         walk_offset: tracking point behind S when walking [m].
         recover_offset: tracking point in front of S when recovering/stopping [m].
@@ -148,7 +149,7 @@ class GaitParameters:
         walk_lift_advance: in Lift while walking, the foot moves this far along v_cmd [m].
         push_timeout, lift_timeout, swing_timeout, drop_timeout, settle_timeout: [s].
         settle_duration: minimum time in Settle [s].
-        press_depth: how far below the ground the Drop/Settle target asks the sole to go [m].
+        press_depth: how far below the ground the Drop target asks the sole to go [m].
         abort_margin: Push returns to Stand if no step is needed and S is this far inside the
             support polygon [m].
         step_confirm_time: a step is needed for at least this long before Push starts [s]
@@ -168,6 +169,7 @@ class GaitParameters:
     max_height_lead: float = 0.01
     com_height: float = 0.0
     filter_time_constant: float = 0.02
+    median_window: int = 1
     estimate_timeout: float = 0.2
     walk_offset: float = 0.02
     recover_offset: float = 0.03
@@ -296,6 +298,7 @@ class GaitStateMachine:
         self._planned_target: FloatArray | None = None
         self._tie_breaker = Foot.LEFT
         self._step_flag = False
+        self._recent: list[FloatArray] = []
         self._need_since: float | None = None
         self.steps_taken = 0
         self.footsteps: list[tuple[float, Foot, FloatArray]] = []
@@ -330,6 +333,7 @@ class GaitStateMachine:
         self._t_last = inp.time
         self._filtered = None
         self._t_valid = None
+        self._recent = []
         self._com_target = np.asarray(inp.com, dtype=float).copy()
         self._com_height = p.com_height if p.com_height > 0.0 else float(inp.com[2])
         self._desired = self._support_centre(inp)
@@ -349,7 +353,12 @@ class GaitStateMachine:
         p = self.params
         est = inp.estimates.get(p.reference)
         if est is not None and est.valid and np.all(np.isfinite(est.point)):
-            x = np.asarray(est.point, dtype=float)
+            self._recent.append(np.asarray(est.point, dtype=float))
+            if len(self._recent) > max(1, p.median_window):
+                self._recent.pop(0)
+            # Median pre-filter: rejects the few-sample jumps of the raw point (e.g. the SFPE
+            # switching between its no-step and step branches), then the first-order low-pass.
+            x = np.median(np.asarray(self._recent), axis=0)
             if self._filtered is None:
                 self._filtered = x.copy()
             else:
@@ -627,7 +636,11 @@ class GaitStateMachine:
             return
         if state is GaitState.SWING:
             at = tr.at_fpe(F, dataclasses.replace(tin, tracking_point=tp))
-            if wrong:
+            if tr.ground_contact(F, tin) and elapsed >= p.min_swing_duration:
+                # Failure mode 2: the raised foot could not reach the point and touched down;
+                # it becomes the new support and a new round of recovery starts.
+                self._land(inp, F, t)
+            elif wrong:
                 self._drop(F, t, inp.foot(F).centre)
             elif at or elapsed >= p.swing_timeout:
                 self._drop(F, t, tp)
@@ -668,8 +681,8 @@ class GaitStateMachine:
         self.footsteps.append((t, F, inp.foot(F).centre.copy()))
         self._tie_breaker = F.other
         self._planned_target = None
+        # Both feet are held flat exactly at the ground: a target below it (press depth) is
+        # unreachable for a loaded sole and its error would wind the joint reference up.
         for f in (Foot.LEFT, Foot.RIGHT):
-            self._plans[f].hold_at(
-                self._ground_pose(f, inp.foot(f), self.params.press_depth if f is F else 0.0)
-            )
+            self._plans[f].hold_at(self._ground_pose(f, inp.foot(f)))
         self._enter(GaitState.SETTLE, Foot.NONE, t)

@@ -123,7 +123,7 @@ def test_leaning_velocity_is_k_times_the_reference_error():
 
 def test_reference_is_low_pass_filtered():
     """A step in S reaches 1 − e^{−1} of its size after one time constant (first-order filter)."""
-    sm = machine(filter_time_constant=0.05, stepping_enabled=False)
+    sm = machine(filter_time_constant=0.05, stepping_enabled=False, median_window=1)
     left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
     sm.update(gait_inputs(0.0, left, right, [0.0, 0.0, 0.0]))
     out = None
