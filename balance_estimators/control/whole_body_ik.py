@@ -21,12 +21,21 @@ height task above the feet' null space would pull the rear foot off the ground.
 Closing the loop on a PD-servoed robot. The IK linearises at q_ik = (measured floating base,
 internal joint reference q_ref). The joint part of δv is integrated into q_ref (clamped to
 joint and velocity limits, and to within ``max_reference_deviation`` of the measured joints)
-and sent to the servos as position/velocity targets; the base part is not commanded — the
-real base moves because the stance feet hold the ground. Linearising at the measured joints
-instead (mode "measured") makes the IK erase the servo's steady-state error, i.e. the very
-offset q_ref − q that produces the torque holding the robot up, so the robot sinks; with the
-internal reference the servo offset persists, and the measured base keeps world-frame targets
-(feet, COM) consistent with where the robot really is after a push.
+and sent to the servos as position/velocity targets, with static feed-forward torques
+(`feedforward.py`); the base part is not commanded — the real base moves because the stance
+feet hold the ground, and base velocity is made expensive (``base_weight``) so that tasks are
+met by joint motion. The feet that carry load (``IkTargets.support``) take their pose error
+from the measured robot, all other tasks from q_ik. Why this split, measured in MuJoCo on the
+biped (pushes of 9–13 N·s, walking at 0.15 m/s):
+
+* "measured" (linearise and integrate at the measured joints): the servo offset that holds
+  the weight is erased every tick; leaning still absorbed 6 N·s, but no recovery step at
+  9–12 N·s kept the robot up.
+* "internal" with all errors on q_ik: servo lag makes a sole that lies flat on the ground look
+  displaced; correcting that phantom error through the measured base kicked the stance knee
+  straight at lift-off (the robot hopped off its stance foot).
+* "hybrid" (errors and Jacobians at the measured q, command integrated from q_ref): fell at
+  the first step (the swing-foot lag is integrated as if it were a task error).
 
 Failures never leak: NaN/inf in the inputs or the solution returns the last good command with
 ``IkStatus.INVALID_INPUT``; saturations are reported as flags.
@@ -85,7 +94,8 @@ class IkParameters:
         limit_margin: stay this far inside the position limits [rad].
         max_reference_deviation: |q_ref − q_measured| bound per joint [rad].
         feet_residual_tolerance: feet task residual [m/s, rad/s] above which INFEASIBLE is set.
-        linearize_at: "internal" (measured base + q_ref) or "measured" (measured q).
+        linearize_at: "internal" (measured base + q_ref), "measured" (measured q) or
+            "hybrid" (linearise at measured q, integrate from q_ref); see the module docstring.
         com_height_priority: 2 = COM height with the horizontal COM (3-D COM task), 3 = with
             the posture (it yields first when a long step makes the height unreachable).
         base_weight: cost of floating-base velocity relative to joint velocity in the
