@@ -15,16 +15,20 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from balance_estimators.centroidal import CentroidalState
-from balance_estimators.ground import GroundModel
+from balance_estimators.ground import GroundModel, ground_height
 from balance_estimators.status import Status
-from balance_estimators.support_polygon import SupportPolygon
+from balance_estimators.support_polygon import SupportPolygon, closest_core
 
-__all__ = ["DcmResult", "dcm", "dcm_time_constant"]
+__all__ = ["DcmResult", "dcm", "dcm_core", "dcm_time_constant"]
 
 FloatArray = NDArray[np.float64]
+_OK = int(Status.OK)
+_ZERO_VELOCITY = int(Status.ZERO_VELOCITY)
+_COM_BELOW_ANCHOR = int(Status.COM_BELOW_ANCHOR)
 
 
 class DcmResult(NamedTuple):
@@ -43,6 +47,34 @@ def dcm_time_constant(height: float, g: float = 9.81) -> float:
     return math.sqrt(height / g) if height > 0.0 else 0.0
 
 
+@njit(cache=True)
+def dcm_core(
+    com: FloatArray,
+    com_velocity: FloatArray,
+    b: float,
+    planes: FloatArray,
+    polygons: FloatArray,
+    counts: NDArray[np.int64],
+    g: float,
+    polygon: FloatArray,
+    has_polygon: bool,
+) -> tuple[float, float, float, float, float, float, float, bool, bool, int]:
+    """ξ = C + b v_C on arrays (b ≤ 0 → sqrt(h/g)): (ξx, ξy, ξz, px, py, pz, b, valid, step,
+    status) with (px, py, pz) the ground projection of ξ."""
+    cx, cy, cz = com[0], com[1], com[2]
+    vx, vy, vz = com_velocity[0], com_velocity[1], com_velocity[2]
+    if not b > 0.0:
+        zg = ground_height(planes, polygons, counts, cx, cy)
+        if not cz - zg > 0.0:
+            return cx, cy, cz, cx, cy, zg, 0.0, False, False, _COM_BELOW_ANCHOR
+        b = math.sqrt((cz - zg) / g)
+    x, y = cx + b * vx, cy + b * vy
+    z = ground_height(planes, polygons, counts, x, y)
+    status = _ZERO_VELOCITY if vx == 0.0 and vy == 0.0 and vz == 0.0 else _OK
+    step = has_polygon and closest_core(polygon, x, y)[3] > 0.0
+    return x, y, cz + b * vz, x, y, z, b, True, step, status
+
+
 def dcm(
     state: CentroidalState,
     ground: GroundModel,
@@ -52,17 +84,10 @@ def dcm(
 ) -> DcmResult:
     """ξ = C + b v_C. ``b`` in s (None → sqrt(h/g)); status COM_BELOW_ANCHOR if h ≤ 0 and b is
     not given (then ξ = C, invalid), ZERO_VELOCITY at rest, else OK."""
-    cx, cy, cz = state.com.tolist()
-    h = cz - ground.height(cx, cy)
-    if b is None:
-        if not h > 0.0:
-            p = np.array([cx, cy, ground.height(cx, cy)])
-            return DcmResult(state.com.copy(), p, 0.0, False, False, Status.COM_BELOW_ANCHOR)
-        b = math.sqrt(h / g)
-    vx, vy, vz = state.com_velocity.tolist()
-    x, y = cx + b * vx, cy + b * vy
-    xi = np.array([x, y, cz + b * vz])
-    point = np.array([x, y, ground.height(x, y)])
-    status = Status.ZERO_VELOCITY if vx == 0.0 and vy == 0.0 and vz == 0.0 else Status.OK
-    step = support is not None and support.closest_xy(x, y)[3] > 0.0
-    return DcmResult(xi, point, float(b), True, step, status)
+    a = ground.arrays()
+    poly = np.zeros((0, 3)) if support is None else support.vertices
+    r = dcm_core(
+        state.com, state.com_velocity, 0.0 if b is None else float(b), a.planes, a.polygons,
+        a.counts, g, poly, support is not None,
+    )  # fmt: skip
+    return DcmResult(np.array(r[0:3]), np.array(r[3:6]), r[6], r[7], r[8], Status(r[9]))

@@ -40,13 +40,14 @@ import math
 from typing import Any, NamedTuple
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from balance_estimators.centroidal import CentroidalState
 from balance_estimators.ground import GroundModel
-from balance_estimators.roots import SCALAR, Backend, newton_bracketed
+from balance_estimators.roots import MAX_ITER, safeguarded_step
 from balance_estimators.status import Status
-from balance_estimators.support_polygon import SupportPolygon
+from balance_estimators.support_polygon import SupportPolygon, closest_core
 
 __all__ = [
     "DEFAULT_PHI_MAX",
@@ -56,12 +57,19 @@ __all__ = [
     "fpe_angle",
     "fpe_residual",
     "planar_fpe",
+    "planar_fpe_core",
+    "project_core",
     "project_to_plane",
 ]
 
 FloatArray = NDArray[np.float64]
 DEFAULT_PHI_MAX = 1.2  # rad (≈ 69°): F at most h·tan(1.2) ≈ 2.6 h from G
 _VEL_EPS = 1e-9  # m/s, rad/s: below this the state is "at rest"
+_OK = int(Status.OK)
+_ZERO_VELOCITY = int(Status.ZERO_VELOCITY)
+_COM_BELOW_ANCHOR = int(Status.COM_BELOW_ANCHOR)
+_NO_ROOT = int(Status.NO_ROOT)
+_NO_POLYGON = np.zeros((0, 3))
 
 
 class PlanarState(NamedTuple):
@@ -110,44 +118,35 @@ class FpeResult(NamedTuple):
     plane_normal: FloatArray
 
 
-def project_to_plane(state: CentroidalState, cog: ArrayLike, normal: ArrayLike) -> PlanarState:
-    """Project the centroidal state into the vertical plane through C with horizontal normal n̂.
-
-    ω = −ω_C·n̂, I_C = n̂ᵀĨ_C n̂, ḣ = v_C·k̂, v = v_C·û with û = k̂ × n̂ (section 3.1).
-    ``normal`` is made horizontal and unit; a zero horizontal part gives n̂ = ŷ.
-    """
-    n = normal if isinstance(normal, tuple) else np.asarray(normal, dtype=float).tolist()
-    nx, ny = float(n[0]), float(n[1])
-    norm = math.hypot(nx, ny)
-    nx, ny = (nx / norm, ny / norm) if norm > 0.0 else (0.0, 1.0)
-    ux, uy = -ny, nx  # û = k̂ × n̂
-    g = np.asarray(cog, dtype=float)
-    vx, vy, vz = state.com_velocity.tolist()
-    wx, wy, _ = state.average_angular_velocity.tolist()
-    (i00, i01, _), (_, i11, _), _ = state.inertia.tolist()
-    return PlanarState(
-        mass=state.mass,
-        height=float(state.com[2] - g[2]),
-        vertical_velocity=vz,
-        horizontal_velocity=vx * ux + vy * uy,
-        inertia=nx * nx * i00 + 2.0 * nx * ny * i01 + ny * ny * i11,
-        angular_velocity=-(wx * nx + wy * ny),
-        cog=g,
-        direction=np.array([ux, uy, 0.0]),
-        normal=np.array([nx, ny, 0.0]),
-    )
+@njit(cache=True)
+def project_core(
+    com_velocity: FloatArray, omega_c: FloatArray, inertia: FloatArray, nx: float, ny: float
+) -> tuple[float, float, float, float, float, float, float, float]:
+    """Plane quantities (section 3.1) for the horizontal normal (nx, ny): returns
+    (ḣ, v, I_C, ω, ûx, ûy, n̂x, n̂y) with û = k̂ × n̂, I_C = n̂ᵀĨ_C n̂, ω = −ω_C·n̂."""
+    norm = math.sqrt(nx * nx + ny * ny)
+    if norm > 0.0:
+        nx, ny = nx / norm, ny / norm
+    else:
+        nx, ny = 0.0, 1.0
+    ux, uy = -ny, nx
+    v = com_velocity[0] * ux + com_velocity[1] * uy
+    ic = nx * nx * inertia[0, 0] + 2.0 * nx * ny * inertia[0, 1] + ny * ny * inertia[1, 1]
+    w = -(omega_c[0] * nx + omega_c[1] * ny)
+    return com_velocity[2], v, ic, w, ux, uy, nx, ny
 
 
-def fpe_residual(
-    phi: Any, m: Any, h: Any, hd: Any, v: Any, Ic: Any, w: Any, g: float, xp: Backend
-) -> tuple[Any, Any]:
-    """Energy residual of eq. (2.10), R(φ) = T⁺(φ) − m g h (1 − cos φ)/cos φ (J), and dR/dφ."""
-    c = xp.cos(phi)
-    s = xp.sin(phi)
-    A = m * h * (hd * s + v * c) + Ic * w * c
-    dA = m * h * (hd * c - v * s) - Ic * w * s
-    W = m * h * h + Ic * c * c
-    dW = -2.0 * Ic * c * s
+@njit(cache=True)
+def fpe_residual(phi: float, p: Any) -> tuple[float, float]:
+    """Energy residual of eq. (2.10), R(φ) = T⁺(φ) − m g h (1 − cos φ)/cos φ (J), and dR/dφ;
+    ``p`` = (m, h, ḣ, v, I_C, ω, g)."""
+    m, h, hd, v, ic, w, g = p
+    c = math.cos(phi)
+    s = math.sin(phi)
+    A = m * h * (hd * s + v * c) + ic * w * c
+    dA = m * h * (hd * c - v * s) - ic * w * s
+    W = m * h * h + ic * c * c
+    dW = -2.0 * ic * c * s
     T = A * A / (2.0 * W)
     dT = A * dA / W - T * dW / W
     U = m * g * h * (1.0 - c) / c
@@ -155,49 +154,86 @@ def fpe_residual(
     return T - U, dT - dU
 
 
+@njit(cache=True)
 def fpe_angle(
-    m: Any,
-    h: Any,
-    hd: Any,
-    v: Any,
-    Ic: Any,
-    w: Any,
+    m: float,
+    h: float,
+    hd: float,
+    v: float,
+    ic: float,
+    w: float,
     g: float,
     phi_max: float = DEFAULT_PHI_MAX,
-    xp: Backend = SCALAR,
-) -> tuple[Any, Any]:
-    """Solve eq. (2.10) for the signed leg angle φ (rad) on (−φ_max, φ_max).
-
-    Works elementwise on floats (``xp=SCALAR``) or arrays (``xp=VECTOR``); requires h > 0.
+) -> tuple[float, bool]:
+    """Solve eq. (2.10) for the signed leg angle φ (rad) on (−φ_max, φ_max); requires h > 0.
 
     Returns:
         (φ, no_root): ``no_root`` where even φ_max absorbs too little energy (R(φ_max) > 0);
         there φ = ±φ_max (best effort).
     """
-    L = m * h * v + Ic * w
-    sgn = xp.where(L < 0.0, -1.0, 1.0)
-    vs = sgn * v
-    ws = sgn * w
-    r_max, _ = fpe_residual(phi_max, m, h, hd, vs, Ic, ws, g, xp)
-    no_root = r_max > 0.0
-    # small-angle seed: (m h v + Ic ω)² / (2 W0) = m g h φ² / 2  (the ICP limit, see tests)
-    W0 = m * h * h + Ic
-    seed = xp.minimum(abs(L) / xp.sqrt(m * g * h * W0), 0.5 * phi_max)
+    L = m * h * v + ic * w
+    sgn = -1.0 if L < 0.0 else 1.0
+    p = (m, h, hd, sgn * v, ic, sgn * w, g)
+    r_max, _ = fpe_residual(phi_max, p)
+    if r_max > 0.0:
+        return sgn * phi_max, True
+    # small-angle seed: (m h v + I ω)² / (2 W0) = m g h φ² / 2  (the ICP limit, see tests)
+    x = min(abs(L) / math.sqrt(m * g * h * (m * h * h + ic)), 0.5 * phi_max)
+    lo, hi = 0.0, phi_max
+    for _ in range(MAX_ITER):
+        f, df = fpe_residual(x, p)
+        x, lo, hi, done = safeguarded_step(x, f, df, lo, hi, True)
+        if done:
+            break
+    return sgn * x, False
 
-    def fdf(x: Any) -> tuple[Any, Any]:
-        return fpe_residual(x, m, h, hd, vs, Ic, ws, g, xp)
 
-    phi = newton_bracketed(fdf, 0.0 * seed, phi_max + 0.0 * seed, seed, True, xp)
-    phi = xp.where(no_root, phi_max, phi)
-    return sgn * phi, no_root
+@njit(cache=True)
+def planar_fpe_core(
+    m: float,
+    h: float,
+    hd: float,
+    v: float,
+    ic: float,
+    w: float,
+    gx: float,
+    gy: float,
+    gz: float,
+    ux: float,
+    uy: float,
+    g: float,
+    phi_max: float,
+    polygon: FloatArray,
+    has_polygon: bool,
+) -> tuple[float, float, float, float, bool, bool, int]:
+    """FPE point of a planar state: (x, y, z, φ, valid, step_needed, status)."""
+    if not h > 0.0:
+        return gx, gy, gz, 0.0, False, False, _COM_BELOW_ANCHOR
+    if abs(v) <= _VEL_EPS and abs(hd) <= _VEL_EPS and abs(w) <= _VEL_EPS:
+        step = has_polygon and closest_core(polygon, gx, gy)[3] > 0.0
+        return gx, gy, gz, 0.0, True, step, _ZERO_VELOCITY
+    phi, no_root = fpe_angle(m, h, hd, v, ic, w, g, phi_max)
+    d = h * math.tan(phi)
+    x, y = gx + d * ux, gy + d * uy
+    step = has_polygon and closest_core(polygon, x, y)[3] > 0.0
+    return x, y, gz, phi, not no_root, step, _NO_ROOT if no_root else _OK
 
 
-def _rest(p: PlanarState) -> bool:
-    return (
-        abs(p.horizontal_velocity) <= _VEL_EPS
-        and abs(p.vertical_velocity) <= _VEL_EPS
-        and abs(p.angular_velocity) <= _VEL_EPS
+def project_to_plane(state: CentroidalState, cog: ArrayLike, normal: ArrayLike) -> PlanarState:
+    """Project the centroidal state into the vertical plane through C with horizontal normal n̂.
+
+    ω = −ω_C·n̂, I_C = n̂ᵀĨ_C n̂, ḣ = v_C·k̂, v = v_C·û with û = k̂ × n̂ (section 3.1).
+    ``normal`` is made horizontal and unit; a zero horizontal part gives n̂ = ŷ.
+    """
+    n = np.asarray(normal, dtype=float)
+    g = np.asarray(cog, dtype=float)
+    hd, v, ic, w, ux, uy, nx, ny = project_core(
+        state.com_velocity, state.average_angular_velocity, state.inertia, float(n[0]), float(n[1])
     )
+    return PlanarState(
+        state.mass, float(state.com[2] - g[2]), hd, v, ic, w, g,
+        np.array([ux, uy, 0.0]), np.array([nx, ny, 0.0]),
+    )  # fmt: skip
 
 
 def planar_fpe(
@@ -209,30 +245,15 @@ def planar_fpe(
     """FPE point of a planar state: φ from eq. (2.10), F = G + h tan(φ) û.
 
     Status: COM_BELOW_ANCHOR (h ≤ 0, F = G, invalid), ZERO_VELOCITY (at rest, F = G),
-    NO_ROOT (F at ±φ_max, invalid), else OK.
+    NO_ROOT (F at ±φ_max, invalid), else OK. ``step_needed``: F outside ``support``.
     """
-    G = p.cog
-    if not p.height > 0.0:
-        return FpeResult(G.copy(), 0.0, False, False, Status.COM_BELOW_ANCHOR, p.normal)
-    if _rest(p):
-        step = support is not None and not support.empty and support.signed_distance(G) > 0.0
-        return FpeResult(G.copy(), 0.0, True, step, Status.ZERO_VELOCITY, p.normal)
-    phi, no_root = fpe_angle(
-        p.mass,
-        p.height,
-        p.vertical_velocity,
-        p.horizontal_velocity,
-        p.inertia,
-        p.angular_velocity,
-        g,
-        phi_max,
-    )
-    d = p.height * math.tan(phi)
-    gx, gy, gz = G.tolist()
-    x, y = gx + d * float(p.direction[0]), gy + d * float(p.direction[1])
-    step = support is not None and support.closest_xy(x, y)[3] > 0.0
-    status = Status.NO_ROOT if no_root else Status.OK
-    return FpeResult(np.array([x, y, gz]), phi, not no_root, step, status, p.normal)
+    poly = _NO_POLYGON if support is None else support.vertices
+    x, y, z, phi, valid, step, status = planar_fpe_core(
+        p.mass, p.height, p.vertical_velocity, p.horizontal_velocity, p.inertia,
+        p.angular_velocity, float(p.cog[0]), float(p.cog[1]), float(p.cog[2]),
+        float(p.direction[0]), float(p.direction[1]), g, phi_max, poly, support is not None,
+    )  # fmt: skip
+    return FpeResult(np.array([x, y, z]), phi, valid, step, Status(status), p.normal)
 
 
 def fpe(

@@ -17,16 +17,61 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
+from numpy.typing import NDArray
 
 from balance_estimators.centroidal import CentroidalState
-from balance_estimators.fpe import DEFAULT_PHI_MAX, FpeResult, planar_fpe, project_to_plane
+from balance_estimators.fpe import DEFAULT_PHI_MAX, FpeResult, planar_fpe_core, project_core
 from balance_estimators.ground import GroundModel
 from balance_estimators.status import Status
-from balance_estimators.support_polygon import SupportPolygon
+from balance_estimators.support_polygon import SupportPolygon, closest_core
 
-__all__ = ["fpe3d", "fpe3d_plane_normal"]
+__all__ = ["fpe3d", "fpe3d_core", "fpe3d_plane_normal"]
 
-_K_EPS = 1e-12  # N·m·s: below this |k_G,h| defines no plane
+FloatArray = NDArray[np.float64]
+_K_EPS = 1e-12  # N·m·s per kg: below this |k_G,h| defines no plane
+_ZERO_VELOCITY = int(Status.ZERO_VELOCITY)
+_DEGENERATE = int(Status.DEGENERATE)
+_COM_BELOW_ANCHOR = int(Status.COM_BELOW_ANCHOR)
+
+
+@njit(cache=True)
+def fpe3d_core(
+    mass: float,
+    com: FloatArray,
+    com_velocity: FloatArray,
+    k_c: FloatArray,
+    omega_c: FloatArray,
+    inertia: FloatArray,
+    gz: float,
+    g: float,
+    phi_max: float,
+    polygon: FloatArray,
+    has_polygon: bool,
+) -> tuple[float, float, float, float, bool, bool, int, float, float]:
+    """3D FPE on arrays: (x, y, z, φ, valid, step_needed, status, n̂x, n̂y).
+
+    k_G,h = horizontal part of k_C + (C − G) × m v_C with C − G = (0, 0, h)."""
+    cx, cy = com[0], com[1]
+    h = com[2] - gz
+    kx = k_c[0] - mass * h * com_velocity[1]
+    ky = k_c[1] + mass * h * com_velocity[0]
+    n = math.sqrt(kx * kx + ky * ky)
+    if n <= _K_EPS * max(1.0, mass):
+        at_rest = True
+        for i in range(3):
+            if com_velocity[i] != 0.0 or k_c[i] != 0.0:
+                at_rest = False
+        status = _ZERO_VELOCITY if at_rest else _DEGENERATE
+        if not h > 0.0:
+            status = _COM_BELOW_ANCHOR
+        step = has_polygon and closest_core(polygon, cx, cy)[3] > 0.0
+        return cx, cy, gz, 0.0, at_rest, step, status, 0.0, 1.0
+    hd, v, ic, w, ux, uy, nx, ny = project_core(com_velocity, omega_c, inertia, kx / n, ky / n)
+    x, y, z, phi, valid, step, status = planar_fpe_core(
+        mass, h, hd, v, ic, w, cx, cy, gz, ux, uy, g, phi_max, polygon, has_polygon
+    )
+    return x, y, z, phi, valid, step, status, nx, ny
 
 
 def fpe3d_plane_normal(
@@ -48,14 +93,11 @@ def fpe3d(
     support: SupportPolygon | None = None,
 ) -> FpeResult:
     """3D FPE point (section 3.1): planar FPE (eq. 2.10) in the plane normal to k_G,h."""
-    cx, cy, cz = state.com.tolist()
-    G = np.array([cx, cy, ground.height(cx, cy)])
-    n = fpe3d_plane_normal(state, G)
-    if n is None:
-        at_rest = (state.com_velocity.tolist() + state.angular_momentum.tolist()).count(0.0) == 6
-        status = Status.ZERO_VELOCITY if at_rest else Status.DEGENERATE
-        if not cz > G[2]:
-            status = Status.COM_BELOW_ANCHOR
-        step = support is not None and support.closest_xy(cx, cy)[3] > 0.0
-        return FpeResult(G, 0.0, at_rest, step, status, np.array([0.0, 1.0, 0.0]))
-    return planar_fpe(project_to_plane(state, G, n), g, phi_max, support)
+    cx, cy, _ = state.com.tolist()
+    poly = np.zeros((0, 3)) if support is None else support.vertices
+    x, y, z, phi, valid, step, status, nx, ny = fpe3d_core(
+        state.mass, state.com, state.com_velocity, state.angular_momentum,
+        state.average_angular_velocity, state.inertia, ground.height(cx, cy), g, phi_max,
+        poly, support is not None,
+    )  # fmt: skip
+    return FpeResult(np.array([x, y, z]), phi, valid, step, Status(status), np.array([nx, ny, 0.0]))

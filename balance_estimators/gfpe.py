@@ -31,25 +31,32 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from balance_estimators.centroidal import CentroidalState
-from balance_estimators.ground import GroundModel
+from balance_estimators.ground import GroundModel, ground_height, ground_normal
 from balance_estimators.sfpe import (
     DEFAULT_ALPHA_MAX,
     THRESHOLD_RTOL,
-    no_step_point,
-    slope_angle,
+    no_step_core,
+    slope_core,
     solve_step_alpha,
-    step_point,
+    step_point_core,
 )
 from balance_estimators.status import Status
 from balance_estimators.support_polygon import SupportPolygon
 
-__all__ = ["GfpeResult", "gfpe"]
+__all__ = ["GfpeResult", "gfpe", "gfpe_core"]
 
 FloatArray = NDArray[np.float64]
 _VEL_EPS = 1e-9
+_OK = int(Status.OK)
+_NO_CONTACT = int(Status.NO_CONTACT)
+_ZERO_VELOCITY = int(Status.ZERO_VELOCITY)
+_COM_BELOW_ANCHOR = int(Status.COM_BELOW_ANCHOR)
+_NO_ROOT = int(Status.NO_ROOT)
+_AT_THRESHOLD = int(Status.AT_THRESHOLD)
 
 
 class GfpeResult(NamedTuple):
@@ -72,6 +79,66 @@ class GfpeResult(NamedTuple):
     alpha: float = 0.0
 
 
+@njit(cache=True)
+def gfpe_core(
+    mass: float,
+    com: FloatArray,
+    com_velocity: FloatArray,
+    cop: FloatArray,
+    has_cop: bool,
+    polygon: FloatArray,
+    planes: FloatArray,
+    polygons: FloatArray,
+    counts: NDArray[np.int64],
+    g: float,
+    alpha_max: float,
+) -> tuple[
+    float, float, float, bool, bool, int, float, float, float, float, float, float, float,
+    float,
+]:  # fmt: skip
+    """The GFPE on arrays: (x, y, z, valid, step_needed, status, Ax, Ay, Az, n̂x, n̂y, E0,
+    m g l, α). Without a COP the polygon's vertex mean stands in."""
+    cx, cy, cz = com[0], com[1], com[2]
+    vx, vy, vz = com_velocity[0], com_velocity[1], com_velocity[2]
+    gz = ground_height(planes, polygons, counts, cx, cy)
+    k = polygon.shape[0]
+    if has_cop:
+        px, py, pz = cop[0], cop[1], cop[2]
+    elif k > 0:
+        px, py, pz = polygon[:, 0].mean(), polygon[:, 1].mean(), polygon[:, 2].mean()
+    else:
+        return cx, cy, gz, False, True, _NO_CONTACT, cx, cy, gz, 0.0, 0.0, 0.0, 0.0, 0.0
+    vh = math.sqrt(vx * vx + vy * vy)
+    if vh <= _VEL_EPS:
+        return cx, cy, gz, True, False, _ZERO_VELOCITY, px, py, pz, 0.0, 0.0, 0.0, 0.0, 0.0
+    ux, uy = vx / vh, vy / vh
+    nx, ny = uy, -ux  # n̂ = û × k̂
+    off = (px - cx) * nx + (py - cy) * ny
+    ax, ay, az = px - off * nx, py - off * ny, pz
+    ru = (cx - ax) * ux + (cy - ay) * uy
+    rz = cz - az
+    if not rz > 0.0:
+        return ax, ay, az, False, True, _COM_BELOW_ANCHOR, ax, ay, az, nx, ny, 0.0, 0.0, 0.0
+    leg = math.sqrt(ru * ru + rz * rz)
+    theta0 = math.atan2(ru, rz)
+    omega0 = (vh * math.cos(theta0) - vz * math.sin(theta0)) / leg
+    E0 = 0.5 * mass * leg * leg * omega0 * omega0 + mass * g * rz
+    thr = mass * g * leg
+    if theta0 <= 0.0 and abs(E0 - thr) <= THRESHOLD_RTOL * thr:
+        return ax, ay, az, True, False, _AT_THRESHOLD, ax, ay, az, nx, ny, E0, thr, 0.0
+    if theta0 <= 0.0 and thr > E0:
+        x, y, z = no_step_core(cx, cy, gz, ax, ay, az, E0, mass, g, leg)
+        return x, y, z, True, False, _OK, ax, ay, az, nx, ny, E0, thr, 0.0
+    gnx, gny, gnz = ground_normal(planes, polygons, counts, ax, ay)
+    beta = slope_core(gnx, gny, gnz, ux, uy)
+    alpha, no_root = solve_step_alpha(
+        E0, 0.0, 0.0, 0.0, mass, leg, g, beta, max(0.0, theta0 + beta), alpha_max, 0.0, 0.0
+    )
+    x, y, z = step_point_core(ax, ay, az, ux, uy, leg, alpha, beta)
+    status = _NO_ROOT if no_root else _OK
+    return x, y, z, not no_root, True, status, ax, ay, az, nx, ny, E0, thr, alpha
+
+
 def gfpe(
     state: CentroidalState,
     cop: ArrayLike | None,
@@ -80,51 +147,18 @@ def gfpe(
     g: float = 9.81,
     alpha_max: float = DEFAULT_ALPHA_MAX,
 ) -> GfpeResult:
-    """GFPE point (see module docstring). ``cop`` in m (None → SP centroid).
+    """GFPE point (see module docstring). ``cop`` in m (None → SP vertex mean).
 
     Status: NO_CONTACT (no SP and no COP), ZERO_VELOCITY (no horizontal COM velocity: point G),
     COM_BELOW_ANCHOR, AT_THRESHOLD, NO_ROOT (best effort at α_max, invalid), OK.
     """
-    cx, cy, cz = state.com.tolist()
-    vx, vy, vz = state.com_velocity.tolist()
-    m = state.mass
-    G = np.array([cx, cy, ground.height(cx, cy)])
-    if cop is None:
-        if support.empty:
-            return GfpeResult(G, False, True, Status.NO_CONTACT, G.copy(), np.zeros(3))
-        px, py, pz = support.centroid.tolist()
-    else:
-        px, py, pz = np.asarray(cop, dtype=float).tolist()
-    vh = math.hypot(vx, vy)
-    if vh <= _VEL_EPS:
-        return GfpeResult(G, True, False, Status.ZERO_VELOCITY, np.array([px, py, pz]), np.zeros(3))
-    ux, uy = vx / vh, vy / vh
-    nx, ny = uy, -ux  # n̂ = û × k̂
-    off = (px - cx) * nx + (py - cy) * ny
-    A = (px - off * nx, py - off * ny, pz)
-    ru = (cx - A[0]) * ux + (cy - A[1]) * uy
-    rz = cz - pz
-    normal = np.array([nx, ny, 0.0])
-    anchor = np.array(A)
-    if not rz > 0.0:
-        return GfpeResult(anchor.copy(), False, True, Status.COM_BELOW_ANCHOR, anchor, normal)
-    leg = math.hypot(ru, rz)
-    theta0 = math.atan2(ru, rz)
-    omega0 = (vh * math.cos(theta0) - vz * math.sin(theta0)) / leg
-    E0 = 0.5 * m * leg * leg * omega0 * omega0 + m * g * rz
-    threshold = m * g * leg
-    if theta0 <= 0.0 and abs(E0 - threshold) <= THRESHOLD_RTOL * threshold:
-        return GfpeResult(
-            anchor.copy(), True, False, Status.AT_THRESHOLD, anchor, normal, E0, threshold
-        )
-    if theta0 <= 0.0 and threshold > E0:
-        point = no_step_point(G, anchor, E0, m, g, leg)
-        return GfpeResult(point, True, False, Status.OK, anchor, normal, E0, threshold)
-    u = (ux, uy)
-    beta = slope_angle(ground, A, u)
-    alpha, no_root = solve_step_alpha(
-        E0, 0.0, 0.0, 0.0, m, leg, g, beta, max(0.0, theta0 + beta), alpha_max
-    )
-    point = step_point(A, u, leg, alpha, beta)
-    status = Status.NO_ROOT if no_root else Status.OK
-    return GfpeResult(point, not no_root, True, status, anchor, normal, E0, threshold, alpha)
+    a = ground.arrays()
+    p = np.zeros(3) if cop is None else np.asarray(cop, dtype=float)
+    r = gfpe_core(
+        state.mass, state.com, state.com_velocity, p, cop is not None, support.vertices,
+        a.planes, a.polygons, a.counts, g, alpha_max,
+    )  # fmt: skip
+    return GfpeResult(
+        np.array(r[0:3]), r[3], r[4], Status(r[5]), np.array(r[6:9]),
+        np.array([r[9], r[10], 0.0]), r[11], r[12], r[13],
+    )  # fmt: skip

@@ -17,24 +17,41 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from balance_estimators.errors import ConfigError
 
 __all__ = [
     "FlatGround",
+    "GroundArrays",
     "GroundModel",
     "InclinedPlane",
     "PlanarRegion",
     "PlanarRegions",
     "ground_from_config",
+    "ground_height",
+    "ground_normal",
     "project",
 ]
 
 FloatArray = NDArray[np.float64]
+
+
+class GroundArrays(NamedTuple):
+    """A ground model as arrays, for the compiled estimator kernels.
+
+    ``planes`` (R, 6): point (x, y, z) and upward unit normal of each region's plane, m;
+    ``polygons`` (R, K, 2): each region's CCW convex horizontal extent (first ``counts[r]``
+    rows used); ``counts`` (R,): vertex counts, 0 = unbounded (the plane everywhere).
+    """
+
+    planes: FloatArray
+    polygons: FloatArray
+    counts: NDArray[np.int64]
 
 
 class GroundModel(Protocol):
@@ -48,15 +65,82 @@ class GroundModel(Protocol):
         """Upward unit normal of the ground at (x, y)."""
         ...
 
-    def heights(self, x: FloatArray, y: FloatArray) -> FloatArray:
-        """Vectorized :meth:`height` over arrays of horizontal coordinates."""
+    def arrays(self) -> GroundArrays:
+        """The model as arrays (see :class:`GroundArrays`)."""
         ...
+
+
+@njit(cache=True)
+def polygon_distance(poly: FloatArray, n: int, x: float, y: float) -> float:
+    """Signed horizontal distance of (x, y) to the CCW convex polygon ``poly[:n]``, m (< 0 in)."""
+    inside = True
+    best = math.inf
+    for i in range(n):
+        ax, ay = poly[i, 0], poly[i, 1]
+        j = (i + 1) % n
+        ex, ey = poly[j, 0] - ax, poly[j, 1] - ay
+        L2 = ex * ex + ey * ey
+        t = ((x - ax) * ex + (y - ay) * ey) / L2 if L2 > 0.0 else 0.0
+        t = min(1.0, max(0.0, t))
+        dx, dy = x - (ax + t * ex), y - (ay + t * ey)
+        best = min(best, math.sqrt(dx * dx + dy * dy))
+        if ex * (y - ay) - ey * (x - ax) < 0.0:
+            inside = False
+    return -best if inside else best
+
+
+@njit(cache=True)
+def region_index(planes: FloatArray, polygons: FloatArray, counts: Any, x: float, y: float) -> int:
+    """The region supplying the ground at (x, y): the highest containing one, else the nearest."""
+    best, best_h, near, near_d = -1, -math.inf, 0, math.inf
+    for r in range(planes.shape[0]):
+        d = -1.0 if counts[r] == 0 else polygon_distance(polygons[r], counts[r], x, y)
+        if d <= 0.0:
+            h = plane_height(planes[r], x, y)
+            if h > best_h:
+                best, best_h = r, h
+        elif d < near_d:
+            near, near_d = r, d
+    return best if best >= 0 else near
+
+
+@njit(cache=True)
+def plane_height(plane: FloatArray, x: float, y: float) -> float:
+    """h = p_z − (n_x (x − p_x) + n_y (y − p_y)) / n_z for plane = (p, n), m."""
+    return plane[2] - (plane[3] * (x - plane[0]) + plane[4] * (y - plane[1])) / plane[5]
+
+
+@njit(cache=True)
+def ground_height(
+    planes: FloatArray, polygons: FloatArray, counts: Any, x: float, y: float
+) -> float:
+    """Ground height at (x, y) of a :class:`GroundArrays` model, m."""
+    if planes.shape[0] == 1 and counts[0] == 0:
+        return plane_height(planes[0], x, y)
+    return plane_height(planes[region_index(planes, polygons, counts, x, y)], x, y)
+
+
+@njit(cache=True)
+def ground_normal(
+    planes: FloatArray, polygons: FloatArray, counts: Any, x: float, y: float
+) -> tuple[float, float, float]:
+    """Upward unit normal at (x, y) of a :class:`GroundArrays` model."""
+    r = 0 if planes.shape[0] == 1 else region_index(planes, polygons, counts, x, y)
+    return planes[r, 3], planes[r, 4], planes[r, 5]
 
 
 def project(ground: GroundModel, point: ArrayLike) -> FloatArray:
     """Projection of a point onto the ground along gravity: (x, y, h(x, y)), m."""
     p = np.asarray(point, dtype=float)
     return np.array([p[0], p[1], ground.height(float(p[0]), float(p[1]))])
+
+
+def _single_plane(
+    point: tuple[float, float, float], normal: tuple[float, float, float]
+) -> GroundArrays:
+    return GroundArrays(
+        np.array([[*point, *normal]], dtype=float), np.zeros((1, 1, 2)), np.zeros(1, dtype=np.int64)
+    )
 
 
 @dataclass(frozen=True)
@@ -73,9 +157,9 @@ class FlatGround:
         """(0, 0, 1)."""
         return (0.0, 0.0, 1.0)
 
-    def heights(self, x: FloatArray, y: FloatArray) -> FloatArray:
-        """Vectorized height."""
-        return np.full(np.shape(x), self.height_m)
+    def arrays(self) -> GroundArrays:
+        """One unbounded horizontal plane."""
+        return _single_plane((0.0, 0.0, float(self.height_m)), (0.0, 0.0, 1.0))
 
     def project(self, point: ArrayLike) -> FloatArray:
         """(x, y, height)."""
@@ -99,41 +183,19 @@ class InclinedPlane:
 
     def height(self, x: float, y: float) -> float:
         """h = p_z − (n_x (x − p_x) + n_y (y − p_y)) / n_z, m."""
-        nx, ny, nz = self.normal_vector
-        px, py, pz = self.point
-        return pz - (nx * (x - px) + ny * (y - py)) / nz
+        return float(plane_height(self.arrays().planes[0], x, y))
 
     def normal(self, x: float, y: float) -> tuple[float, float, float]:
         """The plane's unit normal."""
         return self.normal_vector
 
-    def heights(self, x: FloatArray, y: FloatArray) -> FloatArray:
-        """Vectorized height."""
-        nx, ny, nz = self.normal_vector
-        px, py, pz = self.point
-        return pz - (nx * (np.asarray(x) - px) + ny * (np.asarray(y) - py)) / nz
+    def arrays(self) -> GroundArrays:
+        """One unbounded plane."""
+        return _single_plane(self.point, self.normal_vector)
 
     def project(self, point: ArrayLike) -> FloatArray:
         """(x, y, h(x, y))."""
         return project(self, point)
-
-
-def _polygon_distance(poly: FloatArray, x: float, y: float) -> float:
-    """Signed distance of (x, y) to a CCW convex polygon (k, 2): < 0 inside."""
-    k = poly.shape[0]
-    inside = True
-    best = math.inf
-    for i in range(k):
-        ax, ay = poly[i]
-        bx, by = poly[(i + 1) % k]
-        ex, ey = bx - ax, by - ay
-        L2 = ex * ex + ey * ey
-        t = 0.0 if L2 == 0.0 else min(1.0, max(0.0, ((x - ax) * ex + (y - ay) * ey) / L2))
-        dx, dy = x - (ax + t * ex), y - (ay + t * ey)
-        best = min(best, math.hypot(dx, dy))
-        if ex * (y - ay) - ey * (x - ax) < 0.0:
-            inside = False
-    return -best if inside else best
 
 
 @dataclass(frozen=True)
@@ -145,7 +207,8 @@ class PlanarRegion:
 
     def distance(self, x: float, y: float) -> float:
         """Signed horizontal distance of (x, y) to the region's polygon, m (< 0 inside)."""
-        return _polygon_distance(self.polygon, x, y)
+        poly = np.ascontiguousarray(self.polygon, dtype=float)
+        return float(polygon_distance(poly, poly.shape[0], x, y))
 
 
 @dataclass(frozen=True)
@@ -158,23 +221,32 @@ class PlanarRegions:
         if not self.regions:
             raise ConfigError("planar regions ground needs at least one region")
 
+    def arrays(self) -> GroundArrays:
+        """All regions, polygons padded to the largest vertex count."""
+        k = max(r.polygon.shape[0] for r in self.regions)
+        polys = np.zeros((len(self.regions), k, 2))
+        for i, r in enumerate(self.regions):
+            polys[i, : r.polygon.shape[0]] = r.polygon
+        planes = np.array([[*r.plane.point, *r.plane.normal_vector] for r in self.regions])
+        counts = np.array([r.polygon.shape[0] for r in self.regions], dtype=np.int64)
+        return GroundArrays(planes, polys, counts)
+
     def region_at(self, x: float, y: float) -> PlanarRegion:
         """The region that supplies the ground at (x, y)."""
-        inside = [r for r in self.regions if r.distance(x, y) <= 0.0]
-        if inside:
-            return max(inside, key=lambda r: r.plane.height(x, y))
-        return min(self.regions, key=lambda r: r.distance(x, y))
+        a = self.arrays()
+        return self.regions[int(region_index(a.planes, a.polygons, a.counts, x, y))]
 
     def height(self, x: float, y: float) -> float:
         """Height of the supplying region's plane at (x, y), m."""
-        return self.region_at(x, y).plane.height(x, y)
+        a = self.arrays()
+        return float(ground_height(a.planes, a.polygons, a.counts, x, y))
 
     def normal(self, x: float, y: float) -> tuple[float, float, float]:
         """Normal of the supplying region's plane."""
         return self.region_at(x, y).plane.normal_vector
 
     def heights(self, x: FloatArray, y: FloatArray) -> FloatArray:
-        """Height at each point (a loop over points: regions are for offline/irregular use)."""
+        """Height at each point, m."""
         xs = np.asarray(x, dtype=float)
         ys = np.asarray(y, dtype=float)
         flat = [

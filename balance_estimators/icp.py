@@ -11,16 +11,20 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from balance_estimators.centroidal import CentroidalState
-from balance_estimators.ground import GroundModel
+from balance_estimators.ground import GroundModel, ground_height
 from balance_estimators.status import Status
-from balance_estimators.support_polygon import SupportPolygon
+from balance_estimators.support_polygon import SupportPolygon, closest_core
 
-__all__ = ["IcpResult", "icp"]
+__all__ = ["IcpResult", "icp", "icp_core"]
 
 FloatArray = NDArray[np.float64]
+_OK = int(Status.OK)
+_ZERO_VELOCITY = int(Status.ZERO_VELOCITY)
+_COM_BELOW_ANCHOR = int(Status.COM_BELOW_ANCHOR)
 
 
 class IcpResult(NamedTuple):
@@ -30,6 +34,31 @@ class IcpResult(NamedTuple):
     valid: bool
     step_needed: bool
     status: Status
+
+
+@njit(cache=True)
+def icp_core(
+    com: FloatArray,
+    com_velocity: FloatArray,
+    planes: FloatArray,
+    polygons: FloatArray,
+    counts: NDArray[np.int64],
+    g: float,
+    polygon: FloatArray,
+    has_polygon: bool,
+) -> tuple[float, float, float, bool, bool, int]:
+    """Eq. (2.9) on arrays: (x, y, z, valid, step_needed, status)."""
+    cx, cy = com[0], com[1]
+    zg = ground_height(planes, polygons, counts, cx, cy)
+    h = com[2] - zg
+    if not h > 0.0:
+        return cx, cy, zg, False, False, _COM_BELOW_ANCHOR
+    b = math.sqrt(h / g)
+    x, y = cx + b * com_velocity[0], cy + b * com_velocity[1]
+    z = ground_height(planes, polygons, counts, x, y)
+    status = _ZERO_VELOCITY if com_velocity[0] == 0.0 and com_velocity[1] == 0.0 else _OK
+    step = has_polygon and closest_core(polygon, x, y)[3] > 0.0
+    return x, y, z, True, step, status
 
 
 def icp(
@@ -46,15 +75,10 @@ def icp(
         g: gravitational acceleration, m/s².
         support: if given, ``step_needed`` tells whether ξ_xy lies outside it.
     """
-    cx, cy, cz = state.com.tolist()
-    zg = ground.height(cx, cy)
-    h = cz - zg
-    if not h > 0.0:
-        return IcpResult(np.array([cx, cy, zg]), False, False, Status.COM_BELOW_ANCHOR)
-    vx, vy, _ = state.com_velocity.tolist()
-    b = math.sqrt(h / g)
-    x, y = cx + b * vx, cy + b * vy
-    point = np.array([x, y, ground.height(x, y)])
-    status = Status.ZERO_VELOCITY if vx == 0.0 and vy == 0.0 else Status.OK
-    step = support is not None and support.closest_xy(x, y)[3] > 0.0
-    return IcpResult(point, True, step, status)
+    a = ground.arrays()
+    poly = np.zeros((0, 3)) if support is None else support.vertices
+    x, y, z, valid, step, status = icp_core(
+        state.com, state.com_velocity, a.planes, a.polygons, a.counts, g, poly,
+        support is not None,
+    )  # fmt: skip
+    return IcpResult(np.array([x, y, z]), valid, step, Status(status))

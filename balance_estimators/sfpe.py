@@ -56,33 +56,43 @@ import math
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from balance_estimators.centroidal import CentroidalState
-from balance_estimators.ground import GroundModel
-from balance_estimators.roots import SCALAR, Backend, newton_bracketed
+from balance_estimators.ground import GroundModel, ground_height, ground_normal
+from balance_estimators.roots import MAX_ITER, safeguarded_step
 from balance_estimators.status import Status
-from balance_estimators.support_polygon import SupportPolygon
+from balance_estimators.support_polygon import SupportPolygon, closest_core, ray_exit_core
 
 __all__ = [
     "DEFAULT_ALPHA_MAX",
     "THRESHOLD_RTOL",
     "SfpeResult",
     "SphericalState",
-    "no_step_point",
+    "no_step_core",
     "select_anchor",
+    "select_anchor_core",
     "sfpe",
+    "sfpe_core",
     "sfpe_residual",
-    "slope_angle",
+    "slope_core",
     "solve_step_alpha",
+    "spherical_core",
     "spherical_state",
-    "step_point",
+    "step_point_core",
 ]
 
 FloatArray = NDArray[np.float64]
 DEFAULT_ALPHA_MAX = 1.2  # rad: half leg separation bound (2α ≤ 137°)
 THRESHOLD_RTOL = 1e-9  # |E0 − m g l0| ≤ THRESHOLD_RTOL · m g l0 → AT_THRESHOLD
 _EPS = 1e-12
+_OK = int(Status.OK)
+_NO_CONTACT = int(Status.NO_CONTACT)
+_ZERO_VELOCITY = int(Status.ZERO_VELOCITY)
+_COM_BELOW_ANCHOR = int(Status.COM_BELOW_ANCHOR)
+_NO_ROOT = int(Status.NO_ROOT)
+_AT_THRESHOLD = int(Status.AT_THRESHOLD)
 AngularMomentumModel = Literal["thesis", "measured"]
 
 
@@ -140,6 +150,279 @@ class SphericalState(NamedTuple):
     energy: float
 
 
+@njit(cache=True)
+def select_anchor_core(
+    polygon: FloatArray, gx: float, gy: float, xix: float, xiy: float
+) -> tuple[float, float, float, bool]:
+    """Anchor Â0 per Fig. 4.2 (see :func:`select_anchor`): (x, y, z, DCM over the SP)."""
+    px, py, pz, dist = closest_core(polygon, xix, xiy)
+    if dist <= 0.0 and polygon.shape[0] >= 3:
+        hit, x, y, z = ray_exit_core(polygon, gx, gy, xix - gx, xiy - gy)
+        if hit:
+            return x, y, z, True
+        x, y, z, _ = closest_core(polygon, gx, gy)
+        return x, y, z, True
+    return px, py, pz, False
+
+
+@njit(cache=True)
+def spherical_core(
+    mass: float,
+    com: FloatArray,
+    com_velocity: FloatArray,
+    k_c: FloatArray,
+    inertia: FloatArray,
+    ax: float,
+    ay: float,
+    az: float,
+    g: float,
+    measured: bool,
+) -> tuple[float, float, float, float, float, float, float, float, float, float, float, float]:
+    """(l0, θ, ω, γ, e_ρx, e_ρy, I^ω_C, I^γ_C, k^ω, k^γ, E0, r_z) of C about (ax, ay, az)."""
+    vx, vy, vz = com_velocity[0], com_velocity[1], com_velocity[2]
+    rx, ry, rz = com[0] - ax, com[1] - ay, com[2] - az
+    rho = math.sqrt(rx * rx + ry * ry)
+    l0 = math.sqrt(rho * rho + rz * rz)
+    theta = math.atan2(rho, rz)
+    if rho > _EPS:
+        ex, ey = rx / rho, ry / rho
+    else:  # C right above Â0: take the plane along the horizontal velocity
+        vh = math.sqrt(vx * vx + vy * vy)
+        ex, ey = (vx / vh, vy / vh) if vh > _EPS else (1.0, 0.0)
+    px, py = -ey, ex  # e_φ = k̂ × e_ρ
+    st, ct = math.sin(theta), math.cos(theta)
+    v_theta = ct * (vx * ex + vy * ey) - st * vz
+    v_phi = vx * px + vy * py
+    omega = v_theta / l0 if l0 > _EPS else 0.0
+    gamma = v_phi / rho if rho > _EPS else 0.0
+    i_w = px * px * inertia[0, 0] + 2.0 * px * py * inertia[0, 1] + py * py * inertia[1, 1]
+    i_g = inertia[2, 2]
+    M = mass * l0 * l0
+    if measured:  # k_A = k_C + (C − Â0) × m v_C
+        kax = k_c[0] + mass * (ry * vz - rz * vy)
+        kay = k_c[1] + mass * (rz * vx - rx * vz)
+        k_w = kax * px + kay * py
+        k_g = k_c[2] + mass * (rx * vy - ry * vx)
+    else:
+        k_w = (i_w + M) * omega
+        k_g = (i_g + M * st * st) * gamma
+    j0 = max(i_g + M * st * st, _EPS)
+    energy = k_w * k_w / (2.0 * (i_w + M)) + k_g * k_g / (2.0 * j0) + mass * g * rz
+    return l0, theta, omega, gamma, ex, ey, i_w, i_g, k_w, k_g, energy, rz
+
+
+@njit(cache=True)
+def sfpe_residual(alpha: float, p: Any) -> tuple[float, float]:
+    """Residual f(α) = [E* − T^γ_+ − U_+] − ζ² [E0 − T^γ_− − U_−] of eq. (4.14) (J) and f'(α).
+
+    ``p`` = (β, E0, K = (k^γ_0)²/2, I^ω_C, I^γ_C, m, l, g, θ*, ω*) in rad, J, J·kg·m², kg·m²,
+    kg·m², kg, m, m/s², rad, rad/s.
+    """
+    beta, E0, K, i_w, i_g, m, leg, g, theta_star, omega_star = p
+    M = m * leg * leg
+    mgl = m * g * leg
+    tiny = 1e-12 * M + 1e-300
+    tm = alpha - beta
+    tp = alpha + beta
+    sm, cm = math.sin(tm), math.cos(tm)
+    sp, cp = math.sin(tp), math.cos(tp)
+    Jm = max(i_g + M * sm * sm, tiny)
+    Jp = max(i_g + M * sp * sp, tiny)
+    Js = max(i_g + M * math.sin(theta_star) ** 2, tiny)
+    dJm = 2.0 * M * sm * cm
+    dJp = 2.0 * M * sp * cp
+    s2 = math.sin(2.0 * alpha)
+    Pn = i_g - M * sp * sm  # (4.10) numerator, d± = l sin θ±
+    dPn = -M * s2
+    psi = Pn / Jm
+    dpsi = (dPn * Jm - Pn * dJm) / (Jm * Jm)
+    Iw = i_w + M
+    zeta = (i_w + M * math.cos(2.0 * alpha)) / Iw  # (4.8)
+    dzeta = -2.0 * M * s2 / Iw
+    Tm = E0 - K / Jm - mgl * cm  # (4.6)
+    dTm = K * dJm / (Jm * Jm) + mgl * sm
+    inv = 1.0 / Js - 1.0 / Jp
+    need = 0.5 * Iw * omega_star * omega_star + psi * psi * K * inv
+    need += mgl * (math.cos(theta_star) - cp)
+    dneed = 2.0 * psi * dpsi * K * inv + psi * psi * K * dJp / (Jp * Jp) + mgl * sp
+    return need - zeta * zeta * Tm, dneed - 2.0 * zeta * dzeta * Tm - zeta * zeta * dTm
+
+
+@njit(cache=True)
+def solve_step_alpha(
+    E0: float,
+    K: float,
+    i_w: float,
+    i_g: float,
+    m: float,
+    leg: float,
+    g: float,
+    beta: float,
+    alpha_lo: float,
+    alpha_max: float = DEFAULT_ALPHA_MAX,
+    theta_star: float = 0.0,
+    omega_star: float = 0.0,
+) -> tuple[float, bool]:
+    """Solve eq. (4.14) for α on [α_lo, α_max]: (α, no_root).
+
+    ``no_root`` where f(α_max) ≤ 0 (then α = α_max); if f(α_lo) ≥ 0, α = α_lo.
+    """
+    p = (beta, E0, K, i_w, i_g, m, leg, g, theta_star, omega_star)
+    f_lo, _ = sfpe_residual(alpha_lo, p)
+    f_hi, _ = sfpe_residual(alpha_max, p)
+    if f_hi <= 0.0:
+        return alpha_max, True
+    if f_lo >= 0.0:
+        return alpha_lo, False
+    # near α_lo the residual grows quadratically (f ≈ f_lo + c (α − α_lo)²), so interpolate
+    # in (α − α_lo)² rather than linearly: a far better Newton seed for small steps
+    x = alpha_lo + math.sqrt(-f_lo / (f_hi - f_lo)) * (alpha_max - alpha_lo)
+    lo, hi = alpha_lo, alpha_max
+    for _ in range(MAX_ITER):
+        f, df = sfpe_residual(x, p)
+        x, lo, hi, done = safeguarded_step(x, f, df, lo, hi, False)
+        if done:
+            break
+    return x, False
+
+
+@njit(cache=True)
+def slope_core(nx: float, ny: float, nz: float, ux: float, uy: float) -> float:
+    """β: elevation angle of the ground (upward normal n) along the horizontal unit û,
+    tan β = −(n·û)/n_z (rad, positive uphill; eq. 4.14, Fig. 4.5)."""
+    if nx == 0.0 and ny == 0.0:
+        return 0.0
+    return math.atan(-(nx * ux + ny * uy) / nz)
+
+
+@njit(cache=True)
+def step_point_core(
+    ax: float, ay: float, az: float, ux: float, uy: float, leg: float, alpha: float, beta: float
+) -> tuple[float, float, float]:
+    """Ŝ = Â0 + 2 l sin α (cos β û + sin β k̂), m: the foot of the second leg (Fig. 4.5)."""
+    d = 2.0 * leg * math.sin(alpha)
+    return ax + d * math.cos(beta) * ux, ay + d * math.cos(beta) * uy, az + d * math.sin(beta)
+
+
+@njit(cache=True)
+def no_step_core(
+    gx: float,
+    gy: float,
+    gz: float,
+    ax: float,
+    ay: float,
+    az: float,
+    energy: float,
+    m: float,
+    g: float,
+    l0: float,
+) -> tuple[float, float, float]:
+    """No-step point (section 4.1.1, Fig. 4.3 bottom): l* = E0/(m g), d_min = sqrt(l0² − l*²),
+    the point on the segment Â0 → G at horizontal distance d_min from Â0 (m)."""
+    l_star = min(max(energy / (m * g), 0.0), l0)
+    d_min = math.sqrt(max(l0 * l0 - l_star * l_star, 0.0))
+    dx, dy = gx - ax, gy - ay
+    dist = math.sqrt(dx * dx + dy * dy)
+    if dist <= _EPS:
+        return ax, ay, az
+    s = min(d_min / dist, 1.0)
+    return ax + s * dx, ay + s * dy, az + s * (gz - az)
+
+
+@njit(cache=True)
+def _impact_direction(
+    ax: float,
+    ay: float,
+    xix: float,
+    xiy: float,
+    dcm_inside: bool,
+    vx: float,
+    vy: float,
+    gx: float,
+    gy: float,
+) -> tuple[float, float]:
+    """Horizontal unit û of the impact plane through Â0 and ξ, pointing where the step goes."""
+    dx, dy = xix - ax, xiy - ay
+    if dcm_inside:  # Fig. 4.2a: ξ lies between G and Â0; the step goes on beyond Â0
+        dx, dy = -dx, -dy
+    n = math.sqrt(dx * dx + dy * dy)
+    if n <= 1e-9:
+        dx, dy = vx, vy
+        n = math.sqrt(dx * dx + dy * dy)
+        if n <= _EPS:
+            dx, dy = ax - gx, ay - gy
+            n = math.sqrt(dx * dx + dy * dy)
+            if n <= _EPS:
+                return 1.0, 0.0
+    return dx / n, dy / n
+
+
+@njit(cache=True)
+def sfpe_core(
+    mass: float,
+    com: FloatArray,
+    com_velocity: FloatArray,
+    k_c: FloatArray,
+    inertia: FloatArray,
+    polygon: FloatArray,
+    planes: FloatArray,
+    polygons: FloatArray,
+    counts: NDArray[np.int64],
+    b: float,
+    g: float,
+    alpha_max: float,
+    theta_star: float,
+    omega_star: float,
+    measured: bool,
+) -> tuple[
+    float, float, float, bool, bool, int, float, float, float, float, float, float, float,
+    float, float, float,
+]:  # fmt: skip
+    """The SFPE on arrays (``b`` ≤ 0 → sqrt(h/g)): (Ŝx, Ŝy, Ŝz, valid, step_needed, status,
+    E0, m g l0, α, Â0x, Â0y, Â0z, β, θ, ω, γ). See :func:`sfpe`."""
+    cx, cy, cz = com[0], com[1], com[2]
+    vx, vy, vz = com_velocity[0], com_velocity[1], com_velocity[2]
+    gz = ground_height(planes, polygons, counts, cx, cy)
+    if polygon.shape[0] == 0:
+        return (cx, cy, gz, False, True, _NO_CONTACT, 0.0, 0.0, 0.0, cx, cy, gz, 0.0,
+                0.0, 0.0, 0.0)  # fmt: skip
+    h = cz - gz
+    if not b > 0.0:
+        b = math.sqrt(h / g) if h > 0.0 else 0.0
+    xix, xiy = cx + b * vx, cy + b * vy
+    ax, ay, az, dcm_inside = select_anchor_core(polygon, cx, cy, xix, xiy)
+    l0, th, om, ga, _, _, i_w, i_g, _, k_g, E0, rz = spherical_core(
+        mass, com, com_velocity, k_c, inertia, ax, ay, az, g, measured
+    )
+    thr = mass * g * l0
+    if not rz > 0.0:
+        return ax, ay, az, False, True, _COM_BELOW_ANCHOR, E0, thr, 0.0, ax, ay, az, 0.0, th, om, ga
+    g_inside = closest_core(polygon, cx, cy)[3] <= 0.0
+    at_rest = vx == 0.0 and vy == 0.0 and vz == 0.0
+    at_rest = at_rest and k_c[0] == 0.0 and k_c[1] == 0.0 and k_c[2] == 0.0
+    if at_rest:
+        return (cx, cy, gz, True, not g_inside, _ZERO_VELOCITY, E0, thr, 0.0, ax, ay, az, 0.0,
+                th, om, ga)  # fmt: skip
+    if g_inside and abs(E0 - thr) <= THRESHOLD_RTOL * thr:
+        return ax, ay, az, True, False, _AT_THRESHOLD, E0, thr, 0.0, ax, ay, az, 0.0, th, om, ga
+    if g_inside and thr > E0:
+        x, y, z = no_step_core(cx, cy, gz, ax, ay, az, E0, mass, g, l0)
+        return x, y, z, True, False, _OK, E0, thr, 0.0, ax, ay, az, 0.0, th, om, ga
+    # step case, eqs. (4.5)–(4.14)
+    ux, uy = _impact_direction(ax, ay, xix, xiy, dcm_inside, vx, vy, cx, cy)
+    nx, ny, nz = ground_normal(planes, polygons, counts, ax, ay)
+    beta = slope_core(nx, ny, nz, ux, uy)
+    theta_0i = math.atan2((cx - ax) * ux + (cy - ay) * uy, rz)
+    alpha_lo = max(0.0, theta_0i + beta)
+    alpha, no_root = solve_step_alpha(
+        E0, 0.5 * k_g * k_g, i_w, i_g, mass, l0, g, beta, alpha_lo, alpha_max, theta_star,
+        omega_star,
+    )  # fmt: skip
+    x, y, z = step_point_core(ax, ay, az, ux, uy, l0, alpha, beta)
+    status = _NO_ROOT if no_root else _OK
+    return x, y, z, not no_root, True, status, E0, thr, alpha, ax, ay, az, beta, th, om, ga
+
+
 def select_anchor(
     support: SupportPolygon, cog: ArrayLike, xi: ArrayLike
 ) -> tuple[FloatArray, bool]:
@@ -149,15 +432,12 @@ def select_anchor(
     (b) otherwise: the closest perimeter point to ξ's ground projection. With ξ = G (at rest)
     the closest perimeter point to G is used. ``support`` must not be empty.
     """
-    g = np.asarray(cog, dtype=float).tolist()
-    x = np.asarray(xi, dtype=float).tolist()
-    px, py, pz, dist = support.closest_xy(x[0], x[1])
-    if dist <= 0.0 and len(support.vertices) >= 3:
-        hit = support.ray_exit_xy(g[0], g[1], x[0] - g[0], x[1] - g[1])
-        if hit is None:
-            hit = support.closest_xy(g[0], g[1])[:3]
-        return np.array(hit), True
-    return np.array([px, py, pz]), False
+    g = np.asarray(cog, dtype=float)
+    x = np.asarray(xi, dtype=float)
+    ax, ay, az, inside = select_anchor_core(
+        support.vertices, float(g[0]), float(g[1]), float(x[0]), float(x[1])
+    )
+    return np.array([ax, ay, az]), bool(inside)
 
 
 def spherical_state(
@@ -167,206 +447,14 @@ def spherical_state(
     angular_momentum: AngularMomentumModel = "thesis",
 ) -> SphericalState:
     """(θ, ω, γ), l0, I^ω_C, I^γ_C, k^ω, k^γ and E0 of C about the anchor (eqs. 4.1–4.4)."""
-    ax, ay, az = np.asarray(anchor, dtype=float).tolist()
-    cx, cy, cz = state.com.tolist()
-    vx, vy, vz = state.com_velocity.tolist()
-    m = state.mass
-    rx, ry, rz = cx - ax, cy - ay, cz - az
-    rho = math.hypot(rx, ry)
-    l0 = math.sqrt(rho * rho + rz * rz)
-    theta = math.atan2(rho, rz)
-    if rho > _EPS:
-        ex, ey = rx / rho, ry / rho
-    else:  # C right above Â0: take the plane along the horizontal velocity
-        vh = math.hypot(vx, vy)
-        ex, ey = (vx / vh, vy / vh) if vh > _EPS else (1.0, 0.0)
-    px, py = -ey, ex  # e_φ = k̂ × e_ρ
-    st, ct = math.sin(theta), math.cos(theta)
-    v_theta = ct * (vx * ex + vy * ey) - st * vz
-    v_phi = vx * px + vy * py
-    omega = v_theta / l0 if l0 > _EPS else 0.0
-    gamma = v_phi / rho if rho > _EPS else 0.0
-    (i00, i01, _), (_, i11, _), (_, _, i_g) = state.inertia.tolist()
-    i_w = px * px * i00 + 2.0 * px * py * i01 + py * py * i11
-    M = m * l0 * l0
-    if angular_momentum == "measured":
-        kax, kay, kaz = state.angular_momentum_about((ax, ay, az)).tolist()
-        k_w = kax * px + kay * py
-        k_g = kaz
-    elif angular_momentum == "thesis":
-        k_w = (i_w + M) * omega
-        k_g = (i_g + M * st * st) * gamma
-    else:
+    if angular_momentum not in ("thesis", "measured"):
         raise ValueError(f'angular_momentum must be "thesis" or "measured"; got {angular_momentum}')
-    j0 = max(i_g + M * st * st, _EPS)
-    energy = k_w * k_w / (2.0 * (i_w + M)) + k_g * k_g / (2.0 * j0) + m * g * rz
-    return SphericalState(l0, theta, omega, gamma, (ex, ey), (px, py), i_w, i_g, k_w, k_g, energy)
-
-
-def sfpe_residual(
-    alpha: Any,
-    beta: Any,
-    E0: Any,
-    K: Any,
-    i_w: Any,
-    i_g: Any,
-    m: Any,
-    leg: Any,
-    g: float,
-    theta_star: Any,
-    omega_star: Any,
-    xp: Backend,
-) -> tuple[Any, Any]:
-    """Residual f(α) = [E* − T^γ_+ − U_+] − ζ² [E0 − T^γ_− − U_−] of eq. (4.14) (J) and f'(α).
-
-    Args: α, β (rad), E0 (J), K = (k^γ_0)²/2 (J·kg·m²), I^ω_C and I^γ_C (kg·m²), m (kg), leg l (m),
-    g (m/s²), θ*, ω* (rad, rad/s); elementwise on floats or arrays (backend ``xp``).
-    """
-    M = m * leg * leg
-    mgl = m * g * leg
-    tiny = 1e-12 * M + 1e-300
-    tm = alpha - beta
-    tp = alpha + beta
-    sm, cm = xp.sin(tm), xp.cos(tm)
-    sp, cp = xp.sin(tp), xp.cos(tp)
-    Jm = xp.maximum(i_g + M * sm * sm, tiny)
-    Jp = xp.maximum(i_g + M * sp * sp, tiny)
-    Js = xp.maximum(i_g + M * xp.sin(theta_star) ** 2, tiny)
-    dJm = 2.0 * M * sm * cm
-    dJp = 2.0 * M * sp * cp
-    s2 = xp.sin(2.0 * alpha)
-    Pn = i_g - M * sp * sm  # (4.10) numerator, d± = l sin θ±
-    dPn = -M * s2
-    psi = Pn / Jm
-    dpsi = (dPn * Jm - Pn * dJm) / (Jm * Jm)
-    Iw = i_w + M
-    zeta = (i_w + M * xp.cos(2.0 * alpha)) / Iw  # (4.8)
-    dzeta = -2.0 * M * s2 / Iw
-    Tm = E0 - K / Jm - mgl * cm  # (4.6)
-    dTm = K * dJm / (Jm * Jm) + mgl * sm
-    inv = 1.0 / Js - 1.0 / Jp
-    need = (
-        0.5 * Iw * omega_star * omega_star + psi * psi * K * inv + mgl * (xp.cos(theta_star) - cp)
-    )
-    dneed = 2.0 * psi * dpsi * K * inv + psi * psi * K * dJp / (Jp * Jp) + mgl * sp
-    f = need - zeta * zeta * Tm
-    df = dneed - 2.0 * zeta * dzeta * Tm - zeta * zeta * dTm
-    return f, df
-
-
-def solve_step_alpha(
-    E0: Any,
-    K: Any,
-    i_w: Any,
-    i_g: Any,
-    m: Any,
-    leg: Any,
-    g: float,
-    beta: Any,
-    alpha_lo: Any,
-    alpha_max: float = DEFAULT_ALPHA_MAX,
-    theta_star: Any = 0.0,
-    omega_star: Any = 0.0,
-    xp: Backend = SCALAR,
-) -> tuple[Any, Any]:
-    """Solve eq. (4.14) for α on [α_lo, α_max]; returns (α, no_root) elementwise.
-
-    ``no_root`` where f(α_max) ≤ 0 (then α = α_max); where f(α_lo) ≥ 0, α = α_lo.
-    """
-
-    def fdf(a: Any) -> tuple[Any, Any]:
-        return sfpe_residual(a, beta, E0, K, i_w, i_g, m, leg, g, theta_star, omega_star, xp)
-
-    hi = alpha_max + 0.0 * alpha_lo
-    f_lo, _ = fdf(alpha_lo)
-    f_hi, _ = fdf(hi)
-    no_root = f_hi <= 0.0
-    small = f_lo >= 0.0
-    ok = xp.logical_not(xp.logical_or(no_root, small))
-    denom = xp.where(ok, f_hi - f_lo, 1.0)
-    # near α_lo the residual grows quadratically (f ≈ f_lo + c (α − α_lo)²), so interpolate
-    # in (α − α_lo)² rather than linearly: a far better Newton seed for small steps
-    ratio = xp.where(ok, -f_lo / denom, 0.0)
-    seed = alpha_lo + xp.sqrt(xp.maximum(ratio, 0.0)) * (hi - alpha_lo)
-    if xp is SCALAR and not ok:
-        alpha = alpha_lo
-    else:
-        alpha = newton_bracketed(fdf, alpha_lo, hi, seed, False, xp)
-    alpha = xp.where(no_root, hi, xp.where(small, alpha_lo, alpha))
-    return alpha, no_root
-
-
-def slope_angle(
-    ground: GroundModel,
-    anchor: ArrayLike | tuple[float, float, float],
-    direction: tuple[float, float],
-) -> float:
-    """β: elevation angle of the ground along the horizontal unit ``direction`` at the anchor,
-    tan β = −(n·û)/n_z for the ground normal n (rad, positive uphill; eq. 4.14, Fig. 4.5)."""
-    a: list[float] = np.asarray(anchor, dtype=float).tolist()
-    nx, ny, nz = ground.normal(a[0], a[1])
-    if nx == 0.0 and ny == 0.0:
-        return 0.0
-    return math.atan(-(nx * direction[0] + ny * direction[1]) / nz)
-
-
-def step_point(
-    anchor: ArrayLike | tuple[float, float, float],
-    direction: tuple[float, float],
-    leg: float,
-    alpha: float,
-    beta: float,
-) -> FloatArray:
-    """Ŝ = Â0 + 2 l sin α (cos β û + sin β k̂), m: the foot of the second leg (Fig. 4.5)."""
-    a: list[float] = np.asarray(anchor, dtype=float).tolist()
-    d = 2.0 * leg * math.sin(alpha)
-    return np.array(
-        [
-            a[0] + d * math.cos(beta) * direction[0],
-            a[1] + d * math.cos(beta) * direction[1],
-            a[2] + d * math.sin(beta),
-        ]
-    )
-
-
-def no_step_point(
-    cog: ArrayLike, anchor: ArrayLike, energy: float, m: float, g: float, l0: float
-) -> FloatArray:
-    """No-step point (section 4.1.1, Fig. 4.3 bottom): l* = E0/(m g), d_min = sqrt(l0² − l*²),
-    the point on the segment Â0 → G at horizontal distance d_min from Â0 (m)."""
-    a = np.asarray(anchor, dtype=float).tolist()
-    G = np.asarray(cog, dtype=float).tolist()
-    l_star = min(max(energy / (m * g), 0.0), l0)
-    d_min = math.sqrt(max(l0 * l0 - l_star * l_star, 0.0))
-    dx, dy = G[0] - a[0], G[1] - a[1]
-    dist = math.hypot(dx, dy)
-    if dist <= _EPS:
-        return np.array(a)
-    s = min(d_min / dist, 1.0)
-    return np.array([a[0] + s * dx, a[1] + s * dy, a[2] + s * (G[2] - a[2])])
-
-
-def _impact_direction(
-    anchor: tuple[float, float],
-    xi: tuple[float, float, float],
-    dcm_inside: bool,
-    v: tuple[float, float],
-    cog: tuple[float, float],
-) -> tuple[float, float]:
-    """Horizontal unit û of the impact plane through Â0 and ξ, pointing where the step goes."""
-    dx, dy = xi[0] - anchor[0], xi[1] - anchor[1]
-    if dcm_inside:  # Fig. 4.2a: ξ lies between G and Â0; the step goes on beyond Â0
-        dx, dy = -dx, -dy
-    n = math.hypot(dx, dy)
-    if n <= 1e-9:
-        dx, dy = v
-        n = math.hypot(dx, dy)
-        if n <= _EPS:
-            dx, dy = anchor[0] - cog[0], anchor[1] - cog[1]
-            n = math.hypot(dx, dy)
-            if n <= _EPS:
-                return (1.0, 0.0)
-    return (dx / n, dy / n)
+    a = np.asarray(anchor, dtype=float)
+    l0, th, om, ga, ex, ey, i_w, i_g, k_w, k_g, e0, _ = spherical_core(
+        state.mass, state.com, state.com_velocity, state.angular_momentum, state.inertia,
+        float(a[0]), float(a[1]), float(a[2]), g, angular_momentum == "measured",
+    )  # fmt: skip
+    return SphericalState(l0, th, om, ga, (ex, ey), (-ey, ex), i_w, i_g, k_w, k_g, e0)
 
 
 def sfpe(
@@ -395,57 +483,15 @@ def sfpe(
     Status: NO_CONTACT (empty SP: Ŝ = G, invalid), COM_BELOW_ANCHOR (Ŝ = Â0, invalid),
     ZERO_VELOCITY (Ŝ = G), AT_THRESHOLD (Ŝ = Â0), NO_ROOT (Ŝ at α_max, invalid), OK.
     """
-    cx, cy, cz = state.com.tolist()
-    vx, vy, vz = state.com_velocity.tolist()
-    m = state.mass
-    gz = ground.height(cx, cy)
-    G = np.array([cx, cy, gz])
-    if support.empty:
-        return SfpeResult(G, False, True, Status.NO_CONTACT, 0.0, 0.0, 0.0, G.copy())
-    h = cz - gz
-    bb = b if b is not None else (math.sqrt(h / g) if h > 0.0 else 0.0)
-    xi = (cx + bb * vx, cy + bb * vy, gz)
-    anchor, dcm_inside = select_anchor(support, G, xi)
-    ax, ay, az = anchor.tolist()
-    sph = spherical_state(state, anchor, g, angular_momentum)
-    l0 = sph.l0
-    threshold = m * g * l0
-    E0 = sph.energy
-    rz = cz - az
-    th, om, ga = sph.theta, sph.omega, sph.gamma
-    if not rz > 0.0:
-        return SfpeResult(
-            anchor.copy(), False, True, Status.COM_BELOW_ANCHOR, E0, threshold, 0.0, anchor, 0.0,
-            th, om, ga,
-        )  # fmt: skip
-    g_inside = support.closest_xy(cx, cy)[3] <= 0.0
-    if vx == 0.0 and vy == 0.0 and vz == 0.0 and state.angular_momentum.tolist().count(0.0) == 3:
-        return SfpeResult(
-            G, True, not g_inside, Status.ZERO_VELOCITY, E0, threshold, 0.0, anchor, 0.0,
-            th, om, ga,
-        )  # fmt: skip
-    if g_inside and abs(E0 - threshold) <= THRESHOLD_RTOL * threshold:
-        return SfpeResult(
-            anchor.copy(), True, False, Status.AT_THRESHOLD, E0, threshold, 0.0, anchor, 0.0,
-            th, om, ga,
-        )  # fmt: skip
-    if g_inside and threshold > E0:
-        point = no_step_point(G, anchor, E0, m, g, l0)
-        return SfpeResult(
-            point, True, False, Status.OK, E0, threshold, 0.0, anchor, 0.0, th, om, ga
-        )
-    # step case, eqs. (4.5)–(4.14)
-    u = _impact_direction((ax, ay), xi, dcm_inside, (vx, vy), (cx, cy))
-    beta = slope_angle(ground, (ax, ay, az), u)
-    theta_0i = math.atan2((cx - ax) * u[0] + (cy - ay) * u[1], rz)
-    alpha_lo = max(0.0, theta_0i + beta)
-    K = 0.5 * sph.k_gamma * sph.k_gamma
-    alpha, no_root = solve_step_alpha(
-        E0, K, sph.inertia_omega, sph.inertia_gamma, m, l0, g, beta, alpha_lo, alpha_max,
-        final_theta, final_omega,
+    if angular_momentum not in ("thesis", "measured"):
+        raise ValueError(f'angular_momentum must be "thesis" or "measured"; got {angular_momentum}')
+    a = ground.arrays()
+    r = sfpe_core(
+        state.mass, state.com, state.com_velocity, state.angular_momentum, state.inertia,
+        support.vertices, a.planes, a.polygons, a.counts, 0.0 if b is None else float(b), g,
+        alpha_max, final_theta, final_omega, angular_momentum == "measured",
     )  # fmt: skip
-    point = step_point((ax, ay, az), u, l0, alpha, beta)
-    status = Status.NO_ROOT if no_root else Status.OK
     return SfpeResult(
-        point, not no_root, True, status, E0, threshold, alpha, anchor, beta, th, om, ga
-    )
+        np.array(r[0:3]), r[3], r[4], Status(r[5]), r[6], r[7], r[8], np.array(r[9:12]),
+        r[12], r[13], r[14], r[15],
+    )  # fmt: skip

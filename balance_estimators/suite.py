@@ -2,8 +2,10 @@
 
 :class:`BalanceEstimator` owns a Pinocchio data object and the configuration; one call of
 :meth:`BalanceEstimator.estimate` does one ``pin.ccrba`` (COM, centroidal momentum and inertia,
-and the joint placements used for the soles), builds the support polygon of the feet in
-contact, and evaluates every enabled estimator on the shared centroidal state. The result,
+and the joint placements used for the soles), then one call of the compiled kernel
+:func:`_state_core`, which builds the support polygon of the feet in contact and evaluates every
+enabled estimator on the shared centroidal state through each module's compiled core (the same
+code the module's public function runs). The result,
 :class:`BalanceEstimateResult`, maps 1:1 onto ``balance_msgs/BalanceEstimate`` (field names
 match; each point is a :class:`BalancePoint` like ``balance_msgs/BalancePoint``).
 
@@ -13,35 +15,35 @@ returns arrays (:class:`BatchEstimate`).
 
 from __future__ import annotations
 
-import itertools
 import math
-import multiprocessing as mp
+import os
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
 
+import numba
 import numpy as np
 import pinocchio as pin
+from numba import njit, prange
 from numpy.typing import ArrayLike, NDArray
 
-from balance_estimators.centroidal import CentroidalState
-from balance_estimators.dcm import dcm
+from balance_estimators.dcm import dcm_core
 from balance_estimators.errors import ConfigError, StateError
-from balance_estimators.fpe import DEFAULT_PHI_MAX, fpe
-from balance_estimators.fpe3d import fpe3d
-from balance_estimators.gfpe import gfpe
-from balance_estimators.ground import FlatGround, GroundModel, ground_from_config
-from balance_estimators.icp import icp
+from balance_estimators.fpe import DEFAULT_PHI_MAX, planar_fpe_core, project_core
+from balance_estimators.fpe3d import fpe3d_core
+from balance_estimators.gfpe import gfpe_core
+from balance_estimators.ground import FlatGround, GroundModel, ground_from_config, ground_height
+from balance_estimators.icp import icp_core
 from balance_estimators.robot import Robot, load_robot
-from balance_estimators.sfpe import DEFAULT_ALPHA_MAX, AngularMomentumModel, sfpe
+from balance_estimators.sfpe import DEFAULT_ALPHA_MAX, AngularMomentumModel, sfpe_core
 from balance_estimators.status import Status
 from balance_estimators.support_polygon import (
     Stance,
+    hull_core,
     sole_points_from_mjcf,
     stance_of,
-    support_polygon,
 )
 
 __all__ = [
@@ -198,37 +200,200 @@ class BatchEstimate:
     sfpe_alpha: FloatArray
 
 
-def _disabled(name: str, at: FloatArray) -> BalancePoint:
-    return BalancePoint(name, at.copy(), False, False, Status.DISABLED)
+_STATUS = tuple(Status(i) for i in range(len(Status)))
+_DISABLED = int(Status.DISABLED)
+_N_EXTRA = 19  # v_C (3), ω_C (3), G (3), cop (3), cop_valid, Â0 (3), E0, m g l0, α
 
 
-def _inv3(a: FloatArray) -> list[list[float]]:
-    """Inverse of a symmetric positive-definite 3×3 (adjugate; pure Python is fastest here)."""
-    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a.tolist()
-    c00 = a11 * a22 - a12 * a21
-    c01 = a02 * a21 - a01 * a22
-    c02 = a01 * a12 - a02 * a11
-    det = a00 * c00 + a10 * c01 + a20 * c02
-    if det == 0.0:
-        return [[0.0] * 3 for _ in range(3)]
-    inv = 1.0 / det
-    return [
-        [c00 * inv, c01 * inv, c02 * inv],
-        [
-            (a12 * a20 - a10 * a22) * inv,
-            (a00 * a22 - a02 * a20) * inv,
-            (a02 * a10 - a00 * a12) * inv,
-        ],
-        [
-            (a10 * a21 - a11 * a20) * inv,
-            (a01 * a20 - a00 * a21) * inv,
-            (a00 * a11 - a01 * a10) * inv,
-        ],
-    ]
+@njit(cache=True)
+def _state_core(
+    mass: float,
+    com: FloatArray,
+    hg: FloatArray,
+    inertia: FloatArray,
+    m_left: FloatArray,
+    m_right: FloatArray,
+    left: bool,
+    right: bool,
+    cop: FloatArray,
+    has_cop: bool,
+    quat_xyzw: FloatArray,
+    sole_left: FloatArray,
+    sole_right: FloatArray,
+    enabled: NDArray[np.bool_],
+    fpe_normal: FloatArray,
+    fpe_base: bool,
+    b: float,
+    g: float,
+    phi_max: float,
+    alpha_max: float,
+    theta_star: float,
+    omega_star: float,
+    measured: bool,
+    planes: FloatArray,
+    polygons: FloatArray,
+    counts: NDArray[np.int64],
+    pts: FloatArray,
+    extra: FloatArray,
+) -> FloatArray:
+    """All six points of one state, from Pinocchio's outputs; fills ``pts`` (6, 6) with
+    (x, y, z, valid, step_needed, status) per estimator and ``extra`` (_N_EXTRA,); returns the
+    support polygon (k, 3)."""
+    vcom: FloatArray = hg[0:3] / mass
+    k_c: FloatArray = hg[3:6].copy()
+    omega_c: FloatArray = np.linalg.solve(inertia, k_c)  # type: ignore[assignment]
+    # soles in contact → world → support polygon
+    nl = sole_left.shape[0] if left else 0
+    nr = sole_right.shape[0] if right else 0
+    soles = np.empty((nl + nr, 3))
+    for i in range(nl + nr):
+        M = m_left if i < nl else m_right
+        p = sole_left[i] if i < nl else sole_right[i - nl]
+        for r_ in range(3):
+            soles[i, r_] = M[r_, 0] * p[0] + M[r_, 1] * p[1] + M[r_, 2] * p[2] + M[r_, 3]
+    poly = hull_core(soles)
+    cx, cy = com[0], com[1]
+    gz = ground_height(planes, polygons, counts, cx, cy)
+    for e in range(6):
+        pts[e, 0], pts[e, 1], pts[e, 2] = cx, cy, gz
+        pts[e, 3], pts[e, 4], pts[e, 5] = 0.0, 0.0, _DISABLED
+    if enabled[0]:
+        x, y, z, ok, st, code = icp_core(com, vcom, planes, polygons, counts, g, poly, True)
+        pts[0, 0], pts[0, 1], pts[0, 2], pts[0, 3], pts[0, 4], pts[0, 5] = x, y, z, ok, st, code
+    if enabled[1]:
+        r = dcm_core(com, vcom, b, planes, polygons, counts, g, poly, True)
+        pts[1, 0], pts[1, 1], pts[1, 2] = r[3], r[4], r[5]
+        pts[1, 3], pts[1, 4], pts[1, 5] = r[7], r[8], r[9]
+    if enabled[2]:
+        nx, ny = fpe_normal[0], fpe_normal[1]
+        if fpe_base:
+            qx, qy, qz, qw = quat_xyzw[0], quat_xyzw[1], quat_xyzw[2], quat_xyzw[3]
+            yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+            c, s = math.cos(yaw), math.sin(yaw)
+            nx, ny = c * nx - s * ny, s * nx + c * ny
+        hd, v, ic, w, ux, uy, _, _ = project_core(vcom, omega_c, inertia, nx, ny)
+        x, y, z, _, ok, st, code = planar_fpe_core(
+            mass, com[2] - gz, hd, v, ic, w, cx, cy, gz, ux, uy, g, phi_max, poly, True
+        )
+        pts[2, 0], pts[2, 1], pts[2, 2], pts[2, 3], pts[2, 4], pts[2, 5] = x, y, z, ok, st, code
+    if enabled[3]:
+        x, y, z, _, ok, st, code, _, _ = fpe3d_core(
+            mass, com, vcom, k_c, omega_c, inertia, gz, g, phi_max, poly, True
+        )
+        pts[3, 0], pts[3, 1], pts[3, 2], pts[3, 3], pts[3, 4], pts[3, 5] = x, y, z, ok, st, code
+    if enabled[4]:
+        r4 = gfpe_core(mass, com, vcom, cop, has_cop, poly, planes, polygons, counts, g, alpha_max)
+        pts[4, 0], pts[4, 1], pts[4, 2], pts[4, 3], pts[4, 4], pts[4, 5] = r4[0:6]
+    extra[0:3] = vcom
+    extra[3:6] = omega_c
+    extra[6], extra[7], extra[8] = cx, cy, gz
+    if has_cop:
+        extra[9:12] = cop
+    elif poly.shape[0] > 0:
+        for i in range(3):
+            extra[9 + i] = poly[:, i].mean()
+    else:
+        extra[9], extra[10], extra[11] = cx, cy, gz
+    extra[12] = has_cop
+    extra[13], extra[14], extra[15] = cx, cy, gz
+    extra[16] = extra[17] = extra[18] = 0.0
+    if enabled[5]:
+        r5 = sfpe_core(
+            mass, com, vcom, k_c, inertia, poly, planes, polygons, counts, b, g, alpha_max,
+            theta_star, omega_star, measured,
+        )  # fmt: skip
+        pts[5, 0], pts[5, 1], pts[5, 2], pts[5, 3], pts[5, 4], pts[5, 5] = r5[0:6]
+        extra[16], extra[17], extra[18] = r5[6], r5[7], r5[8]
+        extra[13], extra[14], extra[15] = r5[9], r5[10], r5[11]
+    return poly
+
+
+@njit(cache=True)
+def _batch_core_serial(
+    mass: float,
+    com: FloatArray,
+    hg: FloatArray,
+    inertia: FloatArray,
+    m_left: FloatArray,
+    m_right: FloatArray,
+    contacts: NDArray[np.bool_],
+    cops: FloatArray,
+    has_cop: bool,
+    quats: FloatArray,
+    sole_left: FloatArray,
+    sole_right: FloatArray,
+    enabled: NDArray[np.bool_],
+    fpe_normal: FloatArray,
+    fpe_base: bool,
+    b: float,
+    g: float,
+    phi_max: float,
+    alpha_max: float,
+    theta_star: float,
+    omega_star: float,
+    measured: bool,
+    planes: FloatArray,
+    polygons: FloatArray,
+    counts: NDArray[np.int64],
+    pts: FloatArray,
+    extra: FloatArray,
+) -> None:
+    """:func:`_state_core` over N rows, one thread (never starts numba's thread pool, so it is
+    safe in processes that fork afterwards)."""
+    for i in range(com.shape[0]):
+        _state_core(
+            mass, com[i], hg[i], inertia[i], m_left[i], m_right[i], contacts[i, 0],
+            contacts[i, 1], cops[i], has_cop, quats[i], sole_left, sole_right, enabled,
+            fpe_normal, fpe_base, b, g, phi_max, alpha_max, theta_star, omega_star, measured,
+            planes, polygons, counts, pts[i], extra[i],
+        )  # fmt: skip
+
+
+@njit(cache=True, parallel=True)
+def _batch_core_parallel(
+    mass: float,
+    com: FloatArray,
+    hg: FloatArray,
+    inertia: FloatArray,
+    m_left: FloatArray,
+    m_right: FloatArray,
+    contacts: NDArray[np.bool_],
+    cops: FloatArray,
+    has_cop: bool,
+    quats: FloatArray,
+    sole_left: FloatArray,
+    sole_right: FloatArray,
+    enabled: NDArray[np.bool_],
+    fpe_normal: FloatArray,
+    fpe_base: bool,
+    b: float,
+    g: float,
+    phi_max: float,
+    alpha_max: float,
+    theta_star: float,
+    omega_star: float,
+    measured: bool,
+    planes: FloatArray,
+    polygons: FloatArray,
+    counts: NDArray[np.int64],
+    pts: FloatArray,
+    extra: FloatArray,
+) -> None:
+    """:func:`_batch_core_serial` with the rows split over numba's threads (``prange``)."""
+    for i in prange(com.shape[0]):
+        _state_core(
+            mass, com[i], hg[i], inertia[i], m_left[i], m_right[i], contacts[i, 0],
+            contacts[i, 1], cops[i], has_cop, quats[i], sole_left, sole_right, enabled,
+            fpe_normal, fpe_base, b, g, phi_max, alpha_max, theta_star, omega_star, measured,
+            planes, polygons, counts, pts[i], extra[i],
+        )  # fmt: skip
 
 
 class BalanceEstimator:
     """The estimator suite for one robot: ``estimate`` (one state) and ``estimate_batch``.
+
+    Both run the same compiled kernel (:func:`_state_core`, which calls each estimator
+    module's core) after Pinocchio's ``ccrba``; the kernel is compiled on first use and cached.
 
     Args:
         robot: the loaded robot (free-flyer model).
@@ -242,8 +407,9 @@ class BalanceEstimator:
         self.robot = robot
         self.config = config or EstimatorConfig()
         self.data = robot.create_data()
-        self._feet: list[tuple[int, list[list[float]]]] = []
-        for foot in (self.config.left_foot, self.config.right_foot):
+        cfg = self.config
+        feet: list[tuple[int, FloatArray]] = []
+        for foot in (cfg.left_foot, cfg.right_foot):
             if not robot.model.existFrame(foot.body):
                 raise ConfigError(f'foot body "{foot.body}" is not in the model {robot.source}')
             fid = robot.model.getFrameId(foot.body)
@@ -258,8 +424,19 @@ class BalanceEstimator:
             # sole corners in the parent joint frame: oMi · (frame.placement · p)
             pl = frame.placement
             local = sole @ np.asarray(pl.rotation).T + np.asarray(pl.translation)
-            self._feet.append((int(frame.parentJoint), local.tolist()))
-        self._root_joint = 1
+            feet.append((int(frame.parentJoint), np.ascontiguousarray(local)))
+        (self._jl, self._sole_l), (self._jr, self._sole_r) = feet
+        self._enabled = np.array([name in cfg.enabled for name in ESTIMATORS])
+        n = cfg.fpe_plane_normal
+        self._fpe_n = np.array([n[0], n[1]], dtype=float)
+        self._ground = cfg.ground.arrays()
+        self._b = 0.0 if cfg.dcm_time_constant is None else float(cfg.dcm_time_constant)
+        self._args = (
+            self._sole_l, self._sole_r, self._enabled, self._fpe_n,
+            cfg.fpe_plane_frame == "base", self._b, cfg.gravity, cfg.phi_max, cfg.alpha_max,
+            cfg.final_theta, cfg.final_omega, cfg.angular_momentum == "measured",
+            self._ground.planes, self._ground.polygons, self._ground.counts,
+        )  # fmt: skip
 
     def contacts_from_forces(self, left_fz: float, right_fz: float) -> tuple[bool, bool]:
         """Contact flags from the feet's normal forces (N) and ``contact_min_normal_force``."""
@@ -267,52 +444,6 @@ class BalanceEstimator:
         return (left_fz > f, right_fz > f)
 
     # -- one state ---------------------------------------------------------------------------
-    def _centroidal(self, q: FloatArray, v: FloatArray) -> CentroidalState:
-        model, data = self.robot.model, self.data
-        pin.ccrba(model, data, q, v)
-        ig = data.Ig
-        mass = float(ig.mass)
-        inertia = ig.inertia
-        lx, ly, lz, kx, ky, kz = data.hg.vector.tolist()
-        inv = _inv3(inertia)
-        w = [inv[i][0] * kx + inv[i][1] * ky + inv[i][2] * kz for i in range(3)]
-        return CentroidalState(
-            mass,
-            np.array(data.com[0]),
-            np.array([lx / mass, ly / mass, lz / mass]),
-            np.array([kx, ky, kz]),
-            inertia,
-            np.array(w),
-        )
-
-    def _soles(self, contacts: Sequence[bool]) -> list[list[list[float]]]:
-        out = []
-        for (jid, local), on in zip(self._feet, contacts, strict=True):
-            if on:
-                (r0, r1, r2, t0), (r3, r4, r5, t1), (r6, r7, r8, t2), _ = self.data.oMi[
-                    jid
-                ].homogeneous.tolist()
-                out.append(
-                    [
-                        [
-                            r0 * x + r1 * y + r2 * z + t0,
-                            r3 * x + r4 * y + r5 * z + t1,
-                            r6 * x + r7 * y + r8 * z + t2,
-                        ]
-                        for x, y, z in local
-                    ]
-                )
-        return out
-
-    def _fpe_normal(self, q: FloatArray) -> tuple[float, float, float]:
-        n = self.config.fpe_plane_normal
-        if self.config.fpe_plane_frame == "world":
-            return n
-        x, y, z, w = (float(c) for c in q[3:7])
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-        c, s = math.cos(yaw), math.sin(yaw)
-        return (c * n[0] - s * n[1], s * n[0] + c * n[1], 0.0)
-
     def estimate(
         self,
         q: ArrayLike,
@@ -326,7 +457,8 @@ class BalanceEstimator:
             q: configuration (nq), free flyer first (quaternion x, y, z, w).
             v: velocity (nv), free-flyer twist in the root frame.
             contacts: (left, right) contact flags.
-            cop: measured COP (3,) in m, or None (then the SP centroid stands in, cop_valid False).
+            cop: measured COP (3,) in m, or None (then the SP vertex mean stands in,
+                cop_valid False).
 
         Invalid input (wrong sizes, NaN/inf) gives every point Status.INVALID_INPUT; it never
         raises and never returns NaN.
@@ -334,97 +466,31 @@ class BalanceEstimator:
         t0 = time.perf_counter()
         qa = np.asarray(q, dtype=float)
         va = np.asarray(v, dtype=float)
-        model = self.robot.model
+        model, data = self.robot.model, self.data
+        cop_a = _NO_COP if cop is None else np.asarray(cop, dtype=float)
         # one dot product per vector flags NaN/inf (and absurd magnitudes > 1e150) cheaply
         if (
             qa.shape != (model.nq,)
             or va.shape != (model.nv,)
-            or not math.isfinite(float(qa @ qa) + float(va @ va))
+            or not math.isfinite(float(qa @ qa) + float(va @ va) + float(cop_a @ cop_a))
             or len(contacts) != 2
-            or (cop is not None and not np.isfinite(np.asarray(cop, dtype=float)).all())
+            or cop_a.shape != (3,)
         ):
             return self._invalid(t0)
-        state = self._centroidal(qa, va)
-        return self.estimate_from_state(state, self._soles(contacts), contacts, cop, qa, t0)
-
-    def estimate_from_state(
-        self,
-        state: CentroidalState,
-        soles_world: Sequence[Any],
-        contacts: Sequence[bool],
-        cop: ArrayLike | None = None,
-        q: FloatArray | None = None,
-        t0: float | None = None,
-    ) -> BalanceEstimateResult:
-        """All balance points from a centroidal state and world sole corners (no Pinocchio)."""
-        t0 = time.perf_counter() if t0 is None else t0
-        cfg = self.config
-        g = cfg.gravity
-        ground = cfg.ground
-        en = cfg.enabled
-        stance = stance_of(bool(contacts[0]), bool(contacts[1]))
-        sp = support_polygon(soles_world, stance)
-        cx, cy, _ = state.com.tolist()
-        G = np.array([cx, cy, ground.height(cx, cy)])
-        if cop is not None:
-            cop_a = np.asarray(cop, dtype=float)
-            cop_valid = True
-        elif not sp.empty:
-            cop_a = sp.centroid
-            cop_valid = False
-        else:
-            cop_a = G.copy()
-            cop_valid = False
-        sup = None if sp.empty else sp
-        pts: dict[str, BalancePoint] = {}
-        if "icp" in en:
-            r = icp(state, ground, g, sp)
-            pts["icp"] = BalancePoint("icp", r.point, r.valid, r.step_needed, r.status)
-        if "dcm" in en:
-            d = dcm(state, ground, cfg.dcm_time_constant, g, sp)
-            pts["dcm"] = BalancePoint("dcm", d.point, d.valid, d.step_needed, d.status)
-        if "fpe" in en:
-            n = self._fpe_normal(q) if q is not None else cfg.fpe_plane_normal
-            f = fpe(state, ground, n, g, cfg.phi_max, sp)
-            pts["fpe"] = BalancePoint("fpe", f.point, f.valid, f.step_needed, f.status)
-        if "fpe3d" in en:
-            f3 = fpe3d(state, ground, g, cfg.phi_max, sp)
-            pts["fpe3d"] = BalancePoint("fpe3d", f3.point, f3.valid, f3.step_needed, f3.status)
-        if "gfpe" in en:
-            gf = gfpe(
-                state,
-                cop_a if (cop_valid or sup is not None) else None,
-                sp,
-                ground,
-                g,
-                cfg.alpha_max,
-            )
-            pts["gfpe"] = BalancePoint("gfpe", gf.point, gf.valid, gf.step_needed, gf.status)
-        energy = threshold = alpha = 0.0
-        anchor = G.copy()
-        if "sfpe" in en:
-            s = sfpe(
-                state,
-                sp,
-                ground,
-                cfg.dcm_time_constant,
-                g,
-                cfg.alpha_max,
-                cfg.final_theta,
-                cfg.final_omega,
-                cfg.angular_momentum,
-            )
-            pts["sfpe"] = BalancePoint("sfpe", s.point, s.valid, s.step_needed, s.status)
-            energy, threshold, alpha, anchor = s.energy, s.threshold, s.alpha, s.anchor
-        for name in ESTIMATORS:
-            if name not in pts:
-                pts[name] = _disabled(name, G)
-        return BalanceEstimateResult(
-            state.com, state.com_velocity, state.angular_momentum,
-            state.average_angular_velocity, G, cop_a, cop_valid, sp.vertices, stance, anchor,
-            pts["icp"], pts["dcm"], pts["fpe"], pts["fpe3d"], pts["gfpe"], pts["sfpe"],
-            float(energy), float(threshold), float(alpha), time.perf_counter() - t0,
+        pin.ccrba(model, data, qa, va)
+        ig = data.Ig
+        mass = float(ig.mass)
+        com = data.com[0].copy()
+        hg = data.hg.vector
+        pts = np.empty((6, 6))
+        extra = np.empty(_N_EXTRA)
+        left, right = bool(contacts[0]), bool(contacts[1])
+        poly = _state_core(
+            mass, com, hg, ig.inertia, data.oMi[self._jl].homogeneous,
+            data.oMi[self._jr].homogeneous, left, right, cop_a, cop is not None, qa[3:7],
+            *self._args, pts, extra,
         )  # fmt: skip
+        return _result(pts, extra, com, hg[3:6].copy(), poly, stance_of(left, right), t0)
 
     def _invalid(self, t0: float) -> BalanceEstimateResult:
         z = np.zeros(3)
@@ -448,16 +514,17 @@ class BalanceEstimator:
         (default both feet), ``cops`` (N, 3) m or None. Rows with invalid input get
         Status.INVALID_INPUT.
 
-        With ``workers`` > 1 the rows are split over that many forked processes (default 1:
-        serial, safe inside callers' own worker pools and ROS processes); each runs exactly
-        :meth:`estimate`, so batch and per-state results are equal.
+        Pinocchio runs row by row; the estimators run in the compiled kernel over all rows,
+        on ``workers`` threads. The default 1 never starts numba's thread pool, which keeps it
+        safe inside callers' own (forked) worker pools. Results equal :meth:`estimate` row by
+        row.
 
         Raises:
             StateError: the arrays do not have matching leading sizes / widths.
         """
         Q = np.asarray(qs, dtype=float)
         V = np.asarray(vs, dtype=float)
-        model = self.robot.model
+        model, data = self.robot.model, self.data
         if Q.ndim != 2 or V.ndim != 2 or Q.shape[1] != model.nq or V.shape[1] != model.nv:
             raise StateError(
                 f"expected qs (N, {model.nq}) and vs (N, {model.nv}); got {Q.shape} and {V.shape}"
@@ -468,79 +535,78 @@ class BalanceEstimator:
         C = np.ones((N, 2), dtype=bool) if contacts is None else np.asarray(contacts, dtype=bool)
         if C.shape != (N, 2):
             raise StateError(f"contacts must be (N, 2) = ({N}, 2); got {C.shape}")
-        P = None if cops is None else np.asarray(cops, dtype=float)
-        if P is not None and P.shape != (N, 3):
+        P = np.zeros((N, 3)) if cops is None else np.asarray(cops, dtype=float)
+        if P.shape != (N, 3):
             raise StateError(f"cops must be (N, 3) = ({N}, 3); got {P.shape}")
-        n_workers = max(1, min(int(workers), N))
-        if n_workers == 1 or "fork" not in mp.get_all_start_methods():
-            return self._batch_rows(Q, V, C, P)
-        global _FORKED_SUITE
-        _FORKED_SUITE = self
-        bounds = np.linspace(0, N, n_workers + 1).astype(int)
-        jobs = [(int(a), int(b), Q[a:b], V[a:b], C[a:b], None if P is None else P[a:b])
-                for a, b in itertools.pairwise(bounds.tolist())]  # fmt: skip
-        try:
-            with mp.get_context("fork").Pool(n_workers) as pool:
-                parts = pool.map(_batch_job, jobs)
-        finally:
-            _FORKED_SUITE = None
-        return BatchEstimate(*(np.concatenate(arrays) for arrays in zip(*parts, strict=True)))
-
-    def _batch_rows(
-        self, Q: FloatArray, V: FloatArray, C: NDArray[np.bool_], P: FloatArray | None
-    ) -> BatchEstimate:
-        out = _BatchBuffers(Q.shape[0])
-        for i in range(Q.shape[0]):
-            c = (bool(C[i, 0]), bool(C[i, 1]))
-            out.put(i, self.estimate(Q[i], V[i], c, None if P is None else P[i]))
-        return out.freeze()
-
-
-_FORKED_SUITE: BalanceEstimator | None = None
-
-
-def _batch_job(job: tuple[int, int, Any, Any, Any, Any]) -> tuple[Any, ...]:
-    """Worker side of :meth:`BalanceEstimator.estimate_batch` (runs in a forked child)."""
-    _, _, Q, V, C, P = job
-    suite = _FORKED_SUITE
-    if suite is None:  # pragma: no cover - only reachable without fork
-        raise StateError("batch worker started without a suite")
-    b = suite._batch_rows(Q, V, C, P)
-    return tuple(getattr(b, f.name) for f in fields(b))
-
-
-class _BatchBuffers:
-    def __init__(self, n: int) -> None:
-        self.points = np.zeros((n, 6, 3))
-        self.valid = np.zeros((n, 6), dtype=bool)
-        self.step = np.zeros((n, 6), dtype=bool)
-        self.status = np.zeros((n, 6), dtype=np.uint8)
-        self.vec = {
-            k: np.zeros((n, 3))
-            for k in ("com", "com_velocity", "angular_momentum", "cog", "anchor")
-        }
-        self.stance = np.zeros(n, dtype=np.uint8)
-        self.scal = {k: np.zeros(n) for k in ("sfpe_energy", "sfpe_threshold", "sfpe_alpha")}
-
-    def put(self, i: int, r: BalanceEstimateResult) -> None:
-        for j, p in enumerate(r.points):
-            self.points[i, j] = p.point
-            self.valid[i, j] = p.valid
-            self.step[i, j] = p.step_needed
-            self.status[i, j] = int(p.status)
-        for k, a in self.vec.items():
-            a[i] = getattr(r, k)
-        self.stance[i] = int(r.stance)
-        for k, s in self.scal.items():
-            s[i] = getattr(r, k)
-
-    def freeze(self) -> BatchEstimate:
-        return BatchEstimate(
-            self.points, self.valid, self.step, self.status, self.vec["com"],
-            self.vec["com_velocity"], self.vec["angular_momentum"], self.vec["cog"],
-            self.vec["anchor"], self.stance, self.scal["sfpe_energy"],
-            self.scal["sfpe_threshold"], self.scal["sfpe_alpha"],
+        ok = np.isfinite(Q).all(axis=1) & np.isfinite(V).all(axis=1) & np.isfinite(P).all(axis=1)
+        com = np.zeros((N, 3))
+        hg = np.zeros((N, 6))
+        inertia = np.tile(np.eye(3), (N, 1, 1))
+        m_l = np.tile(np.eye(4), (N, 1, 1))
+        m_r = np.tile(np.eye(4), (N, 1, 1))
+        mass = float(pin.computeTotalMass(model))
+        oMi = data.oMi
+        for i in np.flatnonzero(ok).tolist():
+            pin.ccrba(model, data, Q[i], V[i])
+            com[i] = data.com[0]
+            hg[i] = data.hg.vector
+            inertia[i] = data.Ig.inertia
+            m_l[i] = oMi[self._jl].homogeneous
+            m_r[i] = oMi[self._jr].homogeneous
+        pts = np.empty((N, 6, 6))
+        extra = np.empty((N, _N_EXTRA))
+        quats = np.ascontiguousarray(Q[:, 3:7])
+        args = (
+            mass, com, hg, inertia, m_l, m_r, np.ascontiguousarray(C), P, cops is not None,
+            quats, *self._args, pts, extra,
         )  # fmt: skip
+        threads = max(1, min(int(workers), os.cpu_count() or 1))
+        if threads == 1:
+            _batch_core_serial(*args)
+        else:
+            previous = numba.get_num_threads()
+            numba.set_num_threads(threads)
+            try:
+                _batch_core_parallel(*args)
+            finally:
+                numba.set_num_threads(previous)
+        status = pts[:, :, 5].astype(np.uint8)
+        status[~ok] = int(Status.INVALID_INPUT)
+        valid = (pts[:, :, 3] != 0.0) & ok[:, None]
+        step = (pts[:, :, 4] != 0.0) & ok[:, None]
+        points = pts[:, :, 0:3].copy()
+        points[~ok] = 0.0
+        stance = (C[:, 0].astype(np.uint8) + 2 * C[:, 1].astype(np.uint8)) * ok
+        k_c = hg[:, 3:6]
+        return BatchEstimate(
+            points, valid, step, status, com, extra[:, 0:3].copy(), k_c.copy(),
+            extra[:, 6:9].copy(), extra[:, 13:16].copy(), stance.astype(np.uint8),
+            extra[:, 16].copy(), extra[:, 17].copy(), extra[:, 18].copy(),
+        )  # fmt: skip
+
+
+_NO_COP = np.zeros(3)
+
+
+def _result(
+    pts: FloatArray,
+    extra: FloatArray,
+    com: FloatArray,
+    k_c: FloatArray,
+    poly: FloatArray,
+    stance: Stance,
+    t0: float,
+) -> BalanceEstimateResult:
+    rows = pts.tolist()
+    bp = [
+        BalancePoint(name, pts[e, 0:3], r[3] != 0.0, r[4] != 0.0, _STATUS[int(r[5])])
+        for e, (name, r) in enumerate(zip(ESTIMATORS, rows, strict=True))
+    ]
+    return BalanceEstimateResult(
+        com, extra[0:3], k_c, extra[3:6], extra[6:9], extra[9:12], bool(extra[12]), poly,
+        stance, extra[13:16], bp[0], bp[1], bp[2], bp[3], bp[4], bp[5], float(extra[16]),
+        float(extra[17]), float(extra[18]), time.perf_counter() - t0,
+    )  # fmt: skip
 
 
 # -- configuration -----------------------------------------------------------------------------

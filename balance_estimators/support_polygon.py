@@ -21,12 +21,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import IntEnum
 from pathlib import Path
-from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from balance_estimators.errors import ModelError
@@ -34,8 +34,11 @@ from balance_estimators.errors import ModelError
 __all__ = [
     "Stance",
     "SupportPolygon",
+    "closest_core",
     "convex_hull_xy",
     "cop_from_wrenches",
+    "hull_core",
+    "ray_exit_core",
     "sole_points_from_mjcf",
     "stance_of",
     "support_polygon",
@@ -62,13 +65,134 @@ def stance_of(left: bool, right: bool) -> Stance:
     return _STANCES[bool(left)][bool(right)]
 
 
+@njit(cache=True)
+def hull_core(points: FloatArray) -> FloatArray:
+    """Monotone-chain convex hull of (n, 3) points in (x, y); CCW (k, 3), collinear points
+    dropped, k = 1 or 2 for degenerate sets (each vertex keeps its z)."""
+    n = points.shape[0]
+    if n == 0:
+        return np.zeros((0, 3))
+    order = np.argsort(points[:, 0] + 0.0)
+    # stable insertion pass so equal x are ordered by y (lexicographic sort)
+    for i in range(1, n):
+        j = i
+        while j > 0:
+            a, b = order[j - 1], order[j]
+            if points[a, 0] == points[b, 0] and points[a, 1] > points[b, 1]:
+                order[j - 1], order[j] = b, a
+                j -= 1
+            else:
+                break
+    uniq = np.empty(n, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        k = order[i]
+        if m == 0 or (
+            abs(points[k, 0] - points[uniq[m - 1], 0]) > _EPS
+            or abs(points[k, 1] - points[uniq[m - 1], 1]) > _EPS
+        ):
+            uniq[m] = k
+            m += 1
+    if m <= 2:
+        return points[uniq[:m]].copy()
+    hull = np.empty(2 * m, dtype=np.int64)
+    h = 0
+    for sweep in range(2):
+        start = h
+        for ii in range(m):
+            k = uniq[ii] if sweep == 0 else uniq[m - 1 - ii]
+            while h - start >= 2:
+                o, q = hull[h - 2], hull[h - 1]
+                cr = (points[q, 0] - points[o, 0]) * (points[k, 1] - points[o, 1]) - (
+                    points[q, 1] - points[o, 1]
+                ) * (points[k, 0] - points[o, 0])
+                if cr > _EPS:
+                    break
+                h -= 1
+            hull[h] = k
+            h += 1
+        h -= 1  # the last point of each chain starts the other
+    if h < 2:
+        return points[np.array([uniq[0], uniq[m - 1]])].copy()
+    return points[hull[:h]].copy()
+
+
+@njit(cache=True)
+def closest_core(V: FloatArray, x: float, y: float) -> tuple[float, float, float, float]:
+    """Closest perimeter point of the CCW polygon V (k, 3) to (x, y) and the signed horizontal
+    distance (m, < 0 inside; k ≤ 2 has no inside; inf if k = 0)."""
+    k = V.shape[0]
+    if k == 0:
+        return 0.0, 0.0, 0.0, math.inf
+    best = math.inf
+    bx_, by_, bz_ = V[0, 0], V[0, 1], V[0, 2]
+    inside = k >= 3
+    n_edges = 1 if k <= 2 else k
+    for i in range(n_edges):
+        j = (i + 1) % k
+        ax, ay, az = V[i, 0], V[i, 1], V[i, 2]
+        ex, ey, ez = V[j, 0] - ax, V[j, 1] - ay, V[j, 2] - az
+        L2 = ex * ex + ey * ey
+        wx, wy = x - ax, y - ay
+        t = (wx * ex + wy * ey) / L2 if L2 > 1e-24 else 0.0
+        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+        dx, dy = wx - t * ex, wy - t * ey
+        d2 = dx * dx + dy * dy
+        if d2 < best:
+            best = d2
+            bx_, by_, bz_ = ax + t * ex, ay + t * ey, az + t * ez
+        if ex * wy - ey * wx < 0.0:
+            inside = False
+    d = math.sqrt(best)
+    return bx_, by_, bz_, (-d if inside else d)
+
+
+@njit(cache=True)
+def ray_exit_core(
+    V: FloatArray, ox: float, oy: float, dx: float, dy: float
+) -> tuple[bool, float, float, float]:
+    """Furthest intersection of the perimeter of V (k, 3) with the horizontal ray
+    (ox, oy) + s (dx, dy), s ≥ 0: (hit, x, y, z)."""
+    k = V.shape[0]
+    n = math.sqrt(dx * dx + dy * dy)
+    if n <= _EPS or k == 0:
+        return False, 0.0, 0.0, 0.0
+    dx, dy = dx / n, dy / n
+    best_s = -math.inf
+    bx_, by_, bz_ = 0.0, 0.0, 0.0
+    tol = 1e-9
+    n_edges = 1 if k <= 2 else k
+    for i in range(n_edges):
+        j = (i + 1) % k
+        ax, ay, az = V[i, 0], V[i, 1], V[i, 2]
+        bx, by, bz = V[j, 0], V[j, 1], V[j, 2]
+        ex, ey = bx - ax, by - ay
+        den = dx * ey - dy * ex
+        wx, wy = ax - ox, ay - oy
+        if abs(den) <= _EPS:
+            # parallel: a collinear overlap (or a single point) contributes its far end
+            if abs(wx * dy - wy * dx) > tol:
+                continue
+            for e in range(2):
+                px, py, pz = (ax, ay, az) if e == 0 else (bx, by, bz)
+                s = (px - ox) * dx + (py - oy) * dy
+                if s >= -tol and s > best_s:
+                    best_s, bx_, by_, bz_ = s, px, py, pz
+            continue
+        s = (wx * ey - wy * ex) / den
+        t = (wx * dy - wy * dx) / den
+        if s >= -tol and -tol <= t <= 1.0 + tol and s > best_s:
+            t = min(1.0, max(0.0, t))
+            best_s, bx_, by_, bz_ = s, ax + t * ex, ay + t * ey, az + t * (bz - az)
+    return best_s > -math.inf, bx_, by_, bz_
+
+
 def convex_hull_xy(points: ArrayLike) -> FloatArray:
     """Convex hull of horizontal points (n, 2) as CCW vertices (k, 2); k = 1 or 2 if degenerate."""
     a = np.asarray(points, dtype=float).reshape(-1, 2)
-    if a.shape[0] == 0:
-        return np.zeros((0, 2))
-    hull = _hull_points([[x, y, 0.0] for x, y in a.tolist()])
-    return np.array(hull)[:, :2]
+    p3 = np.zeros((a.shape[0], 3))
+    p3[:, :2] = a
+    return np.asarray(hull_core(p3)[:, :2])
 
 
 @dataclass(frozen=True)
@@ -80,20 +204,6 @@ class SupportPolygon:
 
     vertices: FloatArray
     stance: Stance = Stance.NONE
-    _edge_list: list[tuple[float, float, float, float, float, float]] = field(
-        default_factory=list, init=False, repr=False, compare=False
-    )
-
-    def __post_init__(self) -> None:
-        v = np.asarray(self.vertices, dtype=float).reshape(-1, 3).tolist()
-        k = len(v)
-        if k == 1:
-            edges = [(v[0][0], v[0][1], v[0][2], v[0][0], v[0][1], v[0][2])]
-        elif k == 2:
-            edges = [(v[0][0], v[0][1], v[0][2], v[1][0], v[1][1], v[1][2])]
-        else:
-            edges = [(*v[i], *v[(i + 1) % k]) for i in range(k)]
-        object.__setattr__(self, "_edge_list", edges)
 
     @property
     def empty(self) -> bool:
@@ -103,141 +213,46 @@ class SupportPolygon:
     @property
     def centroid(self) -> FloatArray:
         """Mean of the vertices, m (3,); zeros if empty."""
-        v = self.vertices.tolist()
-        if not v:
-            return np.zeros(3)
-        n = len(v)
-        return np.array([sum(x[i] for x in v) / n for i in range(3)])
-
-    def _edges(self) -> list[tuple[float, float, float, float, float, float]]:
-        return self._edge_list
+        return self.vertices.mean(axis=0) if not self.empty else np.zeros(3)
 
     def closest_xy(self, x: float, y: float) -> tuple[float, float, float, float]:
-        """Float version of :meth:`closest_point`: (px, py, pz, signed distance)."""
-        best = math.inf
-        bx_, by_, bz_ = 0.0, 0.0, 0.0
-        inside = len(self._edge_list) >= 3
-        for ax, ay, az, bx, by, bz in self._edge_list:
-            ex = bx - ax
-            ey = by - ay
-            L2 = ex * ex + ey * ey
-            wx = x - ax
-            wy = y - ay
-            t = (wx * ex + wy * ey) / L2 if L2 > 1e-24 else 0.0
-            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-            dx = wx - t * ex
-            dy = wy - t * ey
-            d2 = dx * dx + dy * dy
-            if d2 < best:
-                best = d2
-                bx_, by_, bz_ = ax + t * ex, ay + t * ey, az + t * (bz - az)
-            if ex * wy - ey * wx < 0.0:
-                inside = False
-        if best == math.inf:
-            return 0.0, 0.0, 0.0, math.inf
-        d = math.sqrt(best)
-        return bx_, by_, bz_, (-d if inside else d)
+        """(px, py, pz, signed distance) of the closest perimeter point to (x, y)."""
+        return closest_core(self.vertices, x, y)
 
     def closest_point(self, point: ArrayLike) -> tuple[FloatArray, float]:
         """Closest perimeter point (3,) to the horizontal position of ``point`` and the signed
         horizontal distance (m, < 0 inside; a point or segment has no inside; inf if empty)."""
         p = np.asarray(point, dtype=float)
-        px, py, pz, d = self.closest_xy(float(p[0]), float(p[1]))
-        return np.array([px, py, pz]), d
+        px, py, pz, d = closest_core(self.vertices, float(p[0]), float(p[1]))
+        return np.array([px, py, pz]), float(d)
 
     def signed_distance(self, point: ArrayLike) -> float:
         """Horizontal signed distance to the perimeter, m (< 0 strictly inside); inf if empty."""
-        p = np.asarray(point, dtype=float)
-        return self.closest_xy(float(p[0]), float(p[1]))[3]
+        return self.closest_point(point)[1]
 
     def contains(self, point: ArrayLike, tol: float = 1e-9) -> bool:
         """Whether the horizontal position of ``point`` is in the polygon (within ``tol`` m)."""
         return self.signed_distance(point) <= tol
-
-    def ray_exit_xy(
-        self, ox: float, oy: float, dx: float, dy: float
-    ) -> tuple[float, float, float] | None:
-        """Float version of :meth:`ray_exit`."""
-        n = math.hypot(dx, dy)
-        if n <= _EPS or not self._edge_list:
-            return None
-        dx, dy = dx / n, dy / n
-        best_s = -math.inf
-        best = (0.0, 0.0, 0.0)
-        tol = 1e-9
-        for ax, ay, az, bx, by, bz in self._edge_list:
-            ex, ey = bx - ax, by - ay
-            den = dx * ey - dy * ex
-            wx, wy = ax - ox, ay - oy
-            if abs(den) <= _EPS:
-                # parallel: collinear overlap (or a single point) contributes its far end
-                if abs(wx * dy - wy * dx) > tol:
-                    continue
-                for px, py, pz in ((ax, ay, az), (bx, by, bz)):
-                    s = (px - ox) * dx + (py - oy) * dy
-                    if s >= -tol and s > best_s:
-                        best_s, best = s, (px, py, pz)
-                continue
-            s = (wx * ey - wy * ex) / den
-            t = (wx * dy - wy * dx) / den
-            if s >= -tol and -tol <= t <= 1.0 + tol and s > best_s:
-                t = min(1.0, max(0.0, t))
-                best_s, best = s, (ax + t * ex, ay + t * ey, az + t * (bz - az))
-        return None if best_s == -math.inf else best
 
     def ray_exit(self, origin: ArrayLike, direction: ArrayLike) -> FloatArray | None:
         """Furthest intersection of the perimeter with the horizontal ray origin + s·direction
         (s ≥ 0), as a 3D point on the perimeter; ``None`` if the ray misses the polygon."""
         o = np.asarray(origin, dtype=float)
         d = np.asarray(direction, dtype=float)
-        r = self.ray_exit_xy(float(o[0]), float(o[1]), float(d[0]), float(d[1]))
-        return None if r is None else np.array(r)
-
-
-def support_polygon(soles_world: Sequence[Any], stance: Stance = Stance.NONE) -> SupportPolygon:
-    """Support polygon of the soles in contact: each an (n_i, 3) array (or a list of [x, y, z]
-    lists) of world points, m."""
-    pts3: list[list[float]] = []
-    for s in soles_world:
-        pts3.extend(
-            s if isinstance(s, list) else np.asarray(s, dtype=float).reshape(-1, 3).tolist()
+        hit, x, y, z = ray_exit_core(
+            self.vertices, float(o[0]), float(o[1]), float(d[0]), float(d[1])
         )
-    if not pts3:
+        return np.array([x, y, z]) if hit else None
+
+
+def support_polygon(
+    soles_world: Sequence[ArrayLike], stance: Stance = Stance.NONE
+) -> SupportPolygon:
+    """Support polygon of the soles in contact: each an (n_i, 3) array of world points, m."""
+    arrays = [np.asarray(s, dtype=float).reshape(-1, 3) for s in soles_world]
+    if not arrays or sum(a.shape[0] for a in arrays) == 0:
         return SupportPolygon(np.zeros((0, 3)), Stance.NONE)
-    hull = _hull_points(pts3)
-    return SupportPolygon(np.array(hull), stance)
-
-
-def _hull_points(pts3: list[list[float]]) -> list[list[float]]:
-    """Monotone chain on [x, y, z] lists (hull in x, y); CCW, collinear points dropped.
-
-    Runs on every state, so it works on Python lists (numpy is slower at this size)."""
-    pts = sorted(pts3)
-    uniq = [pts[0]]
-    for p in pts[1:]:
-        q = uniq[-1]
-        if abs(p[0] - q[0]) > _EPS or abs(p[1] - q[1]) > _EPS:
-            uniq.append(p)
-    if len(uniq) <= 2:
-        return uniq
-    lower: list[list[float]] = []
-    for p in uniq:
-        while len(lower) >= 2:
-            o, a = lower[-2], lower[-1]
-            if (a[0] - o[0]) * (p[1] - o[1]) - (a[1] - o[1]) * (p[0] - o[0]) > _EPS:
-                break
-            lower.pop()
-        lower.append(p)
-    upper: list[list[float]] = []
-    for p in reversed(uniq):
-        while len(upper) >= 2:
-            o, a = upper[-2], upper[-1]
-            if (a[0] - o[0]) * (p[1] - o[1]) - (a[1] - o[1]) * (p[0] - o[0]) > _EPS:
-                break
-            upper.pop()
-        upper.append(p)
-    hull = lower[:-1] + upper[:-1]
-    return hull if len(hull) >= 2 else [uniq[0], uniq[-1]]
+    return SupportPolygon(np.ascontiguousarray(hull_core(np.concatenate(arrays))), stance)
 
 
 def cop_from_wrenches(
@@ -302,5 +317,5 @@ def sole_points_from_mjcf(path: str | Path, body: str) -> FloatArray:
     if not pts:
         raise ModelError(f'body "{body}" in {path} has no box or sphere geoms to define a sole')
     a = np.asarray(pts, dtype=float)
-    low = a[a[:, 2] <= a[:, 2].min() + 1e-3]
-    return np.array(_hull_points(low.tolist()))
+    low = np.ascontiguousarray(a[a[:, 2] <= a[:, 2].min() + 1e-3])
+    return np.asarray(hull_core(low))

@@ -4,7 +4,8 @@ For the bundled biped and humanoid it prints, from one run on the same machine:
 
 * floor: ``pin.ccrba`` + ``pin.centerOfMass`` alone, median per state;
 * suite: ``BalanceEstimator.estimate`` (ICP, DCM, FPE, 3D FPE, GFPE, SFPE), median per state;
-* batch: ``BalanceEstimator.estimate_batch`` throughput, states/s.
+* batch: ``BalanceEstimator.estimate_batch`` throughput, states/s, on 1 and 2 threads
+  (wall clock, Pinocchio row by row plus the compiled kernel over all rows).
 
 Per-state medians are over ``--repeats`` passes through ``--states`` distinct states (standing
 keyframe + random velocities of 0.05–1 m/s or rad/s, single and double support), each pass
@@ -108,14 +109,14 @@ def main() -> int:
     args = ap.parse_args()
     print(
         f"{'robot':10s} {'floor µs':>9s} {'suite µs':>9s} {'ratio':>6s} {'target':>7s} "
-        f"{'batch/s 1 proc':>15s} {'batch/s 2 procs':>16s}"
+        f"{'batch/s 1 thr':>14s} {'batch/s 2 thr':>14s}"
     )
     for name in ("biped", "humanoid"):
         r = bench(name, args.states, args.repeats, args.batch)
         print(
             f"{name:10s} {r['floor_us']:9.2f} {r['suite_us']:9.2f} "
             f"{r['suite_us'] / r['floor_us']:6.1f} {TARGET_US[name]:7.0f} "
-            f"{r['batch1_per_s']:15.0f} {r['batch2_per_s']:16.0f}"
+            f"{r['batch1_per_s']:14.0f} {r['batch2_per_s']:14.0f}"
         )
     return 0
 

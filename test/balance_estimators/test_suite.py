@@ -183,15 +183,15 @@ def test_batch_equals_per_state(biped_suite: BalanceEstimator) -> None:
         assert b.sfpe_alpha[i] == pytest.approx(r.sfpe_alpha)
 
 
-def test_forked_batch_equals_serial_batch(biped_suite: BalanceEstimator) -> None:
-    """Splitting the rows over 2 forked workers returns exactly the serial result."""
+def test_threaded_batch_equals_serial_batch(biped_suite: BalanceEstimator) -> None:
+    """Splitting the rows over 2 threads returns exactly the serial result."""
     states = _standing_states(biped_suite.robot, 40, 5)
     Q = np.array([s[0] for s in states])
     V = np.array([s[1] for s in states])
     serial = biped_suite.estimate_batch(Q, V, workers=1)
-    forked = biped_suite.estimate_batch(Q, V, workers=2)
-    np.testing.assert_array_equal(serial.points, forked.points)
-    np.testing.assert_array_equal(serial.status, forked.status)
+    threaded = biped_suite.estimate_batch(Q, V, workers=2)
+    np.testing.assert_array_equal(serial.points, threaded.points)
+    np.testing.assert_array_equal(serial.status, threaded.status)
 
 
 def test_config_file_builds_the_suite() -> None:
