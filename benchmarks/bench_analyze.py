@@ -89,6 +89,9 @@ def main(argv: list[str] | None = None) -> int:
         floor = timed(lambda: load_recording(bag), repeats)
         one = timed(lambda: analyze_bag(bag, AnalysisOptions(plots=False, workers=1)), repeats)
         two = timed(lambda: analyze_bag(bag, AnalysisOptions(plots=False, workers=2)), repeats)
+        cpu0 = time.process_time()
+        analyze_bag(bag, AnalysisOptions(plots=False, workers=1))
+        cpu = time.process_time() - cpu0
     rows = [
         ("floor: read + deserialize", floor),
         ("analysis, 1 worker", one),
@@ -97,6 +100,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'':28} {'median states/s':>16} {'best states/s':>14} {'median s':>9}")
     for name, (med, best) in rows:
         print(f"{name:28} {n / med:16,.0f} {n / best:14,.0f} {med:9.3f}")
+    print(
+        f"analysis CPU time, 1 worker: {1e6 * cpu / n:.0f} µs/state "
+        f"({n / cpu:,.0f} states per CPU-second; load-independent)"
+    )
     estimate_share = 1.0 - floor[0] / two[0]
     print(
         f"floor share of the 2-worker analysis: {100 * (1 - estimate_share):.0f} %; "
