@@ -147,3 +147,13 @@ def test_interior_optimum_moves_little_with_the_grid() -> None:
         best.append(float(ratios[int(np.argmax(J))]))
     assert best == sorted(best)
     assert all(abs(b / (0.831 / 0.134) - 1) < 0.02 for b in best)
+
+
+@pytest.mark.parametrize("gain", ["Gv", "Gm"])
+def test_table_6_2_with_cma_es(gain: str) -> None:
+    """CMA-ES (the optional method) lands on the same bound optima of Table 6.2. (For Go it
+    can stop in the other corner l1 = 1, l2 = .1, a local optimum: J = 14.43 vs 15.58 on this grid.)"""
+    fam = get_family("ip2")
+    res = optimize(fam, poses=fam.key_poses("grid", GRID), gain=gain, method="cma", seed=0,
+                   max_generations=150, population=12, executor=SerialExecutor())  # fmt: skip
+    _assert_on_bounds(fam, res.parameters, TABLE_6_2[gain])
