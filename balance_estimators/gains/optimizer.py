@@ -19,6 +19,7 @@ ranked worst rather than best.
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
@@ -104,6 +105,13 @@ class SerialExecutor(Executor):
         except BaseException as exc:  # pragma: no cover - propagated to the caller
             fut.set_exception(exc)
         return fut
+
+
+def _default_executor() -> Executor:
+    """A ProcessPoolExecutor on a forkserver context: safe to create from a process that
+    already runs threads (a ROS 2 node's executor), one worker per core."""
+    ctx = multiprocessing.get_context("forkserver")
+    return ProcessPoolExecutor(max_workers=os.cpu_count() or 2, mp_context=ctx)
 
 
 def check_bounds(family: Family, bounds: ArrayLike | None) -> tuple[FloatArray, FloatArray]:
@@ -224,8 +232,8 @@ def optimize(
         max_generations: generation budget.
         population: candidates per generation (None or 0: 15 per free parameter for DE,
             the CMA-ES default otherwise); at least 5.
-        executor: where to evaluate candidates (None: a ProcessPoolExecutor with
-            ``os.cpu_count()`` workers, created and shut down here).
+        executor: where to evaluate candidates (None: a forkserver ProcessPoolExecutor
+            with ``os.cpu_count()`` workers, created and shut down here).
         on_generation: called after each generation; returning True cancels the run.
         polish: finish with a bounded L-BFGS-B from the best design, then snap coordinates
             within 0.1 % of a bound onto it when that does not worsen J.
@@ -260,7 +268,7 @@ def optimize(
     if method != "cma" and pop < 5:
         raise GainError("population: differential evolution needs at least 5 candidates")
     own = executor is None
-    ex: Executor = ProcessPoolExecutor(max_workers=os.cpu_count() or 2) if own else executor  # type: ignore[assignment]
+    ex: Executor = _default_executor() if own else executor  # type: ignore[assignment]
     workers = getattr(ex, "_max_workers", None) or 2
     mapper = _ChunkMap(ex, chunks if chunks is not None else max(2, 2 * int(workers)))
     history: list[GenerationReport] = []

@@ -92,3 +92,10 @@ def test_ros_style_request_flat_arrays() -> None:
                    0, SerialExecutor(), None, polish=False)  # fmt: skip
     assert np.all(res.parameters >= fam.lower) and np.all(res.parameters <= fam.upper)
     assert res.evaluations == 3 * 15 * fam.n_parameters
+
+
+def test_default_executor_is_a_process_pool() -> None:
+    """executor=None runs on the default (forkserver) process pool with the same result."""
+    ref = optimize("ip2", executor=SerialExecutor(), polish=False, **_KW)  # type: ignore[arg-type]
+    res = optimize("ip2", executor=None, polish=False, **_KW)  # type: ignore[arg-type]
+    np.testing.assert_array_equal(res.parameters, ref.parameters)
