@@ -13,8 +13,8 @@ Geometry used by the estimators (all lengths in m, points in the world frame):
   ray (Fig. 4.2a anchor).
 * :func:`cop_from_wrenches` — COP on a horizontal plane from measured contact wrenches.
 
-The per-state path works on small Python lists (a sole has 4–8 corners), which is much faster
-than numpy for this size.
+The geometry runs in compiled cores (``hull_core``, ``closest_core``, ``ray_exit_core``, numba)
+that the estimator kernels call directly; the methods below wrap them.
 """
 
 from __future__ import annotations
