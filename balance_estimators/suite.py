@@ -393,17 +393,21 @@ class BalanceEstimator:
     """The estimator suite for one robot: ``estimate`` (one state) and ``estimate_batch``.
 
     Both run the same compiled kernel (:func:`_state_core`, which calls each estimator
-    module's core) after Pinocchio's ``ccrba``; the kernel is compiled on first use and cached.
+    module's core) after Pinocchio's ``ccrba``. The kernel is compiled on first use and cached
+    on disk (numba ``cache=True``): call :meth:`warm_up` before real-time use. One instance
+    owns one ``pin.Data``: use one instance per thread.
 
     Args:
         robot: the loaded robot (free-flyer model).
         config: suite parameters.
 
     Raises:
-        ConfigError: a foot body is missing or has no sole geometry.
+        ConfigError: the robot has no free flyer, or a foot body is missing or has no sole.
     """
 
     def __init__(self, robot: Robot, config: EstimatorConfig | None = None) -> None:
+        if not robot.floating:
+            raise ConfigError(f"{robot.source}: the estimators need a free-flyer root joint")
         self.robot = robot
         self.config = config or EstimatorConfig()
         self.data = robot.create_data()
@@ -437,6 +441,13 @@ class BalanceEstimator:
             cfg.final_theta, cfg.final_omega, cfg.angular_momentum == "measured",
             self._ground.planes, self._ground.polygons, self._ground.counts,
         )  # fmt: skip
+
+    def warm_up(self) -> None:
+        """Compile (or load from the on-disk cache) the kernels by running one neutral state
+        through :meth:`estimate` and :meth:`estimate_batch`; seconds the first time."""
+        s = self.robot.neutral()
+        self.estimate(s.q, s.v, (True, True))
+        self.estimate_batch(s.q[None, :], s.v[None, :])
 
     def contacts_from_forces(self, left_fz: float, right_fz: float) -> tuple[bool, bool]:
         """Contact flags from the feet's normal forces (N) and ``contact_min_normal_force``."""

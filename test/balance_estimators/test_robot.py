@@ -133,3 +133,31 @@ def test_bundled_models_load_with_matching_sizes(biped: Robot, humanoid: Robot) 
     for r in (biped, humanoid):
         r.frame_id("left_foot")
         r.frame_id("right_foot")
+
+
+URDF = """<robot name="two_link">
+  <link name="pelvis"><inertial><mass value="5"/><origin xyz="0 0 0"/>
+    <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="leg"><inertial><mass value="2"/><origin xyz="0 0 -0.2"/>
+    <inertia ixx="0.02" iyy="0.02" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="wheel"><inertial><mass value="1"/><origin xyz="0 0 0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="hip" type="revolute"><parent link="pelvis"/><child link="leg"/>
+    <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="10" velocity="10"/></joint>
+  <joint name="spin" type="continuous"><parent link="leg"/><child link="wheel"/>
+    <origin xyz="0 0 -0.4"/><axis xyz="0 1 0"/></joint>
+</robot>
+"""
+
+
+def test_urdf_with_continuous_joint(tmp_path: Path) -> None:
+    """URDF loads with a free flyer; a continuous joint's angle maps to (cos θ, sin θ)."""
+    path = tmp_path / "two_link.urdf"
+    path.write_text(URDF)
+    robot = load_robot(path)
+    assert robot.floating and robot.mass == pytest.approx(8.0)
+    s = state_from_joint_state(robot, ["spin", "hip"], [0.5, 0.2], [1.0, -1.0])
+    j = robot.joint("spin")
+    assert j.unbounded
+    np.testing.assert_allclose(s.q[j.idx_q : j.idx_q + 2], [np.cos(0.5), np.sin(0.5)])
+    assert s.v[robot.joint("hip").idx_v] == -1.0
