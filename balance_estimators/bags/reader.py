@@ -71,6 +71,11 @@ def resolve_bag_files(path: str | Path) -> tuple[list[Path], dict[str, Any] | No
     """
     path = Path(path)
     if path.is_file():
+        with path.open("rb") as stream:
+            magic = stream.read(len(_MAGIC))
+        if magic != _MAGIC and path.suffix != ".mcap":
+            msg = f"{str(path)!r} is not a bag (expected a bag directory or an .mcap file)"
+            raise BagFormatError(msg)
         return [path], None
     if not path.is_dir():
         msg = f"bag {str(path)!r} does not exist (expected a bag directory or an .mcap file)"
