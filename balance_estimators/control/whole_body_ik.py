@@ -179,6 +179,7 @@ class IkTargets:
             reference, servo lag makes FK(measured base, q_ref) of a sole that really lies
             on the ground look displaced, and "correcting" that phantom error with the
             stance leg fed back through the base and made the stance leg kick straight.
+        com_height_priority: override of IkParameters.com_height_priority for this solve.
     """
 
     left_position: FloatArray
@@ -192,6 +193,7 @@ class IkTargets:
     pelvis_rotation: FloatArray = field(default_factory=lambda: np.eye(3))
     posture: FloatArray | None = None
     support: tuple[bool, bool] = (False, False)
+    com_height_priority: int | None = None
 
     def is_finite(self) -> bool:
         """True when every number in the targets is finite."""
@@ -411,7 +413,8 @@ class WholeBodyIK:
         )
         xdot_com = np.asarray(targets.com_velocity, dtype=float) + p.com_gain * e_com
         height: tuple[FloatArray, FloatArray] | None = None
-        if p.com_height_priority == 2:
+        priority = targets.com_height_priority or p.com_height_priority
+        if priority == 2:
             level2 = (np.vstack([J_com, J_pel]), np.concatenate([xdot_com, p.pelvis_gain * e_pel]))
         else:
             level2 = (

@@ -90,6 +90,7 @@ class BalanceController:
         right_frame: str = "right_foot",
         feedforward: bool = True,
         measured_support_error: bool | str = True,
+        adaptive_height_priority: bool = False,
     ) -> None:
         self.robot = robot
         self.geometry = {Foot.LEFT: left_geometry, Foot.RIGHT: right_geometry}
@@ -99,6 +100,7 @@ class BalanceController:
         )
         self.feedforward = feedforward
         self.measured_support_error = measured_support_error
+        self.adaptive_height_priority = adaptive_height_priority
         self.data = robot.model.createData()
         self._ff_data = robot.model.createData()
         self._started = False
@@ -177,6 +179,7 @@ class BalanceController:
             ),
             pelvis_rotation=_yaw_rotation(yaw),
             support=self._support(targets, left, right),
+            com_height_priority=self._height_priority(targets),
         )
         res = self.ik.solve(qa, ik_targets)
         efforts = np.zeros(len(res.positions))
@@ -206,6 +209,20 @@ class BalanceController:
         if self.measured_support_error == "all":
             return (left.in_contact, right.in_contact)
         return (False, False)
+
+    def _height_priority(self, targets: GaitTargets) -> int | None:
+        """COM height with the horizontal COM in single support, with the posture otherwise.
+
+        In double support after a long step the legs cannot reach the Stand height, so the
+        height must yield to the feet (level 3); in single support a horizontal COM request
+        at level 2 without the height would swing the stance leg upright and lift the COM
+        off the ground (a hop), so the height joins level 2 there. Off by default: on the
+        biped push grid (5 directions × 9/11/13 N·s) it survived 4/15 against 5/15 without.
+        """
+        if not self.adaptive_height_priority:
+            return None
+        single = targets.state in (GaitState.LIFT, GaitState.SWING, GaitState.DROP)
+        return 2 if single else 3
 
     def _feedforward(
         self, q: FloatArray, res: IkResult, targets: GaitTargets, left: FootState, right: FootState
