@@ -59,7 +59,11 @@ def test_stepping_disabled_falls_where_stepping_recovers(sim):
     assert r.steps_taken == 0
 
 
-@pytest.mark.xfail(strict=False, reason="walking gait not yet stable beyond two steps")
+@pytest.mark.xfail(
+    strict=False,
+    reason="measured: at 0.15 m/s the biped takes 2 steps (~0.5 m) and falls at ~2.2 s; the"
+    " rear leg reaches full extension in Lean and the second stance foot lifts off",
+)
 def test_walking_run_covers_the_commanded_distance(sim):
     """cmd_vel 0.15 m/s for 3 s: the COM advances at least half the commanded 0.45 m."""
     r = run(scenario(duration=3.5, cmd_vel=((0.5, 0.15, 0.0),)), sim)
