@@ -13,11 +13,12 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from balance_estimators.errors import StateError
 
-__all__ = ["CentroidalState", "centroidal_state", "point_mass_state"]
+__all__ = ["CentroidalState", "centroidal_core", "centroidal_state", "point_mass_state"]
 
 FloatArray = NDArray[np.float64]
 
@@ -80,17 +81,18 @@ def centroidal_state(
         raise StateError("q and v must be finite")
     pin.ccrba(model, data, qa, va)
     mass = float(data.Ig.mass)
-    hg = data.hg
     inertia = np.array(data.Ig.inertia, dtype=float)
-    k_c = np.array(hg.angular, dtype=float)
-    return CentroidalState(
-        mass=mass,
-        com=np.array(data.com[0], dtype=float),
-        com_velocity=np.array(hg.linear, dtype=float) / mass,
-        angular_momentum=k_c,
-        inertia=inertia,
-        average_angular_velocity=np.linalg.solve(inertia, k_c),
-    )
+    v_c, k_c, w_c = centroidal_core(mass, data.hg.vector, inertia)
+    return CentroidalState(mass, np.array(data.com[0], dtype=float), v_c, k_c, inertia, w_c)
+
+
+@njit(cache=True)
+def centroidal_core(
+    mass: float, hg: FloatArray, inertia: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """From ``pin.ccrba``'s h_G = [m v_C; k_C] (6,) and Ĩ_C: (v_C, k_C, ω_C = Ĩ_C⁻¹ k_C)."""
+    k_c = hg[3:6].copy()
+    return hg[0:3] / mass, k_c, np.linalg.solve(inertia, k_c)  # type: ignore[return-value]
 
 
 def point_mass_state(

@@ -29,6 +29,7 @@ import pinocchio as pin
 from numba import njit, prange
 from numpy.typing import ArrayLike, NDArray
 
+from balance_estimators.centroidal import centroidal_core
 from balance_estimators.dcm import dcm_core
 from balance_estimators.errors import ConfigError, StateError
 from balance_estimators.fpe import DEFAULT_PHI_MAX, planar_fpe_core, project_core
@@ -239,9 +240,7 @@ def _state_core(
     """All six points of one state, from Pinocchio's outputs; fills ``pts`` (6, 6) with
     (x, y, z, valid, step_needed, status) per estimator and ``extra`` (_N_EXTRA,); returns the
     support polygon (k, 3)."""
-    vcom: FloatArray = hg[0:3] / mass
-    k_c: FloatArray = hg[3:6].copy()
-    omega_c: FloatArray = np.linalg.solve(inertia, k_c)  # type: ignore[assignment]
+    vcom, k_c, omega_c = centroidal_core(mass, hg, inertia)
     # soles in contact → world → support polygon
     nl = sole_left.shape[0] if left else 0
     nr = sole_right.shape[0] if right else 0
