@@ -482,9 +482,9 @@ class BalanceEstimator:
         if (
             qa.shape != (model.nq,)
             or va.shape != (model.nv,)
-            or not math.isfinite(float(qa @ qa) + float(va @ va) + float(cop_a @ cop_a))
-            or len(contacts) != 2
             or cop_a.shape != (3,)
+            or len(contacts) != 2
+            or not math.isfinite(float(qa @ qa) + float(va @ va) + float(cop_a @ cop_a))
         ):
             return self._invalid(t0)
         pin.ccrba(model, data, qa, va)

@@ -44,3 +44,13 @@ estimator_node:
       final_omega: 0.0
       # "thesis" (rigid-body momenta, eqs. 4.1-4.2) or "measured" (angular momentum about A0)
       angular_momentum: "thesis"
+    # node only (balance_estimators/nodes/estimator_node.py)
+    input:
+      # largest |stamp(/joint_states) - stamp(/base_odom or /foot_contacts)| accepted, s
+      max_skew: 0.005
+      # without /foot_contacts: true = estimates invalid, false = assume both feet down
+      require_contacts: true
+    publish:
+      points: true
+      markers: true
+      markers_every: 10

@@ -151,11 +151,16 @@ def test_random_states_give_finite_points_or_a_status(
 
 
 def test_invalid_input_is_a_status(biped_suite: BalanceEstimator) -> None:
-    """NaN in q or a wrong size → every point INVALID_INPUT, finite zeros."""
+    """NaN in q, a wrong size, an infinite or malformed COP → every point INVALID_INPUT."""
     q, v = _standing_states(biped_suite.robot, 1, 2)[0]
     bad = q.copy()
     bad[9] = math.nan
-    for r in (biped_suite.estimate(bad, v), biped_suite.estimate(q[:-1], v)):
+    for r in (
+        biped_suite.estimate(bad, v),
+        biped_suite.estimate(q[:-1], v),
+        biped_suite.estimate(q, v, cop=[0.0, math.inf, 0.0]),
+        biped_suite.estimate(q, v, cop=1.0),
+    ):
         assert all(p.status == Status.INVALID_INPUT for p in r.points)
         assert np.isfinite(_points(r)).all()
 
