@@ -116,6 +116,11 @@ class EstimatorConfig:
     right_foot: FootConfig = FootConfig("right_foot")
     contact_min_normal_force: float = 5.0
 
+    @property
+    def feet(self) -> tuple[FootConfig, FootConfig]:
+        """(left_foot, right_foot), in the order of the contact flags."""
+        return (self.left_foot, self.right_foot)
+
     def __post_init__(self) -> None:
         unknown = set(self.enabled) - set(ESTIMATORS)
         if unknown:
