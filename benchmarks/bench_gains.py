@@ -8,7 +8,9 @@ Prints, with medians over trials and a floor measured in the same run:
    (vectorised numpy), on 1 core and on 2 worker processes;
 3. objective evaluations per second for the optimizer's workload (Go:xy, 2-norm);
 4. time to solution of the baseline angular-momentum optimization (Go:xy, unweighted
-   2-norm, mean over the default 512 Latin-hypercube key poses; DE on a 2-process pool).
+   2-norm, mean over the default 512 Latin-hypercube key poses; DE on a 2-process pool,
+   stopped after 10 stalled generations, then polished), checked against the known
+   optimum (the bound corner of Table 6.6's Go column, which the full study also finds).
 
 Targets: ≥ 50,000 poses/s batched on 2 cores; ≤ 60 s to solution. ``--quick`` shrinks the
 batches, trials and optimization budget.
@@ -31,7 +33,7 @@ from balance_estimators.gains.evaluate import make_objective
 from balance_estimators.gains.families import Biped5Spatial
 from balance_estimators.gains.generalized import generalized_gain, parse_gain
 from balance_estimators.gains.hbar import hbar
-from balance_estimators.gains.optimizer import GenerationReport, optimize
+from balance_estimators.gains.optimizer import optimize
 from balance_estimators.gains.spatial import spatial_gain_matrix
 from balance_estimators.gains.tree import impulse_terms
 
@@ -97,29 +99,20 @@ def main() -> None:
     budget = (
         dict(max_generations=25, population=30)
         if args.quick
-        else dict(max_generations=150, population=60)
+        else dict(max_generations=60, population=40)
     )
-    stamps: list[tuple[float, float]] = []
-
-    def on_generation(rep: GenerationReport) -> bool:
-        stamps.append((time.perf_counter(), rep.best_objective))
-        return False
-
+    # the known optimum (the Go column of Table 6.6 also optimizes the 3D biped's Go:xy)
+    corner = np.array([3 / 4, 1 / 2, 1 / 4, 1 / 3, 3 / 4, 3 / 4, 1 / 4, 0, 0, 0])
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=2) as pool:
         res = optimize(FAMILY, poses=None, gain="Go:xy", norm="2", seed=0, executor=pool,
-                       tol=1e-6, on_generation=on_generation, **budget)  # type: ignore[arg-type]  # fmt: skip
+                       tol=1e-6, stall_generations=10, **budget)  # type: ignore[arg-type]  # fmt: skip
     elapsed = time.perf_counter() - t0
-    # first generation whose best is within 1e-6 (relative) of the final optimum
-    first = next(
-        (i for i, (_, best) in enumerate(stamps) if best >= res.objective * (1 - 1e-6)),
-        len(stamps) - 1,
-    )
-    print("time to solution: Go:xy 2-norm, 512 LHS key poses, DE on a 2-process pool")
-    print(f"  optimum (within 1e-6) reached after {stamps[first][0] - t0:.1f} s, generation "
-          f"{first + 1} of {len(stamps)}")  # fmt: skip
-    print(f"  whole run {elapsed:.1f} s (target <= 60 s); {res.generations} generations, "
+    solved = bool(np.allclose(res.parameters, corner, atol=1e-9))
+    print("time to solution: Go:xy 2-norm, 512 LHS key poses, DE + polish, 2-process pool")
+    print(f"  {elapsed:.1f} s (target <= 60 s); {res.generations} generations, "
           f"{res.evaluations} evaluations, J = {res.objective:.6g}; {res.message}")  # fmt: skip
+    print(f"  reached the known optimum (Table 6.6 Go corner) exactly: {solved}")
     names = FAMILY.parameter_names
     print("  x = " + ", ".join(f"{k}={v:.4g}" for k, v in zip(names, res.parameters, strict=True)))
 

@@ -216,6 +216,7 @@ def optimize(
     polish: bool = True,
     tol: float = 1e-8,
     chunks: int | None = None,
+    stall_generations: int | None = None,
 ) -> OptimizeResult:
     """Maximize the gain objective J(x) (eqs. 5.19–5.30) of ``family`` within ``bounds``.
 
@@ -240,6 +241,8 @@ def optimize(
         tol: convergence tolerance (relative spread of the DE population's objectives,
             CMA-ES ``tolfun``).
         chunks: executor tasks per generation (None: 2 × the executor's workers, at least 2).
+        stall_generations: stop (converged, then polish) when the best objective has not
+            improved by more than 1e-6 (relative) for this many generations.
     """
     obj: _Objective
     if gain.lower() == "cot":
@@ -272,7 +275,7 @@ def optimize(
     workers = getattr(ex, "_max_workers", None) or 2
     mapper = _ChunkMap(ex, chunks if chunks is not None else max(2, 2 * int(workers)))
     history: list[GenerationReport] = []
-    state = {"canceled": False}
+    state = {"canceled": False, "stalled": False}
 
     def report(z_best: FloatArray, f_best: float) -> bool:
         x_best = red.full(np.asarray(z_best))
@@ -281,6 +284,11 @@ def optimize(
         if on_generation is not None and on_generation(rep):
             state["canceled"] = True
             return True
+        if stall_generations and len(history) > stall_generations:
+            old = history[-1 - stall_generations].best_objective
+            if rep.best_objective - old <= 1e-6 * max(1.0, abs(old)):
+                state["stalled"] = True
+                return True
         return False
 
     try:
@@ -308,8 +316,12 @@ def optimize(
         generations=len(history),
         evaluations=evaluations,
         canceled=state["canceled"],
-        success=bool(success) or state["canceled"],
-        message="canceled by on_generation" if state["canceled"] else message,
+        success=bool(success) or state["canceled"] or state["stalled"],
+        message="canceled by on_generation"
+        if state["canceled"]
+        else (
+            f"no improvement in {stall_generations} generations" if state["stalled"] else message
+        ),
         method=method,
         seed=seed,
         history=tuple(history),

@@ -99,3 +99,12 @@ def test_default_executor_is_a_process_pool() -> None:
     ref = optimize("ip2", executor=SerialExecutor(), polish=False, **_KW)  # type: ignore[arg-type]
     res = optimize("ip2", executor=None, polish=False, **_KW)  # type: ignore[arg-type]
     np.testing.assert_array_equal(res.parameters, ref.parameters)
+
+
+def test_stall_stop_converges_and_polishes() -> None:
+    """stall_generations stops a converged run early (not canceled) and still polishes."""
+    kw = dict(_KW, max_generations=200)
+    res = optimize("ip2", executor=SerialExecutor(), stall_generations=10, **kw)  # type: ignore[arg-type]
+    assert res.generations < 200 and not res.canceled and res.success
+    assert "no improvement" in res.message
+    np.testing.assert_array_equal(res.parameters, [0.1, 0.1, 0.1, 1.0])  # Table 6.2, Go
