@@ -23,6 +23,7 @@ gain_optimizer_node:
     population: 60                 # candidates per generation (0: method default)
     polish: true                   # bounded L-BFGS-B + exact bound snap at the end
     tolerance: 1.0e-8
+    stall_generations: 0           # stop after this many generations without improvement (0: off)
     # parallel evaluation: process (ProcessPoolExecutor), dask (distributed), serial
     executor: "process"
     workers: 2
