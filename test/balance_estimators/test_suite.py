@@ -55,25 +55,29 @@ def biped_suite(biped: Robot) -> BalanceEstimator:
     return BalanceEstimator(biped)
 
 
-def test_translation_and_yaw_move_every_point_rigidly(biped_suite: BalanceEstimator) -> None:
+@pytest.mark.parametrize("name", ["biped", "humanoid"])
+def test_translation_and_yaw_move_every_point_rigidly(
+    name: str, request: pytest.FixtureRequest
+) -> None:
     """Translating the robot horizontally by d or yawing it by ψ about the world z axis maps
     every balance point (and the anchor) by the same rigid motion (flat ground, base-yawed FPE
     plane)."""
+    suite = BalanceEstimator(request.getfixturevalue(name))
     d = np.array([0.7, -0.4, 0.0])
     psi = 0.9
     Rz = pin.utils.rpyToMatrix(0.0, 0.0, psi)
-    for q, v in _standing_states(biped_suite.robot, 10, 0):
-        ref = biped_suite.estimate(q, v, (True, True))
+    for q, v in _standing_states(suite.robot, 10, 0):
+        ref = suite.estimate(q, v, (True, True))
         qt = q.copy()
         qt[0:3] += d
-        moved = biped_suite.estimate(qt, v, (True, True))
+        moved = suite.estimate(qt, v, (True, True))
         np.testing.assert_allclose(_points(moved), _points(ref) + d, atol=1e-9)
         assert _statuses(moved) == _statuses(ref)
         qy = q.copy()
         qy[0:3] = Rz @ q[0:3]
         quat = pin.Quaternion(Rz) * pin.Quaternion(q[6], q[3], q[4], q[5])
         qy[3:7] = [quat.x, quat.y, quat.z, quat.w]
-        yawed = biped_suite.estimate(qy, v, (True, True))
+        yawed = suite.estimate(qy, v, (True, True))
         np.testing.assert_allclose(_points(yawed), _points(ref) @ Rz.T, atol=1e-9)
         np.testing.assert_allclose(yawed.anchor, Rz @ ref.anchor, atol=1e-9)
 
