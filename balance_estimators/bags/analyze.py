@@ -91,7 +91,7 @@ class AnalysisOptions:
             ``custom_data.robot_model``, else ``biped``.
         estimator_config: ``config/estimator.yaml``-style file for the suite (None → defaults).
         fall_height_fraction: a fall is the base below this fraction of its first height.
-        workers: processes for the estimator batch (None → up to 2 for long bags).
+        workers: processes for the estimator batch (None → 2 above 100 000 states, else 1).
         progress: tqdm progress bars.
         plots: write PNG plots.
     """
@@ -315,7 +315,9 @@ def estimate_recording(
             if sel.size:
                 tasks.append((Q[sel], V[sel], C[sel], cop[sel] if use_cop else None))
                 slices.append(sel)
-    nworkers = workers if workers is not None else (min(2, os.cpu_count() or 1) if n > 20000 else 1)
+    nworkers = (
+        workers if workers is not None else (min(2, os.cpu_count() or 1) if n > 100_000 else 1)
+    )
     bar = tqdm(total=n, unit="state", desc="estimating", disable=not progress, leave=False)
     results: list[BatchEstimate] = []
     with bar:

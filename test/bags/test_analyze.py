@@ -10,7 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from balance_estimators.bags.analyze import AnalysisOptions, BagAnalysis, analyze_bag, main
+from balance_estimators.bags.analyze import (
+    AnalysisOptions,
+    BagAnalysis,
+    analyze_bag,
+    main,
+    to_json,
+)
 from balance_estimators.bags.errors import MissingTopicError
 from balance_estimators.bags.reader import BagReader
 from balance_estimators.bags.recorder import BagRecorder
@@ -196,3 +202,14 @@ def test_recovery_agrees_with_the_gait_runner(name: str) -> None:
     runner_survived = BagReader(BAGS / name).custom_data["gait_survived"] == "true"
     assert all(p.recovered for p in analysis.pushes) == runner_survived
     assert (analysis.fall_ns is None) == runner_survived
+
+
+def test_two_worker_processes_give_the_same_estimates() -> None:
+    """Splitting the states over 2 worker processes changes nothing in the results."""
+    bag = BAGS / "stand_push_sequence"
+    one = analyze_bag(bag, AnalysisOptions(plots=False, workers=1))
+    two = analyze_bag(bag, AnalysisOptions(plots=False, workers=2))
+    assert one.estimates is not None and two.estimates is not None
+    np.testing.assert_array_equal(one.estimates.points, two.estimates.points)
+    np.testing.assert_array_equal(one.estimates.step_needed, two.estimates.step_needed)
+    assert to_json(one) == to_json(two)
