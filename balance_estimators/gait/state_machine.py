@@ -13,20 +13,33 @@ with S the low-pass filtered stepping reference (SFPE by default, or 3D FPE / IC
 desired position and K = 5 s⁻¹. S̄ is the support centre in Stand and Settle, moves with
 v_cmd in Lean, is the stance-foot centre in Push (which shifts the COP into the stance foot
 "by augmenting the desired COM velocity", section 3.2.1) and the centre of the coming double
-support (midway between the stance foot and the tracking point) in Lift/Swing/Drop. The COM position
-target integrates v̄_C and is kept within ``max_com_lead`` of the measured COM; the default
+support (midway between the stance foot and the tracking point) in Lift/Swing/Drop. The COM
+position target integrates v̄_C and is kept within ``max_com_lead`` of the measured COM; the default
 0 makes it a pure velocity reference (target = measured COM, feed-forward v̄_C), as the
 momentum reference of Fig. 4.6b: an integrated position target adds a lagged integrator to
 the loop and made quiet standing oscillate with growing amplitude in MuJoCo.
 
-Stepping (section 3.2.1): the swing foot F is chosen by TakeStep(F) once a step is needed
-(the reference left the support polygon or the estimator flags step_needed) or the robot is
-walking. The tracking point is S offset by ``walk_offset`` behind it (along v_cmd) when
-walking and by ``recover_offset`` in front of it (along the fall direction) when recovering
-or stopping; it is clamped to a reachable region around the stance foot.
+Walking: S̄ starts at S on entering Lean and moves with v_cmd (at most ``max_walk_lead`` ahead
+of S); across the walking direction it goes to the stance foot in Push, to the coming support
+centre in single support. The robot leans until it falls (S leaves the support polygon) and
+then steps — "fall, catch, repeat" (chapter 3).
 
-Failure-mode handling (section 3.3.1): deterministic ties (alternating tie-breaker), swing
-re-targeting and wrong-foot put-down in Lift/Swing, Drop → Swing when pushed away.
+Stepping (section 3.2.1): a step starts when the filtered S has been more than
+``step_margin`` outside the support polygon for ``step_confirm_time`` (optionally also when
+the estimator's own unfiltered step_needed flag is raised, ``use_step_flag``). The swing foot
+is TakeStep's choice (the foot further from S), except that a step which would cross the legs
+is taken by the near foot instead (`transitions.choose_swing_foot`). The tracking point is S
+offset by ``walk_offset`` behind it (along v_cmd) when walking and by ``recover_offset`` in
+front of it (along the fall direction) when recovering or stopping; it is clamped to a
+reachable region around the stance foot (``min_step_width``, ``max_step_length``).
+
+Failure-mode handling (section 3.3.1): (1) deterministic ties (the tie-breaker alternates
+after each step); (2) pushed in Lift/Swing: the swing spline is re-planned whenever the
+tracking point moves by ``retarget_distance``, a point across the stance foot puts the raised
+foot down (``wrong_foot``), and a swing foot that touches the ground lands (Settle) so a new
+round starts; (3) Drop → Swing when the tracking point moved ``pushed_away_distance`` away.
+Additions: Push times out after ``push_timeout`` (the COP need not reach the stance foot
+when the robot is already falling), Settle ends early when a new step is needed.
 
 If no valid estimate arrived for longer than ``estimate_timeout`` the machine holds Stand
 (feet put down where they are, COM over the support centre) and reports it.
