@@ -174,7 +174,7 @@ def decode_columns(
         msg = f"{msgtype}: no numeric field(s) {missing} in the recorded layout"
         raise BagError(msg)
     size = len(payloads[0])
-    same_size = np.fromiter((len(p) == size for p in payloads), dtype=bool, count=n)
+    same_size = np.fromiter(map(len, payloads), dtype=np.int64, count=n) == size
     rows = np.zeros((n, size), dtype=np.uint8)
     if same_size.all():
         rows[:] = np.frombuffer(b"".join(payloads), dtype=np.uint8).reshape(n, size)

@@ -24,11 +24,14 @@ from pathlib import Path
 from typing import Any, BinaryIO, NamedTuple
 
 import lz4.frame
+import numpy as np
 import yaml
 import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
+from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Message, Schema
+from numpy.typing import NDArray
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
@@ -259,20 +262,20 @@ class BagReader:
             BagFormatError: no file of the bag had a single readable record.
         """
         out: dict[str, tuple[list[int], list[bytes]]] = {t: ([], []) for t in topics}
-        for batch in self._batches(topics):
+        for batch in self._batches(topics, ordered=False):
             for (topic, _, _), stamp, payload in batch:
                 stamps, payloads = out[topic]
                 stamps.append(stamp)
                 payloads.append(payload)
         return out
 
-    def _batches(self, topics: Collection[str] | None) -> Iterator[list[Any]]:
+    def _batches(self, topics: Collection[str] | None, ordered: bool = True) -> Iterator[list[Any]]:
         """Batches of ``((topic, msgtype, store), log_time, payload)`` of every file."""
         wanted = set(topics) if topics is not None else None
         readable_files = 0
         for file in self.files:
             readable = False
-            for batch in self._file_batches(file, wanted):
+            for batch in self._file_batches(file, wanted, ordered):
                 readable = True
                 yield batch
             readable_files += readable
@@ -280,7 +283,9 @@ class BagReader:
             msg = f"bag {str(self.path)!r}: nothing readable; " + "; ".join(self.problems)
             raise BagFormatError(msg)
 
-    def _file_batches(self, file: Path, wanted: set[str] | None) -> Iterator[list[Any]]:
+    def _file_batches(
+        self, file: Path, wanted: set[str] | None, ordered: bool = True
+    ) -> Iterator[list[Any]]:
         """Message batches (one per chunk) of one MCAP file. Any batch, even an empty one,
         means the file is readable (a channel was read, or the file was read to its end)."""
         try:
@@ -319,13 +324,25 @@ class BagReader:
             channels[record.id] = (record.topic, msgtype, store)
             self._types.setdefault(record.topic, msgtype)
 
+        for record in _summary_records(file):  # channels known before the first chunk
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            else:
+                add_channel(record)
         with contextlib.closing(stream):
             try:
                 for record in _top_level_records(stream):
                     batch: list[Any] = []
-                    if isinstance(record, Chunk):
-                        data = _chunk_data(record, self.validate_crcs)
-                        pos = 0
+                    if isinstance(record, IndexedChunk):
+                        data = _chunk_data(record.chunk, self.validate_crcs)
+                        fast = (
+                            _indexed_messages(data, record.indexes, channels, ordered)
+                            if record.indexes
+                            else None
+                        )
+                        if fast is not None:
+                            batch = fast
+                        pos = len(data) if fast is not None else 0
                         end = len(data)
                         while pos < end:
                             opcode, length = _RECORD_HEADER.unpack_from(data, pos)
@@ -399,10 +416,23 @@ def _read_exactly(stream: BinaryIO, size: int, what: str) -> bytes:
     return data
 
 
+def _summary_records(file: Path) -> list[Schema | Channel]:
+    """Schemas and channels from the summary section (empty when the file has none or is
+    damaged: then they are read where they appear in the data section)."""
+    try:
+        with file.open("rb") as stream:
+            summary = make_reader(stream).get_summary()
+    except Exception:  # no footer, no summary, truncated: use the data section only
+        return []
+    if summary is None:
+        return []
+    return [*summary.schemas.values(), *summary.channels.values()]
+
+
 def _top_level_records(stream: BinaryIO) -> Iterator[Any]:
     """The data section's records: chunks, schemas, channels, unchunked messages.
 
-    Index, statistics and metadata records are skipped without parsing (their per-entry
+    Other index, statistics and metadata records are skipped without parsing (their per-entry
     parsing in ``mcap``'s StreamReader is slow for long bags); reading stops at DataEnd,
     before the summary section.
 
@@ -428,24 +458,25 @@ def _top_level_records(stream: BinaryIO) -> Iterator[Any]:
             raise BagFormatError(msg)
         if opcode == Opcode.CHUNK:
             body = _read_exactly(stream, length, "a chunk")
-            start, end, size, crc = _CHUNK_HEADER.unpack_from(body, 0)
-            (name_len,) = struct.unpack_from("<I", body, 28)
-            compression = body[32 : 32 + name_len].decode()
-            pos = 32 + name_len
-            (data_len,) = struct.unpack_from("<Q", body, pos)
-            data = body[pos + 8 : pos + 8 + data_len]
-            if len(data) != data_len:
-                msg = "chunk data overruns its record (corrupted)"
-                raise BagFormatError(msg)
-            yield Chunk(
-                compression=compression,
-                data=data,
-                message_end_time=end,
-                message_start_time=start,
-                uncompressed_crc=crc,
-                uncompressed_size=size,
-            )
-        elif opcode in _SKIPPED:
+            chunk = _parse_chunk(body)
+            indexes: list[bytes] = []
+            while True:  # the message index records that follow their chunk
+                head = stream.read(9)
+                if len(head) != 9:
+                    stream.seek(-len(head), 1)
+                    break
+                next_opcode, next_length = unpack_header(head)
+                if next_opcode != Opcode.MESSAGE_INDEX or next_length > 2**31:
+                    stream.seek(-9, 1)
+                    break
+                index = stream.read(next_length)
+                if len(index) != next_length:  # truncated index: read the chunk the slow way
+                    indexes = []
+                    break
+                indexes.append(index)
+            yield IndexedChunk(chunk, indexes)
+            continue
+        if opcode in _SKIPPED:
             stream.seek(length, 1)
         elif opcode == Opcode.DATA_END:
             return
@@ -459,6 +490,97 @@ def _top_level_records(stream: BinaryIO) -> Iterator[Any]:
             elif opcode == Opcode.MESSAGE:
                 yield Message.read(reader, length)
             # unknown opcodes are skipped, as the MCAP specification asks
+
+
+class IndexedChunk(NamedTuple):
+    """A chunk record and the bodies of the message index records that follow it."""
+
+    chunk: Chunk
+    indexes: list[bytes]
+
+
+def _parse_chunk(body: bytes) -> Chunk:
+    """A chunk record's fields (data still compressed)."""
+    start, end, size, crc = _CHUNK_HEADER.unpack_from(body, 0)
+    (name_len,) = struct.unpack_from("<I", body, 28)
+    compression = body[32 : 32 + name_len].decode()
+    pos = 32 + name_len
+    (data_len,) = struct.unpack_from("<Q", body, pos)
+    data = body[pos + 8 : pos + 8 + data_len]
+    if len(data) != data_len:
+        msg = "chunk data overruns its record (corrupted)"
+        raise BagFormatError(msg)
+    return Chunk(
+        compression=compression,
+        data=data,
+        message_end_time=end,
+        message_start_time=start,
+        uncompressed_crc=crc,
+        uncompressed_size=size,
+    )
+
+
+def _gather(arr: NDArray[np.uint8], offsets: NDArray[np.int64], size: int, dtype: str) -> Any:
+    """Little-endian integers of ``size`` bytes at each offset of a byte array."""
+    block = np.ascontiguousarray(arr[offsets[:, None] + np.arange(size)])
+    return block.view(dtype)[:, 0]
+
+
+def _indexed_messages(
+    data: bytes,
+    indexes: list[bytes],
+    channels: dict[int, tuple[str, str, Typestore | None]],
+    ordered: bool = True,
+) -> list[Any] | None:
+    """A chunk's wanted messages located through its message indexes, vectorized.
+
+    ``ordered``: keep file order across channels (per-channel order is always kept).
+    Returns None when the indexes cannot be trusted (an unknown channel, an offset that is
+    not a message record of that channel, a length past the chunk): the caller then walks
+    the chunk record by record.
+    """
+    arr = np.frombuffer(data, dtype=np.uint8)
+    end = len(data)
+    found: list[tuple[NDArray[np.int64], tuple[str, str, Typestore | None], Any, Any, Any]] = []
+    for body in indexes:
+        if len(body) < 6:
+            return None
+        (channel_id,) = _UINT16.unpack_from(body, 0)
+        channel = channels.get(channel_id)
+        if channel is None:
+            return None
+        if channel[2] is None:
+            continue
+        entries = np.frombuffer(body, dtype="<u8", offset=6).reshape(-1, 2)
+        offsets = entries[:, 1].astype(np.int64)
+        if offsets.size == 0:
+            continue
+        if offsets.min() < 0 or offsets.max() + 31 > end or np.any(arr[offsets] != Opcode.MESSAGE):
+            return None
+        lengths = _gather(arr, offsets + 1, 8, "<u8").astype(np.int64)
+        stops = offsets + 9 + lengths
+        if np.any(lengths < 22) or stops.max() > end:
+            return None
+        if np.any(_gather(arr, offsets + 9, 2, "<u2") != channel_id):
+            return None
+        stamps = _gather(arr, offsets + 15, 8, "<u8")
+        found.append((offsets, channel, stamps, offsets + 31, stops))
+    if len(found) == 1:
+        offsets, channel, stamps, starts, stops = found[0]
+        return [
+            (channel, t, data[a:b])
+            for t, a, b in zip(stamps.tolist(), starts.tolist(), stops.tolist(), strict=True)
+        ]
+    rows = [
+        (o, channel, t, data[a:b])
+        for offsets, channel, stamps, starts, stops in found
+        for o, t, a, b in zip(
+            offsets.tolist(), stamps.tolist(), starts.tolist(), stops.tolist(), strict=True
+        )
+    ]
+    if ordered:
+        rows.sort(key=lambda r: r[0])  # file order across channels
+    return [r[1:] for r in rows]
 
 
 def _chunk_data(chunk: Chunk, validate_crc: bool) -> bytes:

@@ -169,3 +169,22 @@ def test_other_definition_of_a_known_type_is_decoded_with_the_bags_own(tmp_path:
     assert any("differs from this project's" in p for p in reader.problems)
     with pytest.raises(MissingTopicError, match="another definition"):
         load_recording(path)
+
+
+def test_damaged_message_index_falls_back_to_walking_the_chunk(tmp_path: Path) -> None:
+    """Message indexes are not CRC-protected: wrong offsets are detected and the chunk is
+    read record by record instead, giving exactly the messages of the intact file."""
+    bag = _clock_bag(tmp_path / "idx", 200)
+    mcap = bag / "idx_0.mcap"
+    intact = [(m.topic, m.stamp_ns, m.msg) for m in BagReader(bag).messages(raw=True)]
+    with mcap.open("rb") as stream:
+        summary = make_reader(stream).get_summary()
+    assert summary is not None
+    data = bytearray(mcap.read_bytes())
+    for offset in summary.chunk_indexes[0].message_index_offsets.values():
+        # record: opcode (1) + length (8) + channel id (2) + entries length (4) + entries
+        entries = offset + 15
+        data[entries + 8 : entries + 16] = (7).to_bytes(8, "little")  # first offset → 7
+    mcap.write_bytes(bytes(data))
+    damaged = [(m.topic, m.stamp_ns, m.msg) for m in BagReader(bag).messages(raw=True)]
+    assert damaged == intact
