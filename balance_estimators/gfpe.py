@@ -16,7 +16,9 @@ The thesis describes the GFPE [14] only briefly; this module implements that cha
   foot (ζ = cos 2α for a point mass) and post-impact rise to rest over the new foot: this is the
   SFPE's eq. (4.14) with I = 0 and no motion about the vertical, so the very same residual and
   solver (:func:`balance_estimators.sfpe.solve_step_alpha`) are called with I^ω = I^γ = 0, K = 0.
-  β is the ground slope along û at A ("elevation angle", section 2.2.2). The point is
+  β is the elevation angle of the landing point seen from A ("using an elevation angle between
+  the stance foot and the desired landing foot location", section 2.2.2), the same
+  :func:`balance_estimators.sfpe.step_on_ground` as the SFPE. The point is
   Ŝ = A + 2 l sin α (cos β û + sin β k̂).
 * No-step case: "the GFPE equations are not clearly defined when the initial energy is lower
   than the model's peak potential energy … we assume this no-step-required GFPE point is defined
@@ -35,15 +37,8 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from balance_estimators.centroidal import CentroidalState
-from balance_estimators.ground import GroundModel, ground_height, ground_normal
-from balance_estimators.sfpe import (
-    DEFAULT_ALPHA_MAX,
-    THRESHOLD_RTOL,
-    no_step_core,
-    slope_core,
-    solve_step_alpha,
-    step_point_core,
-)
+from balance_estimators.ground import GroundModel, ground_height
+from balance_estimators.sfpe import DEFAULT_ALPHA_MAX, THRESHOLD_RTOL, no_step_core, step_on_ground
 from balance_estimators.status import Status
 from balance_estimators.support_polygon import SupportPolygon
 
@@ -129,12 +124,10 @@ def gfpe_core(
     if theta0 <= 0.0 and thr > E0:
         x, y, z = no_step_core(cx, cy, gz, ax, ay, az, E0, mass, g, leg)
         return x, y, z, True, False, _OK, ax, ay, az, nx, ny, E0, thr, 0.0
-    gnx, gny, gnz = ground_normal(planes, polygons, counts, ax, ay)
-    beta = slope_core(gnx, gny, gnz, ux, uy)
-    alpha, no_root = solve_step_alpha(
-        E0, 0.0, 0.0, 0.0, mass, leg, g, beta, max(0.0, theta0 + beta), alpha_max, 0.0, 0.0
-    )
-    x, y, z = step_point_core(ax, ay, az, ux, uy, leg, alpha, beta)
+    alpha, _, no_root, x, y, z = step_on_ground(
+        E0, 0.0, 0.0, 0.0, mass, leg, g, ax, ay, az, ux, uy, theta0, alpha_max, 0.0, 0.0,
+        planes, polygons, counts,
+    )  # fmt: skip
     status = _NO_ROOT if no_root else _OK
     return x, y, z, not no_root, True, status, ax, ay, az, nx, ny, E0, thr, alpha
 

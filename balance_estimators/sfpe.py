@@ -33,7 +33,8 @@ T^ω_+ = ζ² T^ω_− (4.9); ψ = (I^γ_C − m d₊d₋)/I^γ_−, d = l sin �
     E* − ψ² T^γ_C/η₊ − U₊ = ζ² (E0 − T^γ_C/η₋ − U₋)                  (4.14)
 
 with θ− = α − β, θ+ = α + β (Fig. 4.5), β the ground slope along the impact direction at Â0
-(β = 0 on flat ground), E* = ½ I^ω ω*² + ψ² T^γ_C/η(θ*) + m g l cos θ* (θ* = ω* = 0 by
+(β = 0 on flat ground; on planar regions the elevation of the chord Â0 → Ŝ, iterated, see
+:func:`step_on_ground`), E* = ½ I^ω ω*² + ψ² T^γ_C/η(θ*) + m g l cos θ* (θ* = ω* = 0 by
 default; non-zero for walking). Eq. (4.14) is solved for α on [α_lo, α_max] by safeguarded
 Newton with an analytic derivative; α_lo = max(0, θ_0i + β) where θ_0i is the current signed
 angle of C about Â0 in the impact plane (the impact cannot be in the past). Ŝ = Â0 + 2 l sin α
@@ -70,6 +71,7 @@ __all__ = [
     "THRESHOLD_RTOL",
     "SfpeResult",
     "SphericalState",
+    "chord_elevation",
     "no_step_core",
     "select_anchor",
     "select_anchor_core",
@@ -80,6 +82,7 @@ __all__ = [
     "solve_step_alpha",
     "spherical_core",
     "spherical_state",
+    "step_on_ground",
     "step_point_core",
 ]
 
@@ -410,17 +413,111 @@ def sfpe_core(
         return x, y, z, True, False, _OK, E0, thr, 0.0, ax, ay, az, 0.0, th, om, ga
     # step case, eqs. (4.5)–(4.14)
     ux, uy = _impact_direction(ax, ay, xix, xiy, dcm_inside, vx, vy, cx, cy)
-    nx, ny, nz = ground_normal(planes, polygons, counts, ax, ay)
-    beta = slope_core(nx, ny, nz, ux, uy)
     theta_0i = math.atan2((cx - ax) * ux + (cy - ay) * uy, rz)
-    alpha_lo = max(0.0, theta_0i + beta)
-    alpha, no_root = solve_step_alpha(
-        E0, 0.5 * k_g * k_g, i_w, i_g, mass, l0, g, beta, alpha_lo, alpha_max, theta_star,
-        omega_star,
+    alpha, beta, no_root, x, y, z = step_on_ground(
+        E0, 0.5 * k_g * k_g, i_w, i_g, mass, l0, g, ax, ay, az, ux, uy, theta_0i, alpha_max,
+        theta_star, omega_star, planes, polygons, counts,
     )  # fmt: skip
-    x, y, z = step_point_core(ax, ay, az, ux, uy, l0, alpha, beta)
     status = _NO_ROOT if no_root else _OK
     return x, y, z, not no_root, True, status, E0, thr, alpha, ax, ay, az, beta, th, om, ga
+
+
+@njit(cache=True)
+def chord_elevation(
+    alpha: float,
+    beta: float,
+    ax: float,
+    ay: float,
+    az: float,
+    ux: float,
+    uy: float,
+    leg: float,
+    planes: FloatArray,
+    polygons: FloatArray,
+    counts: NDArray[np.int64],
+) -> float:
+    """β(α): elevation of the chord of length 2 l sin α from Â0 along û that ends on the
+    ground (fixed point of sin β = (h(Â0 + 2 l sin α cos β û) − z_A)/(2 l sin α), from β)."""
+    c = 2.0 * leg * math.sin(alpha)
+    if c <= _EPS:
+        return beta
+    for _ in range(8):
+        d = c * math.cos(beta)
+        r = (ground_height(planes, polygons, counts, ax + d * ux, ay + d * uy) - az) / c
+        nxt = math.asin(min(0.95, max(-0.95, r)))
+        if abs(nxt - beta) <= 1e-12:
+            return nxt
+        beta = nxt
+    return beta
+
+
+@njit(cache=True)
+def step_on_ground(
+    E0: float,
+    K: float,
+    i_w: float,
+    i_g: float,
+    m: float,
+    leg: float,
+    g: float,
+    ax: float,
+    ay: float,
+    az: float,
+    ux: float,
+    uy: float,
+    theta_0: float,
+    alpha_max: float,
+    theta_star: float,
+    omega_star: float,
+    planes: FloatArray,
+    polygons: FloatArray,
+    counts: NDArray[np.int64],
+) -> tuple[float, float, bool, float, float, float]:
+    """Eq. (4.14) with β from the ground (Fig. 4.5): (α, β, no_root, Ŝx, Ŝy, Ŝz).
+
+    On one plane β is its slope along û at Â0, constant, and :func:`solve_step_alpha` solves
+    for α. On planar regions β is a function of α (section 4.1.4): the elevation of the chord
+    Â0 → Ŝ that ends on the ground (:func:`chord_elevation`), and eq. (4.14) with β(α) is solved
+    by bisection (β(α) jumps at region edges; a root across a jump puts Ŝ on the edge).
+    ``theta_0`` is the current signed angle of C about Â0 in the impact plane; the impact
+    cannot be in the past, so α ≥ θ_0 + β.
+    """
+    nx, ny, nz = ground_normal(planes, polygons, counts, ax, ay)
+    beta = slope_core(nx, ny, nz, ux, uy)
+    if planes.shape[0] == 1:
+        alpha, no_root = solve_step_alpha(
+            E0, K, i_w, i_g, m, leg, g, beta, max(0.0, theta_0 + beta), alpha_max, theta_star,
+            omega_star,
+        )  # fmt: skip
+        x, y, z = step_point_core(ax, ay, az, ux, uy, leg, alpha, beta)
+        return alpha, beta, no_root, x, y, z
+    lo = max(0.0, theta_0 + beta)
+    hi = alpha_max
+    b_lo = chord_elevation(lo, beta, ax, ay, az, ux, uy, leg, planes, polygons, counts)
+    b_hi = chord_elevation(hi, beta, ax, ay, az, ux, uy, leg, planes, polygons, counts)
+    f_lo = sfpe_residual(lo, (b_lo, E0, K, i_w, i_g, m, leg, g, theta_star, omega_star))[0]
+    f_hi = sfpe_residual(hi, (b_hi, E0, K, i_w, i_g, m, leg, g, theta_star, omega_star))[0]
+    no_root = f_hi <= 0.0
+    if no_root:
+        alpha, beta = hi, b_hi
+    elif f_lo >= 0.0:
+        alpha, beta = lo, b_lo
+    else:
+        b_mid = b_lo
+        for _ in range(MAX_ITER):
+            mid = 0.5 * (lo + hi)
+            b_mid = chord_elevation(mid, b_mid, ax, ay, az, ux, uy, leg, planes, polygons, counts)
+            p = (b_mid, E0, K, i_w, i_g, m, leg, g, theta_star, omega_star)
+            if sfpe_residual(mid, p)[0] < 0.0:
+                lo = mid
+            else:
+                hi = mid
+            if hi - lo <= 1e-12:
+                break
+        alpha = 0.5 * (lo + hi)
+        beta = chord_elevation(alpha, b_mid, ax, ay, az, ux, uy, leg, planes, polygons, counts)
+    x, y, z = step_point_core(ax, ay, az, ux, uy, leg, alpha, beta)
+    return alpha, beta, no_root, x, y, z
 
 
 def select_anchor(

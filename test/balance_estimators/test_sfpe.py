@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from balance_estimators.centroidal import CentroidalState, point_mass_state
-from balance_estimators.ground import FlatGround, InclinedPlane
+from balance_estimators.ground import FlatGround, InclinedPlane, ground_from_config
 from balance_estimators.sfpe import select_anchor, sfpe, spherical_state
 from balance_estimators.status import Status
 from balance_estimators.support_polygon import support_polygon
@@ -230,6 +230,40 @@ def test_sloped_ground_point_lies_on_the_slope() -> None:
     assert r.point[2] == pytest.approx(plane.height(r.point[0], r.point[1]), abs=1e-12)
     flat = sfpe(s, FOOT, FlatGround())
     assert r.point[0] < flat.point[0]
+
+
+def _platform(x0: float) -> object:
+    floor = [[-5, -5], [5, -5], [5, 5], [-5, 5]]
+    top = [[x0, -2], [3, -2], [3, 2], [x0, 2]]
+    return ground_from_config(
+        {
+            "type": "regions",
+            "regions": [
+                {"point": [0, 0, 0], "normal": [0, 0, 1], "polygon": floor},
+                {"point": [0, 0, 0.05], "normal": [0, 0, 1], "polygon": top},
+            ],
+        }
+    )
+
+
+def test_step_onto_a_platform_lands_on_it() -> None:
+    """Planar regions, a 5 cm platform from x = 0.15 m: β is the elevation of the chord Â0 → Ŝ
+    (β(α), section 4.1.4); Ŝ lies on the platform and the step is shorter than on flat ground."""
+    s = _state([0.0, 0.0, 0.6], [1.3, 0.0, 0.0])
+    r = sfpe(s, FOOT, _platform(0.15))  # type: ignore[arg-type]
+    flat = sfpe(s, FOOT, FlatGround())
+    assert r.point[0] > 0.15 and r.point[2] == pytest.approx(0.05, abs=1e-9)
+    assert r.beta == pytest.approx(math.atan2(0.05, r.point[0] - r.anchor[0]), abs=1e-9)
+    assert r.point[0] < flat.point[0]
+
+
+def test_no_consistent_landing_puts_the_step_on_the_platform_edge() -> None:
+    """Platform from x = 0.3 m at 1 m/s: landing on it always calls for a shorter step (off it),
+    landing before it for a longer one (onto it): eq. (4.14) with β(α) changes sign across the
+    edge, so Ŝ is at the edge (within the band where the chord ends on the 5 cm step face)."""
+    s = _state([0.0, 0.0, 0.6], [1.0, 0.0, 0.0])
+    r = sfpe(s, FOOT, _platform(0.3))  # type: ignore[arg-type]
+    assert r.valid and r.point[0] == pytest.approx(0.3, abs=0.01)
 
 
 def test_walking_final_state_needs_a_shorter_step() -> None:
