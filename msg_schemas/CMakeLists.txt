@@ -15,6 +15,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GaitTargets.msg"
   "srv/ApplyPush.srv"
   "srv/EvaluateGains.srv"
+  "srv/StepSim.srv"
   "action/OptimizeDesign.action"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
