@@ -9,6 +9,7 @@ gait_node:
     max_com_lead: 0.0           # m, |c_target - c| bound; 0 = pure velocity reference
     max_walk_lead: 0.08         # m, |S_bar - S| bound while walking
     max_height_lead: 0.01       # m, |c_target_z - c_z| bound (no hop back to Stand height)
+    continuous_walking: true    # walking: the rear foot steps right after Settle
     com_height: 0.0             # m, 0 = height measured at start
     filter_time_constant: 0.02  # s, first-order low-pass on S
     median_window: 1            # samples, running median before the low-pass (1 = off)

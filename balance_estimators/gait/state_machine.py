@@ -145,6 +145,8 @@ class GaitParameters:
         max_com_speed: bound on |v̄_C| [m/s].
         max_com_lead: bound on |c_target − c_measured| horizontally [m].
         max_walk_lead: bound on |S̄ − S| while walking [m] (S̄ waits for a slow robot).
+        continuous_walking: while walking, after the first step the rear foot steps as soon
+            as Settle ends (instead of waiting for S to leave the support polygon).
         max_height_lead: bound on |c_target,z − c_z| [m]: after a long step the COM sits
             low; returning to the Stand height is rate-limited so the stance leg never
             extends fast enough to hop off the ground.
@@ -180,6 +182,7 @@ class GaitParameters:
     max_com_lead: float = 0.0
     max_walk_lead: float = 0.08
     max_height_lead: float = 0.01
+    continuous_walking: bool = True
     com_height: float = 0.0
     filter_time_constant: float = 0.02
     median_window: int = 1
@@ -600,6 +603,27 @@ class GaitStateMachine:
         if state in (GaitState.STAND, GaitState.LEAN):
             need = tr.step_needed(tin)
             walk = tr.walking(tin)
+            if (
+                walk
+                and stepping
+                and state is GaitState.LEAN
+                and self.steps_taken > 0
+                and p.continuous_walking
+                and elapsed >= p.settle_duration
+            ):
+                # Walking after the first step: the rear foot (behind along v_cmd) steps next
+                # without waiting for S to leave the support polygon; the stretched rear leg
+                # cannot wait that long, and S moves ahead while the foot swings.
+                u = _unit_xy(np.asarray(inp.cmd_vel[:2], dtype=float))
+                if u is not None:
+                    ahead = {
+                        f: float(np.dot(inp.foot(f).centre, u)) for f in (Foot.LEFT, Foot.RIGHT)
+                    }
+                    rear = min(ahead, key=ahead.__getitem__)
+                    for f in (Foot.LEFT, Foot.RIGHT):
+                        self._plans[f].hold_at(self._plans[f].sample(t))
+                    self._enter(GaitState.PUSH, rear, t)
+                    return
             if need:
                 if self._need_since is None:
                     self._need_since = t

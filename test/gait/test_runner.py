@@ -61,8 +61,8 @@ def test_stepping_disabled_falls_where_stepping_recovers(sim):
 
 @pytest.mark.xfail(
     strict=False,
-    reason="measured: at 0.15 m/s the biped takes 2 steps (~0.5 m) and falls at ~2.2 s; the"
-    " rear leg reaches full extension in Lean and the second stance foot lifts off",
+    reason="measured: at 0.15 m/s the biped takes 4 steps (~0.5 m) and falls at ~2.9 s;"
+    " swing-foot overshoot (PD servo lag) and stance-foot lift-off in single support",
 )
 def test_walking_run_covers_the_commanded_distance(sim):
     """cmd_vel 0.15 m/s for 3 s: the COM advances at least half the commanded 0.45 m."""
