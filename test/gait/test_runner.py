@@ -61,7 +61,7 @@ def test_stepping_disabled_falls_where_stepping_recovers(sim):
 
 @pytest.mark.xfail(
     strict=False,
-    reason="measured: at 0.15 m/s the biped takes 4 steps (~0.5 m) and falls at ~2.9 s;"
+    reason="measured: at 0.15 m/s the biped takes 2-4 steps and falls 2.2-2.9 s into the run;"
     " swing-foot overshoot (PD servo lag) and stance-foot lift-off in single support",
 )
 def test_walking_run_covers_the_commanded_distance(sim):
