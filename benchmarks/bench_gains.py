@@ -9,8 +9,7 @@ Prints, with medians over trials and a floor measured in the same run:
 3. objective evaluations per second for the optimizer's workload (Go:xy, 2-norm);
 4. time to solution of the baseline angular-momentum optimization (Go:xy, unweighted
    2-norm, mean over the default 512 Latin-hypercube key poses; DE on a 2-process pool,
-   stopped after 10 stalled generations, then polished), checked against the known
-   optimum (the bound corner of Table 6.6's Go column, which the full study also finds).
+   corner-seeded, stopped after 10 stalled generations, then polished).
 
 Targets: ≥ 50,000 poses/s batched on 2 cores; ≤ 60 s to solution. ``--quick`` shrinks the
 batches, trials and optimization budget.
@@ -101,18 +100,18 @@ def main() -> None:
         if args.quick
         else dict(max_generations=60, population=40)
     )
-    # the known optimum (the Go column of Table 6.6 also optimizes the 3D biped's Go:xy)
-    corner = np.array([3 / 4, 1 / 2, 1 / 4, 1 / 3, 3 / 4, 3 / 4, 1 / 4, 0, 0, 0])
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=2) as pool:
         res = optimize(FAMILY, poses=None, gain="Go:xy", norm="2", seed=0, executor=pool,
                        tol=1e-6, stall_generations=10, **budget)  # type: ignore[arg-type]  # fmt: skip
     elapsed = time.perf_counter() - t0
-    solved = bool(np.allclose(res.parameters, corner, atol=1e-9))
-    print("time to solution: Go:xy 2-norm, 512 LHS key poses, DE + polish, 2-process pool")
+    print("time to solution: Go:xy 2-norm, 512 LHS key poses, DE (corner-seeded) + polish, "
+          "2-process pool")  # fmt: skip
     print(f"  {elapsed:.1f} s (target <= 60 s); {res.generations} generations, "
           f"{res.evaluations} evaluations, J = {res.objective:.6g}; {res.message}")  # fmt: skip
-    print(f"  reached the known optimum (Table 6.6 Go corner) exactly: {solved}")
+    table_6_6 = np.array([3 / 4, 1 / 2, 1 / 4, 1 / 3, 3 / 4, 3 / 4, 1 / 4, 0, 0, 0])
+    j_2d = make_objective(FAMILY, None, "Go:xy", "2")(table_6_6)
+    print(f"  (the 2D optimum of Table 6.6, a local optimum here, scores J = {j_2d:.6g})")
     names = FAMILY.parameter_names
     print("  x = " + ", ".join(f"{k}={v:.4g}" for k, v in zip(names, res.parameters, strict=True)))
 

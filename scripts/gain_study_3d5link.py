@@ -104,6 +104,8 @@ def main() -> None:
     parser.add_argument("--generations", type=int, default=None)
     parser.add_argument("--population", type=int, default=None)
     parser.add_argument("--no-polish", action="store_true", help="skip the L-BFGS-B polish")
+    parser.add_argument("--no-corner-seeding", action="store_true",
+                        help="do not seed DE with the best bound corners")  # fmt: skip
     args = parser.parse_args()
     n_poses = args.poses or (128 if args.quick else 512)
     generations = args.generations or (15 if args.quick else 150)
@@ -121,7 +123,8 @@ def main() -> None:
             res = optimize(FAMILY, None, poses, f"{gain}:{obj.directions}", obj.norm,
                            GainWeights(obj.output, obj.input), "mean", "differential_evolution",
                            args.seed, generations, population, executor,
-                           polish=not args.no_polish)  # fmt: skip
+                           polish=not args.no_polish,
+                           corner_seeding=not args.no_corner_seeding)  # fmt: skip
             runs.append({
                 "label": _label(gain, obj),
                 "gain": f"{gain}:{obj.directions}",

@@ -217,6 +217,7 @@ def optimize(
     tol: float = 1e-8,
     chunks: int | None = None,
     stall_generations: int | None = None,
+    corner_seeding: bool | None = None,
 ) -> OptimizeResult:
     """Maximize the gain objective J(x) (eqs. 5.19–5.30) of ``family`` within ``bounds``.
 
@@ -243,6 +244,11 @@ def optimize(
         chunks: executor tasks per generation (None: 2 × the executor's workers, at least 2).
         stall_generations: stop (converged, then polish) when the best objective has not
             improved by more than 1e-6 (relative) for this many generations.
+        corner_seeding: DE only -- evaluate all 2ⁿ corners of the box (n free parameters)
+            and put the best half-population of them into the initial population; the gain
+            optima of chapter 6 mostly sit on bounds, and corners are where DE's
+            random re-sampling of out-of-bound trials rarely lands. None: on for n ≤ 10
+            (gain objectives; off for the CoT).
     """
     obj: _Objective
     if gain.lower() == "cot":
@@ -296,8 +302,10 @@ def optimize(
             z, f, success, message = _run_cma(red, n, pop, seed, max_generations, tol, mapper,
                                               report)  # fmt: skip
         else:
+            is_cot = gain.lower() == "cot"  # each CoT evaluation integrates steps: no seeding
+            seeding = corner_seeding if corner_seeding is not None else (n <= 10 and not is_cot)
             z, f, success, message = _run_de(red, n, pop, seed, max_generations, tol, mapper,
-                                             report)  # fmt: skip
+                                             report, seeding)  # fmt: skip
         evaluations = mapper.evaluations
         if polish and not state["canceled"]:
             res = minimize(red, z, method="L-BFGS-B", bounds=[(0.0, 1.0)] * n)
@@ -354,6 +362,14 @@ def _snap_to_bounds(
     return z, f, count
 
 
+def _best_corners(red: _Reduced, n: int, k: int, mapper: _ChunkMap) -> FloatArray:
+    """The ``k`` best of the ``2ⁿ`` corners of the (normalised) parameter box."""
+    corners = ((np.arange(2**n)[:, None] >> np.arange(n)[None, :]) & 1).astype(np.float64)
+    values = np.asarray(mapper(red, list(corners)))
+    order = np.argsort(values, kind="stable")
+    return np.asarray(corners[order[:k]])
+
+
 def _run_de(
     red: _Reduced,
     n: int,
@@ -363,9 +379,12 @@ def _run_de(
     tol: float,
     mapper: _ChunkMap,
     report: Callable[[FloatArray, float], bool],
+    corner_seeding: bool = False,
 ) -> tuple[FloatArray, float, bool, str]:
     rng = np.random.default_rng(seed)
     init = qmc.LatinHypercube(d=n, rng=rng).random(pop)
+    if corner_seeding:
+        init[: pop // 2] = _best_corners(red, n, pop // 2, mapper)
 
     def callback(intermediate_result: Any) -> bool:
         return report(np.asarray(intermediate_result.x), float(intermediate_result.fun))

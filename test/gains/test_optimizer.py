@@ -12,7 +12,8 @@ from balance_estimators.gains.families import get_family
 from balance_estimators.gains.optimizer import GenerationReport, SerialExecutor, optimize
 
 _POSES = get_family("ip2").key_poses("grid", 5)
-_KW = dict(poses=_POSES, gain="Go", seed=3, max_generations=15, population=12)
+_KW = dict(poses=_POSES, gain="Go", seed=3, max_generations=15, population=12,
+           corner_seeding=False)  # fmt: skip
 
 
 def test_same_seed_same_result_across_executors() -> None:
@@ -62,6 +63,7 @@ def test_fixed_parameters_and_cma() -> None:
     bounds = np.column_stack([fam.lower, fam.upper])
     bounds[2] = (0.5, 0.5)
     kw = dict(_KW, method="cma", max_generations=10, population=8)
+    kw.pop("corner_seeding")
     a = optimize("ip2", bounds=bounds, executor=SerialExecutor(), **kw)  # type: ignore[arg-type]
     b = optimize("ip2", bounds=bounds, executor=SerialExecutor(), **kw)  # type: ignore[arg-type]
     assert a.parameters[2] == 0.5
@@ -89,7 +91,7 @@ def test_ros_style_request_flat_arrays() -> None:
     poses = fam.key_poses("lhs", 8).ravel()
     res = optimize("biped5_3d", np.vstack([fam.lower, fam.upper]), poses, "Go:xy", "2",
                    (np.eye(2).ravel(), np.ones(6)), "median", "differential_evolution", 1, 2,
-                   0, SerialExecutor(), None, polish=False)  # fmt: skip
+                   0, SerialExecutor(), None, polish=False, corner_seeding=False)  # fmt: skip
     assert np.all(res.parameters >= fam.lower) and np.all(res.parameters <= fam.upper)
     assert res.evaluations == 3 * 15 * fam.n_parameters
 
@@ -108,3 +110,19 @@ def test_stall_stop_converges_and_polishes() -> None:
     assert res.generations < 200 and not res.canceled and res.success
     assert "no improvement" in res.message
     np.testing.assert_array_equal(res.parameters, [0.1, 0.1, 0.1, 1.0])  # Table 6.2, Go
+
+
+def test_corner_seeding_finds_the_best_bound_corner() -> None:
+    """Corner seeding puts the best of the 2ⁿ bound corners into DE's first population:
+    on the 3D 5-link biped (Go:xy) the result beats the 2D optimum of Table 6.6, which is
+    only a local optimum in 3D."""
+    fam = get_family("biped5_3d")
+    poses = fam.key_poses("lhs", 64, seed=0)
+    kw = dict(poses=poses, gain="Go:xy", seed=0, max_generations=5, population=20,
+              executor=SerialExecutor(), polish=False)  # fmt: skip
+    seeded = optimize("biped5_3d", corner_seeding=True, **kw)  # type: ignore[arg-type]
+    corner_2d = np.array([3 / 4, 1 / 2, 1 / 4, 1 / 3, 3 / 4, 3 / 4, 1 / 4, 0, 0, 0])
+    from balance_estimators.gains.evaluate import make_objective
+
+    assert seeded.objective > make_objective(fam, poses, "Go:xy")(corner_2d)
+    assert seeded.evaluations == 2**10 + 6 * 20

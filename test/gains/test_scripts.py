@@ -15,7 +15,7 @@ def test_study_writes_parameters_table_and_figures(tmp_path: Path) -> None:
     """The 3D 5-link study writes 40 designs, a 40x40 objective table and the figures."""
     cmd = [sys.executable, str(ROOT / "scripts" / "gain_study_3d5link.py"), "--out",
            str(tmp_path), "--workers", "0", "--poses", "16", "--generations", "2",
-           "--population", "5", "--no-polish"]  # fmt: skip
+           "--population", "5", "--no-polish", "--no-corner-seeding"]  # fmt: skip
     subprocess.run(cmd, check=True, cwd=ROOT, capture_output=True, timeout=300)
     runs = json.loads((tmp_path / "parameters.json").read_text())["runs"]
     assert len(runs) == 40
