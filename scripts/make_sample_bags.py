@@ -42,12 +42,14 @@ MARKERS_EVERY = 4
 
 @dataclass(frozen=True)
 class Push:
-    """A push: start time (s), body, world force (N), duration (s)."""
+    """A push: start time (s), body, world force (N), duration (s); ``during="swing"``
+    (gait only): at the first Swing entry after ``time``."""
 
     time: float
     force: tuple[float, float, float]
     duration: float = 0.1
     body: str = "torso"
+    during: str = "time"
 
 
 @dataclass(frozen=True)
@@ -138,6 +140,16 @@ SCENARIOS: tuple[Scenario, ...] = (
         controller="gait",
     ),
     Scenario(
+        "gait_walk_push_left_4Ns",
+        "Walking command 0.1 m/s from 0.3 s; 4 N·s push to the left (+y) at the first Swing "
+        "after 1 s: the step lands, then the controller stays in Lean for the rest of the "
+        "recording (walking is not yet robust in this controller version).",
+        4.0,
+        (Push(1.0, (0.0, 40.0, 0.0), during="swing"),),
+        controller="gait",
+        cmd_vel=((0.3, 0.1, 0.0),),
+    ),
+    Scenario(
         "gait_push_forward_20Ns_fall",
         "Standing biped under the balance controller, 20 N·s forward push: the controller "
         "steps but cannot catch the fall.",
@@ -193,7 +205,8 @@ def record(scenario: Scenario, out_dir: Path, *, force: bool = False) -> Path:
                     duration=scenario.duration,
                     keyframe=scenario.keyframe,
                     pushes=[
-                        runner.Push(p.time, p.force, p.duration, p.body) for p in scenario.pushes
+                        runner.Push(p.time, p.force, p.duration, p.body, during=p.during)
+                        for p in scenario.pushes
                     ],
                     cmd_vel=scenario.cmd_vel,
                     reference="sfpe",
