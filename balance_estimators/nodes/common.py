@@ -183,11 +183,19 @@ class DiagnosticsCounter:
         self._pub.publish(msg)
 
 
-def run_node(exe: str, make_node: Callable[[], Node], args: Sequence[str] | None = None) -> int:
+def run_node(
+    exe: str,
+    make_node: Callable[[], Node],
+    args: Sequence[str] | None = None,
+    executor: Callable[[], Any] | None = None,
+) -> int:
     """Standard main: init, build the node, spin with the events executor, shut down cleanly.
 
-    Ctrl-C (SIGINT) and external shutdown end the spin without a stack trace and return 0.
-    A configuration error is printed as one line and returns 2.
+    ``executor`` (optional) builds the rclpy executor to spin instead, e.g.
+    ``lambda: MultiThreadedExecutor(num_threads=4)`` for a node whose action runs long
+    callbacks; it is called after ``rclpy.init``. Ctrl-C (SIGINT) and external shutdown end
+    the spin without a stack trace and return 0. A configuration error is printed as one
+    line and returns 2.
     """
     require_ros(exe)
     import rclpy
@@ -197,9 +205,9 @@ def run_node(exe: str, make_node: Callable[[], Node], args: Sequence[str] | None
     node = None
     try:
         node = make_node()
-        executor = _make_executor()
-        executor.add_node(node)
-        executor.spin()
+        spinner = executor() if executor is not None else _make_executor()
+        spinner.add_node(node)
+        spinner.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ConfigError as exc:
