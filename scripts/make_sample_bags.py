@@ -142,8 +142,7 @@ SCENARIOS: tuple[Scenario, ...] = (
     Scenario(
         "gait_walk_push_left_4Ns",
         "Walking command 0.1 m/s from 0.3 s; 4 N·s push to the left (+y) at the first Swing "
-        "after 1 s: the step lands, then the controller stays in Lean for the rest of the "
-        "recording (walking is not yet robust in this controller version).",
+        "after 1 s (walking is not yet robust in this controller version; see bags/README.md).",
         4.0,
         (Push(1.0, (0.0, 40.0, 0.0), during="swing"),),
         controller="gait",

@@ -193,6 +193,7 @@ def test_stepping_bag_has_step_needed_lead_times() -> None:
         "gait_push_forward_left_11Ns",
         "gait_push_forward_right_11Ns",
         "gait_push_forward_20Ns_fall",
+        "gait_walk_push_left_4Ns",
     ],
 )
 def test_recovery_agrees_with_the_gait_runner(name: str) -> None:
@@ -213,3 +214,15 @@ def test_two_worker_processes_give_the_same_estimates() -> None:
     np.testing.assert_array_equal(one.estimates.points, two.estimates.points)
     np.testing.assert_array_equal(one.estimates.step_needed, two.estimates.step_needed)
     assert to_json(one) == to_json(two)
+
+
+def test_walking_push_happens_mid_swing() -> None:
+    """gait_walk_push_left_4Ns: the push starts while a foot is off the ground (a Swing push
+    during walking), 4 N·s towards +y."""
+    analysis = _analyze("gait_walk_push_left_4Ns")
+    (p,) = analysis.pushes
+    assert p.push.horizontal_impulse == pytest.approx(4.0) and round(p.push.direction_deg) == 90
+    rec = analysis.recording
+    assert rec is not None
+    i = int(np.searchsorted(rec.stamps_ns, p.push.start_ns))
+    assert not rec.in_contact[i].all()  # single support at the push
