@@ -6,9 +6,11 @@ definition the bag carries (or its topic is skipped), a message that fails to de
 counted and skipped. Every such event is recorded in :attr:`BagReader.problems` as a
 sentence naming the file and what was lost; only a bag with nothing readable raises.
 
-The data section is parsed here (chunks decompressed, chunk CRCs validated, index records
-skipped) rather than with ``mcap``'s StreamReader, which is several times slower on long
-bags; CDR is deserialized with the project's typestore (rosbags).
+The data section is parsed here rather than with ``mcap``'s StreamReader (several times
+slower on long bags): chunks are decompressed and CRC-checked, the wanted messages are
+located through the message indexes that follow each chunk (vectorized; validated against
+the records, with a record-by-record walk as fallback), other index records are skipped.
+CDR is deserialized with the project's typestore (rosbags).
 """
 
 from __future__ import annotations
@@ -430,7 +432,8 @@ def _summary_records(file: Path) -> list[Schema | Channel]:
 
 
 def _top_level_records(stream: BinaryIO) -> Iterator[Any]:
-    """The data section's records: chunks, schemas, channels, unchunked messages.
+    """The data section's records: chunks (as :class:`IndexedChunk`, with the message
+    index records that follow them), schemas, channels, unchunked messages.
 
     Other index, statistics and metadata records are skipped without parsing (their per-entry
     parsing in ``mcap``'s StreamReader is slow for long bags); reading stops at DataEnd,
