@@ -224,3 +224,43 @@ def test_close_without_messages_gives_a_valid_empty_bag(tmp_path: Path) -> None:
     BagRecorder(path).close()
     with Reader(path) as reader:
         assert reader.message_count == 0
+
+
+def _shape(value: Any) -> Any:
+    """The key structure of a YAML document (types of leaves)."""
+    if isinstance(value, dict):
+        return {k: _shape(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_shape(v) for v in value[:1]]
+    return type(value).__name__
+
+
+def test_metadata_has_the_structure_rosbags_writes_for_version_9(tmp_path: Path) -> None:
+    """Against rosbags' own rosbag2 Writer (a conformant implementation) writing the same
+    topic at version 9: the same keys, nesting and leaf types in metadata.yaml."""
+    from rosbags.rosbag2 import StoragePlugin
+    from rosbags.rosbag2 import Writer as RosbagsWriter
+
+    store = balance_typestore()
+    msg = build_message("rosgraph_msgs/msg/Clock", {"clock": 5})
+    theirs = tmp_path / "theirs"
+    with RosbagsWriter(theirs, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        writer.set_custom_data("robot_model", "biped")
+        conn = writer.add_connection(
+            "/clock",
+            "rosgraph_msgs/msg/Clock",
+            typestore=store,
+            offered_qos_profiles=[SENSOR_DATA_QOS],
+        )
+        writer.write(conn, 5, store.serialize_cdr(msg, "rosgraph_msgs/msg/Clock"))
+    ours = tmp_path / "ours"
+    with BagWriter(ours, custom_data={"robot_model": "biped"}) as bag:
+        bag.add_topic("/clock", "rosgraph_msgs/msg/Clock", [SENSOR_DATA_QOS])
+        bag.write("/clock", "rosgraph_msgs/msg/Clock", 5, msg)
+    a = yaml.safe_load((theirs / "metadata.yaml").read_text())
+    b = yaml.safe_load((ours / "metadata.yaml").read_text())
+    assert b["rosbag2_bagfile_information"]["custom_data"].pop("recorded_by")
+    assert _shape(a) == _shape(b)
+    qa = a["rosbag2_bagfile_information"]["topics_with_message_count"][0]["topic_metadata"]
+    qb = b["rosbag2_bagfile_information"]["topics_with_message_count"][0]["topic_metadata"]
+    assert qa == qb  # same QoS serialization, same type hash
