@@ -1,5 +1,7 @@
 # Defaults of gain_optimizer_node (generalized gains service + design optimization action,
-# thesis chapter 5). Every key maps onto balance_estimators.gains.evaluate/optimize:
+# thesis chapter 5); descriptions and ranges are the ParamSpecs in
+# balance_estimators/nodes/gain_optimizer_node.py. A request field left empty takes these.
+# Every key maps onto balance_estimators.gains.evaluate/optimize:
 #   optimize(family, bounds, poses, gain, norm, weights, aggregate, method, seed,
 #            max_generations, population, executor, on_generation)
 gain_optimizer_node:
@@ -14,17 +16,18 @@ gain_optimizer_node:
     aggregate: "mean"              # mean (5.20), min or median
     # key poses when a request leaves them empty
     key_pose_method: "default"     # default (family's set), grid, lhs, step (biped5_2d)
-    key_pose_count: 512            # lhs: number of poses; grid: points per joint
+    key_pose_count: 512            # lhs: number of poses; grid: points per joint; step: per step
     key_pose_seed: 0
-    # optimizer
+    # optimizer (a goal's own method / max_generations / population override these when set;
+    # its seed is always the goal's)
     method: "differential_evolution"   # or "cma"
-    seed: 0
     max_generations: 100
     population: 60                 # candidates per generation (0: method default)
     polish: true                   # bounded L-BFGS-B + exact bound snap at the end
     tolerance: 1.0e-8
     stall_generations: 0           # stop after this many generations without improvement (0: off)
-    # parallel evaluation: process (ProcessPoolExecutor), dask (distributed), serial
+    # parallel evaluation: process (ProcessPoolExecutor), dask (distributed), serial;
+    # workers: 1 evaluates in-process. Read-only: changing them needs a restart.
     executor: "process"
     workers: 2
     dask_scheduler_address: ""     # empty: a LocalCluster(n_workers=workers, processes=True)
