@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
@@ -188,3 +190,29 @@ def test_damaged_message_index_falls_back_to_walking_the_chunk(tmp_path: Path) -
     mcap.write_bytes(bytes(data))
     damaged = [(m.topic, m.stamp_ns, m.msg) for m in BagReader(bag).messages(raw=True)]
     assert damaged == intact
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.data())
+def test_random_damage_never_escapes_as_another_exception(data: st.DataObject) -> None:
+    """Whatever bytes are flipped or cut, reading either works (with problems listed) or
+    raises a BagError — never another exception type."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        bag = _clock_bag(Path(tmp) / "fuzz", 300)
+        mcap = bag / "fuzz_0.mcap"
+        raw = bytearray(mcap.read_bytes())
+        for _ in range(data.draw(st.integers(1, 4))):
+            at = data.draw(st.integers(0, len(raw) - 1))
+            raw[at] = data.draw(st.integers(0, 255))
+        if data.draw(st.booleans()):
+            raw = raw[: data.draw(st.integers(0, len(raw)))]
+        mcap.write_bytes(bytes(raw))
+        try:
+            reader = BagReader(bag)
+            messages = list(reader.messages())
+            load_recording(bag)
+        except BagError:
+            return
+        assert len(messages) <= 600
