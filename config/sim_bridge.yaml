@@ -11,6 +11,12 @@ sim_bridge:
     contact_threshold: 1.0      # minimum foot normal force for in_contact, N
     feet: ["left_foot", "right_foot"]
     push_script: ""             # YAML file with a list of {time, body, force, point, duration}
+    # ROS node only (sim_bridge.node): publication, lockstep and loop settings
+    publish_every: 1            # sensor topics + /clock every N physics steps (1 = 1 kHz)
+    lockstep_steps_per_command: 0  # lockstep: steps per /joint_commands message (0 = only /sim/step)
+    sensor_qos_depth: 50        # KEEP_LAST depth of the reliable sensor topics and /joint_commands
+    loop_period: 0.002          # stepping timer period (realtime) / wall time per batch (fast), s
+    status_period: 0.2          # /sim/status period, wall s
     # PD servo gains per model and joint group; a joint takes the longest group name its
     # name contains (e.g. ankle_yaw before ankle). servo.default serves other models.
     servo:

@@ -25,6 +25,7 @@ __all__ = [
     "SimConfig",
     "default_config_path",
     "load_config",
+    "parse_parameters",
 ]
 
 DEFAULT_CONFIG = Path(__file__).resolve().parents[1] / "config" / "sim_bridge.yaml"
@@ -136,11 +137,24 @@ def load_config(path: str | Path | None = None) -> SimConfig:
         raise ConfigError(f"{p} must have the layout 'sim_bridge: ros__parameters: ...'") from None
     if not isinstance(params, Mapping):
         raise ConfigError(f"{p}: sim_bridge.ros__parameters must be a mapping")
+    return parse_parameters(params)
+
+
+def parse_parameters(params: Mapping[str, Any]) -> SimConfig:
+    """Build a :class:`SimConfig` from the ``ros__parameters`` mapping (nested ``servo``).
+
+    The ROS node calls this with its declared parameter values (``servo.<model>.<group>.kp``
+    regrouped into nested mappings); keys the simulation does not use (e.g. the node's
+    ``publish_every``) are ignored.
+
+    Raises:
+        ConfigError: a value out of range or malformed.
+    """
     pacing = str(params.get("pacing", "realtime"))
     if pacing not in _PACINGS:
         raise ConfigError(f"parameter pacing must be one of {_PACINGS}; got {pacing!r}")
     feet = params.get("feet", ["left_foot", "right_foot"])
-    if not isinstance(feet, list) or not all(isinstance(f, str) for f in feet):
+    if not isinstance(feet, list | tuple) or not all(isinstance(f, str) for f in feet):
         raise ConfigError(f"parameter feet must be a list of body names; got {feet!r}")
     return SimConfig(
         model=str(params.get("model", "biped")),
