@@ -516,8 +516,11 @@ def analyze_bag(path: str | Path, options: AnalysisOptions | None = None) -> Bag
 
 
 # -- outputs ---------------------------------------------------------------------------------
-def _fmt(x: float | None, unit: str = "", digits: int = 3) -> str:
-    return "—" if x is None else f"{x:+.{digits}f}{unit}" if unit != "m" else f"{x:.{digits}f}"
+def _fmt(x: float | None, *, signed: bool = True, digits: int = 3) -> str:
+    """A table cell: "—" for a missing value, else the number (signed for time offsets)."""
+    if x is None:
+        return "—"
+    return f"{x:+.{digits}f}" if signed else f"{x:.{digits}f}"
 
 
 SIM_TIME_LIMIT_NS = 86_400 * 10**9
@@ -567,7 +570,7 @@ def format_table(analysis: BagAnalysis) -> str:
         for e in p.estimators:
             lines.append(
                 f"    {e.name:<9} {_fmt(e.first_flag):>9} {_fmt(e.lead_to_liftoff):>14} "
-                f"{_fmt(e.lead_to_fall):>10} {_fmt(e.step_error, 'm'):>15}"
+                f"{_fmt(e.lead_to_fall):>10} {_fmt(e.step_error, signed=False):>15}"
             )
     for problem in analysis.problems:
         lines.append(f"  skipped: {problem}")
@@ -775,14 +778,23 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"error: {err}", file=sys.stderr)
             continue
         analyses.append(analysis)
-        print(format_table(analysis))
+        _say(format_table(analysis))
     try:
         written = write_outputs(analyses, failures, args.output, plots=opts.plots)
     except OSError as err:
         print(f"error: cannot write results to {args.output}: {err}", file=sys.stderr)
         return 1
-    print(f"wrote {', '.join(str(p) for p in written)}")
+    _say(f"wrote {', '.join(str(p) for p in written)}")
     return 0 if analyses else 1
+
+
+def _say(text: str) -> None:
+    """Print to stdout; a closed pipe (``balance-analyze … | head``) is not an error."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # keep the results being written
 
 
 if __name__ == "__main__":
