@@ -24,7 +24,9 @@ A thin adapter (STYLE.md §1) over :mod:`balance_estimators.gains` (thesis chapt
     Candidates are evaluated through the library's ``executor`` argument: a process pool of
     ``workers`` processes (``workers`` 1 or ``executor: serial``: in-process) or Dask. The
     same ``seed`` gives the same result whatever the executor. One optimization runs at a
-    time; a goal arriving meanwhile is aborted with a "busy" message.
+    time; a goal arriving meanwhile is aborted with a "busy" message. A goal that ran ends
+    SUCCEEDED with ``success = true`` (converged, stalled or out of generations: the
+    method's ``message`` says which) or CANCELED; a rejected one ABORTED, ``success = false``.
 
 Empty request fields take the parameter defaults (``config/gain_optimizer.yaml``):
 ``family`` ("model": the MJCF at ``model_path`` standing on ``contact_frame``), ``gain``,
@@ -435,7 +437,9 @@ def make_node() -> Any:
             result.evaluations = res.evaluations
             result.generations = res.generations
             result.canceled = res.canceled
-            result.success = res.success
+            # a run that ends by its budget is a normal end (scipy flags it unsuccessful);
+            # success=false is kept for rejected goals and errors
+            result.success = True
             result.message = res.message
             if res.canceled and goal.is_cancel_requested:
                 result.message = "canceled: best design so far"
