@@ -271,3 +271,89 @@ def test_evaluate_is_answered_while_an_optimization_runs(client: Client) -> None
     client.wait(cancel.done)
     client.wait(result.done)
     assert result.result().status == GoalStatus.STATUS_CANCELED
+
+
+def _diagnostic_counts(client: Client) -> Callable[[], dict[str, int]]:
+    """Subscribe to /diagnostics; return a getter of the node's latest counters."""
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    latest: dict[str, int] = {}
+
+    def on_msg(msg: Any) -> None:
+        for status in msg.status:
+            if status.name.startswith("gain_optimizer_node"):
+                latest.clear()
+                latest.update({kv.key: int(kv.value) for kv in status.values if kv.value.isdigit()})
+
+    client.node.create_subscription(DiagnosticArray, "/diagnostics", on_msg, 10)
+    return lambda: dict(latest)
+
+
+def test_diagnostics_count_requests_and_rejections_by_field(client: Client) -> None:
+    """/diagnostics counts served evaluations and rejections under the field's name."""
+    counts = _diagnostic_counts(client)
+    client.wait(lambda: bool(counts()))
+    before = counts()
+    assert client.call(family="ip2", gain="Gv", poses=[0.1, 0.2]).success
+    assert not client.call(family="ip2", gain="Gv", poses=[0.1, 0.2], norm="7").success
+
+    def moved() -> bool:
+        now = counts()
+        return now.get("ok_evaluate", 0) > before.get("ok_evaluate", 0) and now.get(
+            "rejected_norm", 0
+        ) > before.get("rejected_norm", 0)
+
+    client.wait(moved)
+    now = counts()
+    assert now["ok_evaluate"] == before.get("ok_evaluate", 0) + 1
+    assert now["rejected_norm"] == before.get("rejected_norm", 0) + 1
+
+
+def test_parameters_have_descriptors_and_choices_are_enforced(client: Client) -> None:
+    """workers is read-only with its range; an unknown method and family "model" without
+    model_path are refused with a reason; a valid method is accepted."""
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+
+    params = AsyncParameterClient(client.node, "gain_optimizer_node")
+    assert params.wait_for_services(timeout_sec=10.0)
+    fut = params.describe_parameters(["workers", "method"])
+    client.wait(fut.done)
+    workers, method = fut.result().descriptors
+    assert workers.read_only and workers.description
+    assert (workers.integer_range[0].from_value, workers.integer_range[0].to_value) == (1, 256)
+    assert "cma" in method.additional_constraints
+
+    def set_param(name: str, value: Any) -> Any:
+        f = params.set_parameters([Parameter(name, value=value)])
+        client.wait(f.done)
+        return f.result().results[0]
+
+    bad = set_param("method", "simplex")
+    assert not bad.successful and "method" in bad.reason
+    bad = set_param("family", "model")
+    assert not bad.successful and "model_path" in bad.reason
+    assert not set_param("workers", 3).successful
+    assert set_param("method", "cma").successful
+    assert set_param("method", DEFAULTS["method"]).successful
+
+
+def test_model_family_from_the_mjcf_parameter(client: Client) -> None:
+    """family "model" evaluates the MJCF robot of model_path on contact_frame, as the
+    library's PinocchioFamily does (empty poses: its neutral stance)."""
+    from balance_estimators.gains.pinocchio_family import PinocchioFamily
+
+    model = ROOT / "sim_bridge/models/biped.xml"
+    args = ("--ros-args", "-p", "family:=model", "-p", f"model_path:={model}",
+            "-r", "__node:=gain_model_node")  # fmt: skip
+    fam = PinocchioFamily.from_mjcf(model, DEFAULTS["contact_frame"])
+    ref = evaluate(fam, None, None, "Go:xy")
+    with peer_process(NODE, *args, ready=" up"):
+        cli = client.node.create_client(EvaluateGains, "/gain_model_node/evaluate_gains")
+        assert cli.wait_for_service(timeout_sec=20.0)
+        fut = cli.call_async(EvaluateGains.Request(gain="Go:xy"))
+        client.wait(fut.done)
+        res = fut.result()
+        assert res.success, res.message
+        assert res.objective == ref.objective and list(res.gains) == ref.gains.ravel().tolist()
+        client.node.destroy_client(cli)
