@@ -26,8 +26,9 @@ from rosbags.typesys.base import Nodetype
 from rosbags.typesys.store import Typestore
 
 from balance_estimators.bags.errors import BagError
+from balance_estimators.bags.messages import deserialize
 
-__all__ = ["Leaf", "cdr_layout", "decode_columns"]
+__all__ = ["Leaf", "cdr_layout", "cdr_layout_end", "decode_columns"]
 
 _PRIMITIVES: dict[str, tuple[int, str]] = {
     "bool": (1, "u1"),
@@ -66,6 +67,8 @@ def _align(pos: int, size: int) -> int:
 
 def cdr_layout(store: Typestore, msgtype: str, payload: bytes) -> dict[str, Leaf]:
     """Offsets of every numeric field of ``payload`` (a little-endian CDR ``msgtype``).
+
+    See :func:`cdr_layout_end` for where the message ends.
 
     Paths are dotted field names with ``[i]`` for sequence/array elements of messages:
     ``"header.stamp.sec"``, ``"position"``, ``"feet[1].cop.x"``.
@@ -120,8 +123,17 @@ def cdr_layout(store: Typestore, msgtype: str, payload: bytes) -> dict[str, Leaf
             raise BagError(msg)
         return pos
 
-    walk(msgtype, "", _HEADER)
+    leaves[_END] = Leaf(walk(msgtype, "", _HEADER), "u1", 0, True)
     return leaves
+
+
+_END = "\x00end"
+"""Pseudo-leaf of a layout: ``offset`` is the end of the message (trailing bytes follow)."""
+
+
+def cdr_layout_end(layout: dict[str, Leaf]) -> int:
+    """Bytes of the message proper; serializers may append padding after it."""
+    return layout[_END].offset
 
 
 def _column(rows: NDArray[np.uint8], leaf: Leaf) -> NDArray[Any]:
@@ -170,17 +182,18 @@ def decode_columns(
     if n == 0:
         return {}
     layout = cdr_layout(store, msgtype, payloads[0])
-    if missing := [p for p in paths if p not in layout]:
+    if missing := [p for p in paths if p not in layout or p == _END]:
         msg = f"{msgtype}: no numeric field(s) {missing} in the recorded layout"
         raise BagError(msg)
-    size = len(payloads[0])
-    same_size = np.fromiter(map(len, payloads), dtype=np.int64, count=n) == size
+    size = cdr_layout_end(layout)
+    lengths = np.fromiter(map(len, payloads), dtype=np.int64, count=n)
+    same_size = lengths >= size  # trailing padding after the message is allowed
     rows = np.zeros((n, size), dtype=np.uint8)
-    if same_size.all():
+    if (lengths == size).all():
         rows[:] = np.frombuffer(b"".join(payloads), dtype=np.uint8).reshape(n, size)
     else:
         index = np.flatnonzero(same_size)
-        joined = b"".join(payloads[int(i)] for i in index)
+        joined = b"".join(payloads[int(i)][:size] for i in index)
         rows[index] = np.frombuffer(joined, dtype=np.uint8).reshape(index.size, size)
     same = same_size.copy()
     for start, stop in _structural_ranges(layout, size):  # slices: no copies of rows
@@ -196,7 +209,7 @@ def decode_columns(
             raise BagError(msg)
         columns = {path: np.array(col, copy=True) for path, col in columns.items()}
         for i in differing:
-            values = fallback(store.deserialize_cdr(payloads[int(i)], msgtype))
+            values = fallback(deserialize(store, payloads[int(i)], msgtype))
             for path in paths:
                 columns[path][i] = values[path]
     return columns

@@ -23,7 +23,7 @@ from rosbags.typesys.store import Typestore
 from balance_estimators.bags.errors import BagError
 from balance_estimators.bags.typestore import balance_typestore
 
-__all__ = ["build_message", "message_to_dict", "ns_to_time", "time_to_ns"]
+__all__ = ["build_message", "deserialize", "message_to_dict", "ns_to_time", "time_to_ns"]
 
 _NUMPY_DTYPES: dict[str, type[np.generic]] = {
     "bool": np.bool_,
@@ -182,3 +182,31 @@ def message_to_dict(msg: Any) -> Any:
     # The field list comes from the typestore: constants are class attributes, not fields.
     fields = balance_typestore().fielddefs[msgtype][1]
     return {name: message_to_dict(getattr(msg, name)) for name, _ in fields}
+
+
+def deserialize(store: Typestore, raw: bytes | memoryview, msgtype: str) -> Any:
+    """Decode CDR like ``store.deserialize_cdr``, but accept trailing bytes after the message.
+
+    rosbags refuses more than 3 bytes after a message; serializers that round the buffer up
+    (``rclpy.serialization.serialize_message`` adds up to 8 bytes to a JointState with empty
+    arrays) are valid CDR all the same, so those bytes are ignored here.
+
+    Raises:
+        BagError: not CDR, or the message does not fit its type.
+    """
+    try:
+        return store.deserialize_cdr(raw, msgtype)
+    except Exception as err:  # SerdeError (size), struct/Unicode errors (truncated data)
+        first = err
+    data = memoryview(raw)
+    if len(data) < 4 or bytes(data[:2]) not in (b"\x00\x00", b"\x00\x01"):
+        msg = f"{msgtype}: not a CDR payload ({first})"
+        raise BagError(msg) from None
+    msgdef = store.get_msgdef(msgtype)
+    func = msgdef.deserialize_cdr_le if data[1] else msgdef.deserialize_cdr_be
+    try:
+        message, _ = func(data[4:], 0, msgdef.cls, store)
+    except Exception:  # the payload really is malformed
+        msg = f"{msgtype}: {first}"
+        raise BagError(msg) from None
+    return message

@@ -38,6 +38,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from balance_estimators.bags.errors import BagFormatError
+from balance_estimators.bags.messages import deserialize
 from balance_estimators.bags.typestore import balance_typestore, find_msg_dir, type_hash
 
 __all__ = ["BagMessage", "BagReader", "BagTopic", "read_all", "resolve_bag_files"]
@@ -244,7 +245,7 @@ class BagReader:
                     yield BagMessage(topic, msgtype, stamp, payload)
                     continue
                 try:
-                    decoded = store.deserialize_cdr(payload, msgtype)
+                    decoded = deserialize(store, payload, msgtype)
                 except Exception as err:  # generated code raises assorted errors
                     failed[topic] += 1
                     first_error.setdefault(topic, f"{type(err).__name__}: {err}")

@@ -21,6 +21,7 @@ from tqdm import tqdm
 
 from balance_estimators.bags.columnar import decode_columns
 from balance_estimators.bags.errors import BagError, MissingTopicError
+from balance_estimators.bags.messages import deserialize
 from balance_estimators.bags.reader import BagReader
 from balance_estimators.bags.recorder import TOPIC_TYPES
 from balance_estimators.bags.typestore import balance_typestore, type_hash
@@ -219,7 +220,7 @@ def load_recording(
 
     # -- joint states --------------------------------------------------------------------
     js_type = TOPIC_TYPES["/joint_states"]
-    first_js: Any = store.deserialize_cdr(payloads["/joint_states"][0], js_type)
+    first_js: Any = deserialize(store, payloads["/joint_states"][0], js_type)
     joint_names = tuple(first_js.name)
     js_paths = ["header.stamp.sec", "header.stamp.nanosec", "position", "velocity"]
     if len(first_js.velocity) != len(joint_names):
@@ -261,7 +262,7 @@ def load_recording(
 
     # -- foot contacts -------------------------------------------------------------------
     fc_type = TOPIC_TYPES["/foot_contacts"]
-    first_fc: Any = store.deserialize_cdr(payloads["/foot_contacts"][0], fc_type)
+    first_fc: Any = deserialize(store, payloads["/foot_contacts"][0], fc_type)
     foot_names = tuple(foot.name for foot in first_fc.feet)
     fc_paths = ["header.stamp.sec", "header.stamp.nanosec"]
     for i in range(len(foot_names)):

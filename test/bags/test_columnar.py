@@ -86,3 +86,12 @@ def test_unknown_path_is_named() -> None:
     """Asking for a field that is not numeric in the layout raises BagError naming it."""
     with pytest.raises(BagError, match="name"):
         decode_columns(balance_typestore(), JS, [_js(NAMES, np.zeros(5), np.zeros(5), 0)], ["name"])
+
+
+def test_trailing_padding_after_the_message_is_ignored() -> None:
+    """Payloads with (varying) bytes after the message still take the columnar path."""
+    store = balance_typestore()
+    base = [_js(NAMES, np.full(5, float(i)), np.zeros(5), i) for i in range(4)]
+    padded = [p + bytes([i]) * 8 for i, p in enumerate(base)]
+    cols = decode_columns(store, JS, padded, ["position"])
+    np.testing.assert_array_equal(cols["position"][:, 0], [0.0, 1.0, 2.0, 3.0])
