@@ -7,8 +7,10 @@ written and read without a built ``balance_msgs`` or rclpy.
 
 from __future__ import annotations
 
+import json
 import os
 import re
+import sys
 from functools import cache, lru_cache
 from pathlib import Path
 
@@ -92,11 +94,36 @@ def _msgtype(name: str, package: str) -> str:
     return name
 
 
+def _installed_msg(msgtype: str) -> str | None:
+    """The installed ``share/<pkg>/msg/<Type>.msg`` of a standard type, when its rosidl type
+    description (``<Type>.json``) has the same RIHS01 hash as the typestore's definition."""
+    package, _, name = msgtype.split("/")
+    prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    for prefix in [*prefixes, sys.prefix]:
+        base = Path(prefix) / "share" / package / "msg"
+        msg_file, json_file = base / f"{name}.msg", base / f"{name}.json"
+        if not (msg_file.is_file() and json_file.is_file()):
+            continue
+        try:
+            hashes = json.loads(json_file.read_text(encoding="utf-8"))["type_hashes"]
+            installed = next(h["hash_string"] for h in hashes if h["type_name"] == msgtype)
+        except (OSError, ValueError, KeyError, StopIteration):
+            continue
+        if installed == balance_typestore().hash_rihs01(msgtype):
+            return msg_file.read_text(encoding="utf-8")
+    return None
+
+
 def _own_text(msgtype: str) -> str:
-    """One type's own .msg text: the repo's file for balance_msgs, else rosbags' rendering."""
+    """One type's own .msg text, as rosbag2 would find it: the repository's file for
+    balance_msgs; the installed .msg file for a standard type (if present and identical in
+    hash); else rosbags' rendering of its Jazzy definition (same fields, no comments)."""
     package, _, name = msgtype.split("/")
     if package == BALANCE_MSGS_PACKAGE:
         return (find_msg_dir() / f"{name}.msg").read_text(encoding="utf-8")
+    installed = _installed_msg(msgtype)
+    if installed is not None:
+        return installed
     text, _ = balance_typestore().gendefhash(msgtype, {}, ros_version=2)
     return text
 
