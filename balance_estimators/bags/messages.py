@@ -127,6 +127,8 @@ def _build(store: Typestore, msgtype: str, data: Any, where: str) -> Any:
         return data
     if data is None:
         data = {}
+    elif hasattr(data, "get_fields_and_field_types"):  # a ROS (rclpy) message object
+        data = _ros_fields(data)
     if msgtype in _TIME_TYPES and isinstance(data, (int, np.integer)):
         data = ns_to_time(int(data))
     elif msgtype in _XYZ_TYPES and not isinstance(data, Mapping) and len(data) == 3:
@@ -151,14 +153,29 @@ def _build(store: Typestore, msgtype: str, data: Any, where: str) -> Any:
     return cls(**kwargs)
 
 
+def _ros_fields(msg: Any) -> dict[str, Any]:
+    """Field mapping of an rclpy message object (duck-typed: no rclpy import here)."""
+
+    def value(v: Any) -> Any:
+        if hasattr(v, "get_fields_and_field_types"):
+            return _ros_fields(v)
+        if isinstance(v, (list, tuple)) and v and hasattr(v[0], "get_fields_and_field_types"):
+            return [_ros_fields(x) for x in v]
+        if isinstance(v, (bytes, bytearray)):
+            return list(v)
+        return v
+
+    return {name: value(getattr(msg, name)) for name in msg.get_fields_and_field_types()}
+
+
 def build_message(msgtype: str, data: Any, store: Typestore | None = None) -> Any:
     """Build a message of ``msgtype`` from a nested mapping (or return it if already one).
 
     Args:
         msgtype: full type name, e.g. ``"balance_msgs/msg/FootContacts"``.
-        data: a message instance of that type, or a mapping of field name → value (nested
-            mappings for message fields, sequences / numpy arrays for arrays). Missing fields
-            take their ROS defaults.
+        data: a message instance of that type, a ROS (rclpy) message object of that type,
+            or a mapping of field name → value (nested mappings for message fields,
+            sequences / numpy arrays for arrays). Missing fields take their ROS defaults.
         store: typestore; default :func:`balance_typestore`.
 
     Raises:

@@ -145,3 +145,16 @@ def test_type_hashes_equal_rosidl_generated_ones(msgtype: str) -> None:
     hashes = json.loads(found[0].read_text())["type_hashes"]
     (expected,) = [h["hash_string"] for h in hashes if h["type_name"] == msgtype]
     assert type_hash(msgtype) == expected
+
+
+@pytest.mark.parametrize("msgtype", TYPES)
+def test_rclpy_message_objects_are_accepted_by_write(msgtype: str, tmp_path: Path) -> None:
+    """BagRecorder.write takes an rclpy message object as is; the stored CDR decodes (with
+    rclpy) to that same message."""
+    msg = fill(_cls(msgtype)(), random.Random(11))
+    with BagRecorder(tmp_path / "obj") as rec:
+        rec.write("/obj", msgtype, 1, msg)
+    (stored,) = [m.msg for m in BagReader(tmp_path / "obj").messages(raw=True)]
+    assert _rclpy_plain(deserialize_message(stored, _cls(msgtype))) == _rclpy_plain(
+        deserialize_message(serialize_message(msg), _cls(msgtype))
+    )
