@@ -43,11 +43,12 @@ served and rejections by field are counted on ``/diagnostics``.
 from __future__ import annotations
 
 import math
+import os
 import re
 import signal
 import sys
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from typing import Any
 
@@ -75,6 +76,7 @@ __all__ = [
     "error_field",
     "main",
     "make_node",
+    "make_pool",
     "square_matrix",
     "unpack_poses",
 ]
@@ -189,6 +191,33 @@ def bounds_from(lower: Sequence[float], upper: Sequence[float]) -> FloatArray | 
     return np.column_stack([lo, hi])
 
 
+def make_pool(kind: str, workers: int, address: str = "") -> tuple[Executor, Callable[[], None]]:
+    """A candidate executor for :func:`optimize` and the function that shuts it down.
+
+    ``process``: a ``ProcessPoolExecutor`` of ``workers`` processes forked from a forkserver
+    that has imported the gains library once (safe from a process running threads, and a
+    worker starts without re-importing numpy/scipy); ``dask``: the executor of a
+    ``distributed.Client`` at ``address`` (empty: a LocalCluster of ``workers`` processes).
+    """
+    if kind == "dask":
+        from distributed import Client, LocalCluster
+
+        client = (
+            Client(address)
+            if address
+            else Client(LocalCluster(n_workers=workers, processes=True, threads_per_worker=1,
+                                     dashboard_address=None))
+        )  # fmt: skip
+        return client.get_executor(), client.close
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["balance_estimators.gains.optimizer"])
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
+    return pool, lambda: pool.shutdown(wait=True, cancel_futures=True)
+
+
 def _ignore_sigint() -> None:
     """Pool-worker initializer: Ctrl-C in a terminal reaches the whole process group; only
     the node handles it (and stops its pool), workers do not print tracebacks."""
@@ -222,8 +251,9 @@ def make_node() -> Any:
             self._idle = threading.Condition(self._lock)
             self._running: str | None = None
             self._model_family: Family | None = None
+            self._pool_lock = threading.Lock()
             self._pool: Executor | None = None
-            self._dask: Any = None
+            self._pool_close: Callable[[], None] | None = None
             self.diag = DiagnosticsCounter(self, "design queries")
             self.diag.values["optimizing"] = "idle"
             group = ReentrantCallbackGroup()
@@ -332,36 +362,30 @@ def make_node() -> Any:
             kind, workers = self._p("executor"), int(self._p("workers"))
             if kind == "serial" or (kind == "process" and workers <= 1):
                 return SerialExecutor()
-            if self._pool is None:
-                if kind == "dask":
-                    from distributed import Client, LocalCluster
-
-                    address = self._p("dask_scheduler_address")
-                    self._dask = (
-                        Client(address)
-                        if address
-                        else Client(LocalCluster(n_workers=workers, processes=True,
-                                                 threads_per_worker=1, dashboard_address=None))
-                    )  # fmt: skip
-                    self._pool = self._dask.get_executor()
-                else:
-                    import multiprocessing
-                    from concurrent.futures import ProcessPoolExecutor
-
-                    self._pool = ProcessPoolExecutor(
-                        max_workers=workers,
-                        mp_context=multiprocessing.get_context("forkserver"),
-                        initializer=_ignore_sigint,
+            with self._pool_lock:
+                if self._stopping.is_set():
+                    raise RuntimeError("the node is shutting down")
+                if self._pool is None:
+                    self._pool, self._pool_close = make_pool(
+                        kind, workers, self._p("dask_scheduler_address")
                     )
-            return self._pool
+                return self._pool
+
+        def _warm_up(self) -> None:
+            """Start the pool's workers in the background, so the first goal does not wait."""
+            try:
+                ex = self._executor()
+                for fut in [ex.submit(os.getpid) for _ in range(int(self._p("workers")))]:
+                    fut.result()
+            except Exception as exc:  # shutting down already, or the pool cannot start
+                if not self._stopping.is_set():
+                    self.get_logger().warning(f"worker pool warm-up failed: {exc!r}")
 
         def _drop_executor(self) -> None:
-            pool, self._pool = self._pool, None
-            if pool is not None:
-                pool.shutdown(wait=True, cancel_futures=True)
-            if self._dask is not None:
-                self._dask.close()
-                self._dask = None
+            with self._pool_lock:
+                close, self._pool, self._pool_close = self._pool_close, None, None
+            if close is not None:
+                close()
 
         def on_optimize(self, goal: Any) -> Any:
             """OptimizeDesign → optimize(...) with feedback per generation and cancel."""

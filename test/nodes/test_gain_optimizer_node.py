@@ -8,6 +8,7 @@ candidates); this process calls it and computes the same queries in-process with
 from __future__ import annotations
 
 import math
+import signal
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -82,8 +83,12 @@ class Client:
 
 @pytest.fixture(scope="module")
 def gains_node() -> Iterator[Any]:
+    """The node under test, with its YAML defaults; at the end its log has no traceback."""
     with peer_process(NODE, ready=" up") as proc:
         yield proc
+    assert proc.stdout is not None
+    log = proc.stdout.read()
+    assert proc.returncode == 0 and "Traceback" not in log, log
 
 
 @pytest.fixture(scope="module")
@@ -345,7 +350,7 @@ def test_model_family_from_the_mjcf_parameter(client: Client) -> None:
 
     model = ROOT / "sim_bridge/models/biped.xml"
     args = ("--ros-args", "-p", "family:=model", "-p", f"model_path:={model}",
-            "-r", "__node:=gain_model_node")  # fmt: skip
+            "-p", "workers:=1", "-r", "__node:=gain_model_node")  # fmt: skip
     fam = PinocchioFamily.from_mjcf(model, DEFAULTS["contact_frame"])
     ref = evaluate(fam, None, None, "Go:xy")
     with peer_process(NODE, *args, ready=" up"):
@@ -357,3 +362,22 @@ def test_model_family_from_the_mjcf_parameter(client: Client) -> None:
         assert res.success, res.message
         assert res.objective == ref.objective and list(res.gains) == ref.gains.ravel().tolist()
         client.node.destroy_client(cli)
+
+
+def test_sigint_while_optimizing_exits_cleanly(client: Client) -> None:
+    """Ctrl-C during an optimization stops it after the current generation, shuts the worker
+    pool down and exits 0 without a traceback."""
+    args = ("--ros-args", "-r", "__node:=gain_sigint_node")
+    with peer_process(NODE, *args, ready=" up") as proc:
+        action = ActionClient(client.node, OptimizeDesign, "/gain_sigint_node/optimize_design")
+        assert action.wait_for_server(timeout_sec=20.0)
+        feedback: list[Any] = []
+        fut = action.send_goal_async(
+            OptimizeDesign.Goal(**_b5_goal()), feedback_callback=lambda m: feedback.append(m)
+        )
+        client.wait(lambda: fut.done() and len(feedback) >= 2)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+        action.destroy()
+    assert proc.returncode == 0, out
+    assert "Traceback" not in out, out
