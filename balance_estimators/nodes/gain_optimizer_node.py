@@ -229,7 +229,7 @@ def make_node() -> Any:
     from balance_msgs.action import OptimizeDesign
     from balance_msgs.srv import EvaluateGains
     from rcl_interfaces.msg import SetParametersResult
-    from rclpy.action import ActionServer, CancelResponse, GoalResponse
+    from rclpy.action import ActionServer, CancelResponse
     from rclpy.callback_groups import ReentrantCallbackGroup
     from rclpy.node import Node
 
@@ -265,14 +265,14 @@ def make_node() -> Any:
                 OptimizeDesign,
                 "~/optimize_design",
                 self.on_optimize,
-                goal_callback=lambda _goal: GoalResponse.ACCEPT,
                 cancel_callback=lambda _goal: CancelResponse.ACCEPT,
                 callback_group=group,
             )
             kind, workers = p["executor"], p["workers"]
-            where = (
-                "in-process" if kind == "serial" or workers <= 1 else f"{kind}, {workers} workers"
-            )
+            in_process = kind == "serial" or (kind == "process" and workers <= 1)
+            where = "in-process" if in_process else f"{kind}, {workers} workers"
+            if not in_process:
+                threading.Thread(target=self._warm_up, name="pool warm-up", daemon=True).start()
             self.get_logger().info(
                 f"{NODE_NAME} up: ~/evaluate_gains, ~/optimize_design "
                 f"(default family {p['family']}, gain {p['gain']}, {p['method']}, {where})"
