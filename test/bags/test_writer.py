@@ -264,3 +264,27 @@ def test_metadata_has_the_structure_rosbags_writes_for_version_9(tmp_path: Path)
     qa = a["rosbag2_bagfile_information"]["topics_with_message_count"][0]["topic_metadata"]
     qb = b["rosbag2_bagfile_information"]["topics_with_message_count"][0]["topic_metadata"]
     assert qa == qb  # same QoS serialization, same type hash
+
+
+def test_qos_override_and_ordered_buffer(tmp_path: Path) -> None:
+    """A per-topic QoS override reaches metadata.yaml; OrderedBuffer writes in stamp order
+    (equal stamps in arrival order) whatever order messages arrived in."""
+    from balance_estimators.bags.qos import RELIABLE_QOS
+    from balance_estimators.bags.recorder import OrderedBuffer
+
+    path = tmp_path / "ordered"
+    buffer = OrderedBuffer()
+    for stamp, value in ((30, 3), (10, 1), (20, 2), (10, 4)):
+        buffer.write("/n", "std_msgs/msg/UInt32", stamp, {"data": value})
+    with BagRecorder(path, qos={"/n": [RELIABLE_QOS]}) as rec:
+        buffer.flush(rec)
+    assert len(buffer) == 0
+    with Reader(path) as reader:
+        (conn,) = reader.connections
+        assert conn.ext.offered_qos_profiles == [RELIABLE_QOS]
+        store = balance_typestore()
+        data = [
+            (t, store.deserialize_cdr(raw, "std_msgs/msg/UInt32").data)
+            for _, t, raw in reader.messages()
+        ]
+    assert data == [(10, 1), (10, 4), (20, 2), (30, 3)]
