@@ -43,7 +43,6 @@ served and rejections by field are counted on ``/diagnostics``.
 from __future__ import annotations
 
 import math
-import os
 import re
 import signal
 import sys
@@ -271,12 +270,16 @@ def make_node() -> Any:
             kind, workers = p["executor"], p["workers"]
             in_process = kind == "serial" or (kind == "process" and workers <= 1)
             where = "in-process" if in_process else f"{kind}, {workers} workers"
-            if not in_process:
-                threading.Thread(target=self._warm_up, name="pool warm-up", daemon=True).start()
-            self.get_logger().info(
+            up = (
                 f"{NODE_NAME} up: ~/evaluate_gains, ~/optimize_design "
                 f"(default family {p['family']}, gain {p['gain']}, {p['method']}, {where})"
             )
+            # logged from the first spin: "up" means the executor is serving requests
+            self._up_timer = self.create_timer(0.0, lambda: self._log_up(up))
+
+        def _log_up(self, line: str) -> None:
+            self.destroy_timer(self._up_timer)
+            self.get_logger().info(line)
 
         # -- parameters --------------------------------------------------------------
         def _p(self, name: str) -> Any:
@@ -370,16 +373,6 @@ def make_node() -> Any:
                         kind, workers, self._p("dask_scheduler_address")
                     )
                 return self._pool
-
-        def _warm_up(self) -> None:
-            """Start the pool's workers in the background, so the first goal does not wait."""
-            try:
-                ex = self._executor()
-                for fut in [ex.submit(os.getpid) for _ in range(int(self._p("workers")))]:
-                    fut.result()
-            except Exception as exc:  # shutting down already, or the pool cannot start
-                if not self._stopping.is_set():
-                    self.get_logger().warning(f"worker pool warm-up failed: {exc!r}")
 
         def _drop_executor(self) -> None:
             with self._pool_lock:
@@ -484,7 +477,6 @@ def make_node() -> Any:
             with self._lock:
                 self._idle.wait_for(lambda: self._running is None, timeout=30.0)
             self._drop_executor()
-            self._action.destroy()
             super().destroy_node()
 
     return GainOptimizerNode()
