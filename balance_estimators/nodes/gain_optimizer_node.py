@@ -201,13 +201,18 @@ def make_pool(kind: str, workers: int, address: str = "") -> tuple[Executor, Cal
     if kind == "dask":
         from distributed import Client, LocalCluster
 
-        client = (
-            Client(address)
-            if address
-            else Client(LocalCluster(n_workers=workers, processes=True, threads_per_worker=1,
-                                     dashboard_address=None))
-        )  # fmt: skip
-        return client.get_executor(), client.close
+        if address:
+            client = Client(address)
+            return client.get_executor(), client.close
+        cluster = LocalCluster(n_workers=workers, processes=True, threads_per_worker=1,
+                               dashboard_address=None)  # fmt: skip
+        client = Client(cluster)
+
+        def close() -> None:
+            client.close()
+            cluster.close()
+
+        return client.get_executor(), close
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
