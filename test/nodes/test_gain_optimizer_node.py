@@ -381,3 +381,28 @@ def test_sigint_while_optimizing_exits_cleanly(client: Client) -> None:
         action.destroy()
     assert proc.returncode == 0, out
     assert "Traceback" not in out, out
+
+
+def test_empty_poses_take_the_key_pose_parameters(client: Client) -> None:
+    """With key_pose_method grid and key_pose_count 3, a request without poses is evaluated
+    on the family's 3-per-joint grid (the same numbers as evaluate() on that grid)."""
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+
+    params = AsyncParameterClient(client.node, "gain_optimizer_node")
+    assert params.wait_for_services(timeout_sec=10.0)
+
+    def set_params(**values: Any) -> None:
+        f = params.set_parameters([Parameter(k, value=v) for k, v in values.items()])
+        client.wait(f.done)
+        assert all(r.successful for r in f.result().results)
+
+    set_params(key_pose_method="grid", key_pose_count=3)
+    try:
+        res = client.call(family="ip2", gain="Gv")
+    finally:
+        set_params(key_pose_method=DEFAULTS["key_pose_method"],
+                   key_pose_count=DEFAULTS["key_pose_count"])  # fmt: skip
+    ref = evaluate("ip2", None, IP2_POSES, "Gv", DEFAULTS["norm"], None, DEFAULTS["aggregate"])
+    assert res.success, res.message
+    assert list(res.per_pose) == ref.per_pose.tolist() and len(res.per_pose) == 9
