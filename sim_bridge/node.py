@@ -125,6 +125,7 @@ except ImportError:  # pragma: no cover - main() prints the set-up instructions 
 
 __all__ = [
     "NODE_NAME",
+    "make_executor",
     "PARAMS",
     "CdrTemplate",
     "SimBridgeNode",
@@ -827,9 +828,25 @@ class SimBridgeNode(Node):
         super().destroy_node()
 
 
+def make_executor() -> Any:
+    """rclpy's SingleThreadedExecutor; the EventsExecutor with ``BALANCE_EXECUTOR=events``.
+
+    Measured here (rclpy 7.1 from PyPI, 2026-12-13): under the EventsExecutor a node never
+    answers a service call and ignores SIGINT, even a node with nothing but one Trigger
+    service; so the events executor is opt-in, as in :func:`run_node`'s default.
+    """
+    from rclpy.executors import SingleThreadedExecutor
+
+    if os.environ.get("BALANCE_EXECUTOR", "single") == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
 def main(args: Sequence[str] | None = None) -> int:
     """Console-script entry point (``ros2 run balance_estimation sim_bridge``)."""
-    return run_node(NODE_NAME, SimBridgeNode, args)
+    return run_node(NODE_NAME, SimBridgeNode, args, executor=make_executor)
 
 
 if __name__ == "__main__":
