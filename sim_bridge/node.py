@@ -125,12 +125,12 @@ except ImportError:  # pragma: no cover - main() prints the set-up instructions 
 
 __all__ = [
     "NODE_NAME",
-    "make_executor",
     "PARAMS",
     "CdrTemplate",
     "SimBridgeNode",
     "StateEncoder",
     "main",
+    "make_executor",
     "param_specs",
     "state_messages",
 ]
