@@ -537,3 +537,104 @@ def test_every_yaml_parameter_has_a_spec() -> None:
     defaults = load_defaults("sim_bridge", "sim_bridge.yaml")
     names = {s.name for s in param_specs(defaults)}
     assert names == set(defaults) and {s.name for s in PARAMS} <= names
+
+
+def _status(probe: Probe) -> dict[str, str]:
+    """Values of the next /sim/status message."""
+    probe.got["/sim/status"].clear()
+    assert probe.wait(lambda: bool(probe.got["/sim/status"]))
+    return {kv.key: kv.value for kv in probe.got["/sim/status"][-1].values}
+
+
+@pytest.fixture(scope="class")
+def running(ros: None) -> Iterator[Probe]:
+    """A node in fast pacing; the probe listens to /clock, /sim/status, /sim/push only."""
+    node = NodeProcess(pacing="fast", status_period=0.05)
+    probe = Probe("probe_running", state_topics=False)
+    yield probe
+    probe.close()
+    rc = node.close()
+    assert rc == 0 and "Traceback" not in "".join(node.lines), "".join(node.lines)
+
+
+@pytest.mark.usefixtures("ros")
+class TestRunning:
+    """A fast-paced node: pause stops time, /sim/step takes exactly N steps while paused."""
+
+    def test_fast_mode_advances_and_reports(self, running: Probe) -> None:
+        """Unpaused fast pacing advances sim time on its own (status step count grows,
+        /clock follows) and /sim/step is refused while running."""
+        a = int(_status(running)["step_count"])
+        assert running.wait(lambda: int(_status(running)["step_count"]) > a + 100)
+        st = _status(running)
+        assert st["mode"] == "fast" and st["paused"] == "false"
+        assert float(st["real_time_factor"]) > 0.0
+        assert running.wait(lambda: bool(running.got["/clock"]))
+        res = running.call("/sim/step", StepSim.Request(steps=5))
+        assert not res.success and "pause" in res.message
+
+    def test_pause_stops_time_and_step_takes_exactly_n(self, running: Probe) -> None:
+        """Paused, the step count stays where /sim/pause left it (over several status
+        periods); /sim/step N then moves it by exactly N; resuming runs on."""
+        assert running.call("/sim/pause", SetBool.Request(data=True)).success
+        k0 = int(_status(running)["step_count"])
+        for _ in range(4):
+            st = _status(running)
+            assert int(st["step_count"]) == k0 and st["paused"] == "true"
+        res = running.call("/sim/step", StepSim.Request(steps=37))
+        assert res.success and res.step_count == k0 + 37
+        assert res.sim_time == pytest.approx((k0 + 37) * 1e-3, abs=1e-12)
+        assert int(_status(running)["step_count"]) == k0 + 37
+        assert running.wait(lambda: ns(running.got["/clock"][-1].clock) == (k0 + 37) * DT_NS)
+        assert not running.call("/sim/step", StepSim.Request(steps=0)).success
+        assert running.call("/sim/pause", SetBool.Request(data=False)).success
+        assert running.wait(lambda: int(_status(running)["step_count"]) > k0 + 137)
+
+
+@pytest.fixture(scope="class")
+def scripted(ros: None, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Probe]:
+    """A lockstep node with a two-push script (push_script parameter)."""
+    script = tmp_path_factory.mktemp("script") / "pushes.yaml"
+    script.write_text(
+        "pushes:\n"
+        "  - {time: 0.05, body: torso, force: [0, 30, 0], point: [0.02, 0, 0.1], duration: 0.02}\n"
+        "  - {time: 0.1, body: pelvis, force: [-20, 0, 0], duration: 0.01}\n"
+    )
+    node = NodeProcess(pacing="lockstep", push_script=str(script))
+    probe = Probe("probe_scripted")
+    probe.script = script  # type: ignore[attr-defined]
+    yield probe
+    probe.close()
+    assert node.close() == 0
+
+
+@pytest.mark.usefixtures("ros")
+class TestPushScript:
+    """Scripted pushes from the push_script parameter."""
+
+    def test_scripted_pushes_are_applied_and_published(self, scripted: Probe) -> None:
+        """Each script entry is published at its time (start sample: world force, frame_id
+        = body, torque = (R p_body) × F; end sample: zero) and the trajectory equals the
+        in-process simulation that loaded the same script, bit for bit."""
+        scripted.reset()
+        scripted.step(150)
+        assert scripted.wait(lambda: len(scripted.got["/sim/push"]) >= 4)
+        msgs = scripted.got["/sim/push"]
+        assert [(ns(m.header.stamp), m.header.frame_id) for m in msgs] == [
+            (50 * DT_NS, "torso"),
+            (70 * DT_NS, "torso"),
+            (100 * DT_NS, "pelvis"),
+            (110 * DT_NS, "pelvis"),
+        ]
+        sim = ref_sim()
+        sim.load_pushes(scripted.script)  # type: ignore[attr-defined]
+        sim.step(50)
+        R = sim.data.xmat[sim.model.body("torso").id].reshape(3, 3)
+        tau = np.cross(R @ np.array([0.02, 0.0, 0.1]), [0.0, 30.0, 0.0])
+        w = msgs[0].wrench
+        assert [w.force.x, w.force.y, w.force.z] == [0.0, 30.0, 0.0]
+        assert np.allclose([w.torque.x, w.torque.y, w.torque.z], tau, atol=1e-12)
+        assert msgs[1].wrench.force.y == 0.0 and msgs[3].wrench.force.x == 0.0
+        assert msgs[2].wrench.force.x == -20.0
+        sim.step(100)
+        assert_state_equal(scripted, 150, sim)
