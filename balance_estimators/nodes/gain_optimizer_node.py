@@ -443,8 +443,9 @@ def make_node() -> Any:
                 goal.abort()
                 return result
             except Exception as exc:  # a broken pool or a library bug must not kill the node
-                if not self.context.ok():
-                    return result  # shut down mid-generation: nobody to report to
+                if not self.context.ok():  # shut down mid-generation
+                    self._end(goal.abort)
+                    return result
                 self.get_logger().error(f"optimize_design failed: {exc!r}")
                 self.diag.count("internal_error")
                 if not self._stopping.is_set():
@@ -452,8 +453,6 @@ def make_node() -> Any:
                 result.success, result.message = False, f"internal error: {exc!r}"
                 goal.abort()
                 return result
-            if not self.context.ok():
-                return result  # shut down: the goal's state can no longer be published
             result.best_parameters = res.parameters.tolist()
             result.best_objective = float(res.objective)
             result.evaluations = res.evaluations
@@ -466,15 +465,24 @@ def make_node() -> Any:
             if res.canceled and goal.is_cancel_requested:
                 result.message = "canceled: best design so far"
                 self.diag.count("ok_optimize_canceled")
-                goal.canceled()
+                self._end(goal.canceled)
             elif res.canceled:  # the node is shutting down
                 result.success = False
                 result.message = "node shutting down: best design so far"
-                goal.abort()
+                self._end(goal.abort)
             else:
                 self.diag.count("ok_optimize")
-                goal.succeed()
+                self._end(goal.succeed)
             return result
+
+        def _end(self, transition: Callable[[], None]) -> None:
+            """End a goal; after shutdown its state still changes but can no longer be
+            published (rclpy would otherwise abort it again and log an unretrieved error)."""
+            try:
+                transition()
+            except Exception:
+                if self.context.ok():
+                    raise
 
         def destroy_node(self) -> None:
             """Stop a running optimization after its current generation, then the pool."""

@@ -365,8 +365,8 @@ def test_model_family_from_the_mjcf_parameter(client: Client) -> None:
 
 
 def test_sigint_while_optimizing_exits_cleanly(client: Client) -> None:
-    """Ctrl-C during an optimization stops it after the current generation, shuts the worker
-    pool down and exits 0 without a traceback."""
+    """Ctrl-C during an optimization stops it after the current generation, ends the goal,
+    shuts the worker pool down and exits 0 without a traceback or unfinished-goal errors."""
     args = ("--ros-args", "-r", "__node:=gain_sigint_node")
     with peer_process(NODE, *args, ready=" up") as proc:
         action = ActionClient(client.node, OptimizeDesign, "/gain_sigint_node/optimize_design")
@@ -380,7 +380,8 @@ def test_sigint_while_optimizing_exits_cleanly(client: Client) -> None:
         out, _ = proc.communicate(timeout=30)
         action.destroy()
     assert proc.returncode == 0, out
-    assert "Traceback" not in out, out
+    for noise in ("Traceback", "never retrieved", "Goal state not set"):
+        assert noise not in out, out
 
 
 def test_empty_poses_take_the_key_pose_parameters(client: Client) -> None:
