@@ -46,6 +46,9 @@
   <exec_depend>python3-zstandard</exec_depend>
   <exec_depend>python3-dask</exec_depend>
   <exec_depend>python3-distributed</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
+  <exec_depend>python3-cma-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>

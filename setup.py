@@ -24,6 +24,9 @@ CONSOLE_SCRIPTS = [
     "bag_replay = balance_estimators.nodes.replay_node:main",
     # command-line tools
     "balance-demo = balance_estimators.demo:main",
+    "balance-gains = balance_estimators.gains.cli:main",
+    "balance-analyze = balance_estimators.bags.analyze:main",
+    "balance-campaign = balance_estimators.gait.campaign:main",
 ]
 
 DATA_FILES = [
@@ -37,7 +40,9 @@ DATA_FILES = [
 setup(
     name=PACKAGE,
     version="0.1.0",
-    packages=find_packages(include=["balance_estimators", "balance_estimators.*", "sim_bridge", "sim_bridge.*"]),
+    packages=find_packages(
+        include=["balance_estimators", "balance_estimators.*", "sim_bridge", "sim_bridge.*"]
+    ),
     package_data={
         "balance_estimators": ["py.typed", "data/*"],
         "sim_bridge": ["py.typed", "models/*.xml", "models/*.md"],

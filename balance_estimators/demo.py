@@ -31,7 +31,10 @@ def main(argv: list[str] | None = None) -> int:
         from balance_estimators.robot import mujoco_to_pinocchio
         from balance_estimators.suite import ESTIMATORS, estimator_from_yaml
     except ImportError as exc:
-        print(f"balance-demo: not set up ({exc}); run `make demo` from the repository.", file=sys.stderr)
+        print(
+            f"balance-demo: not set up ({exc}); run `make demo` from the repository.",
+            file=sys.stderr,
+        )
         return 2
 
     spec = yaml.safe_load(args.states.read_text())
@@ -40,26 +43,36 @@ def main(argv: list[str] | None = None) -> int:
     model = mujoco.MjModel.from_xml_path(str(model_path))
     data = mujoco.MjData(model)
     key = model.key(spec["keyframe"]).id
-    print(f"balance_estimation demo: {spec['model']} on keyframe '{spec['keyframe']}', "
-          f"mass {estimator.robot.mass:.2f} kg\n")
+    print(
+        f"balance_estimation demo: {spec['model']} on keyframe '{spec['keyframe']}', "
+        f"mass {estimator.robot.mass:.2f} kg\n"
+    )
     for state in spec["states"]:
         mujoco.mj_resetDataKeyframe(model, data, key)
         rot = np.empty(9)
         mujoco.mju_quat2Mat(rot, data.qpos[3:7])
         data.qvel[0:3] = state["linear"]  # world frame
-        data.qvel[3:6] = rot.reshape(3, 3).T @ np.asarray(state["angular"], dtype=float)  # body frame
+        data.qvel[3:6] = rot.reshape(3, 3).T @ np.asarray(
+            state["angular"], dtype=float
+        )  # body frame
         rs = mujoco_to_pinocchio(estimator.robot, data.qpos, data.qvel)
         r = estimator.estimate(rs.q, rs.v, contacts=(True, True))
         v = r.com_velocity
-        print(f"== {state['name']}: COM ({r.com[0]:+.3f}, {r.com[1]:+.3f}, {r.com[2]:.3f}) m, "
-              f"v_C ({v[0]:+.2f}, {v[1]:+.2f}, {v[2]:+.2f}) m/s")
+        print(
+            f"== {state['name']}: COM ({r.com[0]:+.3f}, {r.com[1]:+.3f}, {r.com[2]:.3f}) m, "
+            f"v_C ({v[0]:+.2f}, {v[1]:+.2f}, {v[2]:+.2f}) m/s"
+        )
         print(f"   {'point':7s} {'x [m]':>8s} {'y [m]':>8s}  {'step?':5s}  status")
         for name in ESTIMATORS:
             p = getattr(r, name)
-            print(f"   {name:7s} {p.point[0]:+8.3f} {p.point[1]:+8.3f}  {'STEP' if p.step_needed else '-':5s}  "
-                  f"{p.status.name}{'' if p.valid else ' (invalid)'}")
-        print(f"   SFPE: E0 = {r.sfpe_energy:.2f} J, m g l0 = {r.sfpe_threshold:.2f} J, "
-              f"alpha = {r.sfpe_alpha:.3f} rad; compute {r.compute_time * 1e6:.0f} us\n")
+            print(
+                f"   {name:7s} {p.point[0]:+8.3f} {p.point[1]:+8.3f}  {'STEP' if p.step_needed else '-':5s}  "
+                f"{p.status.name}{'' if p.valid else ' (invalid)'}"
+            )
+        print(
+            f"   SFPE: E0 = {r.sfpe_energy:.2f} J, m g l0 = {r.sfpe_threshold:.2f} J, "
+            f"alpha = {r.sfpe_alpha:.3f} rad; compute {r.compute_time * 1e6:.0f} us\n"
+        )
     return 0
 
 

@@ -1,15 +1,16 @@
 """The estimator alone, beside a real robot (or a bag replay) publishing its state.
 
-    ros2 launch balance_estimation estimator.launch.py robot_model:=/path/to/robot.urdf
+ros2 launch balance_estimation estimator.launch.py robot_model:=/path/to/robot.urdf
 """
 
 from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
-from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+
+from launch import LaunchDescription
 
 
 def generate_launch_description() -> LaunchDescription:

@@ -9,11 +9,12 @@ share/balance_estimation/config.
 from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
-from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
 from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+
+from launch import LaunchDescription
 
 
 def generate_launch_description() -> LaunchDescription:
@@ -22,8 +23,12 @@ def generate_launch_description() -> LaunchDescription:
     model = LaunchConfiguration("model")
     return LaunchDescription(
         [
-            DeclareLaunchArgument("model", default_value="biped", description="bundled robot model"),
-            DeclareLaunchArgument("record", default_value="false", description="record an MCAP bag"),
+            DeclareLaunchArgument(
+                "model", default_value="biped", description="bundled robot model"
+            ),
+            DeclareLaunchArgument(
+                "record", default_value="false", description="record an MCAP bag"
+            ),
             Node(
                 package="balance_estimation",
                 executable="sim_bridge",

@@ -68,7 +68,9 @@ class Peer(Node):
                 result.best_parameters = best
                 result.generations = g
                 return result
-            fb = OptimizeDesign.Feedback(generation=g, best_objective=1.0 / (g + 1), evaluations=(g + 1) * req.population)
+            fb = OptimizeDesign.Feedback(
+                generation=g, best_objective=1.0 / (g + 1), evaluations=(g + 1) * req.population
+            )
             fb.best_parameters = best
             goal.publish_feedback(fb)
             time.sleep(0.05)

@@ -45,16 +45,24 @@ def fill(msg: Any, rng: random.Random) -> Any:
         if base.startswith("string<"):
             base = "string"
         if base in _SCALARS:
-            value: Any = [_SCALARS[base](rng) for _ in range(rng.randint(1, 4))] if seq else _SCALARS[base](rng)
+            value: Any = (
+                [_SCALARS[base](rng) for _ in range(rng.randint(1, 4))]
+                if seq
+                else _SCALARS[base](rng)
+            )
         else:
             pkg, name = base.split("/")
             cls = getattr(importlib.import_module(f"{pkg}.msg"), name)
-            value = [fill(cls(), rng) for _ in range(rng.randint(1, 3))] if seq else fill(cls(), rng)
+            value = (
+                [fill(cls(), rng) for _ in range(rng.randint(1, 3))] if seq else fill(cls(), rng)
+            )
         setattr(msg, field, value)
     return msg
 
 
-def wait_for(predicate: Callable[[], bool], spin: Callable[[], None], timeout: float = 10.0) -> bool:
+def wait_for(
+    predicate: Callable[[], bool], spin: Callable[[], None], timeout: float = 10.0
+) -> bool:
     """Spin until ``predicate()`` holds or ``timeout`` seconds pass; return whether it held."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -65,7 +73,9 @@ def wait_for(predicate: Callable[[], bool], spin: Callable[[], None], timeout: f
 
 
 @contextmanager
-def peer_process(script: str | Path, *args: str, ready: str = "ready", timeout: float = 20.0) -> Iterator[subprocess.Popen[str]]:
+def peer_process(
+    script: str | Path, *args: str, ready: str = "ready", timeout: float = 20.0
+) -> Iterator[subprocess.Popen[str]]:
     """Start ``python script args``, wait for the ``ready`` line, stop it with SIGINT afterwards."""
     proc = subprocess.Popen(
         [sys.executable, str(script), *args],

@@ -73,10 +73,11 @@ if [ "$(cat "$STAMPS/msgs" 2>/dev/null)" != "$h" ]; then
 fi
 
 # 6. This package (editable, so the working tree is what runs) and its ament layout.
-h=$(hash_of setup.py setup.cfg package.xml)
+h=$(hash_of setup.py setup.cfg package.xml tools/bootstrap.sh)
 if [ "$(cat "$STAMPS/package" 2>/dev/null)" != "$h" ]; then
   say "installing balance_estimation (editable)"
-  "$VENV/bin/python" -m pip install -q --no-deps --no-build-isolation -e .
+  # compat mode: a path entry (not a meta-path finder), so test/<pkg> folders never shadow the packages
+  "$VENV/bin/python" -m pip install -q --no-deps --no-build-isolation --config-settings editable_mode=compat -e .
   echo "$h" > "$STAMPS/package"
 fi
 "$VENV/bin/python" tools/install_ament.py --prefix "$VENV"

@@ -44,7 +44,7 @@ def read_setup() -> tuple[str, list[tuple[str, list[str]]], list[str]]:
 
     captured: dict[str, Any] = {}
     real_setup = setuptools.setup
-    setuptools.setup = lambda **kwargs: captured.update(kwargs)  # type: ignore[assignment]
+    setuptools.setup = lambda **kwargs: captured.update(kwargs)
     cwd = os.getcwd()
     os.chdir(ROOT)
     try:
@@ -89,7 +89,9 @@ def main() -> int:
     parser.add_argument("--prefix", type=Path, required=True, help="install prefix (the venv)")
     args = parser.parse_args()
     written = install(args.prefix.resolve())
-    print(f"[setup] ament layout: {len(written)} executables in {args.prefix}/lib/balance_estimation")
+    print(
+        f"[setup] ament layout: {len(written)} executables in {args.prefix}/lib/balance_estimation"
+    )
     return 0
 
 

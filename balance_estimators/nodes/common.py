@@ -221,12 +221,21 @@ def run_node(
 
 
 def _make_executor() -> Any:
-    """The events executor holds 1 kHz input (p99 ≈ 0.7 ms here vs ≈ 7 ms single-threaded)."""
+    """The executor that spins every node: ``BALANCE_EXECUTOR=single`` (default) or ``events``.
+
+    rclpy's experimental EventsExecutor has far lower latency at 1 kHz (p99 ≈ 0.7 ms vs ≈ 7 ms
+    in DESIGN.md's measurement), but here it intermittently never delivered subscription
+    callbacks to the estimator node (seen 2026-12-13), so it is opt-in until that is understood.
+    """
+    import os
+
+    from rclpy.executors import SingleThreadedExecutor
+
+    if os.environ.get("BALANCE_EXECUTOR", "single") != "events":
+        return SingleThreadedExecutor()
     try:
         from rclpy.experimental import EventsExecutor
 
         return EventsExecutor()
     except ImportError:  # pragma: no cover - older rclpy
-        from rclpy.executors import SingleThreadedExecutor
-
         return SingleThreadedExecutor()

@@ -1,35 +1,308 @@
-"""ROS 2 node `estimator_node`: balance points (ICP, DCM, FPE, 3D FPE, GFPE, SFPE) from /joint_states, /base_odom and /foot_contacts.
+"""ROS 2 node ``estimator_node``: every balance point, every control tick.
 
-This executable currently comes up, declares and logs its parameters (defaults in
-`config/estimator.yaml`) and spins; its full behaviour lands with its issue.
+Subscribes ``/joint_states`` (sensor_msgs/JointState), ``/base_odom`` (nav_msgs/Odometry, twist
+in the child frame per REP 105) and ``/foot_contacts`` (balance_msgs/FootContacts). Each joint
+state triggers one estimate from the latest odometry and contacts, published as
+``balance_msgs/BalanceEstimate`` on ``/balance/estimate`` (same stamp as the joint state), one
+``geometry_msgs/PointStamped`` per point on ``/balance/<name>``, ``visualization_msgs/MarkerArray``
+on ``/balance/markers`` (every ``publish.markers_every``-th estimate) and counters on
+``/diagnostics``.
+
+Bad input never kills the node: a malformed joint state (unknown/missing joints, mismatched
+lengths, NaN/inf) or an out-of-order stamp is dropped; missing, stale or skewed odometry or
+contacts give an estimate whose points are all invalid (status INVALID_INPUT or NO_CONTACT).
+Each case is counted on /diagnostics and logged at most every 5 s.
 """
 
 from __future__ import annotations
 
 import sys
+from collections import deque
+from typing import Any
 
-from balance_estimators.nodes.common import ParamSpec
-from balance_estimators.nodes.skeleton import run_skeleton
+from balance_estimators.errors import StateError
+from balance_estimators.nodes.common import (
+    DiagnosticsCounter,
+    ParamSpec,
+    declare_parameters,
+    load_defaults,
+    require_ros,
+    run_node,
+)
 
 NODE_NAME = "estimator_node"
+EXE = "estimator_node"
+SOLE = "sole corners in the foot body frame, flat [x, y, z, ...] m; [] = from the model's sole geometry"
 PARAMS = [
     ParamSpec(
         "robot_model",
-        "robot description: bundled model name (biped, humanoid) or MJCF/URDF path",
+        "robot description: bundled model (biped, humanoid) or MJCF/URDF path",
         read_only=True,
     ),
+    ParamSpec("root_body", "floating-base body of the model", read_only=True),
+    ParamSpec("enabled_estimators", "balance points to compute (others are published DISABLED)"),
+    ParamSpec("gravity", "gravitational acceleration g, m/s^2", min=0.1, max=100.0),
+    ParamSpec("feet.left.body", "left sole body name", read_only=True),
+    ParamSpec("feet.left.sole", SOLE, read_only=True),
+    ParamSpec("feet.right.body", "right sole body name", read_only=True),
+    ParamSpec("feet.right.sole", SOLE, read_only=True),
+    ParamSpec(
+        "contact.min_normal_force",
+        "a foot is in contact above this normal force, N",
+        min=0.0,
+        max=1e4,
+    ),
+    ParamSpec(
+        "dcm.time_constant",
+        "DCM time constant b in xi = C + b v_C, s (0: sqrt(h/g))",
+        min=0.0,
+        max=10.0,
+    ),
+    ParamSpec("ground.type", "ground model", choices=("flat", "inclined", "regions")),
+    ParamSpec("ground.height", "flat ground height, m", min=-100.0, max=100.0),
+    ParamSpec("ground.point", "a point of the inclined plane, m"),
+    ParamSpec("ground.normal", "normal of the inclined plane (unit, z > 0)"),
+    ParamSpec("fpe.plane_normal", "horizontal normal of the planar FPE's vertical plane"),
+    ParamSpec("fpe.plane_frame", "frame of fpe.plane_normal", choices=("world", "base")),
+    ParamSpec("fpe.phi_max", "bound of the FPE leg angle phi, rad (eq. 2.10)", min=0.01, max=1.55),
+    ParamSpec(
+        "sfpe.alpha_max",
+        "bound of the SFPE half leg separation alpha, rad (eq. 4.14)",
+        min=0.01,
+        max=1.55,
+    ),
+    ParamSpec(
+        "sfpe.final_theta",
+        "SFPE desired final leg angle theta*, rad (walking: != 0)",
+        min=-1.5,
+        max=1.5,
+    ),
+    ParamSpec(
+        "sfpe.final_omega",
+        "SFPE desired final angular rate omega*, rad/s (walking: != 0)",
+        min=-20.0,
+        max=20.0,
+    ),
+    ParamSpec(
+        "sfpe.angular_momentum",
+        "SFPE momenta: thesis rigid-body form or measured about A0",
+        choices=("thesis", "measured"),
+    ),
+    ParamSpec(
+        "input.max_skew",
+        "largest |stamp(joint_states) - stamp(odometry or contacts)| accepted, s",
+        min=0.0,
+        max=10.0,
+    ),
+    ParamSpec(
+        "input.require_contacts",
+        "without /foot_contacts: true = estimate invalid, false = assume both feet down",
+    ),
+    ParamSpec(
+        "publish.points", "publish each point as geometry_msgs/PointStamped on /balance/<name>"
+    ),
+    ParamSpec("publish.markers", "publish visualization_msgs/MarkerArray on /balance/markers"),
+    ParamSpec("publish.markers_every", "publish markers every N estimates", min=1, max=100000),
 ]
 
 
+def _stamp_ns(stamp: Any) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def make_node() -> Any:
+    """Build the node (rclpy imported here, after the set-up check)."""
+    import numpy as np
+    from balance_msgs.msg import BalanceEstimate, FootContacts
+    from geometry_msgs.msg import PointStamped
+    from nav_msgs.msg import Odometry
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from visualization_msgs.msg import MarkerArray
+
+    from balance_estimators.bags.convert import balance_estimate_msg, balance_markers_msg
+    from balance_estimators.nodes.rosmsg import to_ros
+    from balance_estimators.robot import load_robot, state_from_joint_state
+    from balance_estimators.suite import ESTIMATORS, BalanceEstimator, config_from_params
+    from sim_bridge.sim import resolve_model
+
+    class EstimatorNode(Node):
+        def __init__(self) -> None:
+            super().__init__(NODE_NAME)
+            p = declare_parameters(self, PARAMS, load_defaults(NODE_NAME, "estimator.yaml"))
+            self.p = p
+            robot = load_robot(resolve_model(p["robot_model"]), root_body=p["root_body"])
+            self.estimator = BalanceEstimator(robot, config_from_params(p))
+            self.estimator.warm_up()  # compile / load the numba kernels before any input arrives
+            self.diag = DiagnosticsCounter(self, "input and estimates")
+            qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+            self.pub = self.create_publisher(BalanceEstimate, "/balance/estimate", qos)
+            self.point_pubs = (
+                {n: self.create_publisher(PointStamped, f"/balance/{n}", qos) for n in ESTIMATORS}
+                if p["publish.points"]
+                else {}
+            )
+            self.marker_pub = (
+                self.create_publisher(MarkerArray, "/balance/markers", 10)
+                if p["publish.markers"]
+                else None
+            )
+            # Approximate-time synchronizer: each joint state waits (bounded) for the odometry
+            # and contacts whose stamps lie within input.max_skew of its own.
+            self.pending: deque[Any] = deque(maxlen=64)
+            self.odoms: deque[Any] = deque(maxlen=64)
+            self.contact_msgs: deque[Any] = deque(maxlen=64)
+            self.skew = int(p["input.max_skew"] * 1e9)
+            self.last_stamp = -1
+            self.count = 0
+            self.create_subscription(JointState, "/joint_states", self.on_joint_states, qos)
+            self.create_subscription(Odometry, "/base_odom", self.on_odom, qos)
+            self.create_subscription(FootContacts, "/foot_contacts", self.on_contacts, qos)
+            foot_names = [f.body for f in self.estimator.config.feet]
+            self.feet = foot_names
+            self.get_logger().info(
+                f"{NODE_NAME} up: {robot.model.name} ({robot.model.nv} dof, {robot.mass:.2f} kg), "
+                f"feet {foot_names}, estimators {list(p['enabled_estimators'])}"
+            )
+
+        def on_odom(self, msg: Any) -> None:
+            self.odoms.append(msg)
+            self.drain()
+
+        def on_contacts(self, msg: Any) -> None:
+            self.contact_msgs.append(msg)
+            self.drain()
+
+        def on_joint_states(self, msg: Any) -> None:
+            stamp = _stamp_ns(msg.header.stamp)
+            if stamp <= self.last_stamp or (
+                self.pending and stamp <= _stamp_ns(self.pending[-1].header.stamp)
+            ):
+                self.diag.count(
+                    "out_of_order", "joint state not newer than the previous one: dropped"
+                )
+                return
+            if len(self.pending) == self.pending.maxlen:
+                self.diag.count(
+                    "no_odometry", "no /base_odom matched a joint state in time: dropped"
+                )
+            self.pending.append(msg)
+            self.drain()
+
+        def _match(self, buffer: deque[Any], stamp: int) -> tuple[Any, bool]:
+            """(closest message within max_skew of ``stamp`` or None, whether to wait for more).
+
+            The choice is final once a message stamped at or after ``stamp`` has arrived;
+            before that a closer one may still come, so the caller waits.
+            """
+            best, best_dt = None, self.skew + 1
+            for m in buffer:
+                dt = abs(_stamp_ns(m.header.stamp) - stamp)
+                if dt < best_dt:
+                    best, best_dt = m, dt
+            newest = _stamp_ns(buffer[-1].header.stamp) if buffer else -1
+            return best, newest < stamp
+
+        def drain(self) -> None:
+            """Estimate every pending joint state whose odometry and contacts have arrived."""
+            while self.pending:
+                js = self.pending[0]
+                stamp = _stamp_ns(js.header.stamp)
+                odom, wait_odom = self._match(self.odoms, stamp)
+                if wait_odom:
+                    return
+                contacts, wait_contacts = self._match(self.contact_msgs, stamp)
+                if wait_contacts and (self.contact_msgs or self.p["input.require_contacts"]):
+                    return
+                self.pending.popleft()
+                if odom is None:
+                    self.diag.count(
+                        "no_odometry",
+                        "no /base_odom within input.max_skew of a joint state: dropped",
+                    )
+                    continue
+                self.process(js, stamp, odom, contacts)
+
+        def _contacts(self, c: Any) -> tuple[tuple[bool, bool], Any] | None:
+            """(left, right) in contact and the combined COP (or None); None if unusable."""
+            if c is None:
+                if self.p["input.require_contacts"]:
+                    self.diag.count(
+                        "no_contacts", "no /foot_contacts within input.max_skew: estimate invalid"
+                    )
+                    return None
+                self.diag.count("assumed_contacts")
+                return (True, True), None
+            by_name = {f.name: f for f in c.feet}
+            flags = []
+            fz_sum, cop = 0.0, np.zeros(3)
+            for name in self.feet:
+                f = by_name.get(name)
+                flags.append(bool(f is not None and f.in_contact))
+                if f is not None and f.in_contact:
+                    fz = max(f.wrench.force.z, 0.0)
+                    fz_sum += fz
+                    cop += fz * np.array([f.cop.x, f.cop.y, f.cop.z])
+            ok = bool(np.isfinite(cop).all()) and fz_sum > 0.0
+            return (flags[0], flags[1]), (cop / fz_sum if ok else None)
+
+        def process(self, msg: Any, stamp: int, odom: Any, contact_msg: Any) -> None:
+            pose, tw = odom.pose.pose, odom.twist.twist
+            try:
+                state = state_from_joint_state(
+                    self.estimator.robot,
+                    list(msg.name),
+                    msg.position,
+                    msg.velocity if len(msg.velocity) else None,
+                    (pose.position.x, pose.position.y, pose.position.z),
+                    (
+                        pose.orientation.x,
+                        pose.orientation.y,
+                        pose.orientation.z,
+                        pose.orientation.w,
+                    ),
+                    (tw.linear.x, tw.linear.y, tw.linear.z),
+                    (tw.angular.x, tw.angular.y, tw.angular.z),
+                    twist_frame="local",
+                )
+            except StateError as exc:
+                self.diag.count("bad_joint_state", f"joint state dropped: {exc}")
+                return
+            self.last_stamp = stamp
+            contacts = self._contacts(contact_msg)
+            if contacts is None:
+                result = self.estimator.estimate(state.q, state.v, (False, False), None)
+                result = result._replace(**{n: _invalid(getattr(result, n)) for n in ESTIMATORS})
+            else:
+                result = self.estimator.estimate(state.q, state.v, contacts[0], contacts[1])
+            self.diag.count("ok_estimates")
+            self.publish(result, stamp, msg.header.stamp)
+
+        def publish(self, result: Any, stamp: int, ros_stamp: Any) -> None:
+            self.pub.publish(to_ros(BalanceEstimate, balance_estimate_msg(result, stamp)))
+            for point in result.points if self.point_pubs else ():
+                m = PointStamped()
+                m.header.stamp = ros_stamp
+                m.header.frame_id = "world"
+                m.point.x, m.point.y, m.point.z = (float(x) for x in point.point)
+                self.point_pubs[point.name].publish(m)
+            self.count += 1
+            if self.marker_pub is not None and self.count % self.p["publish.markers_every"] == 0:
+                self.marker_pub.publish(to_ros(MarkerArray, balance_markers_msg(result, stamp)))
+
+    def _invalid(point: Any) -> Any:
+        from balance_estimators.status import Status
+
+        return type(point)(point.name, point.point, False, False, Status.INVALID_INPUT)
+
+    return EstimatorNode()
+
+
 def main() -> int:
-    """Console-script entry point (`ros2 run balance_estimation estimator_node`)."""
-    return run_skeleton(
-        "estimator_node",
-        NODE_NAME,
-        "estimator.yaml",
-        PARAMS,
-        "balance points (ICP, DCM, FPE, 3D FPE, GFPE, SFPE) from /joint_states, /base_odom and /foot_contacts",
-    )
+    """Console-script entry point (``ros2 run balance_estimation estimator_node``)."""
+    require_ros(EXE)
+    return run_node(EXE, make_node)
 
 
 if __name__ == "__main__":

@@ -8,7 +8,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from balance_estimators.nodes.common import ParamSpec, declare_parameters, load_defaults, run_node
+from balance_estimators.nodes.common import (
+    ParamSpec,
+    declare_parameters,
+    load_defaults,
+    require_ros,
+    run_node,
+)
 
 __all__ = ["run_skeleton"]
 
@@ -18,9 +24,10 @@ def run_skeleton(
 ) -> int:
     """Run ``node_name`` with parameters from ``config/<yaml_file>``; log them and spin."""
 
-    def make():  # type: ignore[no-untyped-def]
-        from rclpy.node import Node
+    require_ros(exe)
+    from rclpy.node import Node
 
+    def make() -> Node:
         node = Node(node_name)
         values = declare_parameters(
             node, specs, load_defaults(node_name, yaml_file), allow_extra=True

@@ -45,10 +45,14 @@ def test_message_round_trip(node, name):  # type: ignore[no-untyped-def]
     pub = node.create_publisher(cls, f"/roundtrip/in/{name}", qos)
     rng = random.Random(hash(name) & 0xFFFF)
     sent = [fill(cls(), rng) for _ in range(5)]
-    assert wait_for(lambda: pub.get_subscription_count() > 0 and sub.get_publisher_count() > 0, spin(node))
+    assert wait_for(
+        lambda: pub.get_subscription_count() > 0 and sub.get_publisher_count() > 0, spin(node)
+    )
     for m in sent:
         pub.publish(copy.deepcopy(m))
-    assert wait_for(lambda: len(received) >= len(sent), spin(node)), f"got {len(received)}/{len(sent)}"
+    assert wait_for(lambda: len(received) >= len(sent), spin(node)), (
+        f"got {len(received)}/{len(sent)}"
+    )
     assert received == sent
     node.destroy_subscription(sub)
     node.destroy_publisher(pub)
@@ -74,7 +78,9 @@ def test_optimize_design_action_across_processes(node):  # type: ignore[no-untyp
     client = ActionClient(node, OptimizeDesign, "/peer/optimize_design")
     assert client.wait_for_server(timeout_sec=10.0)
     feedback: list = []
-    goal = OptimizeDesign.Goal(family="ip2", max_generations=4, population=10, lower=[0.0, 1.0], upper=[2.0, 3.0])
+    goal = OptimizeDesign.Goal(
+        family="ip2", max_generations=4, population=10, lower=[0.0, 1.0], upper=[2.0, 3.0]
+    )
     send = client.send_goal_async(goal, feedback_callback=lambda fb: feedback.append(fb.feedback))
     assert wait_for(send.done, spin(node))
     handle = send.result()
@@ -82,7 +88,9 @@ def test_optimize_design_action_across_processes(node):  # type: ignore[no-untyp
     res_fut = handle.get_result_async()
     assert wait_for(res_fut.done, spin(node))
     result = res_fut.result().result
-    assert result.success and list(result.best_parameters) == [1.0, 2.0] and result.evaluations == 40
+    assert (
+        result.success and list(result.best_parameters) == [1.0, 2.0] and result.evaluations == 40
+    )
     assert [f.generation for f in feedback] == [0, 1, 2, 3]
 
     goal.max_generations = 200

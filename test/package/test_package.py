@@ -22,7 +22,13 @@ from install_ament import read_setup  # noqa: E402
 PACKAGE, DATA_FILES, CONSOLE_SCRIPTS = read_setup()
 EXECUTABLES = {s.split("=")[0].strip(): s.split("=")[1].strip() for s in CONSOLE_SCRIPTS}
 NODES = {k: v for k, v in EXECUTABLES.items() if ".nodes." in v or v.startswith("sim_bridge.node")}
-FIRST_PARTY = {"balance_estimators", "sim_bridge", "balance_msgs", "install_ament", "fix_ros_wheels"}
+FIRST_PARTY = {
+    "balance_estimators",
+    "sim_bridge",
+    "balance_msgs",
+    "install_ament",
+    "fix_ros_wheels",
+}
 SOURCE_DIRS = ["balance_estimators", "sim_bridge", "launch", "tools", "benchmarks", "scripts"]
 
 
@@ -80,13 +86,17 @@ def test_every_import_is_declared() -> None:
     for module, files in _imports().items():
         if module in sys.stdlib_module_names or module in FIRST_PARTY or module == "__future__":
             continue
-        if module in depends:  # a ROS package imported by its own name (rclpy, geometry_msgs, launch)
+        if (
+            module in depends
+        ):  # a ROS package imported by its own name (rclpy, geometry_msgs, launch)
             continue
         candidates = {_normalize(d) for d in dists.get(module, [])} | {_normalize(module)}
         if candidates & (pinned | ros_keys):
             continue
         undeclared[module] = sorted(files)
-    assert not undeclared, f"imports declared neither in requirements.txt nor package.xml: {undeclared}"
+    assert not undeclared, (
+        f"imports declared neither in requirements.txt nor package.xml: {undeclared}"
+    )
 
 
 def test_requirements_are_pinned_and_locked() -> None:
@@ -100,10 +110,14 @@ def test_requirements_are_pinned_and_locked() -> None:
         line = line.split("#")[0].strip()
         if not line:
             continue
-        assert re.fullmatch(r"[A-Za-z0-9_.\[\]-]+==[A-Za-z0-9_.+-]+", line), f"not an exact pin: {line}"
+        assert re.fullmatch(r"[A-Za-z0-9_.\[\]-]+==[A-Za-z0-9_.+-]+", line), (
+            f"not an exact pin: {line}"
+        )
         name, ver = line.split("==")
         name = _normalize(name.split("[")[0])
-        assert lock.get(name) == ver, f"{name}=={ver} is not what constraints.txt locks ({lock.get(name)})"
+        assert lock.get(name) == ver, (
+            f"{name}=={ver} is not what constraints.txt locks ({lock.get(name)})"
+        )
 
 
 def _prefix() -> Path:
@@ -121,7 +135,7 @@ def test_executable_resolves_like_ros2_run(exe: str) -> None:
     path = prefix / "lib" / PACKAGE / exe
     assert path.is_file() and os.access(path, os.X_OK), f"{path} is not an executable file"
     assert (Path(get_package_share_directory(PACKAGE)) / "package.xml").is_file()
-    module, func = EXECUTABLES[exe].split(":")
+    module = EXECUTABLES[exe].split(":")[0]
     assert importlib.util.find_spec(module) is not None, f"{exe}: module {module} does not exist"
 
 
@@ -130,7 +144,9 @@ def test_executable_resolves_like_ros2_run(exe: str) -> None:
 def test_node_starts_and_exits_cleanly_on_sigint(exe: str) -> None:
     """Each node comes up (logs its parameters), and Ctrl-C ends it with exit code 0, no traceback."""
     path = _prefix() / "lib" / PACKAGE / exe
-    proc = subprocess.Popen([str(path)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen(
+        [str(path)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
     assert proc.stdout is not None
     lines = []
     for _ in range(200):
@@ -164,10 +180,12 @@ def _launch_nodes(path: Path) -> list[tuple[str, str]]:
             if "executable" in kw:
                 exe = kw["executable"]
                 pkg = kw.get("package")
-                found.append((
-                    pkg.value if isinstance(pkg, ast.Constant) else PACKAGE,
-                    exe.value if isinstance(exe, ast.Constant) else "<dynamic>",
-                ))
+                found.append(
+                    (
+                        pkg.value if isinstance(pkg, ast.Constant) else PACKAGE,
+                        exe.value if isinstance(exe, ast.Constant) else "<dynamic>",
+                    )
+                )
     return found
 
 
@@ -178,7 +196,10 @@ LAUNCH_FILES = sorted((ROOT / "launch").glob("*.launch.py"))
 def test_launch_file_names_only_existing_executables(path: Path) -> None:
     """Each launch file parses, defines generate_launch_description, and runs only real executables."""
     tree = ast.parse(path.read_text(), str(path))
-    assert any(isinstance(n, ast.FunctionDef) and n.name == "generate_launch_description" for n in tree.body)
+    assert any(
+        isinstance(n, ast.FunctionDef) and n.name == "generate_launch_description"
+        for n in tree.body
+    )
     nodes = _launch_nodes(path)
     assert nodes, f"{path.name} starts no node"
     for pkg, exe in nodes:
@@ -188,7 +209,18 @@ def test_launch_file_names_only_existing_executables(path: Path) -> None:
 def _bin_without(*missing: str, tmp: Path) -> str:
     """A PATH directory with the tools bootstrap.sh needs, minus ``missing``."""
     tmp.mkdir(parents=True, exist_ok=True)
-    for tool in ["bash", "dirname", "cat", "sha256sum", "cut", "python3", "cmake", "make", "cc", "c++"]:
+    for tool in [
+        "bash",
+        "dirname",
+        "cat",
+        "sha256sum",
+        "cut",
+        "python3",
+        "cmake",
+        "make",
+        "cc",
+        "c++",
+    ]:
         if tool in missing:
             continue
         src = shutil.which(tool) if tool != "python3" else sys.executable
@@ -201,12 +233,22 @@ def _bin_without(*missing: str, tmp: Path) -> str:
     ("missing", "expected"),
     [(("cmake",), "'cmake' is required"), (("cc",), "a C compiler"), (("c++",), "a C++ compiler")],
 )
-def test_setup_stops_at_once_naming_a_missing_tool(tmp_path: Path, missing: tuple[str, ...], expected: str) -> None:
+def test_setup_stops_at_once_naming_a_missing_tool(
+    tmp_path: Path, missing: tuple[str, ...], expected: str
+) -> None:
     """bootstrap.sh on a machine without cmake or a compiler names the tool and how to install it."""
-    env = dict(os.environ, PATH=_bin_without(*missing, tmp=tmp_path / "bin"), VENV=str(tmp_path / "venv"))
+    env = dict(
+        os.environ, PATH=_bin_without(*missing, tmp=tmp_path / "bin"), VENV=str(tmp_path / "venv")
+    )
     env.pop("CC", None)
     env.pop("CXX", None)
-    res = subprocess.run(["bash", str(ROOT / "tools/bootstrap.sh")], env=env, capture_output=True, text=True, timeout=60)
+    res = subprocess.run(
+        ["bash", str(ROOT / "tools/bootstrap.sh")],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert res.returncode != 0
     assert expected in res.stderr and "apt-get install" in res.stderr
     assert not (tmp_path / "venv").exists(), "set-up must stop before creating anything"
@@ -215,10 +257,19 @@ def test_setup_stops_at_once_naming_a_missing_tool(tmp_path: Path, missing: tupl
 def test_node_before_setup_prints_how_to_set_up(tmp_path: Path) -> None:
     """A node run by a Python without the set-up explains `make venv` instead of a traceback."""
     python = shutil.which("python3", path="/usr/bin:/usr/local/bin") or sys.executable
-    env = {"PATH": "/usr/bin:/bin", "PYTHONPATH": str(ROOT), "HOME": str(tmp_path), "PYTHONNOUSERSITE": "1"}
+    env = {
+        "PATH": "/usr/bin:/bin",
+        "PYTHONPATH": str(ROOT),
+        "HOME": str(tmp_path),
+        "PYTHONNOUSERSITE": "1",
+    }
     res = subprocess.run(
         [python, "-S", "-m", "balance_estimators.nodes.estimator_node"],
-        env=env, capture_output=True, text=True, timeout=60, cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=tmp_path,
     )
     assert res.returncode == 2, res.stderr
     assert "make venv" in res.stderr and "Traceback" not in res.stderr

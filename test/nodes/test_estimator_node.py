@@ -1,0 +1,144 @@
+"""estimator_node over real DDS: it reproduces the library's estimate and survives bad input."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from balance_msgs.msg import BalanceEstimate, FootContacts  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from geometry_msgs.msg import PointStamped  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from ros_util import peer_process, wait_for  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from balance_estimators.bags.convert import foot_contacts_msg, joint_state_msg, odometry_msg  # noqa: E402
+from balance_estimators.nodes.rosmsg import to_ros  # noqa: E402
+from balance_estimators.robot import mujoco_to_pinocchio  # noqa: E402
+from balance_estimators.suite import ESTIMATORS, estimator_from_yaml  # noqa: E402
+from sim_bridge import Simulation  # noqa: E402
+
+pytestmark = pytest.mark.dds
+ROOT = Path(__file__).resolve().parents[2]
+NODE = ROOT / "balance_estimators" / "nodes" / "estimator_node.py"
+QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
+
+
+@pytest.fixture(scope="module")
+def ros():  # type: ignore[no-untyped-def]
+    with peer_process(NODE, ready=" up"):
+        rclpy.init()
+        node = rclpy.create_node("test_estimator_node")
+        got: dict[str, list] = {"estimate": [], "sfpe": [], "diag": []}
+        node.create_subscription(BalanceEstimate, "/balance/estimate", got["estimate"].append, QOS)
+        node.create_subscription(PointStamped, "/balance/sfpe", got["sfpe"].append, QOS)
+        node.create_subscription(DiagnosticArray, "/diagnostics", got["diag"].append, 10)
+        pubs = {
+            "js": node.create_publisher(JointState, "/joint_states", QOS),
+            "odom": node.create_publisher(Odometry, "/base_odom", QOS),
+            "fc": node.create_publisher(FootContacts, "/foot_contacts", QOS),
+        }
+        spin = lambda: rclpy.spin_once(node, timeout_sec=0.02)  # noqa: E731
+        assert wait_for(
+            lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), spin, 30
+        )
+        yield node, pubs, got, spin
+        node.destroy_node()
+        rclpy.shutdown()
+
+
+def _pushed_states(n: int = 40) -> list:
+    """Sim states of the biped just after a push (moving, both feet down), one per 5 ms."""
+    sim = Simulation("biped", keyframe="standing")
+    sim.hold()
+    sim.apply_push("pelvis", force_world=[120.0, 40.0, 0.0], duration=0.1)
+    out = []
+    for _ in range(n):
+        sim.step(5)
+        out.append((sim.state(), sim.data.qpos.copy(), sim.data.qvel.copy()))
+    return out
+
+
+def _publish(pubs, state, stamp: int, contacts: bool = True) -> None:  # type: ignore[no-untyped-def]
+    pubs["odom"].publish(to_ros(Odometry, odometry_msg(state.base, stamp)))
+    if contacts:
+        pubs["fc"].publish(to_ros(FootContacts, foot_contacts_msg(state.contacts, stamp)))
+    pubs["js"].publish(to_ros(JointState, joint_state_msg(state.joints, stamp)))
+
+
+def test_estimates_match_the_library(ros) -> None:  # type: ignore[no-untyped-def]
+    """Every point the node publishes equals the library's estimate of the same state (1e-9 m)."""
+    _, pubs, got, spin = ros
+    got["estimate"].clear()
+    states = _pushed_states()
+    est = estimator_from_yaml(ROOT / "config" / "estimator.yaml")
+    for i, (s, _, _) in enumerate(states):
+        _publish(pubs, s, stamp=1_000_000_000 + i * 5_000_000)
+        time.sleep(0.002)  # odometry and contacts arrive before the joint state that triggers
+        spin()
+    assert wait_for(lambda: len(got["estimate"]) >= len(states), spin), len(got["estimate"])
+    assert len(got["estimate"]) == len(states)
+    steps = 0
+    for (s, qpos, qvel), msg in zip(states, got["estimate"], strict=True):
+        rs = mujoco_to_pinocchio(est.robot, qpos, qvel)  # ground truth, not the messages
+        c = s.contacts
+        ref = est.estimate(rs.q, rs.v, contacts=c.in_contact, cop=c.cop if c.any_contact else None)
+        for name in ESTIMATORS:
+            p, r = getattr(msg, name), getattr(ref, name)
+            assert np.allclose([p.point.x, p.point.y, p.point.z], r.point, atol=1e-9), name
+            assert (p.valid, p.step_needed, p.status) == (r.valid, r.step_needed, int(r.status))
+            steps += p.step_needed
+        assert msg.sfpe_energy == pytest.approx(ref.sfpe_energy, abs=1e-9)
+    assert steps > 0, "the push should make at least one estimator ask for a step"
+    assert wait_for(lambda: len(got["sfpe"]) >= len(states), spin)
+
+
+def test_bad_input_is_dropped_counted_and_survived(ros) -> None:  # type: ignore[no-untyped-def]
+    """NaN, unknown joints, wrong lengths, out-of-order stamps, missing contacts: counted, node lives."""
+    _, pubs, got, spin = ros
+    s = _pushed_states(1)[0][0]
+    t = 5_000_000_000
+    _publish(pubs, s, t)
+    time.sleep(0.05)
+
+    def js(dt_ms: int) -> JointState:
+        return to_ros(JointState, joint_state_msg(s.joints, t + dt_ms * 1_000_000))
+
+    nan, unknown, short, good = js(1), js(2), js(3), js(4)
+    nan.position = [math.nan] * len(nan.position)
+    unknown.name = ["no_such_joint", *list(unknown.name)[1:]]
+    short.position = list(short.position)[:-1]
+    old = js(-1000)
+    got["estimate"].clear()
+    for m in (nan, unknown, short, old, good):
+        pubs["js"].publish(m)
+    time.sleep(0.05)
+    _publish(pubs, s, t + 4_000_000)  # odometry and contacts at the good joint state's stamp
+    assert wait_for(lambda: len(got["estimate"]) >= 1, spin)
+    time.sleep(0.2)
+    spin()
+    assert len(got["estimate"]) == 1, "only the good joint state gives an estimate"
+    good = got["estimate"][0]
+    assert all(math.isfinite(getattr(good, n).point.x) for n in ESTIMATORS)
+
+    got["diag"].clear()
+    assert wait_for(
+        lambda: any(_counts(d).get("bad_joint_state", 0) >= 3 for d in got["diag"]), spin, 5
+    )
+    counts = _counts(got["diag"][-1])
+    assert counts["bad_joint_state"] >= 3 and counts["out_of_order"] >= 1
+
+
+def _counts(diag) -> dict[str, int]:  # type: ignore[no-untyped-def]
+    out = {}
+    for st in diag.status:
+        for kv in st.values:
+            if kv.value.isdigit():
+                out[kv.key] = int(kv.value)
+    return out
