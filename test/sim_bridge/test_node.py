@@ -427,26 +427,27 @@ class TestLockstep:
             assert res.impulse == 0.0
         res = lockstep.step(1)
         assert res.step_count == 1 and not lockstep.got["/sim/push"]
-        counts = self._diagnostics(lockstep, {"push_unknown_body", "push_bad_duration"})
-        assert counts["push_unknown_body"] >= 1 and counts["push_bad_duration"] >= 3
-        assert counts["push_bad_force"] >= 2
+        self._diagnostics(
+            lockstep, {"push_unknown_body": 1, "push_bad_duration": 3, "push_bad_force": 2}
+        )
 
     @staticmethod
-    def _diagnostics(probe: Probe, keys: set[str]) -> dict[str, int]:
-        """The latest /diagnostics counts of sim_bridge once they contain ``keys``."""
+    def _diagnostics(probe: Probe, minimum: dict[str, int]) -> dict[str, int]:
+        """The sim_bridge /diagnostics counts, once a message has every count ≥ ``minimum``
+        (published at 1 Hz, so an earlier one may predate the last inputs)."""
         out: dict[str, int] = {}
 
         def have() -> bool:
             for arr in reversed(probe.got["/diagnostics"]):
                 for st in arr.status:
                     if st.hardware_id == "sim_bridge":
-                        vals = {kv.key: kv.value for kv in st.values}
-                        if keys <= vals.keys():
-                            out.update({k: int(v) for k, v in vals.items() if v.isdigit()})
+                        vals = {kv.key: int(kv.value) for kv in st.values if kv.value.isdigit()}
+                        if all(vals.get(k, 0) >= n for k, n in minimum.items()):
+                            out.update(vals)
                             return True
             return False
 
-        assert probe.wait(have, timeout=10.0), "no /diagnostics with the expected counts"
+        assert probe.wait(have, timeout=10.0), f"no /diagnostics with counts >= {minimum}"
         return out
 
     def test_bad_joint_commands_are_rejected_and_harmless(self, lockstep: Probe) -> None:
@@ -475,12 +476,16 @@ class TestLockstep:
         sim.step(PER_COMMAND)
         lockstep.wait_state(sim.step_count)
         assert_state_equal(lockstep, sim.step_count, sim)
-        counts = self._diagnostics(
+        self._diagnostics(
             lockstep,
-            {"command_unknown_joint", "command_length", "command_nonfinite", "ok_commands"},
+            {
+                "command_unknown_joint": 1,
+                "command_length": 3,
+                "command_nonfinite": 1,
+                "command_repeated_joint": 1,
+                "ok_commands": 1,
+            },
         )
-        assert counts["command_unknown_joint"] >= 1 and counts["command_nonfinite"] >= 1
-        assert counts["command_length"] >= 3 and counts["command_repeated_joint"] >= 1
 
     def test_reset_returns_to_the_keyframe(self, lockstep: Probe) -> None:
         """After steps and a push, /sim/reset publishes step 0: the keyframe's joint angles
@@ -499,6 +504,40 @@ class TestLockstep:
         js = lockstep.got["/joint_states"][-1]
         assert not any(js.velocity)
         assert lockstep.wait(lambda: any(ns(m.clock) == 0 for m in lockstep.got["/clock"]))
+
+    def test_keyframe_and_pacing_parameters_are_checked(self, lockstep: Probe) -> None:
+        """Run-time parameter changes are cross-checked: an unknown keyframe or pacing is
+        refused with the reason; keyframe "staggered" is accepted and /sim/reset then
+        returns exactly to it."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        client = lockstep.node.create_client(SetParameters, "/sim_bridge/set_parameters")
+        assert client.wait_for_service(timeout_sec=10.0)
+
+        def set_param(name: str, value: str) -> Any:
+            req = SetParameters.Request(
+                parameters=[Parameter(name, value=value).to_parameter_msg()]
+            )
+            fut = client.call_async(req)
+            assert lockstep.wait(fut.done)
+            return fut.result().results[0]
+
+        bad = set_param("keyframe", "handstand")
+        assert not bad.successful and "staggered" in bad.reason
+        bad = set_param("pacing", "warp")
+        assert not bad.successful and "lockstep" in bad.reason
+        assert set_param("keyframe", "staggered").successful
+        try:
+            lockstep.step(5)
+            lockstep.reset()
+            lockstep.step(2)
+            sim = Simulation("biped", keyframe="staggered")
+            sim.step(2)
+            assert_state_equal(lockstep, 2, sim)
+        finally:
+            assert set_param("keyframe", "standing").successful
+            lockstep.node.destroy_client(client)
 
     def test_status_reports_mode_and_time(self, lockstep: Probe) -> None:
         """/sim/status (DiagnosticStatus) reports sim time, step count, mode, paused, RTF."""
