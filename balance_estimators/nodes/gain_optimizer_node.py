@@ -42,6 +42,7 @@ served and rejections by field are counted on ``/diagnostics``.
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 import signal
@@ -49,10 +50,7 @@ import sys
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
-from typing import Any
-
-import numpy as np
-from numpy.typing import NDArray
+from typing import TYPE_CHECKING, Any
 
 from balance_estimators.errors import BalanceError, GainError
 from balance_estimators.nodes.common import (
@@ -69,52 +67,72 @@ __all__ = [
     "EXECUTORS",
     "KEY_POSE_METHODS",
     "NODE_NAME",
-    "PARAMS",
     "bounds_from",
     "check_choices",
+    "choices",
     "error_field",
     "main",
     "make_node",
     "make_pool",
+    "param_specs",
     "square_matrix",
     "unpack_poses",
 ]
 
-FloatArray = NDArray[np.float64]
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+    FloatArray = NDArray[np.float64]
+
 NODE_NAME = "gain_optimizer_node"
 EXE = "gain_optimizer_node"
 CONFIG = "gain_optimizer.yaml"
-FAMILY_CHOICES = ("ip2", "ip3", "biped3", "biped5_2d", "biped5_3d", "model")
 KEY_POSE_METHODS = ("default", "grid", "lhs", "step")
 EXECUTORS = ("process", "serial", "dask")
-CHOICES: dict[str, tuple[str, ...]] = {
-    "family": FAMILY_CHOICES,
-    "norm": ("1", "2", "inf"),
-    "aggregate": ("mean", "min", "median"),
-    "key_pose_method": KEY_POSE_METHODS,
-    "method": ("differential_evolution", "cma"),
-    "executor": EXECUTORS,
-}
-PARAMS = [
-    ParamSpec("family", "mechanism family of requests that leave it empty", choices=CHOICES["family"]),
-    ParamSpec("model_path", 'MJCF robot (free flyer) of family "model"', read_only=True),
-    ParamSpec("contact_frame", 'stance sole frame of family "model" (the passive contact)', read_only=True),
-    ParamSpec("gain", "gain of requests that leave it empty (Table 5.1, suffix :x :y :xy ...)"),
-    ParamSpec("norm", "induced norm of requests that leave it empty (eqs. 5.26-5.30)", choices=CHOICES["norm"]),
-    ParamSpec("aggregate", "pose aggregate of requests that leave it empty (mean: eq. 5.20)", choices=CHOICES["aggregate"]),
-    ParamSpec("key_pose_method", "key poses of requests with empty poses (default: the family's set)", choices=KEY_POSE_METHODS),
-    ParamSpec("key_pose_count", "lhs: number of key poses; grid: points per joint; step: samples per step", min=1, max=1_000_000),
-    ParamSpec("key_pose_seed", "seed of the lhs key poses", min=0, max=2**31 - 1),
-    ParamSpec("method", "global optimizer of goals that leave it empty", choices=CHOICES["method"]),
-    ParamSpec("max_generations", "generation budget of goals with max_generations 0", min=1, max=1_000_000),
-    ParamSpec("population", "candidates per generation of goals with population 0 (0: method default)", min=0, max=100_000),
-    ParamSpec("polish", "finish with a bounded L-BFGS-B and snap optima onto bounds"),
-    ParamSpec("tolerance", "convergence tolerance (DE population spread, CMA-ES tolfun)", min=0.0, max=1.0),
-    ParamSpec("stall_generations", "stop after this many generations without improvement (0: off)", min=0, max=1_000_000),
-    ParamSpec("executor", "where candidates are evaluated: process pool, serial (in-process) or dask", choices=EXECUTORS, read_only=True),
-    ParamSpec("workers", "processes of the process pool or LocalCluster (1: in-process)", min=1, max=256, read_only=True),
-    ParamSpec("dask_scheduler_address", "executor dask: scheduler address (empty: a LocalCluster of workers processes)", read_only=True),
-]  # fmt: skip
+
+
+@functools.cache
+def choices() -> dict[str, tuple[str, ...]]:
+    """The allowed values of the string parameters (the library's own lists)."""
+    from balance_estimators.gains.families import FAMILIES
+    from balance_estimators.gains.objectives import AGGREGATES, NORMS
+    from balance_estimators.gains.optimizer import METHODS
+
+    return {
+        "family": (*FAMILIES, "model"),
+        "norm": NORMS,
+        "aggregate": AGGREGATES,
+        "key_pose_method": KEY_POSE_METHODS,
+        "method": METHODS,
+        "executor": EXECUTORS,
+    }
+
+
+def param_specs() -> list[ParamSpec]:
+    """Descriptions, ranges and choices of every parameter (defaults: the YAML)."""
+    c = choices()
+    return [
+        ParamSpec("family", "mechanism family of requests that leave it empty", choices=c["family"]),
+        ParamSpec("model_path", 'MJCF robot (free flyer) of family "model"', read_only=True),
+        ParamSpec("contact_frame", 'stance sole frame of family "model" (the passive contact)', read_only=True),
+        ParamSpec("gain", "gain of requests that leave it empty (Table 5.1, suffix :x :y :xy ...)"),
+        ParamSpec("norm", "induced norm of requests that leave it empty (eqs. 5.26-5.30)", choices=c["norm"]),
+        ParamSpec("aggregate", "pose aggregate of requests that leave it empty (mean: eq. 5.20)", choices=c["aggregate"]),
+        ParamSpec("key_pose_method", "key poses of requests with empty poses (default: the family's set)", choices=c["key_pose_method"]),
+        ParamSpec("key_pose_count", "lhs: number of key poses; grid: points per joint; step: samples per step", min=1, max=1_000_000),
+        ParamSpec("key_pose_seed", "seed of the lhs key poses", min=0, max=2**31 - 1),
+        ParamSpec("method", "global optimizer of goals that leave it empty", choices=c["method"]),
+        ParamSpec("max_generations", "generation budget of goals with max_generations 0", min=1, max=1_000_000),
+        ParamSpec("population", "candidates per generation of goals with population 0 (0: method default)", min=0, max=100_000),
+        ParamSpec("polish", "finish with a bounded L-BFGS-B and snap optima onto bounds"),
+        ParamSpec("tolerance", "convergence tolerance (DE population spread, CMA-ES tolfun)", min=0.0, max=1.0),
+        ParamSpec("stall_generations", "stop after this many generations without improvement (0: off)", min=0, max=1_000_000),
+        ParamSpec("executor", "where candidates are evaluated: process pool, serial (in-process) or dask", choices=c["executor"], read_only=True),
+        ParamSpec("workers", "processes of the process pool or LocalCluster (1: in-process)", min=1, max=256, read_only=True),
+        ParamSpec("dask_scheduler_address", "executor dask: scheduler address (empty: a LocalCluster of workers processes)", read_only=True),
+    ]  # fmt: skip
+
 
 _FIELD = re.compile(r"^\s*([A-Za-z_]+)")
 
@@ -127,7 +145,7 @@ def error_field(exc: BaseException) -> str:
 
 def check_choices(values: dict[str, Any]) -> str | None:
     """Why a set of parameter values is inconsistent, or None when it is fine."""
-    for name, allowed in CHOICES.items():
+    for name, allowed in choices().items():
         if name in values and values[name] not in allowed:
             return f'{name} "{values[name]}" is not one of {", ".join(allowed)}'
     if values.get("family") == "model" and not values.get("model_path"):
@@ -141,6 +159,8 @@ def square_matrix(values: Sequence[float], field: str) -> FloatArray | None:
     Raises:
         GainError: naming ``field`` when the length is not a perfect square.
     """
+    import numpy as np
+
     a = np.asarray(values, dtype=np.float64)
     if a.size == 0:
         return None
@@ -160,6 +180,8 @@ def unpack_poses(
     Raises:
         GainError: naming ``pose_dim`` or ``poses`` when they do not fit the family.
     """
+    import numpy as np
+
     a = np.asarray(values, dtype=np.float64)
     if a.size == 0:
         return None
@@ -179,6 +201,8 @@ def bounds_from(lower: Sequence[float], upper: Sequence[float]) -> FloatArray | 
     Raises:
         GainError: naming ``lower``/``upper`` when their lengths differ.
     """
+    import numpy as np
+
     lo = np.asarray(lower, dtype=np.float64)
     hi = np.asarray(upper, dtype=np.float64)
     if lo.size == 0 and hi.size == 0:
@@ -230,6 +254,7 @@ def _ignore_sigint() -> None:
 
 def make_node() -> Any:
     """Build the node (rclpy imported here, after the set-up check)."""
+    import numpy as np
     from balance_msgs.action import OptimizeDesign
     from balance_msgs.srv import EvaluateGains
     from rcl_interfaces.msg import SetParametersResult
@@ -245,7 +270,7 @@ def make_node() -> Any:
     class GainOptimizerNode(Node):
         def __init__(self) -> None:
             super().__init__(NODE_NAME)
-            p = declare_parameters(self, PARAMS, load_defaults(NODE_NAME, CONFIG))
+            p = declare_parameters(self, param_specs(), load_defaults(NODE_NAME, CONFIG))
             reason = check_choices(p)
             if reason:
                 raise ConfigError(reason)
