@@ -36,8 +36,10 @@ empty ``poses`` the key poses of ``key_pose_method``. ``polish``, ``tolerance`` 
 ``stall_generations`` are node parameters only.
 
 Bad input never kills the node: it gives ``success = false`` and a ``message`` that names
-the field (the library's :class:`~balance_estimators.errors.GainError` text). Requests
-served and rejections by field are counted on ``/diagnostics``.
+the field (the library's :class:`~balance_estimators.errors.GainError` text). ``/diagnostics``
+counts ``ok_evaluate``, ``ok_optimize``, ``ok_optimize_canceled``, ``rejected_<field>``
+(e.g. ``rejected_poses``), ``rejected_busy`` and ``internal_error``, and shows the goal
+``optimizing`` (or ``idle``).
 """
 
 from __future__ import annotations
