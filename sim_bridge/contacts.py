@@ -20,14 +20,12 @@ so these are the forces that acted over the last step [t − Δt, t] (the ones t
 current velocities).
 
 Cost (it runs every step at 1 kHz): with elliptic cones and condim 3 the contact-frame forces
-are a slice of ``efc_force`` (what ``mj_contactForce`` returns, without a Python loop); the
-per-foot (F, τ) sums are done in C by ``mj_rnePostConstraint`` (``cfrc_ext``, the external
-wrench on each foot body about its subtree COM) and shifted to r with
-``mju_transformSpatial``; the COP sums are two small matmuls with a cached contact→foot
-matrix. ``cfrc_ext`` also contains ``xfrc_applied`` and equality-constraint forces, so when a
-foot is pushed, the model has equality constraints, a non-foot body touches the ground, or the
-cone is pyramidal, the formulas above are evaluated per contact instead (``mj_contactForce``
-for pyramidal cones). The tests check both paths against ``mj_contactForce``.
+are a slice of ``efc_force`` (what ``mj_contactForce`` returns), and the formulas above run
+per contact in one compiled pass (``_extract_kernel``, numba), applied forces and equality
+constraints playing no part. Pyramidal cones or other condims take the numpy path
+(``mj_contactForce`` per contact for pyramidal cones, cached contact→foot matrices). The
+tests check both paths against ``mj_contactForce``. (The compiled pass replaced an earlier
+fast path that shifted ``mj_rnePostConstraint``'s ``cfrc_ext`` per foot: about 3× faster.)
 """
 
 from __future__ import annotations
@@ -38,6 +36,7 @@ from typing import NamedTuple
 
 import mujoco
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from balance_estimators.errors import ModelError
@@ -157,7 +156,6 @@ _SKEW = np.array(
 )
 
 
-_EYE9 = np.eye(3).ravel()
 _ZERO3 = np.zeros(3)
 _ZERO3.flags.writeable = False
 
@@ -178,6 +176,100 @@ class _Pattern:
     other: FloatArray | None  # (ncon,) sign of non-foot robot contacts, None if there are none
     dim3: bool  # every contact has condim 3 (max of the two geoms' condim)
     foot_only: bool  # every contact involves a foot
+
+
+@njit(cache=True, nogil=True)
+def _extract_kernel(  # pragma: no cover - compiled; checked against the numpy paths in tests
+    efc_force: FloatArray,
+    efc_address: NDArray[np.int32],
+    dim: NDArray[np.int32],
+    geom: NDArray[np.int32],
+    pos: FloatArray,
+    frame: FloatArray,
+    foot_geom: NDArray[np.int64],
+    geom_body: NDArray[np.int32],
+    ref: FloatArray,
+    threshold: float,
+    F: FloatArray,
+    tau: FloatArray,
+    N: FloatArray,
+    cops: FloatArray,
+    cop: FloatArray,
+    other: FloatArray,
+    counts: NDArray[np.int64],
+    inc: NDArray[np.bool_],
+) -> bool:
+    """The per-contact formulas of the module docstring in one compiled pass (elliptic
+    cones, condim 3: the contact-frame force is ``efc_force[efc_address:+3]``).
+
+    Fills F, τ (about ``ref``), N, the per-foot and combined COP, the non-foot force, the
+    point counts and in-contact flags; returns False (nothing valid) when a contact is not
+    condim 3 or has no constraint rows, so the caller falls back to the numpy path.
+    """
+    ncon = efc_address.shape[0]
+    nf = ref.shape[0]
+    for i in range(ncon):
+        if dim[i] != 3 or efc_address[i] < 0:
+            return False
+    F[:] = 0.0
+    tau[:] = 0.0
+    N[:] = 0.0
+    cops[:] = 0.0
+    other[:] = 0.0
+    counts[:] = 0
+    for i in range(ncon):
+        a = efc_address[i]
+        fn, f1, f2 = efc_force[a], efc_force[a + 1], efc_force[a + 2]
+        fw0 = fn * frame[i, 0] + f1 * frame[i, 3] + f2 * frame[i, 6]
+        fw1 = fn * frame[i, 1] + f1 * frame[i, 4] + f2 * frame[i, 7]
+        fw2 = fn * frame[i, 2] + f1 * frame[i, 5] + f2 * frame[i, 8]
+        o1, o2 = foot_geom[geom[i, 0]], foot_geom[geom[i, 1]]
+        owned = False
+        for k in range(nf):
+            s = (1.0 if o2 == k else 0.0) - (1.0 if o1 == k else 0.0)
+            if o1 == k or o2 == k:
+                owned = True
+                counts[k] += 1
+                N[k] += fn
+                cops[k, 0] += fn * pos[i, 0]
+                cops[k, 1] += fn * pos[i, 1]
+                cops[k, 2] += fn * pos[i, 2]
+            if s != 0.0:
+                r0, r1, r2 = pos[i, 0] - ref[k, 0], pos[i, 1] - ref[k, 1], pos[i, 2] - ref[k, 2]
+                F[k, 0] += s * fw0
+                F[k, 1] += s * fw1
+                F[k, 2] += s * fw2
+                tau[k, 0] += s * (r1 * fw2 - r2 * fw1)
+                tau[k, 1] += s * (r2 * fw0 - r0 * fw2)
+                tau[k, 2] += s * (r0 * fw1 - r1 * fw0)
+        if not owned:  # a robot body that is not a foot touches the ground
+            s = (1.0 if geom_body[geom[i, 1]] > 0 else 0.0) - (
+                1.0 if geom_body[geom[i, 0]] > 0 else 0.0
+            )
+            other[0] += s * fw0
+            other[1] += s * fw1
+            other[2] += s * fw2
+    total = 0.0
+    loaded = 0.0
+    cop[:] = 0.0
+    for k in range(nf):
+        total += N[k]
+        inc[k] = N[k] >= threshold
+        if inc[k]:
+            loaded += N[k]
+            for j in range(3):
+                cop[j] += cops[k, j]
+        for j in range(3):
+            cops[k, j] = cops[k, j] / N[k] if N[k] > 0.0 else ref[k, j]
+    for j in range(3):
+        if loaded > 0.0:
+            cop[j] /= loaded
+        else:
+            cop[j] = 0.0
+            for k in range(nf):
+                cop[j] += ref[k, j]
+            cop[j] /= nf
+    return True
 
 
 class ContactExtractor:
@@ -219,13 +311,12 @@ class ContactExtractor:
         )
         self._site_slice = slice(self._sites[0], self._sites[0] + self._nf) if consecutive else None
         self._foot_bodies = np.array(self._bodies, dtype=np.int64)
-        roots = [int(r) for r in model.body_rootid[self._foot_bodies]]
-        self._body_root = list(zip(self._bodies, roots, strict=True))
-        self._wrench_in_c = model.neq == 0
         self._ones = np.ones(self._nf)
         self._k3 = np.arange(3)
         self._buf = np.zeros((64, 6))
         self._pattern: dict[bytes, _Pattern] = {}
+        self._geom_body = np.ascontiguousarray(model.geom_bodyid, dtype=np.int32)
+        self._elliptic = int(mujoco.mjtCone.mjCONE_ELLIPTIC)
 
     def references(self, data: mujoco.MjData) -> FloatArray:
         """Sole centres (nf, 3), m, world, from the last kinematics pass (a copy)."""
@@ -283,15 +374,13 @@ class ContactExtractor:
 
         Args:
             data: the stepped data.
-            feet_pushed: whether ``xfrc_applied`` acts on a foot body this step (then the
-                per-contact path is used, see below).
+            feet_pushed: whether ``xfrc_applied`` acts on a foot body this step (unused:
+                neither path reads applied forces).
 
-        Fast path (elliptic cones, condim 3, no equality constraints, no applied force on a
-        foot, only foot contacts): ``mj_rnePostConstraint`` sums each foot's contact wrench
-        in C (``cfrc_ext``, about the subtree COM), shifted here to the sole centre; the COP
-        uses the normal components read from ``efc_force``. Otherwise every contact force is
-        rotated to the world frame and summed in numpy. Both paths give the same numbers
-        (see the tests).
+        Elliptic cones with condim 3 (the bundled models): one compiled pass over the
+        contacts. Otherwise every contact force is rotated to the world frame and summed in
+        numpy. Both paths give the same numbers (see the tests). ``feet_pushed`` is no
+        longer needed by either path (kept for callers).
         """
         if self._site_slice is not None:
             ref = data.site_xpos[self._site_slice].copy()
@@ -302,33 +391,52 @@ class ContactExtractor:
             z = np.zeros((self._nf, 3))
             return self._build(ref, z, z, np.zeros(self._nf), z, (0,) * self._nf, _ZERO3)
         con = data.contact
+        if int(self._model.opt.cone) == self._elliptic:
+            nf = self._nf
+            F, tau, cops = np.empty((nf, 3)), np.empty((nf, 3)), np.empty((nf, 3))
+            N, cop, other = np.empty(nf), np.empty(3), np.empty(3)
+            counts, inc = np.empty(nf, dtype=np.int64), np.empty(nf, dtype=np.bool_)
+            if _extract_kernel(
+                data.efc_force,
+                con.efc_address,
+                con.dim,
+                con.geom,
+                con.pos,
+                con.frame,
+                self._foot_geom,
+                self._geom_body,
+                ref,
+                self.threshold,
+                F,
+                tau,
+                N,
+                cops,
+                cop,
+                other,
+                counts,
+                inc,
+            ):
+                return Contacts(
+                    self.feet,
+                    F,
+                    tau,
+                    ref,
+                    cops,
+                    N,
+                    tuple(inc.tolist()),
+                    tuple(counts.tolist()),
+                    cop,
+                    float(N.sum()),
+                    other,
+                )
         key = con.geom.tobytes()
         pat = self._pattern.get(key)
         if pat is None:
             if len(self._pattern) > 4096:
                 self._pattern.clear()
             pat = self._pattern[key] = self._owners(con.geom, con.dim)
-        adr = con.efc_address
-        a0 = int(adr[0])
         pos = con.pos
-        elliptic = self._model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
-        if elliptic and pat.dim3 and a0 >= 0 and int(adr[-1]) == a0 + 3 * (ncon - 1):
-            fl = data.efc_force[a0 : a0 + 3 * ncon].reshape(ncon, 3)  # rows are consecutive
-            if pat.foot_only and self._wrench_in_c and not feet_pushed:
-                mujoco.mj_rnePostConstraint(self._model, data)
-                ext = data.cfrc_ext  # per body: (torque about the subtree COM c, force), world
-                com = data.subtree_com
-                wrench = np.empty((self._nf, 6))
-                for k, (body, root) in enumerate(self._body_root):
-                    # (τ_ref, F) = (τ_c + (c − ref) × F, F), in C
-                    mujoco.mju_transformSpatial(wrench[k], ext[body], 1, ref[k], com[root], _EYE9)
-                fn = fl[:, 0]
-                A = pat.A
-                return self._build(
-                    ref, wrench[:, 3:], wrench[:, :3], A @ fn, A @ (fn[:, None] * pos), pat.counts
-                )
-        else:
-            fl = self.contact_forces(data, pat.dim3)
+        fl = self.contact_forces(data, pat.dim3)
         fw = np.matmul(fl[:, None, :], con.frame.reshape(-1, 3, 3))[:, 0, :]  # world, on geom2
         F = pat.S @ fw
         fn = fl[:, 0]
