@@ -16,3 +16,6 @@ bag_recorder:
       - "/gait/targets"
     compression: true              # zstd chunk compression (MCAP storage option)
     robot_model: "biped"           # written to metadata.yaml custom_data for balance-analyze
+    stamp: "receive"               # log time: receive (reception time, as rosbag2) or header (header.stamp)
+    queue_depth: 1000              # keep-last depth of each subscription (1 s at 1 kHz)
+    discovery_period: 0.1          # s between looks for publishers of topics not subscribed yet

@@ -7,3 +7,8 @@ bag_replay:
     clock: "auto"                  # /clock: auto (from the bag, else generated), always, never
     clock_rate: 100.0              # Hz of generated /clock messages
     loop: false                    # start again at the end
+    topics: ["*"]                  # replayed topics; ["*"] = every topic of the bag
+    delay: 0.0                     # s between creating the publishers and the first message
+    wait_for_subscribers: false    # hold playback until every replayed topic but /clock has a subscriber
+    exit_at_end: true              # shut down (exit 0) after the last message is acknowledged
+    qos_depth: 1000                # keep-last depth of the reliable publishers
