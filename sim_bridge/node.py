@@ -31,14 +31,14 @@ Published (all stamps are simulation time, ``step_count · timestep`` to the ns)
   them: at its start (stamp = start time, force F in N, world frame) and at its end (stamp
   = start + duration, zero wrench). ``header.frame_id`` names the pushed body. The torque
   is the moment of F about the body frame origin, world frame, at the start:
-  τ = (R_body p_body) × F, so the application point is p = x_body + R_body p_body, and its
+  τ = (R_body p_body) × F (R as MuJoCo last computed it, ≤ 1 step old), so the application point is p = x_body + R_body p_body, and its
   component normal to F is F × τ / |F|² (the full body-frame point is in the ApplyPush
   request / the push script). Reliable, depth 10.
 * ``/sim/status`` diagnostic_msgs/DiagnosticStatus every ``status_period`` wall seconds:
   ``message`` running/paused/lockstep; values ``sim_time`` (s, repr), ``step_count``,
   ``real_time_factor`` (sim s per wall s over the last period), ``mode``, ``paused``,
-  ``model``, ``keyframe``, ``lag`` (realtime: largest schedule lag, s). Level WARN when
-  realtime pacing cannot keep up.
+  ``model``, ``keyframe``, ``lag`` (realtime: backlog dropped in the period, s). Level WARN
+  when realtime pacing could not keep up in the period.
 * ``/diagnostics`` (DiagnosticsCounter): accepted/rejected commands and pushes by reason.
 
 QoS: ``/joint_states``, ``/base_odom``, ``/foot_contacts`` are RELIABLE, KEEP_LAST
@@ -89,9 +89,6 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, TypeVar, cast
 
-import numpy as np
-from numpy.typing import NDArray
-
 from balance_estimators.errors import ConfigError, ModelError, SimError, StateError
 from balance_estimators.nodes.common import (
     DiagnosticsCounter,
@@ -100,17 +97,15 @@ from balance_estimators.nodes.common import (
     load_defaults,
     run_node,
 )
-from sim_bridge.config import parse_parameters
-from sim_bridge.contacts import Contacts
-from sim_bridge.pushes import MAX_PUSH_DURATION, MAX_PUSH_FORCE, MAX_PUSH_OFFSET
-from sim_bridge.sim import Pacing, Simulation
 
-try:
+try:  # everything a set-up venv has; without it main() prints how to set up (no traceback)
+    import numpy as np
     from balance_msgs.msg import FootContact, FootContacts
     from balance_msgs.srv import ApplyPush, StepSim
     from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
     from geometry_msgs.msg import WrenchStamped
     from nav_msgs.msg import Odometry
+    from numpy.typing import NDArray
     from rcl_interfaces.msg import SetParametersResult
     from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
@@ -120,6 +115,11 @@ try:
     from rosgraph_msgs.msg import Clock as ClockMsg
     from sensor_msgs.msg import JointState
     from std_srvs.srv import SetBool, Trigger
+
+    from sim_bridge.config import parse_parameters
+    from sim_bridge.contacts import Contacts
+    from sim_bridge.pushes import MAX_PUSH_DURATION, MAX_PUSH_FORCE, MAX_PUSH_OFFSET
+    from sim_bridge.sim import Pacing, Simulation
 except ImportError:  # pragma: no cover - main() prints the set-up instructions instead
     Node = object  # type: ignore[misc,assignment]
 
@@ -138,7 +138,8 @@ __all__ = [
 NODE_NAME = "sim_bridge"
 YAML_FILE = "sim_bridge.yaml"
 WORLD_FRAME = "world"
-PACINGS = tuple(p.value for p in Pacing)
+PACINGS = ("lockstep", "fast", "realtime")
+"""Values of the ``pacing`` parameter (:class:`sim_bridge.sim.Pacing`)."""
 MAX_BACKLOG = 0.1
 """Realtime pacing drops a backlog larger than this (s of sim time) and reports it as lag."""
 
@@ -670,6 +671,7 @@ class SimBridgeNode(Node):
             "keyframe": self._values["keyframe"],
             "lag": f"{self._lag:.6g}",
         }
+        self._lag = 0.0  # lag is reported per status period
         st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         self._pub_status.publish(st)
 
