@@ -23,7 +23,11 @@ No step (E0 ≤ m g l0, C above the SP; Fig. 4.3 bottom): l* = E0/(m g),
 d_min = sqrt(l0² − l*²), Ŝ on the segment from Â0 to G at d_min from Â0.
 ``E0 = m g l0`` within a relative 1e-9 is reported as Status.AT_THRESHOLD (Ŝ = Â0).
 
-Step (E0 > m g l0, or C not above the SP): k^γ is conserved before impact (T^γ_C =
+The no-step case also applies with C beyond an SP edge when ξ is over the SP (C moving
+onto the foot, towards the far edge Â0 of Fig. 4.2a): otherwise the step case would put Ŝ = Â0
+(α_lo = 0, C behind Â0) with status OK, a jump away from the continuous no-step point.
+
+Step (E0 > m g l0, or neither C nor ξ above the SP): k^γ is conserved before impact (T^γ_C =
 (k^γ_0)²/(2 I^γ_C), η(θ) = 1 + (m l²/I^γ_C) sin²θ, eq. 4.5), so
 T^ω_− = E0 − T^γ_C/η(θ−) − U(θ−)                                   (4.6);
 impact in the vertical plane through Â0 and ξ: ζ = (I^ω_C + m l² cos 2α)/I^ω (4.7–4.8),
@@ -406,9 +410,14 @@ def sfpe_core(
     if at_rest:
         return (cx, cy, gz, True, not g_inside, _ZERO_VELOCITY, E0, thr, 0.0, ax, ay, az, 0.0,
                 th, om, ga)  # fmt: skip
-    if g_inside and abs(E0 - thr) <= THRESHOLD_RTOL * thr:
+    # no-step region (Fig. 4.3 bottom): C above the SP, or ξ over the SP (C beyond an edge but
+    # moving onto the foot: the ray G → ξ ends on the far edge, C cannot pass over it). The
+    # step case with ξ over the SP and E0 ≤ m g l0 would give α_lo = 0 (C behind Â0) and
+    # f(0) = m g l0 − E0 ≥ 0, i.e. Ŝ = Â0 with status OK and a step flagged: a spurious jump.
+    no_step_region = g_inside or dcm_inside
+    if no_step_region and abs(E0 - thr) <= THRESHOLD_RTOL * thr:
         return ax, ay, az, True, False, _AT_THRESHOLD, E0, thr, 0.0, ax, ay, az, 0.0, th, om, ga
-    if g_inside and thr > E0:
+    if no_step_region and thr > E0:
         x, y, z = no_step_core(cx, cy, gz, ax, ay, az, E0, mass, g, l0)
         return x, y, z, True, False, _OK, E0, thr, 0.0, ax, ay, az, 0.0, th, om, ga
     # step case, eqs. (4.5)–(4.14)

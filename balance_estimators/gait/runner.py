@@ -83,6 +83,13 @@ class Scenario:
         ik: extra IkParameters overrides.
         fall_height_ratio: COM height fraction below which the robot has fallen.
         stop_on_fall: end the run at the fall.
+        angular_momentum: SFPE momentum model ("measured" or "thesis", see
+            :mod:`balance_estimators.sfpe`). "measured" by default: the thesis's rigid-body
+            k^γ = (I^γ_C + m l² sin²θ) γ (eq. 4.2) assumes the body yaws with the azimuth rate
+            γ = v_φ / ρ, which diverges as C passes near the vertical of Â0 in single support
+            (ρ → 0): measured on the biped, ½ I^γ_C γ² reached +24 J of fictitious energy
+            (E0 − m g l0 from +0.5 to +25 J within 0.15 s), so Ŝ collapsed onto Â0 (α = α_lo)
+            and jumped 0.2–0.3 m between ticks. The measured k_A is continuous.
     """
 
     model: str = "biped"
@@ -97,6 +104,7 @@ class Scenario:
     ik: tuple[tuple[str, Any], ...] = ()
     fall_height_ratio: float = 0.7
     stop_on_fall: bool = True
+    angular_momentum: str = "measured"
 
     def command_at(self, t: float) -> FloatArray:
         """cmd_vel (vx, vy, 0) in force at time t [m/s]."""
@@ -198,7 +206,10 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         sim.reset(scenario.keyframe)
     robot = load_robot(sim.path)
     feet = ("left_foot", "right_foot")
-    suite = BalanceEstimator(robot, EstimatorConfig())
+    suite = BalanceEstimator(
+        robot,
+        EstimatorConfig(angular_momentum=scenario.angular_momentum),  # type: ignore[arg-type]
+    )
     gait_values = dict(scenario.gait)
     gait_values.setdefault("reference", scenario.reference)
     gait_values.setdefault("stepping_enabled", scenario.stepping)

@@ -290,3 +290,84 @@ def test_measured_angular_momentum_option() -> None:
     t0 = sfpe(still, FOOT, FlatGround())
     m0 = sfpe(still, FOOT, FlatGround(), angular_momentum="measured")
     assert m0.energy < t0.energy and m0.alpha < t0.alpha
+
+
+# Single support during a recovery step of the bundled 30 kg biped (pushed 10 N·s backwards,
+# lockstep simulation, every 10 ms from 0.475 s): COM (m), v_C (m/s), k_C (N·m·s), centroidal
+# inertia (kg·m²) and the stance sole. C passes within 2.6 cm of the vertical of Â0.
+SWING_INERTIA = np.array([[1.419, -0.003, 0.197], [-0.003, 1.346, -0.005], [0.197, -0.005, 0.211]])
+SWING_SOLE = support_polygon(
+    [[[-0.09, -0.12, 0], [0.09, -0.12, 0], [0.09, -0.02, 0], [-0.09, -0.02, 0]]]
+)
+SWING_TRAJECTORY = [
+    [-0.0413, -0.0011, 0.4162, -0.2866, -0.0150, 0.0157, 0.0500, -0.8967, -0.0229],
+    [-0.0442, -0.0012, 0.4166, -0.2812, -0.0093, 0.0670, -0.0029, -0.7548, -0.0419],
+    [-0.0469, -0.0013, 0.4179, -0.2716, -0.0026, 0.1768, -0.1555, -0.6705, -0.0713],
+    [-0.0496, -0.0013, 0.4201, -0.2562, 0.0071, 0.2527, -0.1978, -0.6443, -0.0963],
+    [-0.0521, -0.0011, 0.4229, -0.2438, 0.0213, 0.2980, -0.1064, -0.6294, -0.1158],
+    [-0.0544, -0.0008, 0.4260, -0.2339, 0.0388, 0.3159, 0.0530, -0.6246, -0.1304],
+    [-0.0567, -0.0003, 0.4291, -0.2277, 0.0551, 0.3012, 0.2158, -0.6129, -0.1453],
+    [-0.0590, 0.0003, 0.4319, -0.2250, 0.0691, 0.2543, 0.3687, -0.5922, -0.1592],
+    [-0.0612, 0.0011, 0.4340, -0.2259, 0.0807, 0.1808, 0.5042, -0.5538, -0.1717],
+    [-0.0635, 0.0019, 0.4353, -0.2302, 0.0886, 0.0917, 0.5995, -0.4899, -0.1813],
+    [-0.0659, 0.0028, 0.4357, -0.2372, 0.0923, 0.0015, 0.6382, -0.3932, -0.1878],
+    [-0.0683, 0.0037, 0.4353, -0.2501, 0.0935, -0.0834, 0.6422, -0.2178, -0.1962],
+    [-0.0709, 0.0047, 0.4340, -0.2659, 0.0944, -0.1655, 0.6412, -0.0050, -0.2075],
+    [-0.0737, 0.0056, 0.4322, -0.2846, 0.0831, -0.1746, 0.4376, 0.2738, -0.2156],
+    [-0.0766, 0.0064, 0.4306, -0.2925, 0.0753, -0.1467, 0.2192, 0.4115, -0.1945],
+    [-0.0795, 0.0072, 0.4291, -0.3019, 0.0888, -0.1596, 0.2654, 0.5594, -0.1530],
+    [-0.0824, 0.0081, 0.4279, -0.2973, 0.0919, -0.0926, -0.0583, 0.5331, -0.0721],
+    [-0.0855, 0.0090, 0.4272, -0.3191, 0.0847, -0.0530, -0.4661, 0.8347, -0.0830],
+    [-0.0888, 0.0098, 0.4268, -0.3400, 0.0703, -0.0301, -0.9253, 1.1142, -0.1102],
+    [-0.0923, 0.0104, 0.4266, -0.3522, 0.0497, -0.0239, -1.4004, 1.2639, -0.1209],
+    [-0.0958, 0.0107, 0.4262, -0.3553, 0.0252, -0.0434, -1.8407, 1.2860, -0.1033],
+    [-0.0994, 0.0108, 0.4256, -0.3557, -0.0011, -0.0875, -2.2516, 1.2702, -0.0925],
+    [-0.1029, 0.0107, 0.4243, -0.3577, -0.0245, -0.1578, -2.5795, 1.2816, -0.1066],
+    [-0.1065, 0.0104, 0.4223, -0.3607, -0.0370, -0.2388, -2.7566, 1.3113, -0.1179],
+    [-0.1102, 0.0100, 0.4194, -0.3682, -0.0375, -0.3186, -2.7813, 1.3945, -0.1270],
+    [-0.1139, 0.0096, 0.4158, -0.3757, -0.0297, -0.3905, -2.7086, 1.4665, -0.1287],
+]
+
+
+def _swing_points(model: str) -> list[tuple[np.ndarray, float, float]]:
+    out = []
+    for row in SWING_TRAJECTORY:
+        s = point_mass_state(30.0, row[0:3], row[3:6], SWING_INERTIA, row[6:9])
+        r = sfpe(s, SWING_SOLE, FlatGround(), angular_momentum=model)  # type: ignore[arg-type]
+        assert r.status == Status.OK and r.step_needed
+        out.append((r.point, r.energy - r.threshold, r.alpha))
+    return out
+
+
+def test_measured_model_is_continuous_on_a_recorded_swing() -> None:
+    """Regression: with the measured k_A the SFPE point moves < 10 cm per 10 ms through the
+    single-support phase of a recorded recovery step, E0 − m g l0 stays within ±1 J (no
+    fictitious energy), and Ŝ is never the anchor (α > 0)."""
+    pts = _swing_points("measured")
+    jumps = [float(np.linalg.norm(b[0][:2] - a[0][:2])) for a, b in zip(pts, pts[1:], strict=False)]
+    assert max(jumps) < 0.10, jumps
+    assert all(abs(e) < 1.0 and a > 0.0 for _, e, a in pts)
+
+
+def test_thesis_yaw_coupling_diverges_near_the_anchor_vertical() -> None:
+    """The thesis's rigid-body k^γ (eq. 4.2) makes the body yaw at the azimuth rate γ = v_φ/ρ,
+    so ½ I^γ_C γ² diverges as C passes beside the vertical of Â0 (ρ → 0): on the recorded swing
+    E0 − m g l0 reaches > 10 J where the measured momentum gives < 1 J, and Ŝ collapses onto
+    Â0 (why the gait runner uses ``angular_momentum="measured"``)."""
+    thesis = _swing_points("thesis")
+    measured = _swing_points("measured")
+    assert max(e for _, e, _ in thesis) > 10.0 > 1.0 > max(e for _, e, _ in measured)
+    assert min(a for _, _, a in thesis) < 0.01
+
+
+def test_dcm_over_the_sp_with_com_beyond_an_edge_is_the_no_step_case() -> None:
+    """C beyond the back edge moving onto the foot with ξ over the SP and E0 < m g l0 about the
+    far edge (Fig. 4.2a): no step; Ŝ is the no-step point (Fig. 4.3) on Â0 → G, not Â0, and it
+    is continuous with the no-step point of C just inside the edge."""
+    beyond = sfpe(_state([-0.105, 0.0, 0.6], [0.45, 0.0, 0.0]), FOOT, FlatGround())
+    inside = sfpe(_state([-0.095, 0.0, 0.6], [0.45, 0.0, 0.0]), FOOT, FlatGround())
+    for r in (beyond, inside):
+        assert r.status == Status.OK and not r.step_needed and r.energy < r.threshold
+        assert r.anchor[0] == pytest.approx(0.1)
+    assert beyond.point[0] < 0.1 - 1e-3
+    assert abs(beyond.point[0] - inside.point[0]) < 0.02
