@@ -487,6 +487,27 @@ class TestLockstep:
             },
         )
 
+    def test_paused_lockstep_applies_commands_without_stepping(self, lockstep: Probe) -> None:
+        """Paused in lockstep, a /joint_commands message sets the targets but takes no step
+        (the next /sim/step shows it); after resuming, commands step again."""
+        lockstep.reset()
+        assert lockstep.call("/sim/pause", SetBool.Request(data=True)).success
+        try:
+            lockstep.got["/diagnostics"].clear()  # a fresh count: every earlier input is in
+            n0 = self._diagnostics(lockstep, {}).get("ok_commands", 0)
+            lockstep.commands.publish(JointState(name=["left_knee"], position=[0.7]))
+            self._diagnostics(lockstep, {"ok_commands": n0 + 1})  # applied, not stepped
+            lockstep.step(3)
+            assert lockstep.stamps("/joint_states") == [k * DT_NS for k in (1, 2, 3)]
+            sim = ref_sim()
+            sim.set_command([0.7], ["left_knee"])
+            sim.step(3)
+            assert_state_equal(lockstep, 3, sim)
+        finally:
+            assert lockstep.call("/sim/pause", SetBool.Request(data=False)).success
+        lockstep.commands.publish(JointState(name=["left_knee"], position=[0.7]))
+        lockstep.wait_state(3 + PER_COMMAND)
+
     def test_reset_returns_to_the_keyframe(self, lockstep: Probe) -> None:
         """After steps and a push, /sim/reset publishes step 0: the keyframe's joint angles
         and base pose exactly, zero velocity, /clock back to 0."""
