@@ -74,8 +74,15 @@ need determinism across topics and services wait for each effect (the next state
 service response) before sending the next input.
 
 Stepping in the executor thread (no physics thread) keeps every input handled between
-batches without locks; see ``benchmarks/bench_sim_node.py`` for the measured real-time
-factor and service latency under ``fast``.
+batches without locks. The executor is rclpy's SingleThreadedExecutor (see
+:func:`make_executor`: the EventsExecutor never answered a service call here).
+
+Cost: the four state messages are published as CDR bytes patched in place
+(:class:`StateEncoder`), ≈4× cheaper than building and converting messages. Measured by
+``benchmarks/bench_sim_node.py`` on the shared 2-core machine at load average 11–12 (raw
+``mj_step`` 46–69 µs there vs 7 µs unloaded): fast pacing 2.0–2.4× real time with a
+reliable /joint_states reader in another process, 5.1× with no state-topic reader; realtime
+pacing holds RTF 1.00 (0.997–1.000 per 0.2 s status period).
 """
 
 from __future__ import annotations
