@@ -1,43 +1,176 @@
-"""`make demo`: the balance estimators on robot states bundled with the repository.
+"""`make demo`: the bundled biped pushed from several directions, recorded and plotted.
 
-Loads the bundled biped (sim_bridge/models/biped.xml) on its standing keyframe, gives the
-floating base the velocities listed in ``balance_estimators/data/demo_states.yaml`` (as if
-just pushed), runs the full estimator suite (ICP, DCM, FPE, 3D FPE, GFPE, SFPE) and prints
-each balance point, whether it says a step is needed, and the SFPE energies.
+Default mode: one headless lockstep simulation (``sim_bridge.Simulation`` + estimator suite +
+gait state machine + whole-body IK, :func:`balance_estimators.gait.runner.run`) of the 30 kg
+biped standing; pushes (0.1 s on the torso, thesis section 3.3) from several directions, small
+ones absorbed by leaning, larger ones by stepping with the SFPE as reference; then a few
+steps of walking on a cmd_vel. Written to ``bags/demo_<UTC timestamp>/``: the MCAP bag
+(state topics, /balance/estimate, /sim/push, /gait/targets) and ``demo.png`` (balance points,
+COM and footsteps). Prints a summary table: push, direction, impulse, response (leaned / steps
+taken), survived. ``--quick`` runs two pushes and a short walk (for tests).
+
+``--states [FILE]``: the former demo — the estimator suite on bundled robot states (the
+standing biped given the velocities in ``balance_estimators/data/demo_states.yaml``).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-__all__ = ["main"]
+if TYPE_CHECKING:
+    from balance_estimators.gait.runner import RunResult
+
+__all__ = ["DemoPush", "main", "outcomes", "pushes_for"]
 
 ROOT = Path(__file__).resolve().parent.parent
 STATES = Path(__file__).resolve().parent / "data" / "demo_states.yaml"
+PUSH_DURATION = 0.1  # s (thesis section 3.3)
+PUSH_INTERVAL = 2.5  # s between pushes: time to recover and come to rest
+WALK_SPEED = 0.15  # m/s
+STATE_EVERY = 2  # physics steps (1 ms) between recorded states: 500 Hz
+ESTIMATE_EVERY = 10  # recorded states between /balance/estimate messages: 50 Hz
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Print the balance points of every bundled state; return 0."""
-    parser = argparse.ArgumentParser(prog="balance-demo", description=__doc__.splitlines()[0])
-    parser.add_argument("--states", type=Path, default=STATES, help="YAML file of states")
-    args = parser.parse_args(argv)
-    try:
-        import mujoco
-        import numpy as np
-        import yaml
+@dataclass(frozen=True)
+class DemoPush:
+    """A scheduled push: start time [s], direction [deg] (0 = +x, pushed from behind;
+    90 = +y, to the left) and impulse F·T [N·s]."""
 
-        from balance_estimators.robot import mujoco_to_pinocchio
-        from balance_estimators.suite import ESTIMATORS, estimator_from_yaml
-    except ImportError as exc:
-        print(
-            f"balance-demo: not set up ({exc}); run `make demo` from the repository.",
-            file=sys.stderr,
+    time: float
+    direction_deg: float
+    impulse: float
+
+    @property
+    def force(self) -> tuple[float, float, float]:
+        """World-frame force [N] over :data:`PUSH_DURATION`."""
+        f = self.impulse / PUSH_DURATION
+        a = math.radians(self.direction_deg)
+        return (f * math.cos(a), f * math.sin(a), 0.0)
+
+
+def pushes_for(quick: bool) -> list[DemoPush]:
+    """The pushes of the demo: leaning-sized (5–6 N·s) then stepping-sized (9–10 N·s)."""
+    plan = [(0.0, 5.0), (0.0, 9.0)] if quick else [
+        (90.0, 6.0), (0.0, 5.0), (180.0, 5.0), (0.0, 9.0), (180.0, 10.0), (270.0, 6.0),
+    ]  # fmt: skip
+    return [DemoPush(0.5 + PUSH_INTERVAL * i, d, j) for i, (d, j) in enumerate(plan)]
+
+
+@dataclass(frozen=True)
+class PushOutcome:
+    """What one push did: steps completed before the next push and whether the robot stood."""
+
+    push: DemoPush
+    steps: int
+    survived: bool | None  # None: already fallen before this push
+
+
+def outcomes(result: RunResult, pushes: Sequence[DemoPush], end: float) -> list[PushOutcome]:
+    """Per push: footsteps between its start and the next push (or `end` [s]); survived =
+    no fall in that window (None when the robot had fallen before it)."""
+    out: list[PushOutcome] = []
+    for i, p in enumerate(pushes):
+        t1 = pushes[i + 1].time if i + 1 < len(pushes) else end
+        steps = sum(1 for ts, _, _ in result.footsteps if p.time <= ts < t1)
+        if result.fell_at is not None and result.fell_at < p.time:
+            out.append(PushOutcome(p, steps, None))
+        else:
+            out.append(PushOutcome(p, steps, result.fell_at is None or result.fell_at >= t1))
+    return out
+
+
+def run_demo(out_root: Path, quick: bool) -> int:
+    """Simulate, record, plot and print the summary; return 0."""
+    import numpy as np
+
+    from balance_estimators.bags.simrecord import RecordingSimulation, SimBagRecorder
+    from balance_estimators.gait.plotting import plot_run
+    from balance_estimators.gait.runner import Push, run, scenario
+    from balance_estimators.robot import load_robot
+    from balance_estimators.suite import BalanceEstimator
+    from sim_bridge.sim import Simulation
+
+    pushes = pushes_for(quick)
+    walk_start = pushes[-1].time + PUSH_INTERVAL
+    walk_time = 1.5 if quick else 3.0
+    duration = walk_start + walk_time + 1.0
+    stamp = datetime.now(UTC).strftime("%Y%m%d_%H%M%S")
+    bag = out_root / f"demo_{stamp}"
+    sim = Simulation("biped", keyframe="standing", viewer=False)
+    estimator = BalanceEstimator(load_robot(sim.path))
+    print(
+        f"balance_estimation demo: biped {estimator.robot.mass:.1f} kg, lockstep "
+        f"{sim.timestep * 1e3:.0f} ms physics, {len(pushes)} pushes of {PUSH_DURATION} s on the "
+        f"torso, then walking at {WALK_SPEED} m/s for {walk_time} s; {duration:.1f} s simulated"
+    )
+    custom = {"demo": "pushes then walking", "reference": "sfpe"}
+    with SimBagRecorder(
+        bag, sim, estimator, estimate_every=ESTIMATE_EVERY, custom_data=custom, ordered=True
+    ) as rec:
+        result = run(
+            scenario(
+                duration=duration,
+                pushes=[Push(p.time, p.force, PUSH_DURATION) for p in pushes],
+                cmd_vel=((walk_start, WALK_SPEED, 0.0), (walk_start + walk_time, 0.0, 0.0)),
+                reference="sfpe",
+                stop_on_fall=False,
+            ),
+            RecordingSimulation(sim, rec, STATE_EVERY),
         )
-        return 2
+        rec.record_run_targets(result)
+        rec.recorder.set_custom_data("gait_survived", str(result.survived).lower())
+        rec.recorder.set_custom_data("gait_steps_taken", str(result.steps_taken))
+        mcap = rec.recorder.mcap_path
+    png = plot_run(result, bag / "demo.png", "biped: pushes (SFPE stepping) then walking")
 
-    spec = yaml.safe_load(args.states.read_text())
+    rows = outcomes(result, pushes, walk_start)
+    print(f"\n{'push':>4}  {'t [s]':>5}  {'direction':>9}  {'impulse':>10}  {'Δv [m/s]':>8}  "
+          f"{'response':<14}  survived")  # fmt: skip
+    for i, o in enumerate(rows, start=1):
+        response = "leaned" if o.steps == 0 else f"{o.steps} step{'s' * (o.steps > 1)}"
+        ok = "n/a (fallen)" if o.survived is None else ("yes" if o.survived else "NO")
+        print(
+            f"{i:>4}  {o.push.time:5.1f}  {o.push.direction_deg:7.0f} °  "
+            f"{o.push.impulse:6.1f} N·s  {o.push.impulse / estimator.robot.mass:8.2f}  "
+            f"{response:<14}  {ok}"
+        )
+    walk_steps = sum(1 for ts, _, _ in result.footsteps if ts >= walk_start)
+    fell = result.fell_at
+    if fell is not None and fell < walk_start:
+        walk = "not attempted (fell during the pushes)"
+    elif fell is None:
+        i0 = int(np.searchsorted(result.time, walk_start))
+        dist = float(result.com[-1, 0] - result.com[i0, 0])
+        walk = f"{walk_steps} steps, {dist:+.2f} m along x, stayed up"
+    else:
+        walk = (
+            f"FELL after {walk_steps} steps at t = {fell:.2f} s (walking is not stable yet: "
+            "the swing foot overshoots its target, the stance foot lifts in single support)"
+        )
+    print(f"\nwalking at {WALK_SPEED} m/s for {walk_time} s: {walk}")
+    print(f"outcome: {'survived' if result.survived else 'fell'}, {result.steps_taken} steps, "
+          f"wall time {result.wall_time:.1f} s")  # fmt: skip
+    print(f"bag:  {mcap}\nplot: {png}")
+    return 0
+
+
+def print_states(states: Path) -> int:
+    """Print the balance points of every bundled state; return 0."""
+    import mujoco
+    import numpy as np
+    import yaml
+
+    from balance_estimators.robot import mujoco_to_pinocchio
+    from balance_estimators.suite import ESTIMATORS, estimator_from_yaml
+
+    spec = yaml.safe_load(states.read_text())
     model_path = ROOT / "sim_bridge" / "models" / f"{spec['model']}.xml"
     estimator = estimator_from_yaml(ROOT / "config" / "estimator.yaml")
     model = mujoco.MjModel.from_xml_path(str(model_path))
@@ -52,9 +185,7 @@ def main(argv: list[str] | None = None) -> int:
         rot = np.empty(9)
         mujoco.mju_quat2Mat(rot, data.qpos[3:7])
         data.qvel[0:3] = state["linear"]  # world frame
-        data.qvel[3:6] = rot.reshape(3, 3).T @ np.asarray(
-            state["angular"], dtype=float
-        )  # body frame
+        data.qvel[3:6] = rot.reshape(3, 3).T @ np.asarray(state["angular"], dtype=float)  # body
         rs = mujoco_to_pinocchio(estimator.robot, data.qpos, data.qvel)
         r = estimator.estimate(rs.q, rs.v, contacts=(True, True))
         v = r.com_velocity
@@ -66,7 +197,8 @@ def main(argv: list[str] | None = None) -> int:
         for name in ESTIMATORS:
             p = getattr(r, name)
             print(
-                f"   {name:7s} {p.point[0]:+8.3f} {p.point[1]:+8.3f}  {'STEP' if p.step_needed else '-':5s}  "
+                f"   {name:7s} {p.point[0]:+8.3f} {p.point[1]:+8.3f}  "
+                f"{'STEP' if p.step_needed else '-':5s}  "
                 f"{p.status.name}{'' if p.valid else ' (invalid)'}"
             )
         print(
@@ -74,6 +206,32 @@ def main(argv: list[str] | None = None) -> int:
             f"alpha = {r.sfpe_alpha:.3f} rad; compute {r.compute_time * 1e6:.0f} us\n"
         )
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point: the simulation demo (default) or ``--states``; returns 0."""
+    parser = argparse.ArgumentParser(prog="balance-demo", description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--states", type=Path, nargs="?", const=STATES, default=None,
+        help="print the estimator suite on bundled states (YAML file; default bundled)",
+    )  # fmt: skip
+    parser.add_argument("--quick", action="store_true", help="two pushes and a short walk")
+    parser.add_argument(
+        "--out", type=Path, default=ROOT / "bags", help="directory for demo_<timestamp>/"
+    )
+    args = parser.parse_args(argv)
+    try:
+        import mujoco  # noqa: F401
+        import pinocchio  # noqa: F401
+    except ImportError as exc:
+        print(
+            f"balance-demo: not set up ({exc}); run `make demo` from the repository.",
+            file=sys.stderr,
+        )
+        return 2
+    if args.states is not None:
+        return print_states(args.states)
+    return run_demo(args.out, args.quick)
 
 
 if __name__ == "__main__":

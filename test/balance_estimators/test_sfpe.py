@@ -3,6 +3,7 @@ checked against a simulation of the thesis's simplified spherical model."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -344,7 +345,7 @@ def test_measured_model_is_continuous_on_a_recorded_swing() -> None:
     single-support phase of a recorded recovery step, E0 − m g l0 stays within ±1 J (no
     fictitious energy), and Ŝ is never the anchor (α > 0)."""
     pts = _swing_points("measured")
-    jumps = [float(np.linalg.norm(b[0][:2] - a[0][:2])) for a, b in zip(pts, pts[1:], strict=False)]
+    jumps = [float(np.linalg.norm(b[0][:2] - a[0][:2])) for a, b in itertools.pairwise(pts)]
     assert max(jumps) < 0.10, jumps
     assert all(abs(e) < 1.0 and a > 0.0 for _, e, a in pts)
 

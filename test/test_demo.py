@@ -1,0 +1,34 @@
+"""`make demo` (balance_estimators.demo): the quick simulation demo and the --states mode."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from balance_estimators import demo
+
+
+def test_quick_demo_writes_a_bag_a_plot_and_a_summary(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--quick: exit code 0; bags/demo_<timestamp>/ holds the MCAP bag (metadata.yaml and a
+    non-empty .mcap) and demo.png; the summary table has one row per push and the paths."""
+    assert demo.main(["--quick", "--out", str(tmp_path)]) == 0
+    (bag,) = tmp_path.glob("demo_*")
+    mcaps = list(bag.glob("*.mcap"))
+    assert (bag / "metadata.yaml").is_file() and len(mcaps) == 1 and mcaps[0].stat().st_size > 0
+    assert (bag / "demo.png").stat().st_size > 0
+    out = capsys.readouterr().out
+    rows = [line for line in out.splitlines() if "N·s" in line and "°" in line]
+    assert len(rows) == len(demo.pushes_for(quick=True))
+    assert str(mcaps[0]) in out and str(bag / "demo.png") in out
+    assert "walking at" in out
+
+
+def test_states_mode_prints_every_estimator(capsys: pytest.CaptureFixture[str]) -> None:
+    """--states: the estimator suite on the bundled states, every estimator listed."""
+    assert demo.main(["--states"]) == 0
+    out = capsys.readouterr().out
+    for name in ("icp", "dcm", "fpe3d", "gfpe", "sfpe"):
+        assert f"   {name} " in out
