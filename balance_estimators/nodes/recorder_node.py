@@ -64,6 +64,7 @@ __all__ = [
     "header_stamp_ns",
     "main",
     "make_node",
+    "message_class",
     "offered_qos",
 ]
 
@@ -165,8 +166,8 @@ def offered_qos(profile: Any) -> Qos:
     )
 
 
-def _message_class(msgtype: str) -> Any:
-    """The rclpy message class of ``pkg/msg/Name``."""
+def message_class(msgtype: str) -> Any:
+    """The rclpy message class of ``pkg/msg/Name`` (ImportError/AttributeError if not installed)."""
     pkg, _, name = msgtype.split("/")
     return getattr(importlib.import_module(f"{pkg}.msg"), name)
 
@@ -280,7 +281,7 @@ def make_node() -> Any:
         def subscribe(self, topic: str, infos: list[Any]) -> None:
             msgtype = TOPIC_TYPES.get(topic, infos[0].topic_type)
             try:
-                cls = _message_class(msgtype)
+                cls = message_class(msgtype)
             except (ImportError, AttributeError, ValueError):
                 self.subs[topic] = None
                 self.diag.count("unsupported_type", f"{topic}: type {msgtype} is not installed")

@@ -27,7 +27,6 @@ or waits until every reliable reader has acknowledged and shuts down with exit c
 from __future__ import annotations
 
 import contextlib
-import importlib
 import sys
 import threading
 import time
@@ -49,6 +48,7 @@ from balance_estimators.nodes.common import (
     require_ros,
     run_node,
 )
+from balance_estimators.nodes.recorder_node import message_class
 
 __all__ = ["PARAMS", "PrimedReplay", "bag_topics", "main", "make_node"]
 
@@ -133,11 +133,6 @@ class PrimedReplay(BagReplay):
             yield from rest
 
 
-def _message_class(msgtype: str) -> Any:
-    pkg, _, name = msgtype.split("/")
-    return getattr(importlib.import_module(f"{pkg}.msg"), name)
-
-
 def make_node() -> Any:
     """Build the node (rclpy imported here, after the set-up check)."""
     from rclpy.duration import Duration
@@ -193,7 +188,7 @@ def make_node() -> Any:
         def _publisher(self, topic: str, msgtype: str) -> Any:
             pub = self.pubs.get(topic)
             if pub is None:
-                pub = self.create_publisher(_message_class(msgtype), topic, self.qos)
+                pub = self.create_publisher(message_class(msgtype), topic, self.qos)
                 self.pubs[topic] = pub
             return pub
 
