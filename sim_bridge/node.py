@@ -522,6 +522,7 @@ class SimBridgeNode(Node):
         self._make_interfaces(int(v["sensor_qos_depth"]))
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(self._period, self._tick, clock=self._steady)
+        self._update_timer()
         self._status_t = (time.perf_counter(), 0)
         self._status_timer = self.create_timer(
             float(v["status_period"]), self._publish_status, clock=self._steady
@@ -564,6 +565,14 @@ class SimBridgeNode(Node):
         """Restart the realtime schedule from now and the current step (no catch-up burst)."""
         self._rt_t0 = time.perf_counter()
         self._rt_step0 = self.sim.step_count
+
+    def _update_timer(self) -> None:
+        """Run the stepping timer only when time advances on its own (not paused, not
+        lockstep), so an idle node does not wake every loop period."""
+        if self._paused or self._mode is Pacing.LOCKSTEP:
+            self._timer.cancel()
+        elif self._timer.is_canceled():
+            self._timer.reset()
 
     @_quiet_at_shutdown
     def _tick(self) -> None:
@@ -783,6 +792,7 @@ class SimBridgeNode(Node):
     def _on_pause(self, req: SetBool.Request, res: SetBool.Response) -> SetBool.Response:
         was = self._paused
         self._paused = bool(req.data)
+        self._update_timer()
         if was and not self._paused:
             self._rebase()
         res.success = True
@@ -822,6 +832,7 @@ class SimBridgeNode(Node):
         self._values.update(new)
         if "pacing" in new:
             self._mode = Pacing(new["pacing"])
+            self._update_timer()
         if "real_time_factor" in new:
             self._rtf = float(new["real_time_factor"])
         if "publish_every" in new:

@@ -166,7 +166,14 @@ class Probe:
     def reset(self) -> None:
         """/sim/reset, then forget what was received before it."""
         assert self.call("/sim/reset", Trigger.Request()).success
-        self.wait_state(0)
+        # the step-0 state is the last thing published before the response: once it is the
+        # newest message on every state topic, nothing older is still in flight (FIFO)
+        assert self.wait(
+            lambda: all(
+                self.got[k] and ns(self.got[k][-1].header.stamp) == 0
+                for k in ("/joint_states", "/base_odom", "/foot_contacts")
+            )
+        ), "reset state not received"
         self.clear()
 
     def step(self, n: int) -> StepSim.Response:
@@ -559,6 +566,31 @@ class TestLockstep:
         finally:
             assert set_param("keyframe", "standing").successful
             lockstep.node.destroy_client(client)
+
+    def test_pacing_can_change_at_run_time(self, lockstep: Probe) -> None:
+        """Setting pacing to fast starts the clock on its own (step count grows without
+        /sim/step); back to lockstep, it stops where it is and /sim/step works again."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        client = lockstep.node.create_client(SetParameters, "/sim_bridge/set_parameters")
+        assert client.wait_for_service(timeout_sec=10.0)
+
+        def set_pacing(value: str) -> None:
+            msg = Parameter("pacing", value=value).to_parameter_msg()
+            fut = client.call_async(SetParameters.Request(parameters=[msg]))
+            assert lockstep.wait(fut.done) and fut.result().results[0].successful
+
+        lockstep.reset()
+        try:
+            set_pacing("fast")
+            assert lockstep.wait(lambda: int(_status(lockstep)["step_count"]) > 200)
+        finally:
+            set_pacing("lockstep")
+        k = int(_status(lockstep)["step_count"])
+        assert int(_status(lockstep)["step_count"]) == k
+        assert lockstep.call("/sim/step", StepSim.Request(steps=4)).step_count == k + 4
+        lockstep.node.destroy_client(client)
 
     def test_status_reports_mode_and_time(self, lockstep: Probe) -> None:
         """/sim/status (DiagnosticStatus) reports sim time, step count, mode, paused, RTF."""
