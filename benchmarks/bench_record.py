@@ -170,9 +170,26 @@ def _wait_line(proc: subprocess.Popen[str], marker: str, timeout: float) -> str:
     raise RuntimeError(f"no {marker!r} within {timeout} s")
 
 
+_HELD: list[Any] = []
+
+
 def _domain() -> None:
-    """A ROS domain of our own (the machine is shared) on localhost, for both children."""
-    os.environ.setdefault("ROS_DOMAIN_ID", str(40 + os.getpid() % 20))
+    """A ROS domain of our own on localhost for both children: the first id in 10..100 whose
+    lock file (the test suite's scheme, test/conftest.py) no one holds, held until exit."""
+    import fcntl
+
+    if "ROS_DOMAIN_ID" not in os.environ:
+        lock_dir = Path(os.environ.get("TMPDIR", "/tmp"))
+        for domain in range(10, 101):
+            f = open(lock_dir / f"balance_estimation_ros_domain_{domain}.lock", "w")  # noqa: SIM115
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                f.close()
+                continue
+            _HELD.append(f)
+            os.environ["ROS_DOMAIN_ID"] = str(domain)
+            break
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
 
@@ -266,7 +283,10 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     _domain()
     duration = 5.0 if args.quick else 60.0
-    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
+    print(
+        f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs, "
+        f"ROS domain {os.environ.get('ROS_DOMAIN_ID')}"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         r = record(duration, Path(tmp))
         print(

@@ -254,6 +254,15 @@ def test_log_time_is_reception_or_header_stamp(recording: dict[str, Any]) -> Non
     assert abs(np.median(np.diff(stamps)) - PERIOD_NS) < 1_000_000
 
 
+def test_recorder_that_saw_nothing_leaves_no_bag(tmp_path: Path) -> None:
+    """With no publisher of any recorded topic, the recorder comes up, ends on Ctrl-C with
+    exit code 0 and creates no (empty) bag directory."""
+    with peer_process(NODE, *_ros_args(tmp_path, "receive"), ready=" up") as proc:
+        time.sleep(0.3)  # a few discovery periods
+    assert proc.returncode == 0
+    assert list(tmp_path.iterdir()) == []
+
+
 if __name__ == "__main__":
     if sys.argv[1:2] == ["publish"]:
         os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")

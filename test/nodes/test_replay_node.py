@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import random
 import subprocess
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -221,6 +222,19 @@ def test_loop_plays_again_until_ctrl_c(ros: Any, bag: Path) -> None:
         assert got[: 2 * N] == want + want
     finally:
         inbox.close()
+
+
+def test_missing_bag_is_a_configuration_error(tmp_path: Path) -> None:
+    """bag:=<a path that is no bag> ends the node at once with exit code 2 and one line that
+    names the bag, not a traceback."""
+    res = subprocess.run(
+        [sys.executable, str(REPLAY), *_replay(tmp_path / "nothing_here")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert "nothing_here" in res.stderr and "Traceback" not in res.stdout + res.stderr
 
 
 # -- the issue's key test: estimator_node fed from a bag reproduces the recorded estimates --
