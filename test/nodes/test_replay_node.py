@@ -268,31 +268,42 @@ def _points(msg: Any) -> dict[str, tuple[float, float, float, bool, bool, int]]:
     return out
 
 
-def test_estimator_node_fed_from_bag_reproduces_recorded_estimates(ros: Any, sim_bag: Path) -> None:
+SAMPLE_BAG = ROOT / "bags" / "stand_push_forward_small"
+
+
+@pytest.mark.parametrize("which", ["recorded_here", "sample_bag"])
+def test_estimator_node_fed_from_bag_reproduces_recorded_estimates(
+    ros: Any, sim_bag: Path, which: str
+) -> None:
     """estimator_node (own process) fed /joint_states, /base_odom and /foot_contacts by the
-    replay node publishes one estimate per recorded state, equal to the estimate recorded
-    in-process: every point to 1e-9 m, same valid/step_needed/status, SFPE energy to 1e-9."""
+    replay node publishes one estimate per replayed state, and each one whose stamp has an
+    estimate in the bag equals it: every point to 1e-9 m, same valid/step_needed/status,
+    SFPE energy to 1e-9. Bags: recorded here in-process (200 states, an estimate of each,
+    replayed at rate 0.5) and the sample bag bags/stand_push_forward_small (1500 states at
+    500 Hz, 300 estimates at 100 Hz, made by scripts/make_sample_bags.py; rate 1)."""
+    bag, states, rate = (sim_bag, 200, 0.5) if which == "recorded_here" else (SAMPLE_BAG, 1500, 1.0)
     from rclpy.serialization import deserialize_message
 
     node, spin = ros
-    recorded = {
-        m.stamp_ns: m.msg for m in BagReader(sim_bag).messages(["/balance/estimate"], raw=True)
-    }
-    assert len(recorded) == 200
+    recorded = {m.stamp_ns: m.msg for m in BagReader(bag).messages(["/balance/estimate"], raw=True)}
+    assert len(recorded) == states // (1 if which == "recorded_here" else 5)
     inbox = Inbox(node, {"/balance/estimate": BalanceEstimate})
-    params = ("topics:=[/joint_states,/base_odom,/foot_contacts]", "clock:=never", "rate:=0.5")
+    params = ("topics:=[/joint_states,/base_odom,/foot_contacts]", "clock:=never", f"rate:={rate}")
     try:
         with peer_process(ESTIMATOR, ready=" up", timeout=60):
-            with peer_process(REPLAY, *_replay(sim_bag, *params), ready=" up") as proc:
+            with peer_process(REPLAY, *_replay(bag, *params), ready=" up") as proc:
                 _play_to_end(spin, proc)
-                assert wait_for(lambda: len(inbox.items) >= len(recorded), spin, 10)
+                assert wait_for(lambda: len(inbox.items) >= states, spin, 10)
             time.sleep(0.2)
             spin()
         got = [deserialize_message(raw, BalanceEstimate) for _, _, raw in inbox.items]
-        assert len(got) == len(recorded)
+        assert len(got) == states
+        stamps = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in got]
+        assert set(recorded) <= set(stamps)
         steps = 0
-        for msg in got:
-            stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        for msg, stamp in zip(got, stamps, strict=True):
+            if stamp not in recorded:
+                continue
             ref = deserialize_message(recorded[stamp], BalanceEstimate)
             for name, (x, y, z, valid, step, status) in _points(msg).items():
                 rx, ry, rz, rvalid, rstep, rstatus = _points(ref)[name]
