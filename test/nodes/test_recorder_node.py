@@ -1,8 +1,9 @@
 """bag_recorder over real DDS: a live stream from another process lands in the bag, complete.
 
 One recording per module: two recorder processes (``stamp:=receive`` and ``stamp:=header``)
-record what a publisher process (this file run as a script) sends reliably: /joint_states
-and /base_odom at 200 Hz for 1 s plus a few random balance_msgs estimates. The bags are
+record what a publisher process (this file run as a script) sends: /joint_states and
+/base_odom at 200 Hz for 1 s plus 5 random balance_msgs estimates (reliable) and 5 random
+foot contacts (best effort). The bags are
 read back with rosbags, with mcap + mcap_ros2 and through rclpy's own decoder.
 """
 
@@ -23,7 +24,7 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
-from balance_msgs.msg import BalanceEstimate  # noqa: E402
+from balance_msgs.msg import BalanceEstimate, FootContacts  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
@@ -42,8 +43,15 @@ TOPICS = {
     "/joint_states": JointState,
     "/base_odom": Odometry,
     "/balance/estimate": BalanceEstimate,
+    "/foot_contacts": FootContacts,
 }
-COUNTS = {"/joint_states": N_STATES, "/base_odom": N_STATES, "/balance/estimate": N_ESTIMATES}
+COUNTS = {
+    "/joint_states": N_STATES,
+    "/base_odom": N_STATES,
+    "/balance/estimate": N_ESTIMATES,
+    "/foot_contacts": N_ESTIMATES,
+}
+BEST_EFFORT = "/foot_contacts"  # published best effort (few, spaced messages: none lost)
 
 
 def expected(topic: str, i: int) -> Any:
@@ -64,7 +72,7 @@ def expected(topic: str, i: int) -> Any:
         m.pose.pose.orientation.w = 1.0
         m.twist.twist.linear.y = -0.5 * i
         return m
-    return fill(BalanceEstimate(), random.Random(i))
+    return fill(TOPICS[topic](), random.Random(i))
 
 
 def publish_main(subscribers: int) -> None:
@@ -72,7 +80,11 @@ def publish_main(subscribers: int) -> None:
     rclpy.init()
     node = rclpy.create_node("recorder_test_publisher")
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    pubs = {t: node.create_publisher(cls, t, qos) for t, cls in TOPICS.items()}
+    best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    pubs = {
+        t: node.create_publisher(cls, t, best_effort if t == BEST_EFFORT else qos)
+        for t, cls in TOPICS.items()
+    }
     while any(p.get_subscription_count() < subscribers for p in pubs.values()):
         time.sleep(0.01)
     time.sleep(0.2)  # every recorder's reader matched on its side too
@@ -83,8 +95,11 @@ def publish_main(subscribers: int) -> None:
         pubs["/joint_states"].publish(expected("/joint_states", i))
         if i % (N_STATES // N_ESTIMATES) == 0:
             pubs["/balance/estimate"].publish(expected("/balance/estimate", i // 40))
-    for p in pubs.values():
-        p.wait_for_all_acked()
+        if i % (N_STATES // N_ESTIMATES) == 20:
+            pubs[BEST_EFFORT].publish(expected(BEST_EFFORT, i // 40))
+    for t, p in pubs.items():
+        if t != BEST_EFFORT:
+            p.wait_for_all_acked()
     print(f"published {COUNTS} in {time.monotonic() - start:.3f} s", flush=True)
     try:
         while True:
@@ -191,7 +206,7 @@ def _rclpy_messages(bag: Path) -> dict[str, list[tuple[int, Any]]]:
 
 
 def test_every_message_is_recorded_unchanged(recording: dict[str, Any]) -> None:
-    """All 405 published messages are in the bag, in publish order per topic, and decode
+    """All 410 published messages are in the bag, in publish order per topic, and decode
     (rclpy's own CDR decoder on the recorded bytes) to exactly what was published."""
     for bag in recording["bags"].values():
         got = _rclpy_messages(bag)
@@ -225,8 +240,9 @@ def test_bag_reads_back_with_rosbags_and_mcap(recording: dict[str, Any]) -> None
 
 
 def test_metadata_counts_qos_and_bag_name(recording: dict[str, Any]) -> None:
-    """metadata.yaml (written on Ctrl-C) has the per-topic counts and the publishers' offered
-    QoS (reliable, volatile); the bag is <output_dir>/balance_<YYYY_MM_DD-HH_MM_SS>."""
+    """metadata.yaml (written on Ctrl-C) has the per-topic counts and each publisher's offered
+    QoS (reliable, volatile; best effort for /foot_contacts, which the recorder therefore
+    subscribed best effort); the bag is <output_dir>/balance_<YYYY_MM_DD-HH_MM_SS>."""
     import yaml
 
     bag = recording["bags"]["receive"]
@@ -237,8 +253,13 @@ def test_metadata_counts_qos_and_bag_name(recording: dict[str, Any]) -> None:
     assert {t: topics[t]["message_count"] for t in COUNTS} == COUNTS
     for t in COUNTS:
         (qos,) = topics[t]["topic_metadata"]["offered_qos_profiles"]
-        assert (qos["reliability"], qos["durability"]) == ("reliable", "volatile")
+        reliability = "best_effort" if t == BEST_EFFORT else "reliable"
+        assert (qos["reliability"], qos["durability"]) == (reliability, "volatile"), t
     assert "bag closed" in recording["logs"]["receive"]
+    assert (
+        f"subscribed {BEST_EFFORT} (balance_msgs/msg/FootContacts, 1 publisher(s), best effort)"
+        in recording["logs"]["receive"]
+    )
 
 
 def test_log_time_is_reception_or_header_stamp(recording: dict[str, Any]) -> None:
