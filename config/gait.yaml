@@ -15,7 +15,7 @@ gait_node:
     median_window: 1            # samples, running median before the low-pass (1 = off)
     estimate_timeout: 0.2       # s
     walk_offset: 0.02           # m, tracking point behind S when walking
-    recover_offset: 0.03        # m, tracking point in front of S when recovering/stopping
+    recover_offset: 0.06        # m, tracking point in front of S when recovering/stopping (0.03 → 0.06: forward push survived 8 → 14 N·s)
     max_step_length: 0.32       # m
     lift_height: 0.05           # m
     lift_duration: 0.08         # s

@@ -188,7 +188,7 @@ class GaitParameters:
     median_window: int = 1
     estimate_timeout: float = 0.2
     walk_offset: float = 0.02
-    recover_offset: float = 0.03
+    recover_offset: float = 0.06
     max_step_length: float = 0.32
     lift_height: float = 0.05
     lift_duration: float = 0.08
