@@ -12,7 +12,8 @@ each against raw ``mujoco.mj_step`` on the same model, measured in the same run.
   over windows; also the round-trip latency of a service call (``/sim/step``, refused
   while running) to show the stepping loop leaves the executor free. Target ≥ 5× real time.
   Run twice: with this process subscribed to /joint_states (reliable, as the estimator
-  is), and with no reader of the state topics (DDS then skips delivery).
+  is), with no reader of the state topics (DDS then skips delivery), and with a reader but
+  Fast DDS's asynchronous publication mode (opt-in: it can drop samples in long bursts).
 
 Figures are medians over trials/windows; the load average is printed since the machine is
 shared. Usage: ``python benchmarks/bench_sim_node.py [--quick]``.
@@ -81,12 +82,13 @@ def in_process(trials: int, steps: int) -> dict[str, float]:
 
 
 def node_rtf(
-    windows: int, window: float, subscribe_state: bool = True
+    windows: int, window: float, subscribe_state: bool = True, asynchronous: bool = False
 ) -> tuple[list[float], float, list[float]]:
     """(RTF per window, /joint_states received per wall s, service latencies in s).
 
     ``subscribe_state``: also subscribe /joint_states (a matched reliable reader, as the
     estimator is); without it only /sim/status is read, which isolates DDS delivery cost.
+    ``asynchronous``: start the node with ``RMW_FASTRTPS_PUBLICATION_MODE=ASYNCHRONOUS``.
     """
     import rclpy
     from balance_msgs.srv import StepSim
@@ -104,6 +106,9 @@ def node_rtf(
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         cwd=ROOT,
+        env=dict(os.environ, RMW_FASTRTPS_PUBLICATION_MODE="ASYNCHRONOUS")
+        if asynchronous
+        else None,
     )
     rclpy.init()
     node = rclpy.create_node("bench_sim_node_subscriber")
@@ -178,6 +183,7 @@ def main(argv: list[str] | None = None) -> int:
     before = in_process(trials, steps)
     rtfs, received, lat = node_rtf(windows, window)
     bare, _, _ = node_rtf(windows, window, subscribe_state=False)
+    asyn, _, _ = node_rtf(windows, window, asynchronous=True)
     after = in_process(trials, steps)
     raw = statistics.median([before["raw"], after["raw"]])
     print(f"load average after: {os.getloadavg()[0]:.2f}")
@@ -199,6 +205,10 @@ def main(argv: list[str] | None = None) -> int:
         rtf0 = statistics.median(bare)
         t0 = dt / rtf0
         print(f"{'node fast, no state reader':<28} {t0 * 1e6:9.2f} {rtf0:8.1f} {raw / t0:7.2f}")
+    if asyn:
+        rtf1 = statistics.median(asyn)
+        t1 = dt / rtf1
+        print(f"{'node fast, async DDS writes':<28} {t1 * 1e6:9.2f} {rtf1:8.1f} {raw / t1:7.2f}")
     print(f"/joint_states received by the subscriber: {received:.0f} msg/s (wall)")
     lat_ms = sorted(x * 1e3 for x in lat)
     print(

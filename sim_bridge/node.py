@@ -78,11 +78,11 @@ batches without locks. The executor is rclpy's SingleThreadedExecutor (see
 :func:`make_executor`: the EventsExecutor never answered a service call here).
 
 Cost: the four state messages are published as CDR bytes patched in place
-(:class:`StateEncoder`), ≈4× cheaper than building and converting messages. Measured by
-``benchmarks/bench_sim_node.py`` on the shared 2-core machine at load average 11–12 (raw
-``mj_step`` 46–69 µs there vs 7 µs unloaded): fast pacing 2.0–2.4× real time with a
-reliable /joint_states reader in another process, 5.1× with no state-topic reader; realtime
-pacing holds RTF 1.00 (0.997–1.000 per 0.2 s status period).
+(:class:`StateEncoder`), ≈4× cheaper than building and converting messages (asynchronous
+Fast DDS writes are opt-in, see :func:`main`). Measured by ``benchmarks/bench_sim_node.py``
+on the shared 2-core machine at load average 11–14 (raw ``mj_step`` 46–71 µs there vs 7 µs
+unloaded): see the benchmark's output for the figures of a run; realtime pacing holds
+RTF 1.00 (0.997–1.000 per 0.2 s status period).
 """
 
 from __future__ import annotations
@@ -865,7 +865,16 @@ def make_executor() -> Any:
 
 
 def main(args: Sequence[str] | None = None) -> int:
-    """Console-script entry point (``ros2 run balance_estimation sim_bridge``)."""
+    """Console-script entry point (``ros2 run balance_estimation sim_bridge``).
+
+    Fast DDS publishes synchronously (its default). ``RMW_FASTRTPS_PUBLICATION_MODE=
+    ASYNCHRONOUS`` in the environment moves the writes to Fast DDS's own thread (no GIL):
+    fast pacing with a reliable reader measured 1.4× → 4.5× real time in one run and 3.2× vs
+    3.1× in another (load 13–14 on 2 cores: noisy), but a burst longer than
+    ``sensor_qos_depth`` then loses samples before they are sent (``/sim/step 300`` lost
+    ≈ 15 % of /foot_contacts at depth 50), so it is opt-in, for runs that do not need every
+    sample.
+    """
     return run_node(NODE_NAME, SimBridgeNode, args, executor=make_executor)
 
 
