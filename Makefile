@@ -37,7 +37,7 @@ bench: venv
 
 # Regenerate the full lock from the current venv (run after changing requirements.txt).
 lock:
-	$(VENV)/bin/pip freeze --exclude-editable | grep -v '^-e ' | grep -viE '^(balance[-_]msgs|balance[-_]estimation)==' | sort > constraints.txt
+	$(VENV)/bin/pip freeze --all --exclude-editable | grep -v '^-e ' | grep -viE '^(pip|balance[-_]msgs|balance[-_]estimation)==' | sort > constraints.txt
 
 clean:
 	rm -rf build install log .pytest_cache .mypy_cache .ruff_cache

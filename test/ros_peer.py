@@ -61,6 +61,7 @@ class Peer(Node):
         req = goal.request
         result = OptimizeDesign.Result()
         best = [(lo + hi) / 2 for lo, hi in zip(req.lower, req.upper, strict=True)]
+        time.sleep(0.3)  # let the client's feedback subscription match before generation 0
         for g in range(req.max_generations):
             if goal.is_cancel_requested:
                 goal.canceled()

@@ -14,7 +14,7 @@ from balance_estimators.nodes.skeleton import run_skeleton
 NODE_NAME = "gait_node"
 PARAMS = [
     ParamSpec(
-        "stepping_reference",
+        "reference",
         "balance point the swing foot steps onto",
         choices=("sfpe", "fpe3d", "icp"),
     ),
