@@ -44,7 +44,8 @@ Published (all stamps are simulation time, ``step_count · timestep`` to the ns)
 QoS: ``/joint_states``, ``/base_odom``, ``/foot_contacts`` are RELIABLE, KEEP_LAST
 ``sensor_qos_depth`` (50): the estimator and the recorder need every 1 kHz sample, and a
 reliable writer also serves best-effort (sensor-data) readers. KEEP_LAST means a stalled
-reader never blocks the simulation; it loses the oldest samples instead.
+reader never blocks the simulation; it loses the oldest samples instead (so a reader that
+must see every sample of a long ``/sim/step`` asks for chunks ≤ the depth, or raises it).
 
 Subscribed: ``/joint_commands`` sensor_msgs/JointState (reliable, depth
 ``sensor_qos_depth``): ``name`` + ``position`` targets (rad), optional ``velocity``

@@ -359,7 +359,8 @@ class TestLockstep:
                 push.force.x, push.force.y, push.point.z = 40.0, -60.0, 0.1
                 assert lockstep.call("/sim/apply_push", push).accepted
                 sim.apply_push("torso", [40.0, -60.0, 0.0], [0.0, 0.0, 0.1], 0.02)
-        lockstep.step(50)
+        lockstep.step(25)
+        lockstep.step(25)
         ref_steps(50)
         assert sim.step_count == 90
         for k, (js, b, con) in refs.items():
@@ -391,7 +392,8 @@ class TestLockstep:
         start = lockstep.got["/sim/push"][0]
         assert ns(start.header.stamp) == 10 * DT_NS and start.header.frame_id == "torso"
         assert [start.wrench.force.x, start.wrench.force.y, start.wrench.force.z] == [0, 50, 0]
-        lockstep.step(300)
+        for _ in range(10):  # chunks shorter than the writers' KEEP_LAST depth (50)
+            lockstep.step(30)
         assert lockstep.wait(lambda: len(lockstep.got["/sim/push"]) >= 2)
         end = lockstep.got["/sim/push"][1]
         assert ns(end.header.stamp) == 110 * DT_NS and end.wrench.force.y == 0.0
