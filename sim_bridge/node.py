@@ -530,9 +530,10 @@ class SimBridgeNode(Node):
         )
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._viewer_t = 0.0
+        self._viewer = False
         if v["viewer"]:
             if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
-                self.sim.open_viewer()
+                self._viewer = self.sim.open_viewer()
             else:
                 self.get_logger().warning("viewer: true but no DISPLAY: running headless")
         self._refresh_push_events()
@@ -621,7 +622,7 @@ class SimBridgeNode(Node):
                 self._publish_push_events()
 
     def _sync_viewer(self) -> None:
-        if self.sim._viewer is not None:
+        if self._viewer:
             now = time.perf_counter()
             if now >= self._viewer_t:
                 self.sim.sync_viewer()
