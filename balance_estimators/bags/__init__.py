@@ -5,6 +5,10 @@ No rclpy here: a ROS recorder node forwards serialized CDR into :class:`BagRecor
 analysis (``balance-analyze``, :mod:`balance_estimators.bags.analyze`) needs no ROS at all.
 """
 
+from balance_estimators._setup import require_setup
+
+require_setup("balance-analyze")
+
 from balance_estimators.bags.errors import (
     BagError,
     BagFormatError,

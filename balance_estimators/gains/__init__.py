@@ -12,6 +12,10 @@ The two calls a caller (and the ROS node) needs::
              max_generations, population, executor, on_generation) -> OptimizeResult
 """
 
+from balance_estimators._setup import require_setup
+
+require_setup("balance-gains")
+
 from balance_estimators.gains.evaluate import (
     EvaluateResult,
     GainObjective,

@@ -4,6 +4,10 @@ The runner (`runner.run`) and the campaign (`campaign.main`) import the simulato
 importing this package needs neither MuJoCo scenes nor ROS.
 """
 
+from balance_estimators._setup import require_setup
+
+require_setup("balance-campaign")
+
 from balance_estimators.gait.feet import Foot, FootState
 from balance_estimators.gait.spline import PoseSample, PoseSpline, QuinticSpline, RotationSpline
 from balance_estimators.gait.state_machine import (

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from balance_estimators._setup import SETUP_HINT
 from balance_estimators.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -31,11 +32,6 @@ __all__ = [
 ]
 
 PACKAGE = "balance_estimation"
-SETUP_HINT = (
-    "balance_estimation is not set up in this Python ({python}): {error}.\n"
-    "Set it up with `make venv` (or `make test` / `make demo`, which do it first) in the\n"
-    "repository, then run the node as `.venv/bin/{exe}` or `ros2 run balance_estimation {exe}`."
-)
 
 
 def require_ros(exe: str = "<node>") -> None:

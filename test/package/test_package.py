@@ -254,8 +254,17 @@ def test_setup_stops_at_once_naming_a_missing_tool(
     assert not (tmp_path / "venv").exists(), "set-up must stop before creating anything"
 
 
-def test_node_before_setup_prints_how_to_set_up(tmp_path: Path) -> None:
-    """A node run by a Python without the set-up explains `make venv` instead of a traceback."""
+@pytest.mark.parametrize(
+    "module",
+    [
+        "balance_estimators.nodes.estimator_node",
+        "balance_estimators.gains.cli",
+        "balance_estimators.bags.analyze",
+        "balance_estimators.gait.campaign",
+    ],
+)
+def test_tool_before_setup_prints_how_to_set_up(tmp_path: Path, module: str) -> None:
+    """A node or CLI run by a Python without the set-up explains `make venv`, no traceback."""
     python = shutil.which("python3", path="/usr/bin:/usr/local/bin") or sys.executable
     env = {
         "PATH": "/usr/bin:/bin",
@@ -264,7 +273,7 @@ def test_node_before_setup_prints_how_to_set_up(tmp_path: Path) -> None:
         "PYTHONNOUSERSITE": "1",
     }
     res = subprocess.run(
-        [python, "-S", "-m", "balance_estimators.nodes.estimator_node"],
+        [python, "-S", "-m", module],
         env=env,
         capture_output=True,
         text=True,
