@@ -248,7 +248,11 @@ def record(duration: float, out: Path) -> dict[str, Any]:
         for proc in (pub, rec):
             if proc is not None and proc.poll() is None:
                 proc.send_signal(2)
-                proc.wait(30)
+                try:
+                    proc.wait(30)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait()
     if rec.returncode != 0:
         raise RuntimeError(f"bag_recorder exited with {rec.returncode}:\n{log}")
     bag = next(out.iterdir())
