@@ -16,6 +16,10 @@ Modules: :mod:`sim_bridge.sim` (Simulation, BaseState, JointStates, Pacing),
 (``config/sim_bridge.yaml``), :mod:`sim_bridge.keyframes` (keyframe solver for the models).
 """
 
+from balance_estimators._setup import require_setup
+
+require_setup("sim_bridge", ("numpy", "yaml", "mujoco"))
+
 from sim_bridge.config import SimConfig, load_config
 from sim_bridge.contacts import ContactExtractor, Contacts, FootContact
 from sim_bridge.pushes import PushRecord, ScriptedPush, load_push_script, parse_push_script

@@ -261,6 +261,7 @@ def test_setup_stops_at_once_naming_a_missing_tool(
         "balance_estimators.gains.cli",
         "balance_estimators.bags.analyze",
         "balance_estimators.gait.campaign",
+        "sim_bridge.node",
     ],
 )
 def test_tool_before_setup_prints_how_to_set_up(tmp_path: Path, module: str) -> None:
