@@ -56,9 +56,9 @@ class DemoPush:
 
 
 def pushes_for(quick: bool) -> list[DemoPush]:
-    """The pushes of the demo: leaning-sized (5–6 N·s) then stepping-sized (9–10 N·s)."""
-    plan = [(0.0, 5.0), (0.0, 9.0)] if quick else [
-        (90.0, 6.0), (0.0, 5.0), (180.0, 5.0), (0.0, 9.0), (180.0, 10.0), (270.0, 6.0),
+    """The pushes of the demo: leaning-sized (5–6 N·s) then stepping-sized (9–12 N·s)."""
+    plan = [(90.0, 5.0), (0.0, 9.0)] if quick else [
+        (90.0, 6.0), (0.0, 5.0), (180.0, 5.0), (270.0, 6.0), (0.0, 9.0), (0.0, 12.0),
     ]  # fmt: skip
     return [DemoPush(0.5 + PUSH_INTERVAL * i, d, j) for i, (d, j) in enumerate(plan)]
 
@@ -120,7 +120,7 @@ def run_demo(out_root: Path, quick: bool) -> int:
                 pushes=[Push(p.time, p.force, PUSH_DURATION) for p in pushes],
                 cmd_vel=((walk_start, WALK_SPEED, 0.0), (walk_start + walk_time, 0.0, 0.0)),
                 reference="sfpe",
-                stop_on_fall=False,
+                stop_on_fall=True,  # the recording ends at a fall; later pushes are n/a
             ),
             RecordingSimulation(sim, rec, STATE_EVERY),
         )
@@ -148,10 +148,10 @@ def run_demo(out_root: Path, quick: bool) -> int:
     elif fell is None:
         i0 = int(np.searchsorted(result.time, walk_start))
         dist = float(result.com[-1, 0] - result.com[i0, 0])
-        walk = f"{walk_steps} steps, {dist:+.2f} m along x, stayed up"
+        walk = f"{walk_steps} step{'s' * (walk_steps != 1)}, {dist:+.2f} m along x, stayed up"
     else:
         walk = (
-            f"FELL after {walk_steps} steps at t = {fell:.2f} s (walking is not stable yet: "
+            f"FELL after {walk_steps} step{'s' * (walk_steps != 1)} at t = {fell:.2f} s (walking is not stable yet: "
             "the swing foot overshoots its target, the stance foot lifts in single support)"
         )
     print(f"\nwalking at {WALK_SPEED} m/s for {walk_time} s: {walk}")
