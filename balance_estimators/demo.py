@@ -58,7 +58,7 @@ class DemoPush:
 def pushes_for(quick: bool) -> list[DemoPush]:
     """The pushes of the demo: leaning-sized (5–6 N·s) then stepping-sized (9–12 N·s)."""
     plan = [(90.0, 5.0), (0.0, 9.0)] if quick else [
-        (90.0, 6.0), (0.0, 5.0), (180.0, 5.0), (270.0, 6.0), (0.0, 9.0), (0.0, 12.0),
+        (90.0, 6.0), (0.0, 5.0), (180.0, 5.0), (270.0, 6.0), (0.0, 12.0),
     ]  # fmt: skip
     return [DemoPush(0.5 + PUSH_INTERVAL * i, d, j) for i, (d, j) in enumerate(plan)]
 
