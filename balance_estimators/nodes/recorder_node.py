@@ -48,6 +48,7 @@ from rosbags.interfaces import (
 
 from balance_estimators.bags.errors import BagError
 from balance_estimators.bags.recorder import TOPIC_TYPES, BagRecorder
+from balance_estimators.errors import ConfigError
 from balance_estimators.nodes.common import (
     DiagnosticsCounter,
     ParamSpec,
@@ -241,6 +242,8 @@ def make_node() -> Any:
             self.p = p
             self.start = time.time()
             self.wanted = [str(t) for t in p["topics"]]
+            if p["stamp"] not in ("receive", "header"):
+                raise ConfigError(f'stamp must be "receive" or "header"; got {p["stamp"]!r}')
             self.use_header = p["stamp"] == "header"
             self.sim_time = bool(self.get_parameter("use_sim_time").value)
             self.diag = DiagnosticsCounter(self, "recording")
@@ -248,11 +251,18 @@ def make_node() -> Any:
             self.subs: dict[str, Any] = {}
             self.bag: _BagThread | None = None
             self.timer = self.create_timer(p["discovery_period"], self.discover)
-            self.get_logger().info(
+            up = (
                 f"{NODE_NAME} up: recording {self.wanted} into "
                 f"{Path(p['output_dir']) / (p['bag_prefix'] + '_<date>')} "
                 f"(stamp {p['stamp']}, queue depth {p['queue_depth']})"
             )
+            # logged from the first spin: Ctrl-C right after "up" then meets a spinning
+            # executor (not one under construction, whose __del__ would print a traceback)
+            self._up_timer = self.create_timer(0.0, lambda: self._log_up(up))
+
+        def _log_up(self, line: str) -> None:
+            self.destroy_timer(self._up_timer)
+            self.get_logger().info(line)
 
         def _open_bag(self) -> _BagThread:
             if self.bag is None:

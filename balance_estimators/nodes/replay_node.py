@@ -26,7 +26,6 @@ or waits until every reliable reader has acknowledged and shuts down with exit c
 
 from __future__ import annotations
 
-import contextlib
 import sys
 import threading
 import time
@@ -56,25 +55,44 @@ NODE_NAME = "bag_replay"
 EXE = "bag_replay"
 ALL_TOPICS = "*"
 PARAMS = [
-    ParamSpec("rate", "playback rate factor (2 = twice as fast)", min=0.01, max=100.0),
+    ParamSpec(
+        "rate", "playback rate factor (2 = twice as fast)", min=0.01, max=100.0, read_only=True
+    ),
     ParamSpec("bag", "bag directory or .mcap file to play ('' = none: idle)", read_only=True),
-    ParamSpec("start_offset", "s of the bag skipped at its start", min=0.0, max=1e6),
+    ParamSpec(
+        "start_offset", "s of the bag skipped at its start", min=0.0, max=1e6, read_only=True
+    ),
     ParamSpec(
         "clock",
         "/clock: auto (from the bag, else generated), always (generated), never",
         choices=("auto", "always", "never"),
+        read_only=True,
     ),
-    ParamSpec("clock_rate", "rate of generated /clock messages, Hz of bag time", min=0.1, max=1e4),
-    ParamSpec("loop", "start again at the end of the bag"),
+    ParamSpec(
+        "clock_rate",
+        "rate of generated /clock messages, Hz of bag time",
+        min=0.1,
+        max=1e4,
+        read_only=True,
+    ),
+    ParamSpec("loop", "start again at the end of the bag (read at the end of each pass)"),
     ParamSpec("topics", "replayed topics; ['*'] = every topic of the bag", read_only=True),
     ParamSpec(
-        "delay", "s to wait after creating the publishers before playing", min=0.0, max=3600.0
+        "delay",
+        "s to wait after creating the publishers before playing",
+        min=0.0,
+        max=3600.0,
+        read_only=True,
     ),
     ParamSpec(
         "wait_for_subscribers",
         "hold playback until every replayed topic but /clock has a subscriber",
+        read_only=True,
     ),
-    ParamSpec("exit_at_end", "shut down (exit 0) after the last message, once it is acknowledged"),
+    ParamSpec(
+        "exit_at_end",
+        "at the end (unless looping): shut down, exit 0, once every message is acknowledged",
+    ),
     ParamSpec(
         "qos_depth",
         "keep-last depth of the (reliable) publishers",
@@ -154,9 +172,11 @@ def make_node() -> Any:
             self.stopping = threading.Event()
             self.thread: threading.Thread | None = None
             self.diag = DiagnosticsCounter(self, "replay")
-            log = self.get_logger()
+            # "up" is logged from the first spin: Ctrl-C right after it then meets a
+            # spinning executor (not one under construction, whose __del__ would complain)
+            self._up = f"{NODE_NAME} up: no bag configured (bag:=<dir or .mcap>); idle"
+            self._up_timer = self.create_timer(0.0, self._log_up)
             if not p["bag"]:
-                log.info(f"{NODE_NAME} up: no bag configured (bag:=<dir or .mcap>); idle")
                 return
             wanted = [str(t) for t in p["topics"]]
             topics = None if ALL_TOPICS in wanted else wanted
@@ -179,11 +199,17 @@ def make_node() -> Any:
                 self._publisher(CLOCK_TOPIC, TOPIC_TYPES[CLOCK_TOPIC])
             self.diag.values["bag"] = str(p["bag"])
             self.thread = threading.Thread(target=self.play, name="bag_replay", daemon=True)
-            self.thread.start()
-            log.info(
+            self._up = (
                 f"{NODE_NAME} up: {p['bag']} at rate {p['rate']}, topics "
                 f"{sorted(self.pubs)}, clock {p['clock']}, loop {p['loop']}"
             )
+
+        def _log_up(self) -> None:
+            """First spin: announce, then start playing (if there is a bag)."""
+            self.destroy_timer(self._up_timer)
+            self.get_logger().info(self._up)
+            if self.thread is not None:
+                self.thread.start()
 
         def _publisher(self, topic: str, msgtype: str) -> Any:
             pub = self.pubs.get(topic)
@@ -229,13 +255,13 @@ def make_node() -> Any:
                     )
                     for problem in self.replay.problems:
                         log.warning(problem)
-                    if not self.p["loop"]:
+                    if not self.get_parameter("loop").value:
                         break
                 if self._should_stop():
                     return
                 for pub in self.pubs.values():
                     pub.wait_for_all_acked(Duration(seconds=5))
-                if self.p["exit_at_end"]:
+                if self.get_parameter("exit_at_end").value:
                     log.info("end of bag: shutting down")
                     self.context.try_shutdown()
                 else:
@@ -247,9 +273,8 @@ def make_node() -> Any:
         def destroy_node(self) -> None:
             """Stop playback before the publishers go."""
             self.stopping.set()
-            if self.thread is not None and self.thread is not threading.current_thread():
-                with contextlib.suppress(RuntimeError):
-                    self.thread.join(timeout=10.0)
+            if self.thread is not None and self.thread.is_alive():
+                self.thread.join(timeout=10.0)
             super().destroy_node()
 
     return BagReplayNode()

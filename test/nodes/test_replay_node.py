@@ -278,22 +278,27 @@ def test_estimator_node_fed_from_bag_reproduces_recorded_estimates(
     """estimator_node (own process) fed /joint_states, /base_odom and /foot_contacts by the
     replay node publishes one estimate per replayed state, and each one whose stamp has an
     estimate in the bag equals it: every point to 1e-9 m, same valid/step_needed/status,
-    SFPE energy to 1e-9. Bags: recorded here in-process (200 states, an estimate of each,
-    replayed at rate 0.5) and the sample bag bags/stand_push_forward_small (1500 states at
-    500 Hz, 300 estimates at 100 Hz, made by scripts/make_sample_bags.py; rate 1)."""
-    bag, states, rate = (sim_bag, 200, 0.5) if which == "recorded_here" else (SAMPLE_BAG, 1500, 1.0)
+    SFPE energy to 1e-9. Bags (replayed at rate 0.5): recorded here in-process (200 states,
+    an estimate of each) and the sample bag bags/stand_push_forward_small (made by
+    scripts/make_sample_bags.py; from 0.4 s, before its push: 1300 states at 500 Hz, 260
+    estimates at 100 Hz)."""
+    bag, offset = (sim_bag, 0.0) if which == "recorded_here" else (SAMPLE_BAG, 0.4)
+    js = [m.stamp_ns for m in BagReader(bag).messages(["/joint_states"], raw=True)]
+    states = sum(s >= js[0] + offset * 1e9 for s in js)
     from rclpy.serialization import deserialize_message
 
     node, spin = ros
     recorded = {m.stamp_ns: m.msg for m in BagReader(bag).messages(["/balance/estimate"], raw=True)}
-    assert len(recorded) == states // (1 if which == "recorded_here" else 5)
+    recorded = {s: m for s, m in recorded.items() if s >= js[0] + offset * 1e9}
+    assert len(recorded) == (200 if which == "recorded_here" else 260)
     inbox = Inbox(node, {"/balance/estimate": BalanceEstimate})
-    params = ("topics:=[/joint_states,/base_odom,/foot_contacts]", "clock:=never", f"rate:={rate}")
+    params = ("topics:=[/joint_states,/base_odom,/foot_contacts]", "clock:=never", "rate:=0.5")
+    params += (f"start_offset:={offset}",)
     try:
         with peer_process(ESTIMATOR, ready=" up", timeout=60):
             with peer_process(REPLAY, *_replay(bag, *params), ready=" up") as proc:
                 _play_to_end(spin, proc)
-                assert wait_for(lambda: len(inbox.items) >= states, spin, 10)
+                assert wait_for(lambda: len(inbox.items) >= states, spin, 10), len(inbox.items)
             time.sleep(0.2)
             spin()
         got = [deserialize_message(raw, BalanceEstimate) for _, _, raw in inbox.items]
