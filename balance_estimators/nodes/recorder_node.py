@@ -174,21 +174,19 @@ def message_class(msgtype: str) -> Any:
 
 
 class _BagThread(threading.Thread):
-    """Owns the :class:`BagRecorder`: creates it, registers topics and writes, in order.
+    """Owns an open :class:`BagRecorder`: registers topics and writes, in arrival order.
 
     Callbacks only put items on an unbounded queue, so a slow chunk compression never
     blocks the executor; :meth:`finish` writes what is queued and closes the bag.
     """
 
-    def __init__(self, path: Path, custom_data: dict[str, str], compression: bool) -> None:
+    def __init__(self, recorder: BagRecorder) -> None:
         super().__init__(name="bag_writer", daemon=True)
-        self.path = path
-        self._custom = custom_data
-        self._compression = compression
+        self.recorder = recorder
+        self.path = recorder.path
         self.queue: queue.SimpleQueue[tuple[Any, ...] | None] = queue.SimpleQueue()
         self.written: Counter[str] = Counter()
         self.errors: list[str] = []
-        self.recorder: BagRecorder | None = None
 
     def add_topic(self, topic: str, msgtype: str, profiles: list[Qos]) -> None:
         """Register a topic with its offered QoS (before its first message)."""
@@ -200,13 +198,6 @@ class _BagThread(threading.Thread):
 
     def run(self) -> None:
         """Write queued items until :meth:`finish`; close the bag."""
-        try:
-            self.recorder = BagRecorder(
-                self.path, custom_data=self._custom, compression=self._compression
-            )
-        except BagError as exc:
-            self.errors.append(str(exc))
-            return
         try:
             while (item := self.queue.get()) is not None:
                 try:
@@ -268,7 +259,13 @@ def make_node() -> Any:
             if self.bag is None:
                 path = bag_directory(self.p["output_dir"], self.p["bag_prefix"], self.start)
                 custom = {"robot_model": str(self.p["robot_model"])}
-                self.bag = _BagThread(path, custom, bool(self.p["compression"]))
+                try:
+                    recorder = BagRecorder(
+                        path, custom_data=custom, compression=bool(self.p["compression"])
+                    )
+                except BagError as exc:  # ends the node with one line and exit code 2
+                    raise ConfigError(f"cannot record into {str(path)!r}: {exc}") from None
+                self.bag = _BagThread(recorder)
                 self.bag.start()
                 self.diag.values["bag"] = str(path)
                 self.get_logger().info(f"recording into {path}")

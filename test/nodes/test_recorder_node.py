@@ -284,6 +284,30 @@ def test_recorder_that_saw_nothing_leaves_no_bag(tmp_path: Path) -> None:
     assert list(tmp_path.iterdir()) == []
 
 
+def test_unwritable_output_dir_is_a_configuration_error(tmp_path: Path) -> None:
+    """output_dir under a regular file: once a recorded topic has a publisher, the bag cannot
+    be created and the recorder ends with exit code 2 and one line naming the bag, no
+    traceback."""
+    from geometry_msgs.msg import WrenchStamped
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    rclpy.init()
+    node = rclpy.create_node("test_recorder_unwritable")
+    try:
+        with peer_process(NODE, *_ros_args(blocker / "bags", "receive"), ready=" up") as proc:
+            node.create_publisher(WrenchStamped, "/sim/push", 10)
+            spin = lambda: rclpy.spin_once(node, timeout_sec=0.05)  # noqa: E731
+            assert wait_for(lambda: proc.poll() is not None, spin, 20)
+            assert proc.stdout is not None
+            out = proc.stdout.read()
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    assert proc.returncode == 2, out
+    assert "cannot record into" in out and "a_file" in out and "Traceback" not in out
+
+
 if __name__ == "__main__":
     if sys.argv[1:2] == ["publish"]:
         os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
