@@ -169,6 +169,7 @@ def make_node() -> Any:
                 durability=DurabilityPolicy.VOLATILE,
             )
             self.pubs: dict[str, Any] = {}
+            self.skipped: set[str] = set()
             self.stopping = threading.Event()
             self.thread: threading.Thread | None = None
             self.diag = DiagnosticsCounter(self, "replay")
@@ -194,7 +195,10 @@ def make_node() -> Any:
             in_bag = bag_topics(self.replay.reader.files)
             for topic, msgtype in in_bag.items():
                 if topics is None or topic in topics:
-                    self._publisher(topic, msgtype)
+                    self._try_publisher(topic, msgtype)
+            missing = sorted(set(topics or ()) - in_bag.keys())
+            if missing and in_bag:
+                self.get_logger().warning(f"topics not in the bag (nothing to replay): {missing}")
             if p["clock"] != "never":
                 self._publisher(CLOCK_TOPIC, TOPIC_TYPES[CLOCK_TOPIC])
             self.diag.values["bag"] = str(p["bag"])
@@ -218,15 +222,26 @@ def make_node() -> Any:
                 self.pubs[topic] = pub
             return pub
 
+        def _try_publisher(self, topic: str, msgtype: str) -> Any:
+            """The topic's publisher, or None (counted) when its type is not installed."""
+            if topic in self.skipped:
+                self.diag.counts["unsupported_type"] += 1
+                return None
+            try:
+                return self._publisher(topic, msgtype)
+            except (ImportError, AttributeError, ValueError):
+                self.skipped.add(topic)
+                self.diag.count(
+                    "unsupported_type", f"{topic}: type {msgtype} is not installed; skipped"
+                )
+                return None
+
         def publish(self, topic: str, msgtype: str, cdr: bytes) -> None:
             """Publish one recorded message (serialized) on its topic."""
-            try:
-                pub = self._publisher(topic, msgtype)
-            except (ImportError, AttributeError, ValueError):
-                self.diag.count("unsupported_type", f"{topic}: type {msgtype} not installed")
-                return
-            pub.publish(cdr)
-            self.diag.counts[f"ok {topic}"] += 1
+            pub = self._try_publisher(topic, msgtype)
+            if pub is not None:
+                pub.publish(cdr)
+                self.diag.counts[f"ok {topic}"] += 1
 
         def _should_stop(self) -> bool:
             return self.stopping.is_set() or not self.context.ok()
