@@ -115,15 +115,21 @@ def main() -> int:
     node.wait(timeout=20)
 
     lat = np.array(latencies) * 1e3
-    print(f"estimator_node at {args.rate:.0f} Hz for {seconds:.0f} s (biped), machine: {os.cpu_count()} cores, "
-          f"load {os.getloadavg()[0]:.1f}")
+    print(
+        f"estimator_node at {args.rate:.0f} Hz for {seconds:.0f} s (biped), machine: {os.cpu_count()} cores, "
+        f"load {os.getloadavg()[0]:.1f}"
+    )
     print(f"  inputs published       {total}")
     print(f"  estimates received     {len(latencies)}  (dropped {total - len(latencies)})")
     if len(lat):
-        print(f"  latency stamp→estimate median {np.median(lat):.3f} ms, p99 {np.percentile(lat, 99):.3f} ms, "
-              f"max {lat.max():.3f} ms")
-    print(f"  floor: library estimate median {statistics.median(lib) * 1e6:.1f} us; "
-          f"convert+publish of the 3 inputs median {statistics.median(pub_cost) * 1e6:.1f} us")
+        print(
+            f"  latency stamp→estimate median {np.median(lat):.3f} ms, p99 {np.percentile(lat, 99):.3f} ms, "
+            f"max {lat.max():.3f} ms"
+        )
+    print(
+        f"  floor: library estimate median {statistics.median(lib) * 1e6:.1f} us; "
+        f"convert+publish of the 3 inputs median {statistics.median(pub_cost) * 1e6:.1f} us"
+    )
     n.destroy_node()
     rclpy.shutdown()
     return 0 if len(latencies) == total else 1
