@@ -53,4 +53,4 @@ estimator_node:
     publish:
       points: true
       markers: true
-      markers_every: 10
+      markers_every: 50           # MarkerArray costs ≈ 1 ms to build: 20 Hz at 1 kHz input

@@ -136,7 +136,8 @@ def make_node() -> Any:
             self.estimator = BalanceEstimator(robot, config_from_params(p))
             self.estimator.warm_up()  # compile / load the numba kernels before any input arrives
             self.diag = DiagnosticsCounter(self, "input and estimates")
-            qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+            # 1 s of 1 kHz input buffered: bursts (replay, start-up) are absorbed, not dropped
+            qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
             self.pub = self.create_publisher(BalanceEstimate, "/balance/estimate", qos)
             self.point_pubs = (
                 {n: self.create_publisher(PointStamped, f"/balance/{n}", qos) for n in ESTIMATORS}
@@ -150,7 +151,7 @@ def make_node() -> Any:
             )
             # Approximate-time synchronizer: each joint state waits (bounded) for the odometry
             # and contacts whose stamps lie within input.max_skew of its own.
-            self.pending: deque[Any] = deque(maxlen=64)
+            self.pending: deque[Any] = deque(maxlen=1000)
             self.odoms: deque[Any] = deque(maxlen=64)
             self.contact_msgs: deque[Any] = deque(maxlen=64)
             self.skew = int(p["input.max_skew"] * 1e9)
