@@ -111,9 +111,6 @@ def main() -> int:
     end = time.monotonic() + 5.0
     while len(latencies) < total and time.monotonic() < end:
         rclpy.spin_once(n, timeout_sec=0.05)
-    node.send_signal(2)
-    node.wait(timeout=20)
-
     lat = np.array(latencies) * 1e3
     print(
         f"estimator_node at {args.rate:.0f} Hz for {seconds:.0f} s (biped), machine: {os.cpu_count()} cores, "
@@ -132,6 +129,12 @@ def main() -> int:
     )
     n.destroy_node()
     rclpy.shutdown()
+    node.send_signal(2)
+    try:
+        node.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        print("  (the node did not exit on SIGINT within 20 s: killed)")
+        node.kill()
     return 0 if len(latencies) == total else 1
 
 
