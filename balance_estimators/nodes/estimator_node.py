@@ -151,9 +151,12 @@ def make_node() -> Any:
             )
             # Approximate-time synchronizer: each joint state waits (bounded) for the odometry
             # and contacts whose stamps lie within input.max_skew of its own.
+            # Odometry and contacts are kept (stamp, msg) until no pending or future joint state
+            # can match them any more (see _prune): the executor may drain the three topics at
+            # different speeds, so a fixed short history would evict matches still needed.
             self.pending: deque[Any] = deque(maxlen=1000)
-            self.odoms: deque[Any] = deque(maxlen=64)
-            self.contact_msgs: deque[Any] = deque(maxlen=64)
+            self.odoms: deque[tuple[int, Any]] = deque(maxlen=5000)
+            self.contact_msgs: deque[tuple[int, Any]] = deque(maxlen=5000)
             self.skew = int(p["input.max_skew"] * 1e9)
             self.last_stamp = -1
             self.count = 0
@@ -168,11 +171,11 @@ def make_node() -> Any:
             )
 
         def on_odom(self, msg: Any) -> None:
-            self.odoms.append(msg)
+            self.odoms.append((_stamp_ns(msg.header.stamp), msg))
             self.drain()
 
         def on_contacts(self, msg: Any) -> None:
-            self.contact_msgs.append(msg)
+            self.contact_msgs.append((_stamp_ns(msg.header.stamp), msg))
             self.drain()
 
         def on_joint_states(self, msg: Any) -> None:
@@ -191,25 +194,35 @@ def make_node() -> Any:
             self.pending.append(msg)
             self.drain()
 
-        def _match(self, buffer: deque[Any], stamp: int) -> tuple[Any, bool]:
+        def _match(self, buffer: deque[tuple[int, Any]], stamp: int) -> tuple[Any, bool]:
             """(closest message within max_skew of ``stamp`` or None, whether to wait for more).
 
             The choice is final once a message stamped at or after ``stamp`` has arrived;
             before that a closer one may still come, so the caller waits.
             """
             best, best_dt = None, self.skew + 1
-            for m in buffer:
-                dt = abs(_stamp_ns(m.header.stamp) - stamp)
+            for t, m in buffer:
+                dt = abs(t - stamp)
                 if dt < best_dt:
                     best, best_dt = m, dt
-            newest = _stamp_ns(buffer[-1].header.stamp) if buffer else -1
+                elif t > stamp:
+                    break
+            newest = buffer[-1][0] if buffer else -1
             return best, newest < stamp
+
+        def _prune(self, stamp: int) -> None:
+            """Forget odometry/contacts too old for the joint state at ``stamp`` and any later one."""
+            horizon = stamp - self.skew
+            for buffer in (self.odoms, self.contact_msgs):
+                while len(buffer) > 1 and buffer[1][0] < horizon:
+                    buffer.popleft()
 
         def drain(self) -> None:
             """Estimate every pending joint state whose odometry and contacts have arrived."""
             while self.pending:
                 js = self.pending[0]
                 stamp = _stamp_ns(js.header.stamp)
+                self._prune(stamp)
                 odom, wait_odom = self._match(self.odoms, stamp)
                 if wait_odom:
                     return
