@@ -29,13 +29,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
-from types import TracebackType
 from typing import Any
 
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from balance_estimators._closing import Closing
 from balance_estimators.errors import ModelError, SimError, StateError
 from sim_bridge.config import SimConfig, load_config
 from sim_bridge.contacts import ContactExtractor, Contacts
@@ -181,7 +181,7 @@ def _display_available() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
-class Simulation:
+class Simulation(Closing):
     """A MuJoCo simulation of one robot with PD servos, pushes and ground-truth outputs.
 
     Args:
@@ -308,17 +308,6 @@ class Simulation:
         if self._viewer is not None:
             self._viewer.close()
             self._viewer = None
-
-    def __enter__(self) -> Simulation:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     # ------------------------------------------------------------------ clock
     @property

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from types import TracebackType
 from typing import Any, Protocol
 
 from rosbags.interfaces import Qos
 
+from balance_estimators._closing import Closing
 from balance_estimators.bags.errors import BagError
 from balance_estimators.bags.writer import BagWriter, TopicInfo
 
@@ -66,12 +66,13 @@ class OrderedBuffer:
         self._items.clear()
 
 
-class BagRecorder:
+class BagRecorder(Closing):
     """Record messages into a new rosbag2 MCAP bag directory; a context manager.
 
-    The bag is created and opened by the constructor. Topics are added on first write,
+    The bag is created and opened by the constructor. A topic is added on its first write,
     with the project's offered QoS (:mod:`balance_estimators.bags.qos`) unless ``qos``
-    overrides them.
+    overrides it, or beforehand by :meth:`add_topic` with the profiles its publishers
+    offered (what a live recorder learns from discovery).
 
     Args:
         path: bag directory to create (must not exist).
@@ -113,13 +114,38 @@ class BagRecorder:
         """Set one ``custom_data`` entry of ``metadata.yaml``."""
         self._writer.set_custom_data(key, value)
 
-    def _ensure_topic(self, topic: str, msgtype: str) -> None:
+    def add_topic(self, topic: str, msgtype: str, qos: Sequence[Qos] | None = None) -> TopicInfo:
+        """Register ``topic`` before its first message, with the QoS its publishers offered.
+
+        What a live recorder calls once discovery has reported the publishers: the profiles
+        go into the MCAP channel's ``offered_qos_profiles`` metadata and ``metadata.yaml``,
+        so ``ros2 bag play`` offers the same. Adding a topic again with the same type returns
+        it unchanged (the first profiles stay).
+
+        Args:
+            topic: absolute topic name.
+            msgtype: full type name, e.g. ``"sensor_msgs/msg/JointState"``.
+            qos: offered profiles (one per publisher); default: the constructor's ``qos``
+                entry for the topic, else the project's profile
+                (:func:`~balance_estimators.bags.qos.qos_for_topic`).
+
+        Raises:
+            BagError: a project topic with another type than :data:`TOPIC_TYPES` says, a topic
+                added before with another type, or a type not in the typestore.
+        """
         expected = TOPIC_TYPES.get(topic)
         if expected is not None and expected != msgtype:
             msg = f"topic {topic!r} carries {expected} in this project, not {msgtype}"
             raise BagError(msg)
+        return self._writer.add_topic(
+            topic, msgtype, qos if qos is not None else self._qos.get(topic)
+        )
+
+    def _ensure_topic(self, topic: str, msgtype: str) -> None:
+        """Add ``topic`` with the default profiles on its first message (the writer refuses
+        a later message of another type)."""
         if topic not in self._writer.topics:
-            self._writer.add_topic(topic, msgtype, self._qos.get(topic))
+            self.add_topic(topic, msgtype)
 
     def write(self, topic: str, msgtype: str, stamp_ns: int, msg: Any) -> None:
         """Record one message (a typestore message or a mapping of its fields).
@@ -143,16 +169,3 @@ class BagRecorder:
     def close(self) -> None:
         """Finish the MCAP file and write ``metadata.yaml`` (idempotent)."""
         self._writer.close()
-
-    def __enter__(self) -> BagRecorder:
-        """Return the (already open) recorder."""
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        """Close the bag, also on error."""
-        self.close()

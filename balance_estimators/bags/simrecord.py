@@ -10,9 +10,9 @@ adds ``/gait/targets`` through :meth:`SimBagRecorder.record_targets`.
 from __future__ import annotations
 
 from pathlib import Path
-from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
+from balance_estimators._closing import Closing
 from balance_estimators.bags.convert import (
     record_estimate,
     record_gait_targets,
@@ -33,7 +33,7 @@ if TYPE_CHECKING:
 __all__ = ["RecordingSimulation", "SimBagRecorder"]
 
 
-class SimBagRecorder:
+class SimBagRecorder(Closing):
     """A ``Simulation.run`` callback that records the simulation into a new bag.
 
     Args:
@@ -113,19 +113,6 @@ class SimBagRecorder:
         if self._buffer is not None:
             self._buffer.flush(self.recorder)
         self.recorder.close()
-
-    def __enter__(self) -> SimBagRecorder:
-        """Return the open recorder."""
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        """Close the bag, also on error."""
-        self.close()
 
 
 class RecordingSimulation:

@@ -202,9 +202,7 @@ class _BagThread(threading.Thread):
             while (item := self.queue.get()) is not None:
                 try:
                     if item[0] == "topic":
-                        # BagRecorder takes per-topic QoS only at construction; topics are
-                        # discovered later, so they are registered on its writer directly.
-                        self.recorder._writer.add_topic(item[1], item[2], item[3])
+                        self.recorder.add_topic(item[1], item[2], item[3])
                     else:
                         self.recorder.write_raw(item[1], item[2], item[3], item[4])
                         self.written[item[1]] += 1
