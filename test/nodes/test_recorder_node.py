@@ -242,8 +242,10 @@ def test_bag_reads_back_with_rosbags_and_mcap(recording: dict[str, Any]) -> None
 def test_metadata_counts_qos_and_bag_name(recording: dict[str, Any]) -> None:
     """metadata.yaml (written on Ctrl-C) has the per-topic counts and each publisher's offered
     QoS (reliable, volatile; best effort for /foot_contacts, which the recorder therefore
-    subscribed best effort); the bag is <output_dir>/balance_<YYYY_MM_DD-HH_MM_SS>."""
+    subscribed best effort), and each MCAP channel's offered_qos_profiles string holds the
+    same profiles; the bag is <output_dir>/balance_<YYYY_MM_DD-HH_MM_SS>."""
     import yaml
+    from mcap.reader import make_reader
 
     bag = recording["bags"]["receive"]
     assert re.fullmatch(r"balance_\d{4}_\d\d_\d\d-\d\d_\d\d_\d\d", bag.name)
@@ -255,6 +257,12 @@ def test_metadata_counts_qos_and_bag_name(recording: dict[str, Any]) -> None:
         (qos,) = topics[t]["topic_metadata"]["offered_qos_profiles"]
         reliability = "best_effort" if t == BEST_EFFORT else "reliable"
         assert (qos["reliability"], qos["durability"]) == (reliability, "volatile"), t
+    with next(bag.glob("*.mcap")).open("rb") as stream:
+        summary = make_reader(stream).get_summary()
+    assert summary is not None
+    channels = {c.topic: c.metadata["offered_qos_profiles"] for c in summary.channels.values()}
+    for t in COUNTS:
+        assert yaml.safe_load(channels[t]) == topics[t]["topic_metadata"]["offered_qos_profiles"]
     assert "bag closed" in recording["logs"]["receive"]
     assert (
         f"subscribed {BEST_EFFORT} (balance_msgs/msg/FootContacts, 1 publisher(s), best effort)"
