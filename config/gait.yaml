@@ -47,3 +47,18 @@ gait_node:
     crossing_margin: 0.02       # m
     ground_height: 0.0          # m
     step_margin: 0.01           # m, S this far outside the support polygon needs a step
+
+# ---- node only (balance_estimators/nodes/gait_node.py) ---------------------------------
+# Keys of the ROS node that GaitParameters does not have. They sit in a second section for the
+# same node ("/**/gait_node" is rcl's wildcard for gait_node in any namespace) so that
+# GaitParameters.from_yaml, which reads the "gait_node:" section and rejects unknown keys,
+# never sees them.
+/**/gait_node:
+  ros__parameters:
+    robot_model: "biped"        # bundled model name or MJCF path (sole geometry, kinematics)
+    root_body: "pelvis"
+    feet:
+      left: "left_foot"         # sole bodies (MJCF body = Pinocchio frame)
+      right: "right_foot"
+    input:
+      max_skew: 0.005           # s, largest |stamp(estimate) - stamp(robot state)| accepted

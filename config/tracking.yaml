@@ -18,3 +18,19 @@ tracking_node:
     linearize_at: "internal"      # internal (measured base + q_ref) | measured
     com_height_priority: 3        # 2 = COM height with the horizontal COM, 3 = with the posture
     base_weight: 10.0             # cost of base velocity vs joint velocity (weighted min norm)
+
+# ---- node only (balance_estimators/nodes/tracking_node.py) -----------------------------
+# Keys of the ROS node that IkParameters does not have, in a second section for the same node
+# ("/**/tracking_node": rcl's wildcard for the node in any namespace) so that
+# IkParameters.from_yaml, which reads the "tracking_node:" section, never sees them.
+/**/tracking_node:
+  ros__parameters:
+    root_body: "pelvis"
+    feet:
+      left: "left_foot"           # sole bodies (MJCF body = Pinocchio frame)
+      right: "right_foot"
+    input:
+      max_skew: 0.005             # s, largest |stamp(targets) - stamp(robot state)| accepted
+    feedforward: true             # static gravity torques at the commanded posture
+    support_error: "single_support"  # measured pose error of loaded feet: single_support | always | never
+    adaptive_height_priority: false  # COM height at IK level 2 in single support

@@ -1,35 +1,296 @@
-"""ROS 2 node `gait_node`: fall-catch-repeat gait state machine publishing /gait/targets.
+"""ROS 2 node ``gait_node``: the fall–catch–repeat gait state machine publishing /gait/targets.
 
-This executable currently comes up, declares and logs its parameters (defaults in
-`config/gait.yaml`) and spins; its full behaviour lands with its issue.
+A thin adapter around :class:`~balance_estimators.gait.state_machine.GaitStateMachine`
+(thesis section 3.2.1, leaning of Fig. 4.6b). Each ``/balance/estimate``
+(balance_msgs/BalanceEstimate) is paired by stamp with the robot state it was computed from
+(``/joint_states`` + ``/base_odom`` → Pinocchio q, v; ``/foot_contacts``) and answered with one
+balance_msgs/GaitTargets on ``/gait/targets`` with the same stamp. The node computes what
+``BalanceController.step`` computes in-process: the measured soles by forward kinematics,
+the COM and its velocity from (q, v), the COP of the feet in contact, the balance points of
+the estimate and the latest ``/cmd_vel`` (geometry_msgs/Twist: linear x, y = desired COM
+velocity in the world frame, m/s; angular z accepted and ignored by the library).
+
+Parameters: every ``GaitParameters`` field (flat, transition thresholds by their own names;
+defaults in the ``gait_node:`` section of ``config/gait.yaml``, changeable at run time and
+checked by ``GaitParameters``) plus the node-only keys of its ``/**/gait_node:`` section.
+
+Bad input never kills the node; each case is counted on ``/diagnostics`` (with the state,
+stance, steps taken and the machine's status) and logged at most every 5 s:
+
+* an estimate with NaN/inf in its COM or balance points is dropped (the tick runs without it);
+* an estimate, joint state or contacts that cannot be converted, or an estimate without a
+  robot state within ``input.max_skew``, is dropped;
+* no estimate for longer than ``estimate_timeout`` (stamp time): the machine is ticked on
+  each further robot state without estimates, so it holds Stand (feet put down, COM over the
+  support centre) and reports "estimate timeout", until estimates return.
 """
 
 from __future__ import annotations
 
 import sys
+from typing import Any
 
-from balance_estimators.nodes.common import ParamSpec
-from balance_estimators.nodes.skeleton import run_skeleton
+from balance_estimators.gait.state_machine import REFERENCES, GaitParameters
+from balance_estimators.gait.transitions import TransitionParameters
+from balance_estimators.nodes.common import (
+    DiagnosticsCounter,
+    ParamSpec,
+    declare_parameters,
+    require_ros,
+    run_node,
+)
+from balance_estimators.nodes.params import dataclass_specs, load_node_defaults
 
 NODE_NAME = "gait_node"
-PARAMS = [
+EXE = "gait_node"
+YAML_FILE = "gait.yaml"
+GAIT_PARAMS = [
+    *dataclass_specs(GaitParameters, exclude=("transitions",), choices={"reference": REFERENCES}),
+    *dataclass_specs(TransitionParameters),
+]
+NODE_PARAMS = [
     ParamSpec(
-        "reference",
-        "balance point the swing foot steps onto",
-        choices=("sfpe", "fpe3d", "icp"),
+        "robot_model",
+        "robot description: bundled model (biped, humanoid) or MJCF path",
+        read_only=True,
+    ),
+    ParamSpec("root_body", "floating-base body of the model", read_only=True),
+    ParamSpec("feet.left", "left sole body (MJCF body = Pinocchio frame)", read_only=True),
+    ParamSpec("feet.right", "right sole body (MJCF body = Pinocchio frame)", read_only=True),
+    ParamSpec(
+        "input.max_skew",
+        "largest |stamp(estimate) - stamp(joint state, odometry, contacts)| accepted, s",
+        min=0.0,
+        max=10.0,
+        read_only=True,
     ),
 ]
+PARAMS = GAIT_PARAMS + NODE_PARAMS
+GAIT_KEYS = frozenset(s.name for s in GAIT_PARAMS)
+
+
+def gait_parameters(values: dict[str, Any]) -> GaitParameters:
+    """GaitParameters from the node's flat parameter values (node-only keys ignored)."""
+    return GaitParameters.from_mapping({k: v for k, v in values.items() if k in GAIT_KEYS})
+
+
+def make_node() -> Any:
+    """Build the node (rclpy imported here, after the set-up check)."""
+    import numpy as np
+    import pinocchio as pin
+    from balance_msgs.msg import BalanceEstimate, FootContacts, GaitTargets
+    from geometry_msgs.msg import Twist
+    from nav_msgs.msg import Odometry
+    from rcl_interfaces.msg import SetParametersResult
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+
+    from balance_estimators.bags.convert import gait_targets_msg
+    from balance_estimators.errors import ConfigError, StateError
+    from balance_estimators.gait.state_machine import FootGeometry, GaitInputs, GaitStateMachine
+    from balance_estimators.gait.tracking import WholeBodyTracker
+    from balance_estimators.nodes import inputs
+    from balance_estimators.nodes.rosmsg import to_ros
+    from balance_estimators.nodes.sync import StampSync, stamp_ns
+    from balance_estimators.robot import load_robot
+    from balance_estimators.support_polygon import sole_points_from_mjcf
+    from sim_bridge.sim import resolve_model
+
+    class GaitNode(Node):
+        def __init__(self) -> None:
+            super().__init__(NODE_NAME)
+            library, node_only = load_node_defaults(NODE_NAME, YAML_FILE)
+            p = declare_parameters(self, PARAMS, {**library, **node_only})
+            self.values = p
+            self.gait = gait_parameters(p)
+            path = resolve_model(p["robot_model"])
+            self.robot = load_robot(path, root_body=p["root_body"])
+            self.feet = (p["feet.left"], p["feet.right"])
+            left, right = (
+                FootGeometry(np.asarray(sole_points_from_mjcf(path, body), dtype=float))
+                for body in self.feet
+            )
+            self.machine = GaitStateMachine(self.gait, left, right)
+            # The tracker is used for its forward kinematics of the soles only (measure_feet).
+            self.kinematics = WholeBodyTracker(
+                self.robot, left, right, left_frame=self.feet[0], right_frame=self.feet[1]
+            )
+            self.data = self.robot.model.createData()
+            self.cmd_vel = np.zeros(3)
+            self.sync = StampSync(("joints", "odom", "contacts"), round(p["input.max_skew"] * 1e9))
+            self.last_tick = -1
+            self.last_estimate: int | None = None  # stamp of the last estimate (or first state)
+            self.diag = DiagnosticsCounter(self, "estimates and targets")
+            qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+            self.pub = self.create_publisher(GaitTargets, "/gait/targets", qos)
+            self.create_subscription(JointState, "/joint_states", self.on_joints, qos)
+            self.create_subscription(Odometry, "/base_odom", self.on_odom, qos)
+            self.create_subscription(FootContacts, "/foot_contacts", self.on_contacts, qos)
+            self.create_subscription(BalanceEstimate, "/balance/estimate", self.on_estimate, qos)
+            self.create_subscription(Twist, "/cmd_vel", self.on_cmd_vel, 10)
+            self.add_on_set_parameters_callback(self.on_set_parameters)
+            self.get_logger().info(
+                f"{NODE_NAME} up: {self.robot.model.name}, feet {list(self.feet)}, "
+                f"reference {self.gait.reference}, stepping "
+                f"{'on' if self.gait.stepping_enabled else 'off'}, "
+                f"estimate timeout {self.gait.estimate_timeout:g} s"
+            )
+
+        # ------------------------------------------------------------ parameters
+        def on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+            new = dict(self.values)
+            new.update({q.name: q.value for q in params})
+            try:
+                gait = gait_parameters(new)
+            except (ConfigError, TypeError, ValueError) as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+            self.values = new
+            self.gait = gait
+            self.machine.params = gait
+            return SetParametersResult(successful=True)
+
+        # ------------------------------------------------------------ inputs
+        def on_joints(self, msg: Any) -> None:
+            stamp = stamp_ns(msg.header.stamp)
+            self.sync.add("joints", stamp, msg)
+            if self.last_estimate is None:
+                self.last_estimate = stamp  # the timeout runs from the first robot state
+            self.drain()
+
+        def on_odom(self, msg: Any) -> None:
+            self.sync.add("odom", stamp_ns(msg.header.stamp), msg)
+            self.drain()
+
+        def on_contacts(self, msg: Any) -> None:
+            self.sync.add("contacts", stamp_ns(msg.header.stamp), msg)
+            self.drain()
+
+        def on_estimate(self, msg: Any) -> None:
+            stamp = stamp_ns(msg.header.stamp)
+            problem = self.sync.trigger(stamp, msg)
+            if problem == "out_of_order":
+                self.diag.count(
+                    "out_of_order", "estimate not newer than the previous tick: dropped"
+                )
+            elif problem == "overflow":
+                self.diag.count("no_state", "no robot state matched an estimate in time: dropped")
+            self.drain()
+
+        def on_cmd_vel(self, msg: Any) -> None:
+            v = np.array([msg.linear.x, msg.linear.y, msg.angular.z], dtype=float)
+            if not np.all(np.isfinite(v)):
+                self.diag.count("bad_cmd_vel", f"/cmd_vel must be finite; got {v.tolist()}")
+                return
+            self.cmd_vel = v
+
+        # ------------------------------------------------------------ ticks
+        def drain(self) -> None:
+            for m in self.sync.ready():
+                self.last_estimate = m.stamp
+                if any(v is None for v in m.others.values()):
+                    missing = [k for k, v in m.others.items() if v is None]
+                    self.diag.count(
+                        "no_state",
+                        f"no {missing} within input.max_skew of an estimate: dropped",
+                    )
+                    continue
+                estimates = self._estimates(m.trigger)
+                self.tick(m.stamp, m.others, estimates)
+            self._watchdog()
+
+        def _estimates(self, msg: Any) -> dict[str, Any]:
+            """The balance points of ``msg``, or {} (dropped, counted) when it is malformed."""
+            try:
+                inputs.vector(msg.com, "estimate COM")
+                inputs.vector(msg.com_velocity, "estimate COM velocity")
+                for name in inputs.POINTS:
+                    inputs.vector(getattr(msg, name).point, f"estimate {name} point")
+            except StateError as exc:
+                self.diag.count("bad_estimate", f"estimate dropped: {exc}")
+                return {}
+            return inputs.reference_samples(msg)
+
+        def _watchdog(self) -> None:
+            """No estimate for longer than estimate_timeout: tick on the newest robot state."""
+            newest = self.sync.newest("joints")
+            if newest is None or self.last_estimate is None:
+                return
+            stamp = newest[0]
+            timeout = round(self.gait.estimate_timeout * 1e9)
+            if stamp <= self.last_tick or stamp - self.last_estimate <= timeout:
+                return
+            others: dict[str, Any] = {"joints": newest[1]}
+            for topic in ("odom", "contacts"):
+                best, wait = self.sync.match(topic, stamp)
+                if wait:
+                    return
+                if best is None:
+                    return  # no robot state to hold Stand with; the next one may have it
+                others[topic] = best
+            self.diag.count(
+                "estimate_timeout",
+                f"no /balance/estimate for {(stamp - self.last_estimate) * 1e-9:.3f} s "
+                f"(> estimate_timeout {self.gait.estimate_timeout:g} s): holding Stand",
+            )
+            self.sync.last_trigger = max(self.sync.last_trigger, stamp)
+            while self.sync.pending and self.sync.pending[0][0] <= stamp:
+                self.sync.pending.popleft()
+                self.diag.count("out_of_order", "estimate older than a timeout tick: dropped")
+            self.sync.prune(stamp)
+            self.tick(stamp, others, {})
+
+        def tick(self, stamp: int, msgs: dict[str, Any], estimates: dict[str, Any]) -> None:
+            """One state-machine update at ``stamp`` from the matched messages."""
+            if stamp <= self.last_tick:
+                self.diag.count("out_of_order", "tick not newer than the previous one: dropped")
+                return
+            try:
+                state = inputs.robot_state(self.robot, msgs["joints"], msgs["odom"])
+            except StateError as exc:
+                self.diag.count("bad_joint_state", f"robot state dropped: {exc}")
+                return
+            try:
+                contacts, cop = inputs.contact_samples(msgs["contacts"], self.feet)
+            except StateError as exc:
+                self.diag.count("bad_contacts", f"foot contacts dropped: {exc}")
+                return
+            self.last_tick = stamp
+            left, right = self.kinematics.measure_feet(state.q, contacts)
+            model, data = self.robot.model, self.data
+            com = np.asarray(pin.centerOfMass(model, data, state.q, state.v), dtype=float).copy()
+            com_v = np.asarray(data.vcom[0], dtype=float).copy()
+            targets = self.machine.update(
+                GaitInputs(
+                    time=stamp * 1e-9,
+                    com=com,
+                    com_velocity=com_v,
+                    left=left,
+                    right=right,
+                    cop=cop,
+                    estimates=estimates,
+                    cmd_vel=self.cmd_vel.copy(),
+                )
+            )
+            self.pub.publish(to_ros(GaitTargets, gait_targets_msg(targets, stamp)))
+            self.diag.count("ok_targets")
+            self.diag.values.update(
+                state=targets.state_name,
+                stance_foot=targets.stance_foot.label,
+                swing_foot=targets.swing_foot.label,
+                steps_taken=str(targets.steps_taken),
+                status=targets.status,
+                reference=targets.reference_estimator,
+            )
+
+    return GaitNode()
 
 
 def main() -> int:
-    """Console-script entry point (`ros2 run balance_estimation gait_node`)."""
-    return run_skeleton(
-        "gait_node",
-        NODE_NAME,
-        "gait.yaml",
-        PARAMS,
-        "fall-catch-repeat gait state machine publishing /gait/targets",
-    )
+    """Console-script entry point (``ros2 run balance_estimation gait_node``)."""
+    require_ros(EXE)
+    return run_node(EXE, make_node)
 
 
 if __name__ == "__main__":
