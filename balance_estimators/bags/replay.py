@@ -14,6 +14,7 @@ Messages are read in file order and put in stamp order through a small reorder w
 from __future__ import annotations
 
 import heapq
+import itertools
 import time
 from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass
@@ -184,16 +185,25 @@ class BagReplay:
     ) -> ReplayStats:
         """Publish every item at its due time; returns when done or when ``should_stop()``.
 
+        The schedule starts when the first item has been read, not before: opening the file
+        and filling the reorder window (~10 ms on a large bag) happen first, so the first
+        messages are as punctual as the rest instead of late by that set-up time.
+
         Args:
             publish: called with (topic, msgtype, cdr bytes) for each message.
             now, sleep: the clock to pace against (monotonic seconds) and how to wait.
             should_stop: polled before each message (e.g. ``not rclpy.ok()``).
+
+        Returns:
+            What was played; ``wall_time`` counts from the start of the schedule.
         """
+        items = self.items()
+        head = next(items, None)
         start = now()
         count = 0
         late = 0.0
         first_stamp = last_stamp = None
-        for item in self.items():
+        for item in itertools.chain(() if head is None else (head,), items):
             if should_stop():
                 break
             wait = start + item.due - now()

@@ -29,7 +29,6 @@ from __future__ import annotations
 import sys
 import threading
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -37,7 +36,7 @@ from mcap.reader import make_reader
 
 from balance_estimators.bags.errors import BagError
 from balance_estimators.bags.recorder import TOPIC_TYPES
-from balance_estimators.bags.replay import CLOCK_TOPIC, BagReplay, ReplayItem
+from balance_estimators.bags.replay import CLOCK_TOPIC, BagReplay
 from balance_estimators.errors import ConfigError
 from balance_estimators.nodes.common import (
     DiagnosticsCounter,
@@ -49,7 +48,7 @@ from balance_estimators.nodes.common import (
 )
 from balance_estimators.nodes.recorder_node import message_class
 
-__all__ = ["PARAMS", "PrimedReplay", "bag_topics", "main", "make_node"]
+__all__ = ["PARAMS", "bag_topics", "main", "make_node"]
 
 NODE_NAME = "bag_replay"
 EXE = "bag_replay"
@@ -121,36 +120,6 @@ def bag_topics(files: list[Path]) -> dict[str, str]:
     return found
 
 
-class PrimedReplay(BagReplay):
-    """A :class:`BagReplay` whose first item is read before :meth:`BagReplay.play` starts.
-
-    ``play`` takes its start time before it asks for the first item, and producing that one
-    opens the file and fills the reorder window (~10 ms): every message would then go out on
-    time except the first few, which are late by that much. :meth:`prime` does that work
-    ahead, so the first message is on time too.
-    """
-
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        self._primed: tuple[ReplayItem | None, Iterator[ReplayItem]] | None = None
-
-    def prime(self) -> None:
-        """Read up to the first item of the next :meth:`items` pass."""
-        it = super().items()
-        self._primed = (next(it, None), it)
-
-    def items(self) -> Iterator[ReplayItem]:
-        """The items of :class:`BagReplay`, the first one read by :meth:`prime` if called."""
-        if self._primed is None:
-            yield from super().items()
-            return
-        first, rest = self._primed
-        self._primed = None
-        if first is not None:
-            yield first
-            yield from rest
-
-
 def make_node() -> Any:
     """Build the node (rclpy imported here, after the set-up check)."""
     from rclpy.duration import Duration
@@ -182,7 +151,7 @@ def make_node() -> Any:
             wanted = [str(t) for t in p["topics"]]
             topics = None if ALL_TOPICS in wanted else wanted
             try:
-                self.replay = PrimedReplay(
+                self.replay = BagReplay(
                     p["bag"],
                     rate=p["rate"],
                     topics=topics,
@@ -261,7 +230,6 @@ def make_node() -> Any:
                 if self.p["wait_for_subscribers"]:
                     self._wait_for_subscribers()
                 while not self._should_stop():
-                    self.replay.prime()
                     stats = self.replay.play(self.publish, should_stop=self._should_stop)
                     log.info(
                         f"played {stats.messages} messages, {stats.bag_span:.3f} s of bag in "

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,7 @@ from balance_estimators.bags.replay import BagReplay
 from balance_estimators.bags.typestore import balance_typestore
 
 JS = "sensor_msgs/msg/JointState"
+JS_TOPIC = "/joint_states"
 
 
 class FakeClock:
@@ -53,6 +55,38 @@ def test_messages_come_in_stamp_order_paced_by_rate(tmp_path: Path) -> None:
     assert [t for _, t in published] == pytest.approx([i * 0.005 for i in range(11)])
     assert stats.messages == 11 and stats.bag_span == pytest.approx(0.1)
     assert stats.max_lateness == pytest.approx(0.0, abs=1e-12)
+
+
+def test_schedule_starts_when_the_first_message_is_read(tmp_path: Path) -> None:
+    """Reading the first message costs time (opening the file, filling the reorder window:
+    here 50 ms on the fake clock): the schedule starts after it, so every message, the
+    first ones included, goes out exactly at its due time after the first (no lateness),
+    and wall_time is the bag span / rate, not that plus the opening time."""
+    clock = FakeClock()
+
+    class SlowToOpen(BagReplay):
+        def _ordered(self) -> Iterator[tuple[int, str, str, bytes]]:
+            clock.sleep(0.05)
+            yield from super()._ordered()
+
+    replay = SlowToOpen(_bag(tmp_path / "slow", clock=False), topics=[JS_TOPIC], clock="never")
+    published: list[float] = []
+    stats = replay.play(
+        lambda _topic, _type, _cdr: published.append(clock.now()),
+        now=clock.now,
+        sleep=clock.sleep,
+    )
+    assert [t - published[0] for t in published] == pytest.approx([i * 0.01 for i in range(11)])
+    assert stats.max_lateness == pytest.approx(0.0, abs=1e-12)
+    assert stats.wall_time == pytest.approx(0.1)
+
+
+def test_empty_selection_plays_nothing(tmp_path: Path) -> None:
+    """A topic filter that matches nothing: no publish, zero stats, no error."""
+    replay = BagReplay(_bag(tmp_path / "none", clock=False), topics=["/absent"], clock="never")
+    published: list[str] = []
+    stats = replay.play(lambda topic, _type, _cdr: published.append(topic), sleep=lambda _: None)
+    assert published == [] and stats.messages == 0 and stats.bag_span == 0.0
 
 
 def test_clock_is_generated_when_the_bag_has_none(tmp_path: Path) -> None:
