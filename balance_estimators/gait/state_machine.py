@@ -537,9 +537,12 @@ class GaitStateMachine:
                 p.max_com_lead / n
             )
         z = float(inp.com[2])
-        self._com_target[2] = min(
-            max(self._com_height, z - p.max_height_lead), z + p.max_height_lead
-        )
+        rise = p.max_height_lead
+        if self.state in (GaitState.LIFT, GaitState.SWING, GaitState.DROP):
+            # Single support: never ask the stance leg to extend (the COM may only hold or
+            # sink); extending it while the swing leg lifts throws the robot off the ground.
+            rise = 0.0
+        self._com_target[2] = min(max(self._com_height, z - p.max_height_lead), z + rise)
 
         if self.foot is Foot.NONE:
             stance, swing = Foot.NONE, Foot.NONE

@@ -43,7 +43,9 @@ def gait_inputs(t, left, right, ref, *, step=False, cop=None, cmd=(0.0, 0.0, 0.0
     )
 
 
-def run_scripted_push(sm: GaitStateMachine, ref_after: np.ndarray, t_end: float = 3.0):
+def run_scripted_push(
+    sm: GaitStateMachine, ref_after: np.ndarray, t_end: float = 3.0, on_tick=None
+):
     """Push from behind at t = 0.1 s: the reference jumps ahead until the foot lands.
 
     The 'world' tracks the foot targets perfectly (contact when the sole reaches the ground),
@@ -65,6 +67,8 @@ def run_scripted_push(sm: GaitStateMachine, ref_after: np.ndarray, t_end: float 
         targets = sm.update(
             gait_inputs(t, left, right, ref, step=(t >= 0.1 and not landed), cop=cop)
         )
+        if on_tick is not None:
+            on_tick(targets)
         if not states or states[-1] != targets.state_name:
             states.append(targets.state_name)
         if targets.state is GaitState.SETTLE:
@@ -82,6 +86,23 @@ def test_push_from_behind_runs_the_full_step_sequence():
     assert states == ["Stand", "Push", "Lift", "Swing", "Drop", "Settle", "Stand"]
     assert sm.steps_taken == 1
     assert final.state is GaitState.STAND
+
+
+def test_single_support_never_asks_the_com_to_rise():
+    """Lift/Swing/Drop: COM height target ≤ measured height (no stance-leg extension → no hop);
+    in double support it climbs back towards the Stand height at most max_height_lead above."""
+    sm = machine(com_height=0.46)  # above the measured 0.42 m: a rise is wanted everywhere
+    rows: list[tuple[GaitState, float]] = []
+    run_scripted_push(
+        sm,
+        np.array([0.22, 0.0, 0.0]),
+        on_tick=lambda tg: rows.append((tg.state, tg.com_position[2])),
+    )
+    single = [z for s, z in rows if s in (GaitState.LIFT, GaitState.SWING, GaitState.DROP)]
+    double = [z for s, z in rows if s in (GaitState.STAND, GaitState.SETTLE)]
+    assert single and double
+    assert max(single) <= 0.42 + 1e-12
+    assert min(double) == pytest.approx(0.42 + sm.params.max_height_lead)
 
 
 def test_tie_goes_to_the_tie_breaker_and_the_step_lands_at_the_tracking_point():
