@@ -106,10 +106,6 @@ PARAMS = [
 ]
 
 
-def _stamp_ns(stamp: Any) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-
-
 def make_node() -> Any:
     """Build the node (rclpy imported here, after the set-up check)."""
     import numpy as np
@@ -118,12 +114,25 @@ def make_node() -> Any:
     from nav_msgs.msg import Odometry
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import JointState
     from visualization_msgs.msg import MarkerArray
 
-    from balance_estimators.bags.convert import balance_estimate_msg, balance_markers_msg
+    from balance_estimators.bags.convert import balance_markers_msg
+    from balance_estimators.nodes.cdr import (
+        BalanceEstimateEncoder,
+        CdrError,
+        FootContactsData,
+        JointStateData,
+        JointStateDecoder,
+        OdometryData,
+        decode_foot_contacts,
+        decode_odometry,
+        encode_point_stamped,
+    )
+    from balance_estimators.nodes.joint_map import JointMapCache
     from balance_estimators.nodes.rosmsg import to_ros
-    from balance_estimators.robot import load_robot, state_from_joint_state
+    from balance_estimators.robot import load_robot
     from balance_estimators.suite import ESTIMATORS, BalanceEstimator, config_from_params
     from sim_bridge.sim import resolve_model
 
@@ -135,6 +144,9 @@ def make_node() -> Any:
             robot = load_robot(resolve_model(p["robot_model"]), root_body=p["root_body"])
             self.estimator = BalanceEstimator(robot, config_from_params(p))
             self.estimator.warm_up()  # compile / load the numba kernels before any input arrives
+            self.joint_maps = JointMapCache(robot)
+            self.js_decoder = JointStateDecoder()
+            self.encoder = BalanceEstimateEncoder()
             self.diag = DiagnosticsCounter(self, "input and estimates")
             # 1 s of 1 kHz input buffered: bursts (replay, start-up) are absorbed, not dropped
             qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -151,18 +163,24 @@ def make_node() -> Any:
             )
             # Approximate-time synchronizer: each joint state waits (bounded) for the odometry
             # and contacts whose stamps lie within input.max_skew of its own.
-            # Odometry and contacts are kept (stamp, msg) until no pending or future joint state
-            # can match them any more (see _prune): the executor may drain the three topics at
-            # different speeds, so a fixed short history would evict matches still needed.
-            self.pending: deque[Any] = deque(maxlen=1000)
-            self.odoms: deque[tuple[int, Any]] = deque(maxlen=5000)
-            self.contact_msgs: deque[tuple[int, Any]] = deque(maxlen=5000)
+            # Odometry and contacts are kept (stamp, data) until no pending or future joint
+            # state can match them any more (see _prune): the executor may drain the three
+            # topics at different speeds, so a fixed short history would evict matches still
+            # needed.
+            self.pending: deque[JointStateData] = deque(maxlen=1000)
+            self.odoms: deque[tuple[int, OdometryData]] = deque(maxlen=5000)
+            self.contact_msgs: deque[tuple[int, FootContactsData]] = deque(maxlen=5000)
             self.skew = int(p["input.max_skew"] * 1e9)
             self.last_stamp = -1
             self.count = 0
-            self.create_subscription(JointState, "/joint_states", self.on_joint_states, qos)
-            self.create_subscription(Odometry, "/base_odom", self.on_odom, qos)
-            self.create_subscription(FootContacts, "/foot_contacts", self.on_contacts, qos)
+            # raw=True: the callbacks get the CDR bytes, decoded by balance_estimators.nodes.cdr
+            self.create_subscription(
+                JointState, "/joint_states", self.on_joint_states, qos, raw=True
+            )
+            self.create_subscription(Odometry, "/base_odom", self.on_odom, qos, raw=True)
+            self.create_subscription(
+                FootContacts, "/foot_contacts", self.on_contacts, qos, raw=True
+            )
             foot_names = [f.body for f in self.estimator.config.feet]
             self.feet = foot_names
             self.get_logger().info(
@@ -170,19 +188,38 @@ def make_node() -> Any:
                 f"feet {foot_names}, estimators {list(p['enabled_estimators'])}"
             )
 
-        def on_odom(self, msg: Any) -> None:
-            self.odoms.append((_stamp_ns(msg.header.stamp), msg))
-            self.drain()
+        def _decode(self, raw: bytes, decode: Any, cls: Any) -> Any:
+            """``decode(raw)``; another CDR flavour goes through rclpy's (de)serializer first;
+            unreadable bytes are counted (``bad_message``) and give None."""
+            try:
+                try:
+                    return decode(raw)
+                except CdrError as exc:
+                    if not exc.unsupported:
+                        raise
+                    return decode(serialize_message(deserialize_message(raw, cls)))
+            except Exception as exc:  # CdrError, or rclpy's deserializer on garbage
+                self.diag.count("bad_message", f"{cls.__name__} message dropped: {exc}")
+                return None
 
-        def on_contacts(self, msg: Any) -> None:
-            self.contact_msgs.append((_stamp_ns(msg.header.stamp), msg))
-            self.drain()
+        def on_odom(self, raw: bytes) -> None:
+            odom = self._decode(raw, decode_odometry, Odometry)
+            if odom is not None:
+                self.odoms.append((odom.stamp, odom))
+                self.drain()
 
-        def on_joint_states(self, msg: Any) -> None:
-            stamp = _stamp_ns(msg.header.stamp)
-            if stamp <= self.last_stamp or (
-                self.pending and stamp <= _stamp_ns(self.pending[-1].header.stamp)
-            ):
+        def on_contacts(self, raw: bytes) -> None:
+            contacts = self._decode(raw, decode_foot_contacts, FootContacts)
+            if contacts is not None:
+                self.contact_msgs.append((contacts.stamp, contacts))
+                self.drain()
+
+        def on_joint_states(self, raw: bytes) -> None:
+            js = self._decode(raw, self.js_decoder.decode, JointState)
+            if js is None:
+                return
+            stamp = js.stamp
+            if stamp <= self.last_stamp or (self.pending and stamp <= self.pending[-1].stamp):
                 self.diag.count(
                     "out_of_order", "joint state not newer than the previous one: dropped"
                 )
@@ -191,7 +228,7 @@ def make_node() -> Any:
                 self.diag.count(
                     "no_odometry", "no /base_odom matched a joint state in time: dropped"
                 )
-            self.pending.append(msg)
+            self.pending.append(js)
             self.drain()
 
         def _match(self, buffer: deque[tuple[int, Any]], stamp: int) -> tuple[Any, bool]:
@@ -221,7 +258,7 @@ def make_node() -> Any:
             """Estimate every pending joint state whose odometry and contacts have arrived."""
             while self.pending:
                 js = self.pending[0]
-                stamp = _stamp_ns(js.header.stamp)
+                stamp = js.stamp
                 self._prune(stamp)
                 odom, wait_odom = self._match(self.odoms, stamp)
                 if wait_odom:
@@ -236,9 +273,9 @@ def make_node() -> Any:
                         "no /base_odom within input.max_skew of a joint state: dropped",
                     )
                     continue
-                self.process(js, stamp, odom, contacts)
+                self.process(js, odom, contacts)
 
-        def _contacts(self, c: Any) -> tuple[tuple[bool, bool], Any] | None:
+        def _contacts(self, c: FootContactsData | None) -> tuple[tuple[bool, bool], Any] | None:
             """(left, right) in contact and the combined COP (or None); None if unusable."""
             if c is None:
                 if self.p["input.require_contacts"]:
@@ -255,35 +292,22 @@ def make_node() -> Any:
                 f = by_name.get(name)
                 flags.append(bool(f is not None and f.in_contact))
                 if f is not None and f.in_contact:
-                    fz = max(f.wrench.force.z, 0.0)
+                    fz = max(f.wrench[2], 0.0)
                     fz_sum += fz
-                    cop += fz * np.array([f.cop.x, f.cop.y, f.cop.z])
+                    cop += fz * np.array(f.cop)
             ok = bool(np.isfinite(cop).all()) and fz_sum > 0.0
             return (flags[0], flags[1]), (cop / fz_sum if ok else None)
 
-        def process(self, msg: Any, stamp: int, odom: Any, contact_msg: Any) -> None:
-            pose, tw = odom.pose.pose, odom.twist.twist
+        def process(
+            self, js: JointStateData, odom: OdometryData, contact_msg: FootContactsData | None
+        ) -> None:
             try:
-                state = state_from_joint_state(
-                    self.estimator.robot,
-                    list(msg.name),
-                    msg.position,
-                    msg.velocity if len(msg.velocity) else None,
-                    (pose.position.x, pose.position.y, pose.position.z),
-                    (
-                        pose.orientation.x,
-                        pose.orientation.y,
-                        pose.orientation.z,
-                        pose.orientation.w,
-                    ),
-                    (tw.linear.x, tw.linear.y, tw.linear.z),
-                    (tw.angular.x, tw.angular.y, tw.angular.z),
-                    twist_frame="local",
-                )
+                jmap = self.joint_maps.get(js.names)
+                state = jmap.state(js.position, js.velocity, odom.pose, odom.twist)
             except StateError as exc:
                 self.diag.count("bad_joint_state", f"joint state dropped: {exc}")
                 return
-            self.last_stamp = stamp
+            self.last_stamp = js.stamp
             contacts = self._contacts(contact_msg)
             if contacts is None:
                 result = self.estimator.estimate(state.q, state.v, (False, False), None)
@@ -291,16 +315,12 @@ def make_node() -> Any:
             else:
                 result = self.estimator.estimate(state.q, state.v, contacts[0], contacts[1])
             self.diag.count("ok_estimates")
-            self.publish(result, stamp, msg.header.stamp)
+            self.publish(result, js.stamp)
 
-        def publish(self, result: Any, stamp: int, ros_stamp: Any) -> None:
-            self.pub.publish(to_ros(BalanceEstimate, balance_estimate_msg(result, stamp)))
+        def publish(self, result: Any, stamp: int) -> None:
+            self.pub.publish(self.encoder.encode(result, stamp))
             for point in result.points if self.point_pubs else ():
-                m = PointStamped()
-                m.header.stamp = ros_stamp
-                m.header.frame_id = "world"
-                m.point.x, m.point.y, m.point.z = (float(x) for x in point.point)
-                self.point_pubs[point.name].publish(m)
+                self.point_pubs[point.name].publish(encode_point_stamped(stamp, point.point))
             self.count += 1
             if self.marker_pub is not None and self.count % self.p["publish.markers_every"] == 0:
                 self.marker_pub.publish(to_ros(MarkerArray, balance_markers_msg(result, stamp)))
@@ -313,10 +333,47 @@ def make_node() -> Any:
     return EstimatorNode()
 
 
+class EventsSpinner:
+    """rclpy's EventsExecutor, driven by ``spin_once`` until the context shuts down.
+
+    With rclpy 7.1.5 (the pinned wheel) ``EventsExecutor.spin()`` delivered no callback at
+    all and ignored SIGINT, for any node (reproduced with a one-subscription node), while
+    ``spin_once(timeout)`` in a loop delivers every callback and returns on Ctrl-C (the
+    context's shutdown wakes it: ExternalShutdownException, which run_node handles).
+    Per callback it costs ≈ 33 µs of CPU against ≈ 150 µs for SingleThreadedExecutor
+    (raw 3-topic flood at 1 kHz each, measured 2026 on this 2-core machine).
+    """
+
+    def __init__(self) -> None:
+        import rclpy
+        from rclpy.experimental import EventsExecutor
+
+        self._context = rclpy.get_default_context()
+        self._executor = EventsExecutor(context=self._context)
+
+    def add_node(self, node: Any) -> None:
+        self._executor.add_node(node)
+
+    def spin(self) -> None:
+        while self._context.ok():
+            self._executor.spin_once(timeout_sec=0.1)
+
+
+def make_executor() -> Any:
+    """:class:`EventsSpinner` unless ``BALANCE_EXECUTOR=single`` (rclpy's SingleThreadedExecutor)."""
+    import os
+
+    if os.environ.get("BALANCE_EXECUTOR", "events") == "single":
+        from rclpy.executors import SingleThreadedExecutor
+
+        return SingleThreadedExecutor()
+    return EventsSpinner()
+
+
 def main() -> int:
     """Console-script entry point (``ros2 run balance_estimation estimator_node``)."""
     require_ros(EXE)
-    return run_node(EXE, make_node)
+    return run_node(EXE, make_node, executor=make_executor)
 
 
 if __name__ == "__main__":
