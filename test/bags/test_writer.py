@@ -288,3 +288,219 @@ def test_qos_override_and_ordered_buffer(tmp_path: Path) -> None:
             for _, t, raw in reader.messages()
         ]
     assert data == [(10, 1), (10, 4), (20, 2), (30, 3)]
+
+
+# -- rosbag2 Jazzy compatibility, field by field -----------------------------------------
+# Each assertion below names the rosbag2 (Jazzy, 0.26.x, github.com/ros2/rosbag2) source that
+# reads or writes the field, so a mismatch points at the line of rosbag2 it would break:
+#   [mcap]   rosbag2_storage_mcap/src/mcap_storage.cpp (open_impl, create_topic,
+#            write_lock_free, update_metadata, read_metadata, set_read_order)
+#   [yaml]   rosbag2_storage/include/rosbag2_storage/yaml.hpp (convert<BagMetadata>,
+#            convert<TopicMetadata>, convert<FileInformation>; v9 QoS as a sequence)
+#   [qos]    rosbag2_storage/src/rosbag2_storage/qos.cpp (convert<rclcpp::QoS>::encode/decode,
+#            serialize_rclcpp_qos_vector, version 9: policies by rmw name)
+#   [io]     rosbag2_storage/include/rosbag2_storage/metadata_io_impl.hpp (metadata_filename)
+#            and rosbag2_storage/src/rosbag2_storage/metadata_io.cpp (root key)
+#   [writer] rosbag2_cpp/src/rosbag2_cpp/writers/sequential_writer.cpp (format_storage_uri,
+#            init_metadata: relative paths stripped of the bag directory)
+#   [msgdef] rosbag2_cpp/src/rosbag2_cpp/message_definitions/local_message_definition_source.cpp
+#            (delimiter, get_full_text: "ros2msg")
+
+# rmw_qos_*_policy_to_str names (rmw/qos_string_conversions.h) plus rosbag2's "unknown" [qos]
+_RMW_NAMES = {
+    "history": {"system_default", "keep_last", "keep_all", "unknown"},
+    "reliability": {"system_default", "reliable", "best_effort", "best_available", "unknown"},
+    "durability": {"system_default", "transient_local", "volatile", "best_available", "unknown"},
+    "liveliness": {
+        "system_default",
+        "automatic",
+        "manual_by_topic",
+        "best_available",
+        "unknown",
+    },
+}
+_QOS_KEYS = [  # convert<rclcpp::QoS>::encode, in its order [qos]
+    "history",
+    "depth",
+    "reliability",
+    "durability",
+    "deadline",
+    "lifespan",
+    "liveliness",
+    "liveliness_lease_duration",
+    "avoid_ros_namespace_conventions",
+]
+
+
+def _decode_qos_v9(node: Any) -> None:
+    """What convert<std::vector<rclcpp::QoS>>::decode(version 9) needs of each profile [qos]."""
+    assert isinstance(node, list)  # "if (!node.IsSequence()) return false"
+    for profile in node:
+        assert list(profile) == _QOS_KEYS
+        for policy, names in _RMW_NAMES.items():
+            # a string: an int would make rosbag2 assume version 8 (auto-detection)
+            assert profile[policy] in names, (policy, profile[policy])
+        assert isinstance(profile["depth"], int) and profile["depth"] >= 0
+        for duration in ("deadline", "lifespan", "liveliness_lease_duration"):
+            assert set(profile[duration]) == {"sec", "nsec"}  # convert<rmw_time_t> (uint64)
+            assert all(isinstance(v, int) and v >= 0 for v in profile[duration].values())
+        assert isinstance(profile["avoid_ros_namespace_conventions"], bool)
+
+
+def _uint(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
+def _decode_bag_metadata(info: dict[str, Any]) -> None:
+    """convert<BagMetadata>::decode at version 9: every key it reads, with the type it
+    reads it as (yaml-cpp throws on a missing key or a failed conversion) [yaml]."""
+    assert info["version"] == 9
+    assert info["storage_identifier"] == "mcap"  # MCAPStorage::get_storage_identifier [mcap]
+    assert _uint(info["duration"]["nanoseconds"])  # convert<std::chrono::nanoseconds>
+    assert _uint(info["starting_time"]["nanoseconds_since_epoch"])  # convert<time_point>
+    assert _uint(info["message_count"])
+    for entry in info["topics_with_message_count"]:  # convert<TopicInformation>
+        meta = entry["topic_metadata"]
+        assert set(meta) == {
+            "name",
+            "type",
+            "serialization_format",
+            "offered_qos_profiles",
+            "type_description_hash",  # version >= 7
+        }
+        assert meta["type"].count("/") == 2 and "/msg/" in meta["type"]  # pkg/msg/Type
+        assert meta["serialization_format"] == "cdr"
+        _decode_qos_v9(meta["offered_qos_profiles"])  # version >= 9: a sequence, not a string
+        assert meta["type_description_hash"].startswith("RIHS01_")
+        assert _uint(entry["message_count"])
+    assert all(isinstance(p, str) for p in info["relative_file_paths"])
+    assert info["compression_format"] == "" and info["compression_mode"] == ""  # version >= 3
+    for file in info["files"]:  # version >= 5, convert<FileInformation>
+        assert set(file) == {"path", "starting_time", "duration", "message_count"}
+        assert _uint(file["starting_time"]["nanoseconds_since_epoch"])
+        assert _uint(file["duration"]["nanoseconds"]) and _uint(file["message_count"])
+    custom = info["custom_data"]  # version >= 6: a map, each value read as<std::string>
+    assert isinstance(custom, dict) and all(isinstance(v, str) for v in custom.values())
+    assert info["ros_distro"] == "jazzy"  # version >= 8
+    # encode's keys, in its order (what `ros2 bag record` writes; order is cosmetic)
+    assert list(info) == [
+        "version",
+        "storage_identifier",
+        "duration",
+        "starting_time",
+        "message_count",
+        "topics_with_message_count",
+        "compression_format",
+        "compression_mode",
+        "relative_file_paths",
+        "files",
+        "custom_data",
+        "ros_distro",
+    ]
+
+
+def test_bag_matches_rosbag2_jazzy_field_by_field(tmp_path: Path) -> None:
+    """A bag with a standard type, a balance_msgs type and two publishers' QoS on one topic:
+    directory and file names, metadata.yaml and the MCAP file match what rosbag2 Jazzy
+    writes and what its readers (metadata.yaml decode, MCAP plugin) require, each field
+    checked against the rosbag2 source cited next to it."""
+    path = tmp_path / "jazzy"
+    with BagRecorder(path, custom_data={"robot_model": "biped"}) as rec:
+        rec.add_topic("/joint_states", "sensor_msgs/msg/JointState", [SENSOR_DATA_QOS] * 2)
+        for i in range(3):
+            rec.write("/joint_states", "sensor_msgs/msg/JointState", 1_000 + i, {})
+            feet = {"header": {"stamp": 1_000 + i}, "feet": [{"name": "left_foot"}]}
+            rec.write("/foot_contacts", "balance_msgs/msg/FootContacts", 1_000 + i, feet)
+    # [io] metadata.yaml under the root key; [writer] <bag>_0 + ".mcap" (FILE_EXTENSION [mcap])
+    assert sorted(p.name for p in path.iterdir()) == ["jazzy_0.mcap", "metadata.yaml"]
+    doc = yaml.safe_load((path / "metadata.yaml").read_text())
+    assert list(doc) == ["rosbag2_bagfile_information"]
+    info = doc["rosbag2_bagfile_information"]
+    _decode_bag_metadata(info)
+    # [writer] init_metadata: strip_parent_path → names relative to the bag directory
+    assert info["relative_file_paths"] == ["jazzy_0.mcap"]
+    assert [f["path"] for f in info["files"]] == ["jazzy_0.mcap"]
+    assert info["message_count"] == 6 and info["files"][0]["message_count"] == 6
+
+    with (path / "jazzy_0.mcap").open("rb") as stream:
+        reader = make_reader(stream)
+        header = reader.get_header()
+        summary = reader.get_summary()
+        messages = list(reader.iter_messages(log_time_order=False))
+        (record,) = list(reader.iter_metadata())
+    assert header.profile == "ros2"  # McapWriterOptions("ros2") [mcap]
+    assert summary is not None
+    # read_metadata: statistics().value() (a missing Statistics record throws) [mcap]
+    assert summary.statistics is not None and summary.statistics.message_count == 6
+    assert sorted(summary.statistics.channel_message_counts.values()) == [3, 3]
+    # set_read_order(ReceivedTimestamp), what `ros2 bag play` asks for, needs message
+    # indexes (message_indexes_present) [mcap]
+    assert all(c.message_index_length > 0 for c in summary.chunk_indexes)
+    # read_metadata finds the "rosbag2" record through the summary's metadata index [mcap]
+    assert [m.name for m in summary.metadata_indexes] == ["rosbag2"]
+    for schema in summary.schemas.values():  # create_topic [mcap], get_full_text [msgdef]
+        assert schema.encoding == "ros2msg"
+        assert schema.data.decode() == message_definition(schema.name)
+    assert {s.name for s in summary.schemas.values()} == {
+        "sensor_msgs/msg/JointState",  # schema.name = topic type, "pkg/msg/Type" [mcap]
+        "balance_msgs/msg/FootContacts",
+    }
+    # dependency block: "\n" + 80 "=" + "\nMSG: " + "pkg/Type" + "\n" [msgdef]
+    assert "\n" + "=" * 80 + "\nMSG: std_msgs/Header\n" in message_definition(
+        "sensor_msgs/msg/JointState"
+    )
+    by_topic = {c.topic: c for c in summary.channels.values()}
+    for topic, channel in by_topic.items():  # create_topic [mcap]
+        assert channel.message_encoding == "cdr"
+        assert set(channel.metadata) == {"offered_qos_profiles", "topic_type_hash"}
+        schema_name = summary.schemas[channel.schema_id].name
+        assert channel.metadata["topic_type_hash"] == type_hash(schema_name)
+        # serialize_rclcpp_qos_vector(profiles, 9): a YAML string of the v9 sequence [qos]
+        profiles = yaml.safe_load(channel.metadata["offered_qos_profiles"])
+        _decode_qos_v9(profiles)
+        meta = next(
+            t["topic_metadata"]
+            for t in info["topics_with_message_count"]
+            if t["topic_metadata"]["name"] == topic
+        )
+        assert profiles == meta["offered_qos_profiles"]
+    assert len(yaml.safe_load(by_topic["/joint_states"].metadata["offered_qos_profiles"])) == 2
+    # write_lock_free: logTime = recv_timestamp, publishTime = send_timestamp [mcap]
+    assert sorted(m.log_time for _, _, m in messages) == [1000, 1000, 1001, 1001, 1002, 1002]
+    assert all(m.publish_time == m.log_time for _, _, m in messages)
+    # update_metadata writes, read_metadata decodes: record "rosbag2", key
+    # "serialized_metadata" = the BagMetadata node itself (no root key) [mcap]
+    assert record.name == "rosbag2"
+    assert yaml.safe_load(record.metadata["serialized_metadata"]) == info
+    # ROS_DISTRO: read if present (pre-v8 bags); harmless extra key for Jazzy [mcap]
+    assert record.metadata.get("ROS_DISTRO", "jazzy") == "jazzy"
+
+
+SAMPLE_BAGS = sorted(p.parent for p in (Path(__file__).parents[2] / "bags").glob("*/metadata.yaml"))
+
+
+@pytest.mark.parametrize("bag", SAMPLE_BAGS, ids=[b.name for b in SAMPLE_BAGS])
+def test_sample_bags_decode_as_rosbag2_jazzy(bag: Path) -> None:
+    """Every shipped sample bag: metadata.yaml passes convert<BagMetadata>::decode's checks
+    (above), names its one <bag>_0.mcap, and that file's channels carry the same v9 QoS and
+    type hashes, its rosbag2 record the same metadata."""
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    _decode_bag_metadata(info)
+    assert info["relative_file_paths"] == [f"{bag.name}_0.mcap"]
+    with (bag / f"{bag.name}_0.mcap").open("rb") as stream:
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+        (record,) = list(reader.iter_metadata())
+    assert summary is not None and summary.statistics is not None
+    assert summary.statistics.message_count == info["message_count"]
+    topics = {
+        t["topic_metadata"]["name"]: t["topic_metadata"] for t in info["topics_with_message_count"]
+    }
+    for channel in summary.channels.values():
+        meta = topics[channel.topic]
+        assert summary.schemas[channel.schema_id].name == meta["type"]
+        assert (
+            yaml.safe_load(channel.metadata["offered_qos_profiles"]) == meta["offered_qos_profiles"]
+        )
+        assert channel.metadata["topic_type_hash"] == meta["type_description_hash"]
+    assert yaml.safe_load(record.metadata["serialized_metadata"]) == info
