@@ -169,6 +169,9 @@ def make_node() -> Any:
 
         def on_estimate(self, msg: Any) -> None:
             stamp = stamp_ns(msg.header.stamp)
+            # Any estimate, even one refused below, shows the estimator is alive: the watchdog
+            # stops, and the next estimate (stamped after the watchdog's last tick) is used.
+            self.last_estimate = max(self.last_estimate or stamp, stamp)
             problem = self.sync.trigger(stamp, msg)
             if problem == "out_of_order":
                 self.diag.count(
@@ -188,7 +191,6 @@ def make_node() -> Any:
         # ------------------------------------------------------------ ticks
         def drain(self) -> None:
             for m in self.sync.ready():
-                self.last_estimate = m.stamp
                 if any(v is None for v in m.others.values()):
                     missing = [k for k, v in m.others.items() if v is None]
                     self.diag.count(
