@@ -132,8 +132,11 @@ def _string(buf: bytes, off: int, what: str) -> tuple[str, int]:
     end = off + 4 + n
     if n == 0 or end > len(buf) or buf[end - 1] != 0:
         raise CdrError(f"{what}: malformed string at byte {off} (length {n}, {len(buf)} bytes)")
+    text = buf[off + 4 : end - 1]
+    if 0 in text:
+        raise CdrError(f"{what}: string at byte {off} has a NUL before its end")
     try:
-        return buf[off + 4 : end - 1].decode(), end
+        return text.decode(), end
     except UnicodeDecodeError:
         raise CdrError(f"{what}: string at byte {off} is not UTF-8") from None
 

@@ -142,3 +142,29 @@ def _counts(diag) -> dict[str, int]:  # type: ignore[no-untyped-def]
             if kv.value.isdigit():
                 out[kv.key] = int(kv.value)
     return out
+
+
+def test_unreadable_bytes_are_counted_and_survived(ros) -> None:  # type: ignore[no-untyped-def]
+    """Truncated and garbage CDR on all three inputs: counted as bad_message, then a good
+    triple still gives an estimate (the node reads raw bytes with its own decoder)."""
+    from rclpy.serialization import serialize_message
+
+    _, pubs, got, spin = ros
+    s = _pushed_states(1)[0][0]
+    t = 8_000_000_000
+    full = {
+        "js": serialize_message(to_ros(JointState, joint_state_msg(s.joints, t))),
+        "odom": serialize_message(to_ros(Odometry, odometry_msg(s.base, t))),
+        "fc": serialize_message(to_ros(FootContacts, foot_contacts_msg(s.contacts, t))),
+    }
+    got["diag"].clear()
+    for key, data in full.items():
+        pubs[key].publish(data[: len(data) // 2])
+        pubs[key].publish(b"\x00\x01\x00\x00" + bytes(range(7, 40)))
+    assert wait_for(
+        lambda: any(_counts(d).get("bad_message", 0) >= 6 for d in got["diag"]), spin, 5
+    )
+    got["estimate"].clear()
+    _publish(pubs, s, t + 1_000_000)
+    assert wait_for(lambda: len(got["estimate"]) >= 1, spin)
+    assert got["estimate"][0].icp.valid
