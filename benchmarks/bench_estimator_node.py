@@ -125,7 +125,7 @@ def main() -> int:
     # In-process: the node's three raw callbacks per tick, called directly.
     rclpy.init(args=["bench", *node_args])
     local = estimator_node.make_node()
-    ticks = []
+    ticks: list[float] = []
     for rep in range(2):  # the first pass warms caches, the second is measured
         ticks.clear()
         for i, (o, c, j) in enumerate(inputs):
