@@ -21,13 +21,13 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib.metadata import version
 from pathlib import Path
-from types import TracebackType
-from typing import IO, Any
+from typing import IO, Any, Self
 
 import yaml
 from mcap.writer import CompressionType, Writer
 from rosbags.interfaces import Qos
 
+from balance_estimators._closing import Closing
 from balance_estimators.bags.errors import BagError
 from balance_estimators.bags.messages import build_message
 from balance_estimators.bags.qos import qos_for_topic, qos_metadata_list, qos_metadata_string
@@ -89,7 +89,7 @@ class _State:
     span: _Span = field(default_factory=_Span)
 
 
-class BagWriter:
+class BagWriter(Closing):
     """Write a rosbag2 MCAP bag directory; a context manager.
 
     Example::
@@ -152,18 +152,11 @@ class BagWriter:
         self._state = _State(stream=stream, mcap=mcap)
         return self
 
-    def __enter__(self) -> BagWriter:
-        """Open the bag."""
-        return self.open()
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        """Close the bag (also on error, so everything written so far stays readable)."""
-        self.close()
+    def __enter__(self) -> Self:
+        """Open the bag; leaving the block closes it (also on error, so everything written
+        so far stays readable)."""
+        self.open()
+        return self
 
     @property
     def is_open(self) -> bool:

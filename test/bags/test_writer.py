@@ -126,17 +126,7 @@ def test_metadata_yaml_is_rosbag2_jazzy_v9(tmp_path: Path) -> None:
     (qos,) = js["offered_qos_profiles"]
     assert qos["history"] == "keep_last" and qos["depth"] == SENSOR_DATA_QOS.depth
     assert qos["reliability"] == "best_effort" and qos["durability"] == "volatile"
-    assert set(qos) == {
-        "history",
-        "depth",
-        "reliability",
-        "durability",
-        "deadline",
-        "lifespan",
-        "liveliness",
-        "liveliness_lease_duration",
-        "avoid_ros_namespace_conventions",
-    }
+    assert list(qos) == _QOS_KEYS
 
 
 def test_mcap_file_profile_schemas_channels_and_zstd_chunks(tmp_path: Path) -> None:
