@@ -207,12 +207,11 @@ def make_node() -> Any:
                 return self.hold(stamp)
             left, right = self.tracker.measure_feet(state.q, contacts)
             cmd = self.tracker.track(state.q, targets, left, right)
-            status = cmd.ik.status
-            for flag in flags:
-                if status & flag:
-                    self.diag.count(f"ik_{str(flag.name).lower()}")
+            raised = [str(f.name) for f in flags if cmd.ik.status & f]
+            for name in raised:
+                self.diag.count(f"ik_{name.lower()}")
             self.diag.values.update(
-                ik_status=str(status), feet_residual=f"{cmd.ik.feet_residual:.6g}"
+                ik_status="|".join(raised) or "OK", feet_residual=f"{cmd.ik.feet_residual:.6g}"
             )
             values = (cmd.positions, cmd.velocities, cmd.efforts)
             if not all(np.all(np.isfinite(v)) for v in values):

@@ -1,0 +1,194 @@
+"""tracking_node over real DDS: its commands are WholeBodyTracker's, NaN never leaves it, and
+unreachable targets are clamped inside the joint limits and flagged on /diagnostics."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from balance_msgs.msg import FootContacts, GaitTargets  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from gait_ticks import diag_values, publish_state, push_recovery_ticks  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from ros_util import peer_process, wait_for  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from balance_estimators.bags.convert import gait_targets_msg  # noqa: E402
+from balance_estimators.nodes.rosmsg import to_ros  # noqa: E402
+from balance_estimators.robot import load_robot  # noqa: E402
+from sim_bridge.sim import resolve_model  # noqa: E402
+
+pytestmark = pytest.mark.dds
+ROOT = Path(__file__).resolve().parents[2]
+NODE = ROOT / "balance_estimators" / "nodes" / "tracking_node.py"
+QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+TICK = 5_000_000  # ns, the IK's dt in config/tracking.yaml
+
+
+@pytest.fixture(scope="module")
+def ros():  # type: ignore[no-untyped-def]
+    ticks = push_recovery_ticks()
+    with peer_process(NODE, ready=" up", timeout=60):
+        rclpy.init()
+        node = rclpy.create_node("test_tracking_node")
+        got: dict[str, list] = {"commands": [], "diag": []}
+        node.create_subscription(JointState, "/joint_commands", got["commands"].append, QOS)
+        node.create_subscription(DiagnosticArray, "/diagnostics", got["diag"].append, 10)
+        pubs = {
+            "joints": node.create_publisher(JointState, "/joint_states", QOS),
+            "odom": node.create_publisher(Odometry, "/base_odom", QOS),
+            "contacts": node.create_publisher(FootContacts, "/foot_contacts", QOS),
+            "targets": node.create_publisher(GaitTargets, "/gait/targets", QOS),
+        }
+        spin = lambda: rclpy.spin_once(node, timeout_sec=0.01)  # noqa: E731
+        assert wait_for(
+            lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), spin, 30
+        )
+        assert wait_for(lambda: node.count_publishers("/joint_commands") > 0, spin, 30)
+        yield node, pubs, got, spin, ticks
+        node.destroy_node()
+        rclpy.shutdown()
+
+
+def _send(pubs, state, targets_msg, stamp: int) -> None:  # type: ignore[no-untyped-def]
+    publish_state(pubs, state, stamp)
+    pubs["targets"].publish(targets_msg)
+
+
+def _finite(msg: JointState) -> bool:
+    return all(math.isfinite(x) for x in [*msg.position, *msg.velocity, *msg.effort])
+
+
+def test_commands_match_the_tracker(ros) -> None:  # type: ignore[no-untyped-def]
+    """Over a push-recovery step, every command equals WholeBodyTracker.track of the same
+    targets and state (positions, velocities, efforts to 1e-9), in model joint order."""
+    _, pubs, got, spin, ticks = ros
+    got["commands"].clear()
+    for tick in ticks:
+        _send(
+            pubs,
+            tick.state,
+            to_ros(GaitTargets, gait_targets_msg(tick.targets, tick.stamp)),
+            tick.stamp,
+        )
+        spin()
+    assert wait_for(lambda: len(got["commands"]) >= len(ticks), spin, 30), len(got["commands"])
+    assert len(got["commands"]) == len(ticks)
+    for tick, msg in zip(ticks, got["commands"], strict=True):
+        ref = tick.command
+        assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec == tick.stamp
+        assert tuple(msg.name) == ref.joint_names
+        assert np.allclose(msg.position, ref.positions, rtol=0.0, atol=1e-9), tick.stamp
+        assert np.allclose(msg.velocity, ref.velocities, rtol=0.0, atol=1e-9), tick.stamp
+        assert np.allclose(msg.effort, ref.efforts, rtol=0.0, atol=1e-9), tick.stamp
+    # worth comparing: the stream has a swing (feet targets move) and non-zero feed-forward
+    assert {t.targets.state_name for t in ticks} >= {"Lift", "Swing", "Drop"}
+    assert max(np.abs(t.command.efforts).max() for t in ticks) > 1.0
+
+
+def test_nan_never_leaves_the_node(ros) -> None:  # type: ignore[no-untyped-def]
+    """NaN/inf in targets, joint states or contacts: every published command is finite (the
+    last good one held), and each case is counted on /diagnostics."""
+    _, pubs, got, spin, ticks = ros
+    base = 100_000_000_000
+    tick = ticks[0]
+    good = gait_targets_msg(tick.targets, base)
+
+    def targets(k: int, **changes: object) -> GaitTargets:
+        msg = to_ros(GaitTargets, gait_targets_msg(tick.targets, base + k * TICK))
+        for path, value in changes.items():
+            obj = msg
+            *parents, leaf = path.split("__")
+            for name in parents:
+                obj = getattr(obj, name)
+            setattr(obj, leaf, value)
+        return msg
+
+    got["commands"].clear()
+    _send(pubs, tick.state, to_ros(GaitTargets, good), base)
+    assert wait_for(lambda: len(got["commands"]) == 1, spin, 10)
+    first = got["commands"][0]
+    bad_targets = [
+        targets(1, com_position__x=math.nan),
+        targets(2, left_foot__orientation__w=math.inf),
+        targets(3, right_foot_velocity__angular__z=math.nan),
+        targets(4, state="Hop"),
+    ]
+    for k, msg in enumerate(bad_targets, start=1):
+        _send(pubs, tick.state, msg, base + k * TICK)
+    # a NaN joint state and a NaN COP under good targets
+    from balance_estimators.bags.convert import foot_contacts_msg, joint_state_msg, odometry_msg
+
+    stamp = base + 5 * TICK
+    js = to_ros(JointState, joint_state_msg(tick.state.joints, stamp))
+    js.position = [math.nan, *list(js.position)[1:]]
+    pubs["odom"].publish(to_ros(Odometry, odometry_msg(tick.state.base, stamp)))
+    pubs["contacts"].publish(to_ros(FootContacts, foot_contacts_msg(tick.state.contacts, stamp)))
+    pubs["joints"].publish(js)
+    pubs["targets"].publish(targets(5))
+    stamp = base + 6 * TICK
+    fc = to_ros(FootContacts, foot_contacts_msg(tick.state.contacts, stamp))
+    fc.feet[0].cop.x = math.nan
+    pubs["odom"].publish(to_ros(Odometry, odometry_msg(tick.state.base, stamp)))
+    pubs["contacts"].publish(fc)
+    pubs["joints"].publish(to_ros(JointState, joint_state_msg(tick.state.joints, stamp)))
+    pubs["targets"].publish(targets(6))
+    assert wait_for(lambda: len(got["commands"]) >= 7, spin, 10), len(got["commands"])
+    time.sleep(0.1)
+    spin()
+    assert len(got["commands"]) == 7, "one command per targets message, bad ones held"
+    assert all(_finite(m) for m in got["commands"])
+    for held in got["commands"][1:]:  # the last good command, servos held still
+        assert list(held.position) == list(first.position)
+        assert list(held.effort) == list(first.effort)
+        assert not any(held.velocity)
+
+    def counted() -> bool:
+        v = diag_values(got["diag"][-1]) if got["diag"] else {}
+        return int(v.get("bad_targets", 0)) >= 4 and int(v.get("bad_state", 0)) >= 2
+
+    got["diag"].clear()
+    assert wait_for(counted, spin, 5)
+
+
+def test_unreachable_targets_stay_inside_the_joint_limits(ros) -> None:  # type: ignore[no-untyped-def]
+    """Feet targets 1 m away and the COM 0.5 m down: the IK clamps, /diagnostics flags it
+    infeasible, and no commanded position ever leaves the model's joint limits."""
+    _, pubs, got, spin, ticks = ros
+    base = 200_000_000_000
+    tick = ticks[0]
+    robot = load_robot(resolve_model("biped"))
+    idx = [j.idx_q for j in robot.joints]
+    lower = np.asarray(robot.model.lowerPositionLimit)[idx]
+    upper = np.asarray(robot.model.upperPositionLimit)[idx]
+    got["commands"].clear()
+    n = 60
+    for k in range(n):
+        msg = to_ros(GaitTargets, gait_targets_msg(tick.targets, base + k * TICK))
+        msg.left_foot.position.x += 1.0
+        msg.left_foot.position.z += 0.6
+        msg.right_foot.position.y -= 1.0
+        msg.com_position.z -= 0.5
+        _send(pubs, tick.state, msg, base + k * TICK)
+        spin()
+    assert wait_for(lambda: len(got["commands"]) >= n, spin, 20), len(got["commands"])
+    positions = np.array([m.position for m in got["commands"]])
+    assert np.all(positions >= lower) and np.all(positions <= upper)
+    # the request was clamped: a joint at its limit or held within reach of the measured one
+    clamps = ("ik_joint_limit", "ik_deviation_limit")
+
+    def flagged() -> bool:
+        v = diag_values(got["diag"][-1]) if got["diag"] else {}
+        clamped = any(int(v.get(k, 0)) >= 1 for k in clamps)
+        return int(v.get("ik_infeasible", 0)) >= 1 and clamped and "INFEASIBLE" in v["ik_status"]
+
+    got["diag"].clear()
+    assert wait_for(flagged, spin, 5), diag_values(got["diag"][-1]) if got["diag"] else None
+    status = next(st for st in got["diag"][-1].status if st.hardware_id == "tracking_node")
+    assert status.level == status.WARN
