@@ -2,8 +2,8 @@
 
 :class:`BagReplay` turns a bag into a paced stream of serialized messages: each message is
 handed to a ``publish(topic, msgtype, cdr)`` callback at ``start + (stamp − first) / rate``
-on a monotonic clock, so a ROS node only creates one raw publisher per topic and forwards
-the bytes. ``/clock`` is replayed from the bag when it has one; otherwise (or with
+on a monotonic clock (``start``: when the first message has been read), so a ROS node only
+creates one raw publisher per topic and forwards the bytes. ``/clock`` is replayed from the bag when it has one; otherwise (or with
 ``clock="always"``) ``rosgraph_msgs/Clock`` messages are generated at ``clock_rate`` Hz, as
 ``ros2 bag play --clock`` does.
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from balance_estimators.bags.reader import BagReader
 from balance_estimators.bags.recorder import TOPIC_TYPES
 from balance_estimators.bags.simrecord import RecordingSimulation, SimBagRecorder
@@ -45,3 +47,20 @@ def test_gait_runner_is_recorded_through_the_proxy(tmp_path: Path) -> None:
     targets = [m for m in messages if m.topic == "/gait/targets"]
     assert len(targets) == len(result.time) and targets[0].msg.state == result.states[0]
     assert sum(m.topic == "/joint_states" for m in messages) == 150
+
+
+def test_with_block_finishes_the_bag_when_the_run_fails(tmp_path: Path) -> None:
+    """``with Simulation(...) as sim, SimBagRecorder(...) as rec`` yields both objects; an
+    error mid-run propagates, and the bag is still finished: metadata.yaml written, the 5
+    states recorded before the error (10 ms at every 2nd 1-ms step) readable."""
+    path = tmp_path / "crash"
+    with (
+        pytest.raises(RuntimeError, match="controller crashed"),
+        Simulation("biped") as sim,
+        SimBagRecorder(path, sim) as rec,
+    ):
+        assert isinstance(sim, Simulation) and isinstance(rec, SimBagRecorder)
+        sim.run(0.01, callback=rec, every=2)
+        raise RuntimeError("controller crashed")
+    assert (path / "metadata.yaml").is_file()
+    assert len(list(BagReader(path).messages(["/joint_states"], raw=True))) == 5
