@@ -177,7 +177,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--disturbances",
         type=float,
         nargs="+",
-        default=[0.1, 0.2, 0.3, 0.35, 0.4, 0.42, 0.44, 0.46, 0.5, 0.6, 0.7, 0.8],
+        default=[0.1, 0.2, 0.3, 0.35, 0.4, 0.42, 0.43, 0.44, 0.45, 0.46, 0.5, 0.6, 0.7, 0.8],
         help="pelvis Δv along +x [m/s]",
     )
     ap.add_argument("--duration", type=float, default=3.0, help="simulated time per run [s]")

@@ -12,23 +12,31 @@ desired COM velocity is formed from one of two momentum references (Fig. 4.6):
 
 K = 5 s⁻¹ (thesis), l̄_C = m v̄_C. With ``stepping`` on, a step is taken when the SFPE flags
 ``step_needed`` with Ŝ outside the support polygon on ``step_persistence`` consecutive ticks
-(Fig. 4.8b): the raised foot swings (quintic pose splines) to land its sole centre at Ŝ_x,
-keeping its lateral offset.
+(Fig. 4.8b): the raised foot swings (quintic pose splines) to land its sole centre at Ŝ_x
+(at most ``max_step_length`` ahead of the stance sole centre), keeping its lateral offset.
 
 Where this departs from the thesis (Atlas in Drake, torque-controlled by the CMM QP of its
 ref. [112], which tracks l̄_C with PD gains on the momentum error). The humanoid here is
 position-servoed (PD + static feed-forward, `sim_bridge`), so the momentum reference cannot
-be a QP cost. Instead v̄_C is the feed-forward velocity of the horizontal COM task of the
-prioritized IK (`control.whole_body_ik`, stance foot at level 1, COM + pelvis at level 2,
-posture at level 3), with zero position error, so the IK moves the joint reference to give
-the COM exactly the velocity v̄_C; the servos' derivative term, acting on q̇ − q̇_ref, is the
-damping of the actual COM velocity towards v̄_C. The COM height is held at its initial value.
-The upper body is held static by locking it out of the IK model (`pin.buildReducedModel` at
-the keyframe angles) and servoing it to the keyframe. The pelvis disturbance is applied so
-that the stance sole stays at rest: the stance-leg joint velocities are set to cancel the
-sole velocity the base twist would give it (Δv applied to the free joint alone would move
-the planted foot too, which MuJoCo's contact then stops through an impulse). The swing foot
-keeps its joint velocities at zero, so it moves with the pelvis.
+be a QP cost. Instead the COM velocity
+
+    v_cmd = v̄_C + D (v̄_C − v_C),    D = ``damping`` (0.5),
+
+is the feed-forward velocity of the horizontal COM task of the prioritized IK
+(`control.whole_body_ik`: stance foot at level 1, COM + pelvis orientation at level 2, the
+COM height at level 2 in single support and 3 in double support, posture at level 3), with
+zero position error, so the IK moves the joint reference to give the COM the velocity v_cmd.
+The D term is the "damping on the COM velocity" of section 4.2, the kinematic counterpart of
+the QP's PD on the momentum error: without it (D = 0) the COM-based loop on this robot let a
+lateral oscillation grow until it fell sideways 2–3 s after a 0.3 m/s sagittal disturbance.
+The COM height is held at its initial value. The upper body is held static by locking it out
+of the IK model (`pin.buildReducedModel` at the keyframe angles) and servoing it to the
+keyframe. The pelvis disturbance is applied so that the stance sole stays at rest: the
+stance-leg joint velocities are set to cancel the sole velocity the base twist would give it
+(Δv applied to the free joint alone would move the planted foot too, which MuJoCo's contact
+then stops through an impulse); the raised foot moves with the pelvis. After a touchdown the
+target point becomes the midpoint of the two sole centres and the reference the COM-based one
+(the SFPE's single-support anchor model does not describe the double-support phase).
 
 A fall is declared when the COM drops below ``fall_height_ratio`` of its initial height or a
 body other than a foot touches the ground; a run survives when it does not fall within
@@ -105,6 +113,8 @@ class ExperimentConfig:
         fall_height_ratio: COM height fraction below which the robot has fallen [-].
         stop_on_fall: end the run at the fall.
         ik: IK parameter overrides (flat names of `IkParameters`, except ``dt``).
+        damping: D of the commanded COM velocity (1 + D) v̄_C − D v_C [-], the damping on
+            the COM velocity of section 4.2 (see the module docstring).
     """
 
     model: str = "humanoid"
@@ -131,6 +141,8 @@ class ExperimentConfig:
         for name in ("gain", "max_com_speed", "duration", "control_period", "swing_duration"):
             if not getattr(self, name) > 0.0:
                 raise ConfigError(f"{name} must be > 0; got {getattr(self, name)}")
+        if not self.damping >= 0.0:
+            raise ConfigError(f"damping must be ≥ 0; got {self.damping}")
         if self.step_persistence < 1:
             raise ConfigError(f"step_persistence must be ≥ 1 tick; got {self.step_persistence}")
         if any(k == "dt" for k, _ in self.ik):

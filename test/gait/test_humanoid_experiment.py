@@ -136,3 +136,37 @@ def test_largest_survived_stops_at_the_first_fall(com_small, com_large):
     assert largest_survived([com_large, com_small]) == pytest.approx(SMALL)
     assert largest_survived([com_large, com_small, above]) == pytest.approx(SMALL)
     assert largest_survived([com_large]) is None
+
+
+BETWEEN = 0.44  # m/s: between the two measured lean thresholds (COM-based 0.42, SFPE-based 0.44)
+
+
+def test_sfpe_reference_survives_a_disturbance_the_com_reference_does_not(sim):
+    """Figs. 4.7b vs 4.8a: at Δv = 0.44 m/s, with single support at rest before it and no step,
+    the COM-based reference falls while the SFPE-based one, which asks for backward momentum
+    from the first tick, leans back and brings the COM to rest over the stance foot."""
+    cfg = ExperimentConfig(duration=2.5)
+    com = run_disturbance(BETWEEN, dataclasses.replace(cfg, reference="com"), sim)
+    sfpe = run_disturbance(BETWEEN, dataclasses.replace(cfg, reference="sfpe"), sim)
+    assert not com.survived
+    assert sfpe.survived and not sfpe.stepped
+    assert np.max(sfpe.com[:, 0]) < float(sfpe.stance_sole[:, 0].max())
+    assert sfpe.final_com_speed < 0.1
+
+
+def test_sfpe_step_is_triggered_at_once_and_lands_ahead_of_the_stance_foot(sim):
+    """Fig. 4.8b mechanics: for Δv = 0.6 m/s the SFPE stays outside the foot, the step is
+    triggered after `step_persistence` ticks, well before the ICP-based robot would fall, and
+    the raised foot lands ahead of the stance foot's toe, towards Ŝ. (It lands short of the
+    target: the body pitches forward during the swing, so the sole meets the ground early;
+    measured 0.21 m for a 0.35 m target.)"""
+    cfg = ExperimentConfig(reference="sfpe", stepping=True, duration=1.0)
+    r = run_disturbance(LARGE, cfg, sim)
+    assert r.step_time is not None and r.touchdown_time is not None
+    assert r.step_time == pytest.approx(r.events["sfpe"].first_persistent_step)
+    assert r.step_time < 0.1  # the SFPE flags the step at once (predictive)
+    assert r.swing_sole is not None and r.step_target is not None
+    centre = r.swing_sole.mean(axis=0)
+    assert float(r.stance_sole[:, 0].max()) < centre[0] <= r.step_target[0] + 0.03
+    assert r.step_target[0] <= r.points["sfpe"][0, 0]  # the target is Ŝ_x, clipped
+    assert "double" in r.phase
