@@ -1,0 +1,264 @@
+#!/usr/bin/env python3
+"""The closed loop over ROS: sim_bridge + estimator_node + gait_node + tracking_node, in lockstep.
+
+Each node runs as its own process (as ``launch/balance.launch.py`` starts them for live use),
+talking over real DDS. The sim bridge runs with ``pacing: lockstep``,
+``lockstep_steps_per_command: 5`` and ``publish_every: 5``: every ``/joint_commands`` message
+advances the physics 5 ms and publishes the next state, so the loop
+
+    sim state (t) → estimator_node → /balance/estimate (t) → gait_node → /gait/targets (t)
+    → tracking_node → /joint_commands (t) → sim steps to t + 5 ms → …
+
+runs at whatever speed the machine allows and is the in-process runner's tick sequence
+(``balance_estimators.gait.runner``), only over DDS. This driver starts the four nodes, waits
+until they are connected, kicks the loop with one ``/sim/step``, applies the ``--push`` es through
+``/sim/apply_push`` when their time is reached, pauses the simulation at ``--duration`` and prints one
+JSON summary line: simulated and wall time, ticks per wall second, the gait states entered,
+steps taken, the pelvis height range, whether the robot stayed up, and how often the loop had
+to be re-kicked (a stall: no state for ``--stall-timeout`` wall seconds).
+
+Usage::
+
+    .venv/bin/python scripts/ros_closed_loop.py --duration 3 --push 1.0 40 0
+    .venv/bin/python scripts/ros_closed_loop.py --push 1.0 120 0   # 12 N·s: a recovery step
+
+Run it on a ROS domain of its own (``ROS_DOMAIN_ID``) when other ROS processes share the
+machine; the tests pick a free one (``test/conftest.py``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+STEPS_PER_TICK = 5
+NODES: dict[str, tuple[str, list[str]]] = {
+    "estimator_node": (
+        "balance_estimators.nodes.estimator_node",
+        # the gait's reference as in the in-process runner (see gait/runner.py Scenario)
+        ["sfpe.angular_momentum:=measured", "publish.points:=false", "publish.markers:=false"],
+    ),
+    "gait_node": ("balance_estimators.nodes.gait_node", []),
+    "tracking_node": ("balance_estimators.nodes.tracking_node", []),
+    "sim_bridge": (
+        "sim_bridge.node",
+        [
+            "pacing:=lockstep",
+            f"lockstep_steps_per_command:={STEPS_PER_TICK}",
+            f"publish_every:={STEPS_PER_TICK}",
+        ],
+    ),
+}
+
+
+class NodeProcess:
+    """One node executable; its output is read by a thread (a full pipe would block it)."""
+
+    def __init__(self, name: str, module: str, params: Sequence[str]) -> None:
+        args = [sys.executable, "-m", module, "--ros-args"]
+        for p in params:
+            args += ["-p", p]
+        self.name = name
+        self.lines: list[str] = []
+        self.proc = subprocess.Popen(
+            args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT
+        )
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.lines.append(line.rstrip())
+
+    def up(self) -> bool:
+        return any(" up" in line for line in self.lines)
+
+    def stop(self) -> int:
+        """SIGINT, then kill after 10 s; returns the exit code."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(2)
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self._reader.join(timeout=2)
+        return int(self.proc.returncode)
+
+
+def run(
+    duration: float,
+    pushes: Sequence[tuple[float, float, float]],
+    start_timeout: float = 120.0,
+    stall_timeout: float = 10.0,
+) -> dict[str, Any]:
+    """Start the graph, run the loop for ``duration`` simulated seconds; the summary dict.
+
+    ``pushes``: (start time [s], force x [N], force y [N]) of 0.1 s pushes at the torso.
+    """
+    import rclpy
+    from balance_msgs.msg import GaitTargets
+    from balance_msgs.srv import ApplyPush, StepSim
+    from nav_msgs.msg import Odometry
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from std_srvs.srv import SetBool
+
+    procs: list[NodeProcess] = []
+    rclpy.init()
+    node = rclpy.create_node("ros_closed_loop_driver")
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    odom: list[tuple[int, float]] = []
+    states: list[tuple[str, float]] = []  # (state, first tick in it [s])
+    steps_taken = [0]
+    commands = [0]
+
+    def on_odom(msg: Any) -> None:
+        odom.append(
+            (msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec, msg.pose.pose.position.z)
+        )
+
+    def on_targets(msg: Any) -> None:
+        if not states or states[-1][0] != msg.state:
+            t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            states.append((msg.state, t))
+            if msg.state == "Settle":
+                steps_taken[0] += 1
+
+    node.create_subscription(Odometry, "/base_odom", on_odom, qos)
+    node.create_subscription(GaitTargets, "/gait/targets", on_targets, qos)
+    node.create_subscription(
+        JointState, "/joint_commands", lambda _m: commands.__setitem__(0, commands[0] + 1), qos
+    )
+    step = node.create_client(StepSim, "/sim/step")
+    apply_push = node.create_client(ApplyPush, "/sim/apply_push")
+    pause = node.create_client(SetBool, "/sim/pause")
+
+    def spin(t: float = 0.01) -> None:
+        rclpy.spin_once(node, timeout_sec=t)
+
+    def call(client: Any, request: Any, timeout: float = 30.0) -> Any:
+        future = client.call_async(request)
+        deadline = time.monotonic() + timeout
+        while not future.done() and time.monotonic() < deadline:
+            spin()
+        return future.result() if future.done() else None
+
+    summary: dict[str, Any] = {}
+    try:
+        t_start = time.monotonic()
+        for name, (module, params) in NODES.items():
+            procs.append(NodeProcess(name, module, params))
+        while not all(p.up() for p in procs):
+            dead = [p.name for p in procs if p.proc.poll() is not None]
+            if dead or time.monotonic() - t_start > start_timeout:
+                raise RuntimeError(f"nodes did not come up (dead: {dead})")
+            spin(0.1)
+        graph = {
+            "/joint_states": 3,  # estimator, gait, tracking
+            "/base_odom": 4,  # + this driver
+            "/foot_contacts": 3,
+            "/balance/estimate": 1,
+            "/gait/targets": 2,  # tracking + this driver
+            "/joint_commands": 2,  # sim + this driver
+        }
+        while not all(node.count_subscribers(t) >= n for t, n in graph.items()) or not all(
+            c.service_is_ready() for c in (step, apply_push, pause)
+        ):
+            if time.monotonic() - t_start > start_timeout:
+                raise RuntimeError(
+                    f"graph incomplete: { {t: node.count_subscribers(t) for t in graph} }"
+                )
+            spin(0.1)
+        t_up = time.monotonic() - t_start
+        end_time = time.monotonic() + 1.0  # let the nodes' own discovery finish too
+        while time.monotonic() < end_time:
+            spin(0.05)
+        t0 = time.monotonic()
+        call(step, StepSim.Request(steps=STEPS_PER_TICK))
+        stalls, last_n, last_t = 0, 0, time.monotonic()
+        todo = sorted(pushes)
+        applied: list[dict[str, Any]] = []
+        end_ns = round(duration * 1e9)
+        while not odom or odom[-1][0] < end_ns:
+            spin()
+            if len(odom) != last_n:
+                last_n, last_t = len(odom), time.monotonic()
+            elif time.monotonic() - last_t > stall_timeout:
+                stalls += 1
+                last_t = time.monotonic()
+                call(step, StepSim.Request(steps=STEPS_PER_TICK))
+            if todo and odom and odom[-1][0] >= round(todo[0][0] * 1e9):
+                t_push, fx, fy = todo.pop(0)
+                req = ApplyPush.Request(body="torso", duration=0.1)
+                req.force.x, req.force.y = fx, fy
+                res = call(apply_push, req)
+                applied.append(
+                    {
+                        "time": t_push,
+                        "force": [fx, fy, 0.0],
+                        "accepted": bool(res and res.accepted),
+                        "message": res.message if res else "no answer",
+                    }
+                )
+        call(pause, SetBool.Request(data=True))
+        wall = time.monotonic() - t0
+        for _ in range(20):
+            spin(0.01)
+        heights = [z for _, z in odom]
+        z0 = heights[0]
+        summary = {
+            "sim_time": odom[-1][0] * 1e-9,
+            "wall_time": wall,
+            "start_up": t_up,
+            "ticks": len(odom),
+            "ticks_per_wall_s": len(odom) / wall,
+            "real_time_factor": odom[-1][0] * 1e-9 / wall,
+            "commands": commands[0],
+            "states": states,
+            "steps_taken": steps_taken[0],
+            "pelvis_height": {"start": z0, "min": min(heights), "end": heights[-1]},
+            "survived": min(heights) > 0.7 * z0,
+            "final_state": states[-1][0] if states else None,
+            "pushes": applied,
+            "stalls": stalls,
+        }
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        codes = {p.name: p.stop() for p in procs}
+        summary["exit_codes"] = codes
+        summary["tracebacks"] = [p.name for p in procs if any("Traceback" in x for x in p.lines)]
+    return summary
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--duration", type=float, default=3.0, help="simulated seconds")
+    ap.add_argument(
+        "--push",
+        nargs=3,
+        type=float,
+        action="append",
+        metavar=("TIME", "FX", "FY"),
+        help="a 0.1 s push at the torso: start [s], force x, y [N] (repeatable)",
+    )
+    ap.add_argument("--stall-timeout", type=float, default=10.0, help="wall s without a state")
+    a = ap.parse_args(argv)
+    pushes = [tuple(p) for p in (a.push or [])]
+    summary = run(a.duration, pushes, stall_timeout=a.stall_timeout)
+    print(json.dumps(summary))
+    return 0 if summary.get("survived") else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
