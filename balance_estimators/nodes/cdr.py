@@ -288,7 +288,7 @@ _POINT_STAMPED, _WORLD_BYTES = _point_stamped_struct()
 def encode_point_stamped(stamp: int, point: Sequence[float] | FloatArray) -> bytes:
     """geometry_msgs/PointStamped (frame ``world``) bytes at ``stamp`` ns."""
     sec, nsec = divmod(int(stamp), 1_000_000_000)
-    x, y, z = (float(c) for c in point)
+    x, y, z = point.tolist() if isinstance(point, np.ndarray) else (float(c) for c in point)
     return ENCAPSULATION + _POINT_STAMPED.pack(sec, nsec, len(_WORLD_BYTES), _WORLD_BYTES, x, y, z)
 
 

@@ -16,6 +16,7 @@ Each case is counted on /diagnostics and logged at most every 5 s.
 
 from __future__ import annotations
 
+import math
 import sys
 from collections import deque
 from typing import Any
@@ -285,18 +286,17 @@ def make_node() -> Any:
                     return None
                 self.diag.count("assumed_contacts")
                 return (True, True), None
-            by_name = {f.name: f for f in c.feet}
-            flags = []
-            fz_sum, cop = 0.0, np.zeros(3)
-            for name in self.feet:
-                f = by_name.get(name)
-                flags.append(bool(f is not None and f.in_contact))
-                if f is not None and f.in_contact:
+            flags = [False, False]
+            fz_sum, cx, cy, cz = 0.0, 0.0, 0.0, 0.0
+            for f in c.feet:
+                if f.in_contact and f.name in self.feet:
+                    flags[self.feet.index(f.name)] = True
                     fz = max(f.wrench[2], 0.0)
                     fz_sum += fz
-                    cop += fz * np.array(f.cop)
-            ok = bool(np.isfinite(cop).all()) and fz_sum > 0.0
-            return (flags[0], flags[1]), (cop / fz_sum if ok else None)
+                    cx, cy, cz = cx + fz * f.cop[0], cy + fz * f.cop[1], cz + fz * f.cop[2]
+            ok = math.isfinite(cx + cy + cz) and fz_sum > 0.0
+            cop = np.array([cx / fz_sum, cy / fz_sum, cz / fz_sum]) if ok else None
+            return (flags[0], flags[1]), cop
 
         def process(
             self, js: JointStateData, odom: OdometryData, contact_msg: FootContactsData | None
@@ -320,7 +320,9 @@ def make_node() -> Any:
         def publish(self, result: Any, stamp: int) -> None:
             self.pub.publish(self.encoder.encode(result, stamp))
             for point in result.points if self.point_pubs else ():
-                self.point_pubs[point.name].publish(encode_point_stamped(stamp, point.point))
+                pub = self.point_pubs[point.name]
+                if pub.get_subscription_count():  # nobody listening: skip encoding and writing
+                    pub.publish(encode_point_stamped(stamp, point.point))
             self.count += 1
             if self.marker_pub is not None and self.count % self.p["publish.markers_every"] == 0:
                 self.marker_pub.publish(to_ros(MarkerArray, balance_markers_msg(result, stamp)))

@@ -23,18 +23,24 @@ from balance_estimators.robot import Robot, RobotState, state_from_joint_state
 __all__ = ["JointMap", "JointMapCache"]
 
 FloatArray = NDArray[np.float64]
+Vector = Sequence[float] | FloatArray
 
 
-def _finite(x: FloatArray, n: int, what: str) -> None:
-    if x.shape != (n,):
-        raise StateError(f"{what} must have length {n}; got {x.shape[0]}")
-    # one dot product flags NaN/inf (or magnitudes > 1e150); only then look element-wise
-    if not math.isfinite(float(x @ x)) and not np.isfinite(x).all():
-        raise StateError(f"{what} must be finite; got {x.tolist()}")
+def _floats(x: Vector, n: int, what: str) -> list[float]:
+    """``x`` as a list of ``n`` finite floats (StateError naming ``what`` otherwise)."""
+    values = x.tolist() if isinstance(x, np.ndarray) else [float(c) for c in x]
+    if len(values) != n or (values and isinstance(values[0], list)):
+        raise StateError(f"{what} must have length {n}; got shape {np.shape(values)}")
+    if not all(map(math.isfinite, values)):
+        raise StateError(f"{what} must be finite; got {values}")
+    return values
 
 
 class JointMap:
     """(q, v) from joint values in the order ``names`` plus the base pose and local twist.
+
+    Per message this is plain Python on lists (≈ 20 scalar stores): for a dozen joints that is
+    several times cheaper than numpy's per-call overhead on tiny arrays.
 
     Args:
         robot: the loaded (floating-base) robot.
@@ -49,29 +55,20 @@ class JointMap:
         state_from_joint_state(robot, list(names), np.zeros(n), np.zeros(n))  # name checks
         self.names = tuple(names)
         self._floating = robot.floating
-        self._q0 = robot.neutral().q.copy()
+        self._q0: list[float] = robot.neutral().q.tolist()
         self._nv = robot.model.nv
         known = {j.name: j for j in robot.joints}
-        src_b, dst_b, src_u, dst_u, dst_v = [], [], [], [], []
-        for k, name in enumerate(names):
-            j = known[name]
-            if j.unbounded:
-                src_u.append(k)
-                dst_u.append(j.idx_q)
-            else:
-                src_b.append(k)
-                dst_b.append(j.idx_q)
-            dst_v.append(j.idx_v)
-        self._src_b, self._dst_b = np.array(src_b, dtype=int), np.array(dst_b, dtype=int)
-        self._src_u, self._dst_u = np.array(src_u, dtype=int), np.array(dst_u, dtype=int)
-        self._dst_v = np.array(dst_v, dtype=int)
+        joints = [known[name] for name in names]
+        self._bounded = [(k, j.idx_q) for k, j in enumerate(joints) if not j.unbounded]
+        self._unbounded = [(k, j.idx_q) for k, j in enumerate(joints) if j.unbounded]
+        self._idx_v = [(k, j.idx_v) for k, j in enumerate(joints)]
 
     def state(
         self,
-        position: FloatArray,
-        velocity: FloatArray | None,
-        pose: FloatArray,
-        twist: FloatArray,
+        position: Vector,
+        velocity: Vector | None,
+        pose: Vector,
+        twist: Vector,
     ) -> RobotState:
         """(q, v) from joint positions (rad, m) and velocities (None → zeros) in ``names``
         order, the base pose (x, y, z, qx, qy, qz, qw) in the world frame and the base twist
@@ -81,35 +78,29 @@ class JointMap:
             StateError: wrong lengths, NaN/inf, a base quaternion of norm outside (0.9, 1.1).
         """
         n = len(self.names)
-        pos = np.asarray(position, dtype=float)
-        _finite(pos, n, "joint positions")
+        pos = _floats(position, n, "joint positions")
+        vel = None if velocity is None else _floats(velocity, n, "joint velocities")
         q = self._q0.copy()
-        v = np.zeros(self._nv)
-        if velocity is not None:
-            vel = np.asarray(velocity, dtype=float)
-            _finite(vel, n, "joint velocities")
-            v[self._dst_v] = vel
+        v = [0.0] * self._nv
         if self._floating:
-            p = np.asarray(pose, dtype=float)
-            t = np.asarray(twist, dtype=float)
-            _finite(p[3:7], 4, "base orientation (x, y, z, w)")
-            norm = float(np.linalg.norm(p[3:7]))
+            p = _floats(pose, 7, "base pose (x, y, z, qx, qy, qz, qw)")
+            t = _floats(twist, 6, "base twist (vx, vy, vz, wx, wy, wz)")
+            qx, qy, qz, qw = p[3:7]
+            norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
             if not 0.9 < norm < 1.1:
                 raise StateError(
                     f"base orientation (x, y, z, w) must be a unit quaternion; got norm {norm:.6g}"
                 )
-            _finite(t[0:3], 3, "base linear velocity")
-            _finite(t[3:6], 3, "base angular velocity")
-            _finite(p[0:3], 3, "base position")
-            q[0:3] = p[0:3]
-            q[3:7] = p[3:7] / norm
+            q[0:7] = (p[0], p[1], p[2], qx / norm, qy / norm, qz / norm, qw / norm)
             v[0:6] = t
-        q[self._dst_b] = pos[self._src_b]
-        if len(self._src_u):
-            theta = pos[self._src_u]
-            q[self._dst_u] = np.cos(theta)
-            q[self._dst_u + 1] = np.sin(theta)
-        return RobotState(q, v)
+        for k, i in self._bounded:
+            q[i] = pos[k]
+        for k, i in self._unbounded:
+            q[i], q[i + 1] = math.cos(pos[k]), math.sin(pos[k])
+        if vel is not None:
+            for k, i in self._idx_v:
+                v[i] = vel[k]
+        return RobotState(np.array(q), np.array(v))
 
 
 class JointMapCache:

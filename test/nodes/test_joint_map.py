@@ -51,8 +51,8 @@ def test_bad_values_raise_state_error(robot) -> None:  # type: ignore[no-untyped
         "joint positions": (np.zeros(n - 1), *good[1:]),
         "joint velocities": (good[0], np.full(n, math.nan), *good[2:]),
         "base orientation": (*good[:2], np.array([0, 0, 1, 0, 0, 0, 2.0]), good[3]),
-        "base position": (*good[:2], np.array([math.inf, 0, 1, 0, 0, 0, 1.0]), good[3]),
-        "base angular velocity": (*good[:3], np.array([0, 0, 0, 0, math.nan, 0])),
+        "base pose": (*good[:2], np.array([math.inf, 0, 1, 0, 0, 0, 1.0]), good[3]),
+        "base twist": (*good[:3], np.array([0, 0, 0, 0, math.nan, 0])),
     }
     for what, args in bad.items():
         with pytest.raises(StateError, match=what):
