@@ -34,7 +34,8 @@ of the IK model (`pin.buildReducedModel` at the keyframe angles) and servoing it
 keyframe. The pelvis disturbance is applied so that the stance sole stays at rest: the
 stance-leg joint velocities are set to cancel the sole velocity the base twist would give it
 (Δv applied to the free joint alone would move the planted foot too, which MuJoCo's contact
-then stops through an impulse); the raised foot moves with the pelvis. After a touchdown the
+then stops through an impulse); the raised foot moves with the pelvis. During a swing the
+COM height target is lowered by ``step_com_drop`` so the swing leg reaches. After a touchdown the
 target point becomes the midpoint of the two sole centres and the reference the COM-based one
 (the SFPE's single-support anchor model does not describe the double-support phase).
 
@@ -100,19 +101,26 @@ class ExperimentConfig:
         reference: momentum reference, "com" (Fig. 4.6a) or "sfpe" (Fig. 4.6b).
         stepping: take an SFPE-based step when the SFPE persistently flags one (Fig. 4.8b).
         gain: K of v̄_C = K·(target − point) [1/s] (thesis: 5).
-        max_com_speed: bound on |v̄_C| [m/s] (the IK's velocity limits bound it anyway).
+        max_com_speed: bound on |v̄_C| [m/s]. The CMM QP of the thesis cannot ask for more
+            than the contacts give; this kinematic loop can: with 1.5 m/s the SFPE reference
+            after Δv = 0.6 m/s unloaded the stance foot (normal force 0 N after 17 ms, a hop),
+            with 0.5 m/s the normal force stayed above 220 N (weight 601 N).
         duration: simulated time after the disturbance [s].
         control_period: controller period [s], a multiple of the physics step.
         step_persistence: consecutive ticks of SFPE step_needed (outside the SP) that
             trigger a step [-].
         swing_duration: time from the step trigger to touchdown [s].
         swing_clearance: sole height at the end of the forward part of the swing [m].
-        max_step_length: bound on the landing sole centre's x − stance sole centre's x [m].
+        max_step_length: bound on the landing sole centre's x − stance sole centre's x [m]:
+            with the hip 0.69 m above the ankle at touchdown the leg reaches ≈ 0.2 m ahead of
+            the hip; 0.35 m put the knee at its limit and the IK bent the stance knee instead.
         touchdown_depth: the landing target sits this far below the ground plane [m], so
             the sole reaches the ground even if the swing lags.
         fall_height_ratio: COM height fraction below which the robot has fallen [-].
         stop_on_fall: end the run at the fall.
         ik: IK parameter overrides (flat names of `IkParameters`, except ``dt``).
+        step_com_drop: the COM height target is lowered by this much over the swing [m], so
+            that the swing leg (0.72 m hip–ankle at full stretch) reaches the landing point.
         damping: D of the commanded COM velocity (1 + D) v̄_C − D v_C [-], the damping on
             the COM velocity of section 4.2 (see the module docstring).
     """
@@ -122,18 +130,19 @@ class ExperimentConfig:
     reference: MomentumReference = "com"
     stepping: bool = False
     gain: float = 5.0
-    max_com_speed: float = 1.5
+    max_com_speed: float = 0.5
     duration: float = 3.0
     control_period: float = 0.005
     step_persistence: int = 5
     swing_duration: float = 0.35
     swing_clearance: float = 0.03
-    max_step_length: float = 0.35
+    max_step_length: float = 0.25
     touchdown_depth: float = 0.01
     fall_height_ratio: float = 0.7
     stop_on_fall: bool = True
     ik: tuple[tuple[str, Any], ...] = ()
     damping: float = 0.5
+    step_com_drop: float = 0.1
 
     def __post_init__(self) -> None:
         if self.reference not in ("com", "sfpe"):
@@ -141,6 +150,8 @@ class ExperimentConfig:
         for name in ("gain", "max_com_speed", "duration", "control_period", "swing_duration"):
             if not getattr(self, name) > 0.0:
                 raise ConfigError(f"{name} must be > 0; got {getattr(self, name)}")
+        if not self.step_com_drop >= 0.0:
+            raise ConfigError(f"step_com_drop must be ≥ 0 m; got {self.step_com_drop}")
         if not self.damping >= 0.0:
             raise ConfigError(f"damping must be ≥ 0; got {self.damping}")
         if self.step_persistence < 1:
@@ -401,6 +412,12 @@ def run_disturbance(
     idx_full_v = np.array([robot.joint(n).idx_v for n in robot.joint_names])
     idx_leg_q = np.array([legs.joint(n).idx_q for n in leg_names])
     q_hold = st0.q.copy()
+    leg_in_names = np.array(
+        [names_index for names_index, n in enumerate(robot.joint_names) if n in leg_names]
+    )
+    leg_order = [robot.joint_names[k] for k in leg_in_names]
+    if leg_order != list(leg_names):
+        raise ConfigError(f"leg joints {leg_order} are not in the IK model's order {leg_names}")
 
     def to_legs(q: FloatArray) -> FloatArray:
         out = np.zeros(legs.model.nq)
@@ -473,7 +490,6 @@ def run_disturbance(
 
         goal = target
         if phase == "double":
-            pin.framesForwardKinematics(robot.model, full_data, st.q)
             goal = 0.5 * (
                 _corners(robot, full_data, stance_frame, geometry[stance_frame]).mean(axis=0)
                 + _corners(robot, full_data, swing_frame, geometry[swing_frame]).mean(axis=0)
@@ -485,14 +501,18 @@ def run_disturbance(
         v_cmd[:2] += cfg.damping * (v_bar[:2] - np.asarray(est.com_velocity)[:2])
         q_lin = ik.linearization_point(q_legs)
         c_ik = np.asarray(pin.centerOfMass(legs.model, leg_data, q_lin), dtype=float)
-        com_target = np.array([c_ik[0], c_ik[1], com_height])
+        height = com_height
+        if phase != "single" and swing_plan is not None:
+            ramp = min(1.0, (t - swing_plan.trigger) / cfg.swing_duration)
+            height = com_height - ramp * cfg.step_com_drop
+        com_target = np.array([c_ik[0], c_ik[1], height])
         feet_targets = {
             stance_frame: pose[stance_frame],
             swing_frame: swing_plan.sample(t)
             if phase == "swing" and swing_plan is not None
             else pose[swing_frame],
         }
-        support = (stance == "left", stance == "right")
+        support = (True, True) if phase == "double" else (stance == "left", stance == "right")
         L, Rt = feet_targets["left_foot"], feet_targets["right_foot"]
         res = ik.solve(
             q_legs,
@@ -514,10 +534,7 @@ def run_disturbance(
         q_cmd[:7] = st.q[:7]
         q_cmd[idx_full_q] = res.positions
         qd_cmd = np.zeros(len(names))
-        leg_pos = {n: k for k, n in enumerate(leg_names)}
-        for k, n in enumerate(names):
-            if n in leg_pos:
-                qd_cmd[k] = res.velocities[leg_pos[n]]
+        qd_cmd[leg_in_names] = res.velocities
         frames = [robot.frame_id(stance_frame)]
         if phase == "double":
             frames.append(robot.frame_id(swing_frame))

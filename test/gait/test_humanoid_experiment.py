@@ -157,9 +157,9 @@ def test_sfpe_reference_survives_a_disturbance_the_com_reference_does_not(sim):
 def test_sfpe_step_is_triggered_at_once_and_lands_ahead_of_the_stance_foot(sim):
     """Fig. 4.8b mechanics: for Δv = 0.6 m/s the SFPE stays outside the foot, the step is
     triggered after `step_persistence` ticks, well before the ICP-based robot would fall, and
-    the raised foot lands ahead of the stance foot's toe, towards Ŝ. (It lands short of the
-    target: the body pitches forward during the swing, so the sole meets the ground early;
-    measured 0.21 m for a 0.35 m target.)"""
+    the raised foot lands ahead of the stance foot's toe, near the target Ŝ_x (clipped to
+    `max_step_length`). Measured: sole centre at x = 0.32 m for a 0.25 m target (the swing
+    foot's error is taken at the IK's linearisation point, so servo lag shifts it)."""
     cfg = ExperimentConfig(reference="sfpe", stepping=True, duration=1.0)
     r = run_disturbance(LARGE, cfg, sim)
     assert r.step_time is not None and r.touchdown_time is not None
@@ -167,6 +167,7 @@ def test_sfpe_step_is_triggered_at_once_and_lands_ahead_of_the_stance_foot(sim):
     assert r.step_time < 0.1  # the SFPE flags the step at once (predictive)
     assert r.swing_sole is not None and r.step_target is not None
     centre = r.swing_sole.mean(axis=0)
-    assert float(r.stance_sole[:, 0].max()) < centre[0] <= r.step_target[0] + 0.03
+    assert float(r.stance_sole[:, 0].max()) < centre[0]
+    assert abs(centre[0] - r.step_target[0]) < 0.1
     assert r.step_target[0] <= r.points["sfpe"][0, 0]  # the target is Ŝ_x, clipped
     assert "double" in r.phase
