@@ -42,8 +42,15 @@ estimator_node:
       # desired final state theta*, omega* (0, 0: COM at rest over the SFPE point)
       final_theta: 0.0
       final_omega: 0.0
-      # "thesis" (rigid-body momenta, eqs. 4.1-4.2) or "measured" (angular momentum about A0)
-      angular_momentum: "thesis"
+      # "measured" (angular momentum about A0: k_A = k_C + (C - A0) x m v_C, projected on e_phi
+      # and z) or "thesis" (rigid-body momenta, eqs. 4.1-4.2). Default "measured": eq. (4.2)
+      # takes gamma = v_phi / rho, i.e. assumes the body yaws with the COM's azimuth rate about
+      # the vertical through A0, so T^gamma >= 1/2 I^gamma_C v_phi^2 / rho^2 diverges as the COM
+      # passes beside that vertical in single support (rho -> 0): +24 J of fictitious energy
+      # and 0.2-0.3 m jumps of the SFPE point per tick on the biped. The measured momentum
+      # keeps T^gamma <= 1/2 m v^2 and is continuous (test_sfpe.py); for a body that does
+      # rotate rigidly with the pendulum both forms agree.
+      angular_momentum: "measured"
     # node only (balance_estimators/nodes/estimator_node.py)
     input:
       # largest |stamp(/joint_states) - stamp(/base_odom or /foot_contacts)| accepted, s

@@ -372,3 +372,33 @@ def test_dcm_over_the_sp_with_com_beyond_an_edge_is_the_no_step_case() -> None:
         assert r.anchor[0] == pytest.approx(0.1)
     assert beyond.point[0] < 0.1 - 1e-3
     assert abs(beyond.point[0] - inside.point[0]) < 0.02
+
+
+def test_thesis_t_gamma_is_unbounded_as_rho_vanishes_measured_is_bounded() -> None:
+    """Constructed state: C at horizontal distance ρ from the vertical of Â0, moving sideways
+    (v_φ = v) with no spin of its own (k_C = 0). Eq. (4.2) sets k^γ = (I^γ_C + m l² sin²θ) γ
+    with γ = v_φ/ρ, i.e. the body is assumed to yaw with C's azimuth rate, so
+    T^γ = k²/(2 J) → ½ I^γ_C v²/ρ² without bound as ρ → 0 (fictitious energy: the body does
+    not yaw). The measured k^γ = k_C,z + m (r × v)_z = m ρ v gives T^γ = (mρv)²/(2(I^γ_C + mρ²))
+    ≤ ½ m v², continuous and → 0 with ρ; E0 stays the physical ½ m v² + m g h at most."""
+    v, h = 0.3, 0.6
+    anchor = np.zeros(3)
+    prev = None
+    for rho in np.geomspace(0.1, 1e-6, 6):
+        s = _state([rho, 0.0, h], [0.0, v, 0.0])
+        out = {}
+        for model in ("thesis", "measured"):
+            sph = spherical_state(s, anchor, G_ACC, model)  # type: ignore[arg-type]
+            j = sph.inertia_gamma + M_KG * sph.l0**2 * math.sin(sph.theta) ** 2
+            out[model] = (sph.k_gamma**2 / (2.0 * j), sph.energy)
+        t_th, e_th = out["thesis"]
+        t_me, e_me = out["measured"]
+        i_g = INERTIA[2, 2]
+        assert t_th == pytest.approx(0.5 * (i_g + M_KG * rho**2) * (v / rho) ** 2, rel=1e-9)
+        assert t_me == pytest.approx((M_KG * rho * v) ** 2 / (2 * (i_g + M_KG * rho**2)), rel=1e-9)
+        assert e_th >= t_th  # the fictitious T^γ is all in E0, the energy eq. (4.14) absorbs
+        assert t_me <= 0.5 * M_KG * v**2 and e_me <= 0.5 * M_KG * v**2 + M_KG * G_ACC * h + 1e-9
+        if prev is not None:  # ρ shrinks 10x per row: thesis T^γ grows ~100x, measured shrinks
+            assert t_th > 50.0 * prev[0] and t_me < prev[1]
+        prev = (t_th, t_me)
+    assert prev is not None and prev[0] > 1e9 and prev[1] < 1e-6  # J, at ρ = 1 µm
