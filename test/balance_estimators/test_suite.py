@@ -83,7 +83,9 @@ def test_translation_and_yaw_move_every_point_rigidly(
 
 
 def _mirror(robot: Robot, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Mirror a state about the world x–z plane: y → −y, left ↔ right, roll/yaw angles negated."""
+    """Mirror a state about the world x–z plane: y → −y, left ↔ right, roll/yaw angles negated
+    (joints named after their x/z axes; a joint without a side, e.g. waist_roll, is its own
+    mirror image)."""
     S = np.diag([1.0, -1.0, 1.0])
     qm, vm = q.copy(), v.copy()
     qm[0:3] = S @ q[0:3]
@@ -92,26 +94,26 @@ def _mirror(robot: Robot, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.
     vm[3:6] = -S @ v[3:6]
     for j in robot.joints:
         side, other = ("left", "right") if j.name.startswith("left") else ("right", "left")
-        if not j.name.startswith(side):
-            continue
-        o = robot.joint(other + j.name[len(side) :])
+        o = robot.joint(other + j.name[len(side) :]) if j.name.startswith(side) else j
         sign = -1.0 if ("roll" in j.name or "yaw" in j.name) else 1.0
         qm[o.idx_q] = sign * q[j.idx_q]
         vm[o.idx_v] = sign * v[j.idx_v]
     return qm, vm
 
 
+@pytest.mark.parametrize("name", ["biped", "humanoid"])
 @pytest.mark.parametrize("contacts", [(True, True), (True, False)])
 def test_mirrored_state_gives_mirrored_points(
-    biped_suite: BalanceEstimator, contacts: tuple[bool, bool]
+    name: str, contacts: tuple[bool, bool], request: pytest.FixtureRequest
 ) -> None:
-    """The biped is left/right symmetric: the mirrored state (contacts swapped) yields the
-    mirrored COM, momentum and balance points."""
+    """Both bundled robots are left/right symmetric: the mirrored state (contacts swapped)
+    yields the mirrored COM, momentum and all six balance points, with the same statuses."""
+    suite = BalanceEstimator(request.getfixturevalue(name))
     S = np.diag([1.0, -1.0, 1.0])
-    for q, v in _standing_states(biped_suite.robot, 8, 1):
-        ref = biped_suite.estimate(q, v, contacts)
-        qm, vm = _mirror(biped_suite.robot, q, v)
-        mir = biped_suite.estimate(qm, vm, contacts[::-1])
+    for q, v in _standing_states(suite.robot, 8, 1):
+        ref = suite.estimate(q, v, contacts)
+        qm, vm = _mirror(suite.robot, q, v)
+        mir = suite.estimate(qm, vm, contacts[::-1])
         np.testing.assert_allclose(mir.com, S @ ref.com, atol=1e-12)
         np.testing.assert_allclose(mir.angular_momentum, -S @ ref.angular_momentum, atol=1e-10)
         np.testing.assert_allclose(_points(mir), _points(ref) @ S, atol=1e-9)
