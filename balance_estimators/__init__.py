@@ -4,6 +4,7 @@ Pure-Python algorithms on numpy arrays and Pinocchio models (no rclpy here); the
 nodes live in ``balance_estimators.nodes`` and only convert messages.
 """
 
+from balance_estimators._kernel_cache import install as _install_kernel_cache
 from balance_estimators.errors import (
     BalanceError,
     ConfigError,
@@ -13,6 +14,9 @@ from balance_estimators.errors import (
     StateError,
 )
 from balance_estimators.status import Status
+
+# before any kernel module is imported: numba caches keyed on all kernel sources (see module)
+_install_kernel_cache()
 
 __all__ = [
     "BalanceError",
