@@ -59,7 +59,7 @@ def install(directory: Path = PACKAGE_DIR) -> bool:
         return False
     directory = Path(directory).resolve()
     _DIGESTS[directory] = kernel_digest(directory)
-    impl: Any = caching.CacheImpl  # (named _CacheImpl before numba 0.61)
+    impl: Any = caching.CacheImpl  # numba 0.68 (older releases: _CacheImpl)
     classes = impl._locator_classes  # shared by every cache implementation (list, in place)
     if any(getattr(c, "_balance_kernel_locator", False) for c in classes):
         return True
