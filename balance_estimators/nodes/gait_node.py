@@ -82,6 +82,7 @@ def make_node() -> Any:
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
     from rcl_interfaces.msg import SetParametersResult
+    from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
     from rclpy.parameter import Parameter
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -131,12 +132,20 @@ def make_node() -> Any:
             self.create_subscription(BalanceEstimate, "/balance/estimate", self.on_estimate, qos)
             self.create_subscription(Twist, "/cmd_vel", self.on_cmd_vel, 10)
             self.add_on_set_parameters_callback(self.on_set_parameters)
-            self.get_logger().info(
+            up = (
                 f"{NODE_NAME} up: {self.robot.model.name}, feet {list(self.feet)}, "
                 f"reference {self.gait.reference}, stepping "
                 f"{'on' if self.gait.stepping_enabled else 'off'}, "
                 f"estimate timeout {self.gait.estimate_timeout:g} s"
             )
+            # logged from the first spin: Ctrl-C right after "up" then meets a spinning
+            # executor (not one under construction, whose __del__ prints a traceback)
+            steady = Clock(clock_type=ClockType.STEADY_TIME)  # also before /clock (sim time)
+            self._up_timer = self.create_timer(0.0, lambda: self._log_up(up), clock=steady)
+
+        def _log_up(self, line: str) -> None:
+            self.destroy_timer(self._up_timer)
+            self.get_logger().info(line)
 
         # ------------------------------------------------------------ parameters
         def on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
