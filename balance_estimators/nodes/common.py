@@ -8,6 +8,7 @@ in a list of :class:`ParamSpec`. A key in one place but not the other is an erro
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from collections import Counter
 from collections.abc import Callable, Sequence
@@ -199,9 +200,12 @@ def run_node(
 
     rclpy.init(args=list(args) if args is not None else sys.argv)
     node = None
+    spinner = None
     try:
-        node = make_node()
+        # The executor first: a node logs "up" when built, and Ctrl-C right after that must
+        # not meet an executor under construction (its __del__ then prints a traceback).
         spinner = executor() if executor is not None else _make_executor()
+        node = make_node()
         spinner.add_node(node)
         spinner.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -210,6 +214,13 @@ def run_node(
         print(f"{exe}: configuration error: {exc}", file=sys.stderr)
         return 2
     finally:
+        # Shut the executor down before the context: otherwise its __del__ (at exit) destroys
+        # a signal guard condition the context shutdown already invalidated and prints
+        # "InvalidHandle ... destruction was requested" (seen intermittently on Ctrl-C).
+        if spinner is not None:
+            # an executor already torn down by the signal has nothing left to shut down
+            with contextlib.suppress(Exception):
+                spinner.shutdown(timeout_sec=1.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
