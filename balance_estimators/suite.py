@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import os
 import time
+import types
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -312,8 +313,7 @@ def _state_core(
     return poly
 
 
-@njit(cache=True)
-def _batch_core_serial(
+def _batch_rows(
     mass: float,
     com: FloatArray,
     hg: FloatArray,
@@ -342,48 +342,9 @@ def _batch_core_serial(
     pts: FloatArray,
     extra: FloatArray,
 ) -> None:
-    """:func:`_state_core` over N rows, one thread (never starts numba's thread pool, so it is
-    safe in processes that fork afterwards)."""
-    for i in range(com.shape[0]):
-        _state_core(
-            mass, com[i], hg[i], inertia[i], m_left[i], m_right[i], contacts[i, 0],
-            contacts[i, 1], cops[i], has_cop, quats[i], sole_left, sole_right, enabled,
-            fpe_normal, fpe_base, b, g, phi_max, alpha_max, theta_star, omega_star, measured,
-            planes, polygons, counts, pts[i], extra[i],
-        )  # fmt: skip
-
-
-@njit(cache=True, parallel=True)
-def _batch_core_parallel(
-    mass: float,
-    com: FloatArray,
-    hg: FloatArray,
-    inertia: FloatArray,
-    m_left: FloatArray,
-    m_right: FloatArray,
-    contacts: NDArray[np.bool_],
-    cops: FloatArray,
-    has_cop: bool,
-    quats: FloatArray,
-    sole_left: FloatArray,
-    sole_right: FloatArray,
-    enabled: NDArray[np.bool_],
-    fpe_normal: FloatArray,
-    fpe_base: bool,
-    b: float,
-    g: float,
-    phi_max: float,
-    alpha_max: float,
-    theta_star: float,
-    omega_star: float,
-    measured: bool,
-    planes: FloatArray,
-    polygons: FloatArray,
-    counts: NDArray[np.int64],
-    pts: FloatArray,
-    extra: FloatArray,
-) -> None:
-    """:func:`_batch_core_serial` with the rows split over numba's threads (``prange``)."""
+    """:func:`_state_core` over N rows. Compiled twice (below): ``prange`` is a plain ``range``
+    in the serial build, which never starts numba's thread pool (safe in processes that fork
+    afterwards), and splits the rows over numba's threads in the ``parallel=True`` build."""
     for i in prange(com.shape[0]):
         _state_core(
             mass, com[i], hg[i], inertia[i], m_left[i], m_right[i], contacts[i, 0],
@@ -391,6 +352,25 @@ def _batch_core_parallel(
             fpe_normal, fpe_base, b, g, phi_max, alpha_max, theta_star, omega_star, measured,
             planes, polygons, counts, pts[i], extra[i],
         )  # fmt: skip
+
+
+def _compiled(py_func: Any, name: str, **flags: Any) -> Any:
+    """``njit(cache=True, **flags)`` of a copy of ``py_func`` named ``name``.
+
+    numba's cache index is keyed on a function's qualified name, line and bytecode, not on the
+    compile flags: two builds of one function would share (and overwrite) one cache entry, and
+    a process could load the parallel build as the serial one. Distinct names keep them apart.
+    """
+    f = types.FunctionType(
+        py_func.__code__, py_func.__globals__, name, py_func.__defaults__, py_func.__closure__
+    )
+    f.__qualname__ = name
+    f.__doc__ = py_func.__doc__
+    return njit(cache=True, **flags)(f)
+
+
+_batch_core_serial = _compiled(_batch_rows, "_batch_core_serial")
+_batch_core_parallel = _compiled(_batch_rows, "_batch_core_parallel", parallel=True)
 
 
 class BalanceEstimator:

@@ -205,6 +205,46 @@ def test_threaded_batch_equals_serial_batch(biped_suite: BalanceEstimator) -> No
     np.testing.assert_array_equal(serial.status, threaded.status)
 
 
+_BUILDS_PROBE = """
+import json, numpy as np, numba.np.ufunc.parallel as pool
+from balance_estimators import suite
+from balance_estimators.robot import load_robot
+est = suite.BalanceEstimator(load_robot({model!r}))
+n = est.robot.neutral()
+Q, V = np.tile(n.q, (8, 1)), np.tile(n.v, (8, 1))
+out = {{}}
+est.estimate_batch(Q, V, workers=1)
+out["pool_after_serial"] = bool(pool._is_initialized)
+est.estimate_batch(Q, V, workers=2)
+out["pool_after_parallel"] = bool(pool._is_initialized)
+out["hits"] = [sum(k.stats.cache_hits.values()) for k in
+               (suite._batch_core_serial, suite._batch_core_parallel)]
+print(json.dumps(out))
+"""
+
+
+def test_serial_and_parallel_builds_keep_separate_caches(
+    biped_suite: BalanceEstimator, biped: Robot
+) -> None:
+    """One body, two builds: loaded from the on-disk cache in a fresh process, the serial
+    build does not start numba's thread pool and the parallel one does (a shared cache entry
+    would hand one build's code to the other)."""
+    import json
+    import subprocess
+    import sys
+
+    n = biped.neutral()
+    biped_suite.estimate_batch(n.q[None, :], n.v[None, :], workers=1)  # both builds cached
+    biped_suite.estimate_batch(np.tile(n.q, (4, 1)), np.tile(n.v, (4, 1)), workers=2)
+    code = _BUILDS_PROBE.format(model=str(biped.source))
+    run = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True
+    )
+    out = json.loads(run.stdout.strip().splitlines()[-1])
+    assert out["hits"] == [1, 1], out  # both came from the cache, not compiled here
+    assert out["pool_after_serial"] is False and out["pool_after_parallel"] is True
+
+
 def test_config_file_builds_the_suite() -> None:
     """config/estimator.yaml is a valid ROS 2 parameter file for every estimator."""
     suite = estimator_from_yaml(ROOT / "config" / "estimator.yaml")
