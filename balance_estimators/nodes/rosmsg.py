@@ -24,14 +24,14 @@ def message_class(type_name: str) -> Any:
 
 
 @cache
-def _fields(cls: type) -> tuple[tuple[str, str | None, bool], ...]:
-    """(field, nested message type or None, is_sequence) for every field of ``cls``."""
+def _fields(cls: type) -> tuple[tuple[str, Any, bool], ...]:
+    """(field, nested message class or None, is_sequence) for every field of ``cls``."""
     out = []
     for field, typ in cls.get_fields_and_field_types().items():  # type: ignore[attr-defined]
         seq = typ.startswith("sequence<") or typ.endswith("]")
         base = typ[len("sequence<") : -1].split(",")[0] if typ.startswith("sequence<") else typ
         base = base.split("[")[0]
-        out.append((field, base if "/" in base else None, seq))
+        out.append((field, message_class(base) if "/" in base else None, seq))
     return tuple(out)
 
 
@@ -39,6 +39,14 @@ def to_ros(cls_or_name: type | str, data: Mapping[str, Any]) -> Any:
     """Build an rclpy message of ``cls_or_name`` from a nested mapping (missing fields: defaults)."""
     cls = message_class(cls_or_name) if isinstance(cls_or_name, str) else cls_or_name
     msg = cls()
+    _fill(msg, cls, data)
+    return msg
+
+
+def _fill(msg: Any, cls: type, data: Mapping[str, Any]) -> None:
+    """Set the fields of ``msg`` (a ``cls``) from ``data``; a nested message field is filled in
+    place (its default instance already exists: building a second one and assigning it through
+    the type-checking property costs twice as much)."""
     for field, nested, seq in _fields(cls):
         if field not in data:
             continue
@@ -48,8 +56,6 @@ def to_ros(cls_or_name: type | str, data: Mapping[str, Any]) -> Any:
                 msg, field, list(value) if seq and not isinstance(value, str | bytes) else value
             )
         elif seq:
-            sub = message_class(nested)
-            setattr(msg, field, [to_ros(sub, v) for v in value])
+            setattr(msg, field, [to_ros(nested, v) for v in value])
         else:
-            setattr(msg, field, to_ros(message_class(nested), value))
-    return msg
+            _fill(getattr(msg, field), nested, value)
