@@ -588,7 +588,7 @@ class SimBridgeNode(Node):
             cap = max(1, round(MAX_BACKLOG / self.sim.timestep))
             if n > cap:
                 self._lag = max(self._lag, (n - cap) * self.sim.timestep / self._rtf)
-                self._rt_step0 += n - cap
+                self._rt_step0 -= n - cap  # drop the backlog: the schedule restarts later
                 n = cap
             if n > 0:
                 self._advance(n)
