@@ -50,11 +50,7 @@ NODES: dict[str, tuple[str, list[str]]] = {
     "tracking_node": ("balance_estimators.nodes.tracking_node", []),
     "sim_bridge": (
         "sim_bridge.node",
-        [
-            "pacing:=lockstep",
-            f"lockstep_steps_per_command:={STEPS_PER_TICK}",
-            f"publish_every:={STEPS_PER_TICK}",
-        ],
+        [f"lockstep_steps_per_command:={STEPS_PER_TICK}", f"publish_every:={STEPS_PER_TICK}"],
     ),
 }
 
@@ -100,14 +96,19 @@ def run(
     pushes: Sequence[tuple[float, float, float]],
     start_timeout: float = 120.0,
     stall_timeout: float = 10.0,
+    pacing: str = "lockstep",
 ) -> dict[str, Any]:
     """Start the graph, run the loop for ``duration`` simulated seconds; the summary dict.
 
     ``pushes``: (start time [s], force x [N], force y [N]) of 0.1 s pushes at the torso.
+    ``pacing``: the sim bridge's; "realtime" runs without kicks (the sim steps on its own), and
+    times (duration, pushes) count from the sim time when the graph is complete.
     """
+    import numpy as np
     import rclpy
     from balance_msgs.msg import GaitTargets
     from balance_msgs.srv import ApplyPush, StepSim
+    from diagnostic_msgs.msg import DiagnosticArray
     from nav_msgs.msg import Odometry
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
@@ -121,11 +122,26 @@ def run(
     states: list[tuple[str, float]] = []  # (state, first tick in it [s])
     steps_taken = [0]
     commands = [0]
+    received: dict[int, float] = {}  # state stamp → wall time its odometry arrived here
+    latency: list[float] = []  # wall s from a state's arrival to its command's, here
+    diagnostics: dict[str, dict[str, str]] = {}
+
+    def stamp_of(msg: Any) -> int:
+        return int(msg.header.stamp.sec) * 10**9 + int(msg.header.stamp.nanosec)
 
     def on_odom(msg: Any) -> None:
-        odom.append(
-            (msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec, msg.pose.pose.position.z)
-        )
+        odom.append((stamp_of(msg), msg.pose.pose.position.z))
+        received[stamp_of(msg)] = time.monotonic()
+
+    def on_command(msg: Any) -> None:
+        commands[0] += 1
+        t = received.pop(stamp_of(msg), None)
+        if t is not None:
+            latency.append(time.monotonic() - t)
+
+    def on_diagnostics(msg: Any) -> None:
+        for st in msg.status:
+            diagnostics[st.name] = {kv.key: kv.value for kv in st.values}
 
     def on_targets(msg: Any) -> None:
         if not states or states[-1][0] != msg.state:
@@ -136,9 +152,8 @@ def run(
 
     node.create_subscription(Odometry, "/base_odom", on_odom, qos)
     node.create_subscription(GaitTargets, "/gait/targets", on_targets, qos)
-    node.create_subscription(
-        JointState, "/joint_commands", lambda _m: commands.__setitem__(0, commands[0] + 1), qos
-    )
+    node.create_subscription(JointState, "/joint_commands", on_command, qos)
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
     step = node.create_client(StepSim, "/sim/step")
     apply_push = node.create_client(ApplyPush, "/sim/apply_push")
     pause = node.create_client(SetBool, "/sim/pause")
@@ -157,7 +172,8 @@ def run(
     try:
         t_start = time.monotonic()
         for name, (module, params) in NODES.items():
-            procs.append(NodeProcess(name, module, params))
+            extra = [f"pacing:={pacing}"] if name == "sim_bridge" else []
+            procs.append(NodeProcess(name, module, [*params, *extra]))
         while not all(p.up() for p in procs):
             dead = [p.name for p in procs if p.proc.poll() is not None]
             if dead or time.monotonic() - t_start > start_timeout:
@@ -184,20 +200,24 @@ def run(
         while time.monotonic() < end_time:
             spin(0.05)
         t0 = time.monotonic()
-        call(step, StepSim.Request(steps=STEPS_PER_TICK))
+        lockstep = pacing == "lockstep"
+        sim_t0 = odom[-1][0] if odom else 0
+        if lockstep:
+            call(step, StepSim.Request(steps=STEPS_PER_TICK))
         stalls, last_n, last_t = 0, 0, time.monotonic()
         todo = sorted(pushes)
         applied: list[dict[str, Any]] = []
-        end_ns = round(duration * 1e9)
+        # realtime/fast: the sim ran while the graph came up; times count from here
+        end_ns = sim_t0 + round(duration * 1e9)
         while not odom or odom[-1][0] < end_ns:
             spin()
             if len(odom) != last_n:
                 last_n, last_t = len(odom), time.monotonic()
-            elif time.monotonic() - last_t > stall_timeout:
+            elif lockstep and time.monotonic() - last_t > stall_timeout:
                 stalls += 1
                 last_t = time.monotonic()
                 call(step, StepSim.Request(steps=STEPS_PER_TICK))
-            if todo and odom and odom[-1][0] >= round(todo[0][0] * 1e9):
+            if todo and odom and odom[-1][0] >= sim_t0 + round(todo[0][0] * 1e9):
                 t_push, fx, fy = todo.pop(0)
                 req = ApplyPush.Request(body="torso", duration=0.1)
                 req.force.x, req.force.y = fx, fy
@@ -212,17 +232,30 @@ def run(
                 )
         call(pause, SetBool.Request(data=True))
         wall = time.monotonic() - t0
-        for _ in range(20):
-            spin(0.01)
-        heights = [z for _, z in odom]
+        end = time.monotonic() + 1.5  # the nodes' last /diagnostics (1 s period)
+        while time.monotonic() < end:
+            spin(0.05)
+        lat = np.asarray(latency) * 1e3
+        window = [(t, z) for t, z in odom if t >= sim_t0]
+        heights = [z for _, z in window]
         z0 = heights[0]
         summary = {
-            "sim_time": odom[-1][0] * 1e-9,
+            "sim_time": (odom[-1][0] - sim_t0) * 1e-9,
             "wall_time": wall,
             "start_up": t_up,
-            "ticks": len(odom),
-            "ticks_per_wall_s": len(odom) / wall,
-            "real_time_factor": odom[-1][0] * 1e-9 / wall,
+            "start_sim_time": sim_t0 * 1e-9,
+            "ticks": len(window),
+            "ticks_per_wall_s": len(window) / wall,
+            "real_time_factor": (odom[-1][0] - sim_t0) * 1e-9 / wall,
+            "pacing": pacing,
+            "latency_ms": {
+                "median": float(np.median(lat)) if len(lat) else None,
+                "p99": float(np.percentile(lat, 99)) if len(lat) else None,
+                "max": float(lat.max()) if len(lat) else None,
+            },
+            "diagnostics": {
+                k: v for k, v in diagnostics.items() if k.startswith(("gait_node", "tracking"))
+            },
             "commands": commands[0],
             "states": states,
             "steps_taken": steps_taken[0],
@@ -253,9 +286,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="a 0.1 s push at the torso: start [s], force x, y [N] (repeatable)",
     )
     ap.add_argument("--stall-timeout", type=float, default=10.0, help="wall s without a state")
+    ap.add_argument(
+        "--pacing",
+        choices=("lockstep", "realtime", "fast"),
+        default="lockstep",
+        help="sim pacing (realtime/fast: no kick, the sim steps on its own)",
+    )
     a = ap.parse_args(argv)
     pushes = [tuple(p) for p in (a.push or [])]
-    summary = run(a.duration, pushes, stall_timeout=a.stall_timeout)
+    summary = run(a.duration, pushes, stall_timeout=a.stall_timeout, pacing=a.pacing)
     print(json.dumps(summary))
     return 0 if summary.get("survived") else 1
 
