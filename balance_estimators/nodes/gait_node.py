@@ -22,7 +22,13 @@ stance, steps taken and the machine's status) and logged at most every 5 s:
   robot state within ``input.max_skew``, is dropped;
 * no estimate for longer than ``estimate_timeout`` (stamp time): the machine is ticked on
   each further robot state without estimates, so it holds Stand (feet put down, COM over the
-  support centre) and reports "estimate timeout", until estimates return.
+  support centre) and reports "estimate timeout" (``estimate_timeout`` counter, warning).
+  The first estimate that arrives again stops these ticks (it is itself dropped if it is not
+  newer than the last tick; the next one is used).
+
+Time is the stamps' (simulation time from the sim bridge): the node answers a lockstep or
+replayed stream exactly as a live one. A stamp that goes back (``/sim/reset``) is refused as
+out of order until time passes the last tick again; restart the node after a reset.
 """
 
 from __future__ import annotations

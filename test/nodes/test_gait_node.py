@@ -208,3 +208,45 @@ def test_malformed_input_is_dropped_and_counted(ros) -> None:  # type: ignore[no
 
     got["diag"].clear()
     assert wait_for(counted, spin, 5), diag_values(got["diag"][-1]) if got["diag"] else None
+
+
+def test_parameters_are_checked_by_the_library_and_applied_live(ros) -> None:  # type: ignore[no-untyped-def]
+    """Set-parameters goes through GaitParameters: a negative gain or Drop/Swing thresholds
+    that would chatter are refused with the library's reason; reference := icp takes effect
+    on the next tick."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    node, pubs, got, spin, ticks = ros
+    client = node.create_client(SetParameters, "/gait_node/set_parameters")
+    assert wait_for(client.service_is_ready, spin, 10)
+
+    def set_params(**values: object) -> list:  # type: ignore[type-arg]
+        req = SetParameters.Request()
+        for name, v in values.items():
+            pv = (
+                ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(v))  # type: ignore[arg-type]
+                if isinstance(v, float)
+                else ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=str(v))
+            )
+            req.parameters.append(Parameter(name=name, value=pv))
+        future = client.call_async(req)
+        assert wait_for(future.done, spin, 10)
+        return list(future.result().results)
+
+    (neg,) = set_params(lean_gain=-1.0)
+    assert not neg.successful and "lean_gain" in neg.reason
+    (chatter,) = set_params(pushed_away_distance=0.01)
+    assert not chatter.successful and "pushed_away_distance" in chatter.reason
+    (bad_ref,) = set_params(reference="zmp")
+    assert not bad_ref.successful and "sfpe" in bad_ref.reason
+    (icp,) = set_params(reference="icp")
+    assert icp.successful
+
+    base = 300_000_000_000
+    got["targets"].clear()
+    _send(pubs, ticks[0], base)
+    _send(pubs, ticks[0], base + TICK)
+    assert wait_for(lambda: len(got["targets"]) >= 2, spin, 10)
+    assert got["targets"][-1].reference_estimator == "icp"
+    assert set_params(reference="sfpe")[0].successful
