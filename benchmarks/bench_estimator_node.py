@@ -28,6 +28,7 @@ Figures:
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import statistics
 import struct
@@ -171,6 +172,8 @@ def main() -> int:
         executor.spin_once(timeout_sec=0.05)
     time.sleep(0.5)  # discovery of the reverse direction
 
+    gc.collect()
+    gc.freeze()  # as the node does: no full collection of this process's heap mid-stream
     period = 1.0 / args.rate
     total = int(seconds * args.rate)
     pub_cost = []
@@ -204,6 +207,8 @@ def main() -> int:
         f"({total / (t_sent - t_start):.0f} Hz)"
     )
     print(f"  estimates received     {len(received)}  (dropped {total - len(received)})")
+    if len(lat):
+        print(f"  estimates later than 2 ms  {int((lat > 2.0).sum())}")
     if len(lat) > 1:
         print(
             f"  latency stamp→estimate median {np.median(lat):.3f} ms, "

@@ -16,6 +16,7 @@ Each case is counted on /diagnostics and logged at most every 5 s.
 
 from __future__ import annotations
 
+import gc
 import math
 import sys
 from collections import deque
@@ -184,6 +185,11 @@ def make_node() -> Any:
             )
             foot_names = [f.body for f in self.estimator.config.feet]
             self.feet = foot_names
+            # Everything built so far (rclpy, numba, Pinocchio: ~160k objects) lives as long as
+            # the node; frozen out of the cyclic GC, whose full collections would otherwise
+            # stall the input stream for ~80 ms every few tens of seconds (measured).
+            gc.collect()
+            gc.freeze()
             self.get_logger().info(
                 f"{NODE_NAME} up: {robot.model.name} ({robot.model.nv} dof, {robot.mass:.2f} kg), "
                 f"feet {foot_names}, estimators {list(p['enabled_estimators'])}"
