@@ -324,7 +324,11 @@ def test_estimator_node_fed_from_bag_reproduces_recorded_estimates(
     params = ("topics:=[/joint_states,/base_odom,/foot_contacts]", "clock:=never", "rate:=0.5")
     params += (f"start_offset:={offset}",)
     try:
-        with peer_process(ESTIMATOR, ready=" up", timeout=60):
+        # the sample bag's estimates come from the library's default EstimatorConfig
+        # (scripts/make_sample_bags.py), whose SFPE momentum is "thesis"; estimator.yaml's is
+        # "measured" since the thesis form diverges near the anchor's vertical
+        node_args = () if which == "recorded_here" else ("-p", "sfpe.angular_momentum:=thesis")
+        with peer_process(ESTIMATOR, "--ros-args", *node_args, ready=" up", timeout=60):
             with peer_process(REPLAY, *_replay(bag, *params), ready=" up") as proc:
                 _play_to_end(spin, proc)
                 assert wait_for(lambda: len(inbox.items) >= states, spin, 10), len(inbox.items)
