@@ -11,7 +11,8 @@ advances the physics 5 ms and publishes the next state, so the loop
 
 runs at whatever speed the machine allows and is the in-process runner's tick sequence
 (``balance_estimators.gait.runner``), only over DDS. This driver starts the four nodes, waits
-until they are connected, kicks the loop with one ``/sim/step``, applies the ``--push`` es through
+until they are connected, kicks the loop with one ``/sim/step`` (again if no command comes
+back: a node may not have discovered the sim yet), applies the ``--push`` es through
 ``/sim/apply_push`` when their time is reached, pauses the simulation at ``--duration`` and prints one
 JSON summary line: simulated and wall time, ticks per wall second, the gait states entered,
 steps taken, the pelvis height range, whether the robot stayed up, and how often the loop had
@@ -100,15 +101,21 @@ def run(
 ) -> dict[str, Any]:
     """Start the graph, run the loop for ``duration`` simulated seconds; the summary dict.
 
-    ``pushes``: (start time [s], force x [N], force y [N]) of 0.1 s pushes at the torso.
+    ``pushes``: (start time [s], force x [N], force y [N]) of 0.1 s pushes at the torso. In
+    lockstep they go to the sim bridge as its ``push_script`` (applied on the step grid, so the
+    run is deterministic and equals the in-process runner's); otherwise through
+    ``/sim/apply_push`` when the time is reached.
     ``pacing``: the sim bridge's; "realtime" runs without kicks (the sim steps on its own), and
     times (duration, pushes) count from the sim time when the graph is complete.
     """
+    import tempfile
+
     import numpy as np
     import rclpy
     from balance_msgs.msg import GaitTargets
     from balance_msgs.srv import ApplyPush, StepSim
     from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import WrenchStamped
     from nav_msgs.msg import Odometry
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
@@ -139,6 +146,19 @@ def run(
         if t is not None:
             latency.append(time.monotonic() - t)
 
+    published_pushes: list[dict[str, Any]] = []
+
+    def on_push(msg: Any) -> None:
+        f = msg.wrench.force
+        if f.x or f.y or f.z:  # the start sample (the end sample has zero force)
+            published_pushes.append(
+                {
+                    "time": stamp_of(msg) * 1e-9,
+                    "force": [f.x, f.y, f.z],
+                    "body": msg.header.frame_id,
+                }
+            )
+
     def on_diagnostics(msg: Any) -> None:
         for st in msg.status:
             diagnostics[st.name] = {kv.key: kv.value for kv in st.values}
@@ -154,6 +174,19 @@ def run(
     node.create_subscription(GaitTargets, "/gait/targets", on_targets, qos)
     node.create_subscription(JointState, "/joint_commands", on_command, qos)
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
+    node.create_subscription(WrenchStamped, "/sim/push", on_push, 10)
+    lockstep = pacing == "lockstep"
+    script_dir = tempfile.TemporaryDirectory(prefix="ros_closed_loop_")
+    script = Path(script_dir.name) / "pushes.yaml"
+    script.write_text(
+        "pushes:\n"
+        + "".join(
+            f"  - {{time: {t!r}, body: torso, force: [{fx!r}, {fy!r}, 0.0], duration: 0.1}}\n"
+            for t, fx, fy in (pushes if lockstep else ())
+        )
+        if lockstep and pushes
+        else "pushes: []\n"
+    )
     step = node.create_client(StepSim, "/sim/step")
     apply_push = node.create_client(ApplyPush, "/sim/apply_push")
     pause = node.create_client(SetBool, "/sim/pause")
@@ -172,7 +205,7 @@ def run(
     try:
         t_start = time.monotonic()
         for name, (module, params) in NODES.items():
-            extra = [f"pacing:={pacing}"] if name == "sim_bridge" else []
+            extra = [f"pacing:={pacing}", f"push_script:={script}"] if name == "sim_bridge" else []
             procs.append(NodeProcess(name, module, [*params, *extra]))
         while not all(p.up() for p in procs):
             dead = [p.name for p in procs if p.proc.poll() is not None]
@@ -200,12 +233,20 @@ def run(
         while time.monotonic() < end_time:
             spin(0.05)
         t0 = time.monotonic()
-        lockstep = pacing == "lockstep"
         sim_t0 = odom[-1][0] if odom else 0
-        if lockstep:
+        kicks = 0
+        while lockstep and commands[0] == 0:
+            # The first state can miss a node whose discovery of the sim is not complete (then
+            # no command comes back): kick again. Later states are reliable.
+            if kicks == 5:
+                raise RuntimeError("the loop did not start: no /joint_commands after 5 kicks")
             call(step, StepSim.Request(steps=STEPS_PER_TICK))
+            kicks += 1
+            deadline = time.monotonic() + 3.0
+            while commands[0] == 0 and time.monotonic() < deadline:
+                spin()
         stalls, last_n, last_t = 0, 0, time.monotonic()
-        todo = sorted(pushes)
+        todo = [] if lockstep else sorted(pushes)
         applied: list[dict[str, Any]] = []
         # realtime/fast: the sim ran while the graph came up; times count from here
         end_ns = sim_t0 + round(duration * 1e9)
@@ -263,9 +304,12 @@ def run(
             "survived": min(heights) > 0.7 * z0,
             "final_state": states[-1][0] if states else None,
             "pushes": applied,
+            "published_pushes": published_pushes,
+            "kicks": kicks,
             "stalls": stalls,
         }
     finally:
+        script_dir.cleanup()
         node.destroy_node()
         rclpy.try_shutdown()
         codes = {p.name: p.stop() for p in procs}

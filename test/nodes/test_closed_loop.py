@@ -1,5 +1,6 @@
 """The closed loop over real DDS: sim_bridge + estimator_node + gait_node + tracking_node as
-four processes in lockstep (scripts/ros_closed_loop.py) keep the biped up through pushes."""
+four processes in lockstep (scripts/ros_closed_loop.py) keep the biped up through pushes,
+exactly as the in-process lockstep runner does."""
 
 from __future__ import annotations
 
@@ -16,9 +17,24 @@ ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "scripts" / "ros_closed_loop.py"
 
 
+def _entries(states: list[tuple[str, float]]) -> list[tuple[str, float]]:
+    """State entries after the initial Stand, times to the ns."""
+    return [(name, round(t, 9)) for name, t in states[1:]]
+
+
 def test_lean_then_one_recovery_step_over_ros() -> None:
     """4 N·s from behind at 1 s is absorbed by leaning (no step); 12 N·s at 2.5 s gives
-    exactly one recovery step; the robot ends standing at 4.5 s, every node exits 0."""
+    exactly one recovery step, entering each state at the tick the in-process runner does;
+    the robot ends standing at 4.5 s, every node exits 0."""
+    from balance_estimators.gait.runner import Push, run, scenario
+
+    ref = run(
+        scenario(pushes=[Push(1.0, (40.0, 0.0, 0.0)), Push(2.5, (120.0, 0.0, 0.0))], duration=4.5)
+    )
+    ref_states = [(s, float(t)) for s, t in zip(ref.states, ref.time, strict=True)]
+    ref_entries = _entries(
+        [x for i, x in enumerate(ref_states) if i == 0 or ref_states[i - 1][0] != x[0]]
+    )
     pushes = ["--push", "1.0", "40", "0", "--push", "2.5", "120", "0"]
     res = subprocess.run(
         [sys.executable, str(SCRIPT), "--duration", "4.5", *pushes],
@@ -34,13 +50,17 @@ def test_lean_then_one_recovery_step_over_ros() -> None:
         ("estimator_node", "gait_node", "tracking_node", "sim_bridge"), 0
     )
     assert not s["tracebacks"]
-    assert s["stalls"] == 0, "lockstep: every command arrived, the driver never re-kicked"
-    assert s["sim_time"] >= 4.5 and s["commands"] >= 899  # one command per 5 ms tick
-    assert all(p["accepted"] for p in s["pushes"]) and len(s["pushes"]) == 2
+    assert s["stalls"] == 0, "lockstep: once started, every state was answered"
+    assert s["sim_time"] >= 4.5 and s["commands"] >= 890  # one command per 5 ms tick
+    assert [(p["time"], p["force"]) for p in s["published_pushes"]] == [
+        (1.0, [40.0, 0.0, 0.0]),
+        (2.5, [120.0, 0.0, 0.0]),
+    ]
     before = [state for state, t in s["states"] if t < 2.5]
     assert before == ["Stand"], f"the 4 N·s push should be leaned out: {s['states']}"
     after = [state for state, t in s["states"] if t >= 2.5]
     assert after == ["Push", "Lift", "Swing", "Drop", "Settle", "Stand"], s["states"]
-    assert s["steps_taken"] == 1
+    assert s["steps_taken"] == 1 == ref.steps_taken
+    assert _entries(s["states"]) == ref_entries, "the same transitions at the same ticks"
     assert s["survived"] and s["final_state"] == "Stand"
     assert res.returncode == 0
