@@ -11,7 +11,17 @@ on ``/balance/markers`` (every ``publish.markers_every``-th estimate) and counte
 Bad input never kills the node: a malformed joint state (unknown/missing joints, mismatched
 lengths, NaN/inf) or an out-of-order stamp is dropped; missing, stale or skewed odometry or
 contacts give an estimate whose points are all invalid (status INVALID_INPUT or NO_CONTACT).
-Each case is counted on /diagnostics and logged at most every 5 s.
+Each case is counted on /diagnostics and logged at most every 5 s; bytes that are not a
+readable message of the topic's type are dropped and counted as ``bad_message``.
+
+Hot path (1 kHz input): the subscriptions are raw (CDR bytes), decoded by
+:mod:`balance_estimators.nodes.cdr` (joint names parsed once per layout); the joint-name map
+to (q, v) is built once per name order (:mod:`balance_estimators.nodes.joint_map`, same rules
+as ``state_from_joint_state``); the estimate and the PointStamped topics are published as CDR
+bytes (PointStamped only while someone subscribes); the start-up heap is frozen out of the
+cyclic GC. The executor is rclpy's EventsExecutor driven by ``spin_once`` (:class:`EventsSpinner`;
+``BALANCE_EXECUTOR=single`` selects SingleThreadedExecutor). Figures:
+``benchmarks/bench_estimator_node.py``.
 """
 
 from __future__ import annotations
