@@ -3,7 +3,8 @@
     ros2 launch balance_estimation sim.launch.py model:=biped record:=true
 
 All nodes use sim time (/clock from the sim bridge) and their YAML defaults from
-share/balance_estimation/config.
+share/balance_estimation/config; the sim bridge publishes every 5 ms, the control period of
+the tracking node's IK (see balance.launch.py for pacing and reference arguments).
 """
 
 from pathlib import Path
@@ -32,7 +33,12 @@ def generate_launch_description() -> LaunchDescription:
             Node(
                 package="balance_estimation",
                 executable="sim_bridge",
-                parameters=[str(config / "sim_bridge.yaml"), sim_time, {"model": model}],
+                # state every 5 ms: one /joint_commands per IK step (tracking.yaml dt = 0.005 s)
+                parameters=[
+                    str(config / "sim_bridge.yaml"),
+                    sim_time,
+                    {"model": model, "publish_every": 5},
+                ],
                 output="screen",
             ),
             Node(
