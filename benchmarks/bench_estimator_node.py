@@ -62,7 +62,9 @@ def main() -> int:
     parser.add_argument("--rate", type=float, default=1000.0, help="input rate, Hz")
     parser.add_argument("--quick", action="store_true", help="5 s instead of 60 s")
     parser.add_argument(
-        "--markers", action="store_true", help="node publishes MarkerArray (every 50th)"
+        "--markers",
+        action="store_true",
+        help="node publishes MarkerArray (every 50th estimate) and this process subscribes",
     )
     args = parser.parse_args()
     seconds = 5.0 if args.quick else args.seconds
@@ -79,6 +81,7 @@ def main() -> int:
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import JointState
+    from visualization_msgs.msg import MarkerArray
 
     from balance_estimators.bags.convert import foot_contacts_msg, joint_state_msg, odometry_msg
     from balance_estimators.nodes import estimator_node
@@ -162,6 +165,13 @@ def main() -> int:
         received.append((time.time_ns(), sec * 1_000_000_000 + nsec))
 
     n.create_subscription(BalanceEstimate, "/balance/estimate", on_estimate, qos, raw=True)
+    markers: list[int] = []
+    if args.markers:  # the node builds markers only for a subscriber: be one
+
+        def on_markers(raw: bytes) -> None:
+            markers.append(len(raw))
+
+        n.create_subscription(MarkerArray, "/balance/markers", on_markers, 10, raw=True)
     executor = EventsExecutor()  # spun once at a time (see estimator_node.EventsSpinner)
     executor.add_node(n)
     deadline = time.monotonic() + 20
@@ -207,6 +217,8 @@ def main() -> int:
         f"({total / (t_sent - t_start):.0f} Hz)"
     )
     print(f"  estimates received     {len(received)}  (dropped {total - len(received)})")
+    if args.markers:
+        print(f"  marker arrays received {len(markers)}")
     if len(lat):
         print(f"  estimates later than 2 ms  {int((lat > 2.0).sum())}")
     if len(lat) > 1:

@@ -183,6 +183,7 @@ def make_node() -> Any:
             self.odoms: deque[tuple[int, OdometryData]] = deque(maxlen=5000)
             self.contact_msgs: deque[tuple[int, FootContactsData]] = deque(maxlen=5000)
             self.skew = int(p["input.max_skew"] * 1e9)
+            self.markers_every = int(p["publish.markers_every"])
             self.last_stamp = -1
             self.count = 0
             # raw=True: the callbacks get the CDR bytes, decoded by balance_estimators.nodes.cdr
@@ -340,7 +341,11 @@ def make_node() -> Any:
                 if pub.get_subscription_count():  # nobody listening: skip encoding and writing
                     pub.publish(encode_point_stamped(stamp, point.point))
             self.count += 1
-            if self.marker_pub is not None and self.count % self.p["publish.markers_every"] == 0:
+            if (
+                self.marker_pub is not None
+                and self.count % self.markers_every == 0
+                and self.marker_pub.get_subscription_count()  # ≈ 0.5 ms to build: only if seen
+            ):
                 self.marker_pub.publish(to_ros(MarkerArray, balance_markers_msg(result, stamp)))
 
     def _invalid(point: Any) -> Any:

@@ -168,3 +168,24 @@ def test_unreadable_bytes_are_counted_and_survived(ros) -> None:  # type: ignore
     _publish(pubs, s, t + 1_000_000)
     assert wait_for(lambda: len(got["estimate"]) >= 1, spin)
     assert got["estimate"][0].icp.valid
+
+
+def test_markers_reach_a_subscriber(ros) -> None:  # type: ignore[no-untyped-def]
+    """With a /balance/markers subscriber, a MarkerArray arrives every publish.markers_every
+    (50) estimates, with the six points, the support polygon and COM/COG/COP markers."""
+    from visualization_msgs.msg import MarkerArray
+
+    node, pubs, _, spin = ros
+    arrays: list = []
+    sub = node.create_subscription(MarkerArray, "/balance/markers", arrays.append, 10)
+    assert wait_for(lambda: node.count_publishers("/balance/markers") > 0, spin, 5)
+    time.sleep(0.3)  # the node's writer discovers this reader
+    states = _pushed_states(60)
+    for i, (s, _, _) in enumerate(states):
+        _publish(pubs, s, stamp=20_000_000_000 + i * 5_000_000)
+        time.sleep(0.002)
+        spin()
+    assert wait_for(lambda: len(arrays) >= 1, spin, 10)
+    names = {m.ns for m in arrays[0].markers}
+    assert {"balance_points", "support_polygon"} <= names, names
+    node.destroy_subscription(sub)
