@@ -386,11 +386,14 @@ def make_executor() -> Any:
     """:class:`EventsSpinner` unless ``BALANCE_EXECUTOR=single`` (rclpy's SingleThreadedExecutor)."""
     import os
 
-    if os.environ.get("BALANCE_EXECUTOR", "events") == "single":
-        from rclpy.executors import SingleThreadedExecutor
+    from rclpy.executors import SingleThreadedExecutor
 
+    if os.environ.get("BALANCE_EXECUTOR", "events") == "single":
         return SingleThreadedExecutor()
-    return EventsSpinner()
+    try:
+        return EventsSpinner()
+    except ImportError:  # pragma: no cover - an rclpy without rclpy.experimental
+        return SingleThreadedExecutor()
 
 
 def main() -> int:
