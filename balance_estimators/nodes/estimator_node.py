@@ -381,6 +381,10 @@ class EventsSpinner:
         while self._context.ok():
             self._executor.spin_once(timeout_sec=0.1)
 
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        """Shut the executor down (run_node does, before the context)."""
+        return bool(self._executor.shutdown(timeout_sec=timeout_sec))
+
 
 def make_executor() -> Any:
     """:class:`EventsSpinner` unless ``BALANCE_EXECUTOR=single`` (rclpy's SingleThreadedExecutor)."""
