@@ -66,6 +66,14 @@ def main() -> int:
         action="store_true",
         help="node publishes MarkerArray (every 50th estimate) and this process subscribes",
     )
+    parser.add_argument(
+        "--nice",
+        type=int,
+        default=0,
+        help="niceness of the node and of this feeder (negative: needs privileges; a real-time "
+        "deployment would give the estimator priority over batch jobs)",
+    )
+    parser.add_argument("--dump", type=Path, help="save (receive ns, stamp ns) rows as .npy")
     args = parser.parse_args()
     seconds = 5.0 if args.quick else args.seconds
     os.environ.setdefault("ROS_DOMAIN_ID", "91")
@@ -152,6 +160,10 @@ def main() -> int:
     for line in node.stdout:
         if " up" in line:
             break
+    if args.nice:  # every thread of both processes (Linux niceness is per thread)
+        for pid in (node.pid, os.getpid()):
+            for task in Path(f"/proc/{pid}/task").iterdir():
+                os.setpriority(os.PRIO_PROCESS, int(task.name), args.nice)
     rclpy.init()
     n = rclpy.create_node("bench_estimator_node")
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -209,7 +221,7 @@ def main() -> int:
     rx = np.array([r for r, _ in received]) * 1e-9
     print(
         f"estimator_node at {args.rate:.0f} Hz for {seconds:.0f} s (biped, markers "
-        f"{'on' if args.markers else 'off'}), machine: {os.cpu_count()} cores, load average "
+        f"{'on' if args.markers else 'off'}, nice {args.nice}), machine: {os.cpu_count()} cores, load average "
         f"{os.getloadavg()[0]:.2f} at the end"
     )
     print(
@@ -220,7 +232,14 @@ def main() -> int:
     if args.markers:
         print(f"  marker arrays received {len(markers)}")
     if len(lat):
-        print(f"  estimates later than 2 ms  {int((lat > 2.0).sum())}")
+        late = lat > 2.0
+        windows = len(np.unique(((rx[late] - rx[0]) / 0.1).astype(int))) if late.any() else 0
+        print(
+            f"  estimates later than 2 ms  {int(late.sum())} "
+            f"(in {windows} of {int((rx[-1] - rx[0]) / 0.1) + 1} 100-ms windows)"
+        )
+    if args.dump:
+        np.save(args.dump, np.array(received, dtype=np.int64))
     if len(lat) > 1:
         print(
             f"  latency stamp→estimate median {np.median(lat):.3f} ms, "
