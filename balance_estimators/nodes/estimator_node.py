@@ -124,6 +124,7 @@ def make_node() -> Any:
     from balance_msgs.msg import BalanceEstimate, FootContacts
     from geometry_msgs.msg import PointStamped
     from nav_msgs.msg import Odometry
+    from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.serialization import deserialize_message, serialize_message
@@ -201,10 +202,19 @@ def make_node() -> Any:
             # stall the input stream for ~80 ms every few tens of seconds (measured).
             gc.collect()
             gc.freeze()
-            self.get_logger().info(
+            self._up = (
                 f"{NODE_NAME} up: {robot.model.name} ({robot.model.nv} dof, {robot.mass:.2f} kg), "
                 f"feet {foot_names}, estimators {list(p['enabled_estimators'])}"
             )
+            # " up" is logged from the first spin, once the executor holds the node: a Ctrl-C
+            # on seeing it then never meets the executor while it registers the node's
+            # callbacks (which aborted the process in 1 of ~10 immediate Ctrl-Cs)
+            steady = Clock(clock_type=ClockType.STEADY_TIME)  # fires before /clock (sim time)
+            self._up_timer = self.create_timer(0.0, self._log_up, clock=steady)
+
+        def _log_up(self) -> None:
+            self._up_timer.cancel()
+            self.get_logger().info(self._up)
 
         def _decode(self, raw: bytes, decode: Any, cls: Any) -> Any:
             """``decode(raw)``; another CDR flavour goes through rclpy's (de)serializer first;
@@ -382,7 +392,12 @@ class EventsSpinner:
             self._executor.spin_once(timeout_sec=0.1)
 
     def shutdown(self, timeout_sec: float | None = None) -> bool:
-        """Shut the executor down (run_node does, before the context)."""
+        """Detach the nodes, then shut the executor down (run_node calls this before it
+        destroys the node and the context): the C++ executor aborts the process when it is
+        destroyed with entity callbacks still registered ("Destroying callback manager with
+        callbacks remaining", 8 of 60 Ctrl-Cs right after start-up without this)."""
+        for node in list(self._executor.get_nodes()):
+            self._executor.remove_node(node)
         return bool(self._executor.shutdown(timeout_sec=timeout_sec))
 
 
