@@ -88,6 +88,7 @@ RTF 1.00 (0.997–1.000 per 0.2 s status period).
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import os
@@ -252,7 +253,10 @@ def _quiet_at_shutdown(fn: F) -> F:
         try:
             return fn(self, *args)
         except KeyboardInterrupt:  # Ctrl-C landed in this callback: end the spin cleanly
-            self.context.try_shutdown()
+            # rclpy's own signal handler may be shutting the context down at the same moment
+            # ("rcl_shutdown already called": seen once in CI); either way the spin ends.
+            with contextlib.suppress(Exception):
+                self.context.try_shutdown()
         except Exception:
             if self.context.ok():
                 raise
