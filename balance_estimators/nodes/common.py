@@ -28,6 +28,7 @@ __all__ = [
     "config_path",
     "declare_parameters",
     "load_defaults",
+    "log_up_when_spinning",
     "require_ros",
     "run_node",
 ]
@@ -178,6 +179,27 @@ class DiagnosticsCounter:
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self._node.get_clock().now().to_msg()
         self._pub.publish(msg)
+
+
+def log_up_when_spinning(node: Node, line: str, then: Callable[[], None] | None = None) -> None:
+    """Log the node's " up" line (and run ``then``) from the executor's first spin.
+
+    A Ctrl-C on seeing " up" then meets an executor that already holds the node, never one
+    still registering its callbacks (that aborted processes: "Destroying callback manager
+    with callbacks remaining", or an executor ``__del__`` traceback). The one-shot timer runs on
+    the steady clock, so it fires before any ``/clock`` arrives under sim time.
+    """
+    from rclpy.clock import Clock, ClockType
+
+    timer: Any = None
+
+    def fire() -> None:
+        timer.cancel()
+        node.get_logger().info(line)
+        if then is not None:
+            then()
+
+    timer = node.create_timer(0.0, fire, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
 
 def run_node(

@@ -38,6 +38,7 @@ from balance_estimators.nodes.common import (
     ParamSpec,
     declare_parameters,
     load_defaults,
+    log_up_when_spinning,
     require_ros,
     run_node,
 )
@@ -124,7 +125,6 @@ def make_node() -> Any:
     from balance_msgs.msg import BalanceEstimate, FootContacts
     from geometry_msgs.msg import PointStamped
     from nav_msgs.msg import Odometry
-    from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.serialization import deserialize_message, serialize_message
@@ -209,12 +209,7 @@ def make_node() -> Any:
             # " up" is logged from the first spin, once the executor holds the node: a Ctrl-C
             # on seeing it then never meets the executor while it registers the node's
             # callbacks (which aborted the process in 1 of ~10 immediate Ctrl-Cs)
-            steady = Clock(clock_type=ClockType.STEADY_TIME)  # fires before /clock (sim time)
-            self._up_timer = self.create_timer(0.0, self._log_up, clock=steady)
-
-        def _log_up(self) -> None:
-            self._up_timer.cancel()
-            self.get_logger().info(self._up)
+            log_up_when_spinning(self, self._up)
 
         def _decode(self, raw: bytes, decode: Any, cls: Any) -> Any:
             """``decode(raw)``; another CDR flavour goes through rclpy's (de)serializer first;

@@ -60,6 +60,7 @@ from balance_estimators.nodes.common import (
     ParamSpec,
     declare_parameters,
     load_defaults,
+    log_up_when_spinning,
     require_ros,
     run_node,
 )
@@ -307,11 +308,7 @@ def make_node() -> Any:
                 f"(default family {p['family']}, gain {p['gain']}, {p['method']}, {where})"
             )
             # logged from the first spin: "up" means the executor is serving requests
-            self._up_timer = self.create_timer(0.0, lambda: self._log_up(up))
-
-        def _log_up(self, line: str) -> None:
-            self.destroy_timer(self._up_timer)
-            self.get_logger().info(line)
+            log_up_when_spinning(self, up)
 
         # -- parameters --------------------------------------------------------------
         def _p(self, name: str) -> Any:

@@ -42,6 +42,7 @@ from balance_estimators.nodes.common import (
     DiagnosticsCounter,
     ParamSpec,
     declare_parameters,
+    log_up_when_spinning,
     require_ros,
     run_node,
 )
@@ -88,7 +89,6 @@ def make_node() -> Any:
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
     from rcl_interfaces.msg import SetParametersResult
-    from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
     from rclpy.parameter import Parameter
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -144,14 +144,7 @@ def make_node() -> Any:
                 f"{'on' if self.gait.stepping_enabled else 'off'}, "
                 f"estimate timeout {self.gait.estimate_timeout:g} s"
             )
-            # logged from the first spin: Ctrl-C right after "up" then meets a spinning
-            # executor (not one under construction, whose __del__ prints a traceback)
-            steady = Clock(clock_type=ClockType.STEADY_TIME)  # also before /clock (sim time)
-            self._up_timer = self.create_timer(0.0, lambda: self._log_up(up), clock=steady)
-
-        def _log_up(self, line: str) -> None:
-            self.destroy_timer(self._up_timer)
-            self.get_logger().info(line)
+            log_up_when_spinning(self, up)
 
         # ------------------------------------------------------------ parameters
         def on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:

@@ -54,6 +54,7 @@ from balance_estimators.nodes.common import (
     ParamSpec,
     declare_parameters,
     load_defaults,
+    log_up_when_spinning,
     require_ros,
     run_node,
 )
@@ -247,11 +248,7 @@ def make_node() -> Any:
             )
             # logged from the first spin: Ctrl-C right after "up" then meets a spinning
             # executor (not one under construction, whose __del__ would print a traceback)
-            self._up_timer = self.create_timer(0.0, lambda: self._log_up(up))
-
-        def _log_up(self, line: str) -> None:
-            self.destroy_timer(self._up_timer)
-            self.get_logger().info(line)
+            log_up_when_spinning(self, up)
 
         def _open_bag(self) -> _BagThread:
             if self.bag is None:

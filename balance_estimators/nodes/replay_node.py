@@ -43,6 +43,7 @@ from balance_estimators.nodes.common import (
     ParamSpec,
     declare_parameters,
     load_defaults,
+    log_up_when_spinning,
     require_ros,
     run_node,
 )
@@ -145,8 +146,8 @@ def make_node() -> Any:
             # "up" is logged from the first spin: Ctrl-C right after it then meets a
             # spinning executor (not one under construction, whose __del__ would complain)
             self._up = f"{NODE_NAME} up: no bag configured (bag:=<dir or .mcap>); idle"
-            self._up_timer = self.create_timer(0.0, self._log_up)
             if not p["bag"]:
+                log_up_when_spinning(self, self._up)
                 return
             wanted = [str(t) for t in p["topics"]]
             topics = None if ALL_TOPICS in wanted else wanted
@@ -176,13 +177,7 @@ def make_node() -> Any:
                 f"{NODE_NAME} up: {p['bag']} at rate {p['rate']}, topics "
                 f"{sorted(self.pubs)}, clock {p['clock']}, loop {p['loop']}"
             )
-
-        def _log_up(self) -> None:
-            """First spin: announce, then start playing (if there is a bag)."""
-            self.destroy_timer(self._up_timer)
-            self.get_logger().info(self._up)
-            if self.thread is not None:
-                self.thread.start()
+            log_up_when_spinning(self, self._up, then=self.thread.start)  # then play
 
         def _publisher(self, topic: str, msgtype: str) -> Any:
             pub = self.pubs.get(topic)

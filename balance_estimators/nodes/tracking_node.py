@@ -38,6 +38,7 @@ from balance_estimators.nodes.common import (
     DiagnosticsCounter,
     ParamSpec,
     declare_parameters,
+    log_up_when_spinning,
     require_ros,
     run_node,
 )
@@ -93,7 +94,6 @@ def make_node() -> Any:
     import numpy as np
     from balance_msgs.msg import FootContacts, GaitTargets
     from nav_msgs.msg import Odometry
-    from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
@@ -157,14 +157,7 @@ def make_node() -> Any:
                 f"{NODE_NAME} up: {model.name} ({len(self.names)} joints), feet "
                 f"{list(self.feet)}, IK dt {ik.dt:g} s, linearize at {ik.linearize_at}"
             )
-            # logged from the first spin: Ctrl-C right after "up" then meets a spinning
-            # executor (not one under construction, whose __del__ prints a traceback)
-            steady = Clock(clock_type=ClockType.STEADY_TIME)  # also before /clock (sim time)
-            self._up_timer = self.create_timer(0.0, lambda: self._log_up(up), clock=steady)
-
-        def _log_up(self, line: str) -> None:
-            self.destroy_timer(self._up_timer)
-            self.get_logger().info(line)
+            log_up_when_spinning(self, up)
 
         def on_joints(self, msg: Any) -> None:
             self.sync.add("joints", stamp_ns(msg.header.stamp), msg)

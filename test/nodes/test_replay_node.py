@@ -331,7 +331,9 @@ def test_estimator_node_fed_from_bag_reproduces_recorded_estimates(
         with peer_process(ESTIMATOR, "--ros-args", *node_args, ready=" up", timeout=60):
             with peer_process(REPLAY, *_replay(bag, *params), ready=" up") as proc:
                 _play_to_end(spin, proc)
-                assert wait_for(lambda: len(inbox.items) >= states, spin, 10), len(inbox.items)
+                # 5.2 s of bag at rate 0.5; the wait is generous because a loaded 2-core
+                # machine delays the estimator (1206 of 1300 had arrived after 10 s once)
+                assert wait_for(lambda: len(inbox.items) >= states, spin, 30), len(inbox.items)
             time.sleep(0.2)
             spin()
         got = [deserialize_message(raw, BalanceEstimate) for _, _, raw in inbox.items]
