@@ -17,7 +17,7 @@ gait_node:
     walk_offset: 0.02           # m, tracking point behind S when walking
     recover_offset: 0.06        # m, tracking point in front of S when recovering/stopping (0.03 → 0.06: forward push survived 8 → 14 N·s)
     max_step_length: 0.32       # m
-    lift_height: 0.05           # m
+    lift_height: 0.03           # m (0.05: walking at 0.15 m/s fell after 4 s, 0.03: 11 steps)
     lift_duration: 0.08         # s
     drop_duration: 0.08         # s
     swing_speed: 1.5            # m/s

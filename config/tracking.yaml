@@ -18,6 +18,7 @@ tracking_node:
     linearize_at: "internal"      # internal (measured base + q_ref) | measured
     com_height_priority: 3        # 2 = COM height with the horizontal COM, 3 = with the posture
     base_weight: 10.0             # cost of base velocity vs joint velocity (weighted min norm)
+    swing_foot_priority: 3        # 1 = swing foot with the stance foot, 3 = after COM/pelvis (no hop)
 
 # ---- node only (balance_estimators/nodes/tracking_node.py) -----------------------------
 # Keys of the ROS node that IkParameters does not have, in a second section for the same node

@@ -18,6 +18,22 @@ Levels used here: 1 = both feet (6-D pose each), 2 = horizontal COM and pelvis o
 The height yields first: after a long step the legs cannot reach the Stand height, and a
 height task above the feet' null space would pull the rear foot off the ground.
 
+In single support (a foot flagged in ``IkTargets.swing``) with ``swing_foot_priority=3``
+(default) the levels are 1 = stance foot, 2 = 3-D COM and pelvis without the swing leg's
+joint columns, 3 = swing foot, 4 = posture: "stance leg for the body, swing leg for the
+foot". With the swing foot at level 1 the base was a free variable of the foot task: a
+stretched trailing leg cannot shorten, so its lift was solved by raising the base, i.e. by
+extending the stance knee (walking at 0.15 m/s: COM up to 0.451 m from a 0.418 m Stand
+height, both feet off the ground). Measured on the biped, defaults otherwise: the COM stays
+≤ 1 mm above its Stand height while walking; walking at 0.15 m/s with 3 cm lift height
+survives 6.6 s / 11 steps (level 1: 3.2 s / 4 steps); the push grid (8 directions × 9–13 N·s
+at t = 0.5 s) 23/40 survived (level 1: 18/40); forward pushes of 10–13 N·s were recovered
+with one step (9 N·s: two, the first one overshot).
+Variants measured and dropped: the height at level 3 (the hop stayed: COM to 0.472 m);
+the swing leg not masked out of level 2 (0.15 m/s walked 12 s, but every forward push of
+9–13 N·s fell); measured base velocity fed forward into the swing-foot task (internal
+swing foot on target, push grid 18/40).
+
 Closing the loop on a PD-servoed robot. The IK linearises at q_ik = (measured floating base,
 internal joint reference q_ref). The joint part of δv is integrated into q_ref (clamped to
 joint and velocity limits, and to within ``max_reference_deviation`` of the measured joints)
@@ -102,6 +118,11 @@ class IkParameters:
             minimum-norm solution. The base part of δv is not commanded (the real base only
             moves through the legs), so with w_b = 1 a swing-foot lift is partly "solved" by
             raising the base and extending the stance leg, which makes the robot hop.
+        swing_foot_priority: IK level of a foot flagged in ``IkTargets.swing``: 1 = with the
+            stance foot; 3 = after the 3-D COM and the pelvis (level 2, which then may not
+            use the swing leg's joints), so that the base motion follows from the stance leg
+            alone and the swing foot is tracked by the swing leg alone: the stance knee can
+            no longer be extended to lift the swing foot (the single-support hop).
     """
 
     dt: float = 0.005
@@ -119,8 +140,11 @@ class IkParameters:
     linearize_at: str = "internal"
     com_height_priority: int = 3
     base_weight: float = 10.0
+    swing_foot_priority: int = 3
 
     def __post_init__(self) -> None:
+        if self.swing_foot_priority not in (1, 3):
+            raise ConfigError(f"swing_foot_priority must be 1 or 3; got {self.swing_foot_priority}")
         if not self.base_weight > 0.0:
             raise ConfigError(f"base_weight must be > 0; got {self.base_weight}")
         if not self.dt > 0.0:
@@ -180,6 +204,8 @@ class IkTargets:
             on the ground look displaced, and "correcting" that phantom error with the
             stance leg fed back through the base and made the stance leg kick straight.
         com_height_priority: override of IkParameters.com_height_priority for this solve.
+        swing: (left, right) feet in the air; their task goes to
+            IkParameters.swing_foot_priority.
     """
 
     left_position: FloatArray
@@ -194,6 +220,7 @@ class IkTargets:
     posture: FloatArray | None = None
     support: tuple[bool, bool] = (False, False)
     com_height_priority: int | None = None
+    swing: tuple[bool, bool] = (False, False)
 
     def is_finite(self) -> bool:
         """True when every number in the targets is finite."""
@@ -344,6 +371,17 @@ class WholeBodyIK:
             dv=np.zeros(self.model.nv),
         )
 
+    def _leg_columns(self, frame_id: int) -> NDArray[np.intp]:
+        """Velocity indices of the joints between the root and frame `frame_id` (its leg)."""
+        joint = self.model.frames[frame_id].parentJoint
+        out: list[int] = []
+        for j in self.model.supports[joint]:
+            jm = self.model.joints[j]
+            if j == 0 or jm.nv == 6:
+                continue
+            out.extend(range(jm.idx_v, jm.idx_v + jm.nv))
+        return np.asarray(out, dtype=np.intp)
+
     def linearization_point(self, q_measured: FloatArray) -> FloatArray:
         """q_ik: measured base with q_ref joints ("internal") or the measured q."""
         q = np.asarray(q_measured, dtype=float).copy()
@@ -375,14 +413,19 @@ class WholeBodyIK:
         frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         rows: list[FloatArray] = []
         xdots: list[FloatArray] = []
+        swing_rows: list[FloatArray] = []
+        swing_xdots: list[FloatArray] = []
         errs: dict[str, float] = {}
-        for name, fid, pos, rot, vel in (
+        # Demote the swing foot only in single support (exactly one foot in the air).
+        demote = p.swing_foot_priority == 3 and sum(targets.swing) == 1
+        for name, fid, pos, rot, vel, in_air in (
             (
                 "left",
                 self.left_id,
                 targets.left_position,
                 targets.left_rotation,
                 targets.left_velocity,
+                targets.swing[0],
             ),
             (
                 "right",
@@ -390,16 +433,20 @@ class WholeBodyIK:
                 targets.right_position,
                 targets.right_rotation,
                 targets.right_velocity,
+                targets.swing[1],
             ),
         ):
             M = measured_poses.get(name, data.oMf[fid])
             J = pin.getFrameJacobian(model, data, fid, frame)
             e_lin = np.asarray(pos, dtype=float) - M.translation
             e_ang = _orientation_error(np.asarray(rot, dtype=float), M.rotation)
-            rows.append(J)
-            xdots.append(
-                np.asarray(vel, dtype=float) + p.foot_gain * np.concatenate([e_lin, e_ang])
-            )
+            xdot = np.asarray(vel, dtype=float) + p.foot_gain * np.concatenate([e_lin, e_ang])
+            if demote and in_air:
+                swing_rows.append(J)
+                swing_xdots.append(xdot)
+            else:
+                rows.append(J)
+                xdots.append(xdot)
             errs[name] = float(np.linalg.norm(e_lin))
         level1 = (np.vstack(rows), np.concatenate(xdots))
 
@@ -414,6 +461,8 @@ class WholeBodyIK:
         xdot_com = np.asarray(targets.com_velocity, dtype=float) + p.com_gain * e_com
         height: tuple[FloatArray, FloatArray] | None = None
         priority = targets.com_height_priority or p.com_height_priority
+        if demote:
+            priority = 2  # the base height too must be fixed before the swing foot's level
         if priority == 2:
             level2 = (np.vstack([J_com, J_pel]), np.concatenate([xdot_com, p.pelvis_gain * e_pel]))
         else:
@@ -432,6 +481,15 @@ class WholeBodyIK:
         level3 = (w * J_post, w * p.posture_gain * (posture - q[self.idx_q]))
         if height is not None:
             level3 = (np.vstack([height[0], level3[0]]), np.concatenate([height[1], level3[1]]))
+        if swing_rows:
+            swing_level = (np.vstack(swing_rows), np.concatenate(swing_xdots))
+            # Stance leg for the body, swing leg for the foot: the COM and pelvis tasks may
+            # not use the swing leg (else a COM error is "corrected" by flinging the swing
+            # foot), and the swing foot comes after them, so it cannot move the base.
+            J2 = level2[0].copy()
+            J2[:, self._leg_columns(self.left_id if targets.swing[0] else self.right_id)] = 0.0
+            level2 = (J2, level2[1])
+            return [level1, level2, swing_level, level3], errs
         return [level1, level2, level3], errs
 
     def solve(self, q_measured: ArrayLike, targets: IkTargets) -> IkResult:
@@ -487,7 +545,10 @@ class WholeBodyIK:
                 status |= IkStatus.DEVIATION_LIMIT
                 q_new = np.clip(q_new, lo, hi)
                 q_new = np.clip(q_new, self.lower, self.upper)
-        J1, x1 = levels[0]
+        # Feet rows: level 1, plus the demoted swing foot (level 3 of 4) in single support.
+        feet = [levels[0]] + ([levels[2]] if len(levels) == 4 else [])
+        J1 = np.vstack([J for J, _ in feet])
+        x1 = np.concatenate([x for _, x in feet])
         dv_cmd = dv.copy()
         residual = float(np.linalg.norm(x1 - J1 @ dv_cmd))
         if residual > p.feet_residual_tolerance:

@@ -190,7 +190,7 @@ class GaitParameters:
     walk_offset: float = 0.02
     recover_offset: float = 0.06
     max_step_length: float = 0.32
-    lift_height: float = 0.05
+    lift_height: float = 0.03
     lift_duration: float = 0.08
     drop_duration: float = 0.08
     swing_speed: float = 1.5

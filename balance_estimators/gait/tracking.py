@@ -2,7 +2,8 @@
 
 `WholeBodyTracker` turns one tick of `GaitTargets` (feet poses with velocities, COM position
 and velocity targets) and the measured state into a servo command: prioritized differential
-IK (`control/whole_body_ik.py`: feet at priority 1, COM and pelvis at 2, posture at 3) plus
+IK (`control/whole_body_ik.py`: feet at priority 1, COM and pelvis at 2, posture at 3; in
+single support the swing foot, flagged in ``IkTargets.swing``, after the COM and pelvis) plus
 static feed-forward torques (`control/feedforward.py`) with the weight shared by the feet
 that carry it. It also measures the feet (forward kinematics of the measured q + contacts),
 which the gait state machine needs. No ROS here: `BalanceController` (in-process) and the
@@ -152,6 +153,7 @@ class WholeBodyTracker:
             pelvis_rotation=_yaw_rotation(yaw),
             support=self._support(targets, left, right),
             com_height_priority=self._height_priority(targets),
+            swing=self._swing(targets),
         )
         res = self.ik.solve(qa, ik_targets)
         efforts = np.zeros(len(res.positions))
@@ -170,6 +172,13 @@ class WholeBodyTracker:
         if self.measured_support_error == "all":
             return (left.in_contact, right.in_contact)
         return (False, False)
+
+    @staticmethod
+    def _swing(targets: GaitTargets) -> tuple[bool, bool]:
+        """The foot in the air: the swing foot in single support."""
+        if targets.state not in SINGLE_SUPPORT:
+            return (False, False)
+        return (targets.swing_foot is Foot.LEFT, targets.swing_foot is Foot.RIGHT)
 
     def _height_priority(self, targets: GaitTargets) -> int | None:
         """COM height with the horizontal COM in single support, with the posture otherwise.

@@ -166,3 +166,55 @@ def test_tracking_config_file_loads_into_ik_parameters():
     assert p == IkParameters()
     with pytest.raises(ConfigError, match="unknown IK parameters"):
         IkParameters.from_mapping({"foot_gian": 1.0})
+
+
+LIFT = 0.01  # m: K·e = 40 s⁻¹ · 1 cm = 0.4 m/s, well inside the joint velocity limits
+
+
+def _lift_left_foot(robot, ik: WholeBodyIK, q: np.ndarray) -> IkTargets:
+    """Single support on the right foot: left foot LIFT up, everything else where it is."""
+    targets = targets_of(robot, ik, q)
+    return IkTargets(
+        **{
+            **targets.__dict__,
+            "left_position": targets.left_position + np.array([0.0, 0.0, LIFT]),
+            "swing": (True, False),
+        }
+    )
+
+
+def _frame_velocity(robot, q: np.ndarray, frame: int, dv: np.ndarray) -> np.ndarray:
+    data = robot.model.createData()
+    pin.computeJointJacobians(robot.model, data, q)
+    J = pin.getFrameJacobian(robot.model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    return np.asarray(J @ dv)
+
+
+@pytest.mark.parametrize("priority", [1, 3])
+def test_swing_foot_lift_is_tracked_in_single_support(robot, standing, priority):
+    """The swing foot rises at K·e (foot_gain · lift error) at either swing-foot priority, up to
+    the damped least squares (λ = 0.01): measured 0.39 m/s at level 1 and 0.36 m/s at level 3,
+    where the projected Jacobian of the swing leg is smaller."""
+    ik = WholeBodyIK(robot, IkParameters(dt=DT, swing_foot_priority=priority))
+    ik.reset(standing)
+    res = ik.solve(standing, _lift_left_foot(robot, ik, standing))
+    foot = _frame_velocity(robot, standing, ik.left_id, res.dv)
+    assert foot[2] == pytest.approx(ik.params.foot_gain * LIFT, rel=0.1)
+    assert not (res.status & (IkStatus.VELOCITY_LIMIT | IkStatus.INFEASIBLE))
+
+
+def test_swing_foot_after_the_com_cannot_lift_the_base(robot, standing):
+    """swing_foot_priority=3: the swing leg alone lifts the foot (pelvis and stance leg still);
+    at priority 1 the lift is partly made by raising the pelvis with the stance knee, which is
+    the single-support hop."""
+    pelvis_rise = {}
+    for priority in (1, 3):
+        ik = WholeBodyIK(robot, IkParameters(dt=DT, swing_foot_priority=priority))
+        ik.reset(standing)
+        res = ik.solve(standing, _lift_left_foot(robot, ik, standing))
+        pelvis = _frame_velocity(robot, standing, ik.pelvis_id, res.dv)
+        pelvis_rise[priority] = pelvis[2]
+        if priority == 3:
+            np.testing.assert_allclose(pelvis, 0.0, atol=1e-3)
+            np.testing.assert_allclose(res.dv[ik._leg_columns(ik.right_id)], 0.0, atol=1e-3)
+    assert pelvis_rise[1] > 0.3 * ik.params.foot_gain * LIFT
