@@ -1,0 +1,97 @@
+"""Whole-body tracking of gait targets (gait/tracking.py) on the bundled biped, kinematically."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from balance_estimators.control.whole_body_ik import IkParameters
+from balance_estimators.gait.feet import Foot
+from balance_estimators.gait.spline import PoseSample
+from balance_estimators.gait.state_machine import FootGeometry
+from balance_estimators.gait.targets import GaitState, GaitTargets
+from balance_estimators.gait.tracking import FootContactSample, WholeBodyTracker
+from balance_estimators.robot import load_robot, mujoco_to_pinocchio
+from balance_estimators.support_polygon import sole_points_from_mjcf
+
+MODEL = Path(__file__).resolve().parents[2] / "sim_bridge" / "models" / "biped.xml"
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot(MODEL)
+
+
+@pytest.fixture(scope="module")
+def standing(robot):
+    mj = mujoco.MjModel.from_xml_path(str(MODEL))
+    d = mujoco.MjData(mj)
+    mujoco.mj_resetDataKeyframe(mj, d, mj.key("standing").id)
+    return mujoco_to_pinocchio(robot, d.qpos, d.qvel).q
+
+
+def _tracker(robot, priority: int) -> WholeBodyTracker:
+    geometry = {
+        f: FootGeometry(np.asarray(sole_points_from_mjcf(MODEL, f"{f}_foot"), dtype=float))
+        for f in ("left", "right")
+    }
+    return WholeBodyTracker(
+        robot,
+        geometry["left"],
+        geometry["right"],
+        IkParameters(dt=0.005, swing_foot_priority=priority),
+    )
+
+
+def _left_lift_targets(robot, tracker: WholeBodyTracker, q, lift: float) -> GaitTargets:
+    """Swing of the left foot: hold everything where it is except the left foot, `lift` higher."""
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    com = np.asarray(pin.centerOfMass(robot.model, data, q), dtype=float).copy()
+    L, R = data.oMf[tracker.ik.left_id], data.oMf[tracker.ik.right_id]
+    return GaitTargets(
+        time=0.0,
+        state=GaitState.SWING,
+        stance_foot=Foot.RIGHT,
+        swing_foot=Foot.LEFT,
+        com_position=com,
+        com_velocity=np.zeros(3),
+        left_foot=PoseSample.at_rest(L.translation + np.array([0.0, 0.0, lift]), L.rotation),
+        right_foot=PoseSample.at_rest(R.translation.copy(), R.rotation.copy()),
+        reference_estimator="sfpe",
+        reference_point=com,
+        tracking_point=com,
+        desired_reference=com,
+        estimate_ok=True,
+        status="ok",
+        steps_taken=0,
+    )
+
+
+def _stance_leg_velocities(robot, tracker: WholeBodyTracker, q, lift: float) -> np.ndarray:
+    """Commanded joint velocities of the stance (right) leg [rad/s] for a left-foot lift."""
+    tracker.reset(q)
+    contact = FootContactSample(True, 150.0, np.zeros(3))
+    left, right = tracker.measure_feet(q, {Foot.LEFT: contact, Foot.RIGHT: contact})
+    cmd = tracker.track(q, _left_lift_targets(robot, tracker, q, lift), left, right)
+    stance = [i for i, n in enumerate(cmd.joint_names) if n.startswith("right_")]
+    return np.asarray(cmd.velocities[stance])
+
+
+@pytest.mark.parametrize("priority", [1, 3])
+def test_swing_foot_is_lifted_by_the_swing_leg_alone_in_single_support(robot, standing, priority):
+    """In Swing, a 1 cm lift request of the swing foot does not change the stance leg's joint
+    velocity commands with the default swing_foot_priority=3; at priority 1 it does (the stance
+    leg helps by extending its knee, the single-support hop)."""
+    tracker = _tracker(robot, priority)
+    change = _stance_leg_velocities(robot, tracker, standing, 0.01) - _stance_leg_velocities(
+        robot, tracker, standing, 0.0
+    )
+    if priority == 3:
+        np.testing.assert_allclose(change, 0.0, atol=1e-6)
+    else:
+        assert np.max(np.abs(change)) > 1.0
