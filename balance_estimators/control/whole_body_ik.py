@@ -24,11 +24,13 @@ joint columns, 3 = swing foot, 4 = posture: "stance leg for the body, swing leg 
 foot". With the swing foot at level 1 the base was a free variable of the foot task: a
 stretched trailing leg cannot shorten, so its lift was solved by raising the base, i.e. by
 extending the stance knee (walking at 0.15 m/s: COM up to 0.451 m from a 0.418 m Stand
-height, both feet off the ground). Measured on the biped, defaults otherwise: the COM stays
-≤ 1 mm above its Stand height while walking; walking at 0.15 m/s with 3 cm lift height
-survives 6.6 s / 11 steps (level 1: 3.2 s / 4 steps); the push grid (8 directions × 9–13 N·s
-at t = 0.5 s) 23/40 survived (level 1: 18/40); forward pushes of 10–13 N·s were recovered
-with one step (9 N·s: two, the first one overshot).
+height, both feet off the ground). Measured on the biped, defaults otherwise: walking at
+0.125–0.3 m/s the COM stays within 1 mm of its Stand height until 0.3 s before a fall (level
+1: up to 0.46 m); with 3 cm lift height 0.15 m/s survives 6.6 s / 11 steps (level 1:
+3.2 s / 4 steps) and the mean time to fall over 19 commanded speeds in 0.08–0.3 m/s is
+3.4 s (level 1 with 5 cm lift: 2.7 s; 0.13 m/s walks the whole 10 s); the push grid
+(8 directions × 9–13 N·s at t = 0.5 s) 23/40 survived (level 1: 18/40); forward pushes of
+10–13 N·s were recovered with one step (9 N·s: two, the first one overshot).
 Variants measured and dropped: the height at level 3 (the hop stayed: COM to 0.472 m);
 the swing leg not masked out of level 2 (0.15 m/s walked 12 s, but every forward push of
 9–13 N·s fell); measured base velocity fed forward into the swing-foot task (internal
