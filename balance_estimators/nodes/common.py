@@ -24,11 +24,13 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DiagnosticsCounter",
+    "EventsSpinner",
     "ParamSpec",
     "config_path",
     "declare_parameters",
     "load_defaults",
     "log_up_when_spinning",
+    "make_events_executor",
     "require_ros",
     "run_node",
 ]
@@ -249,22 +251,66 @@ def run_node(
     return 0
 
 
-def _make_executor() -> Any:
-    """The executor that spins every node: ``BALANCE_EXECUTOR=single`` (default) or ``events``.
+class EventsSpinner:
+    """rclpy's EventsExecutor, driven by ``spin_once`` until the context shuts down.
 
-    rclpy's experimental EventsExecutor has far lower latency at 1 kHz (p99 ≈ 0.7 ms vs ≈ 7 ms
-    in DESIGN.md's measurement), but here it intermittently never delivered subscription
-    callbacks to the estimator node (seen 2026-12-13), so it is opt-in until that is understood.
+    With rclpy 7.1.5 (the pinned wheel) ``EventsExecutor.spin()`` delivered no callback at
+    all and ignored SIGINT, for any node (reproduced with a one-subscription node), while
+    ``spin_once(timeout)`` in a loop delivers every callback and returns on Ctrl-C (the
+    context's shutdown wakes it: ExternalShutdownException, which run_node handles).
+    Per callback it costs ≈ 33 µs of CPU against ≈ 150 µs for SingleThreadedExecutor
+    (raw 3-topic flood at 1 kHz each, measured 2026 on this 2-core machine).
     """
+
+    def __init__(self) -> None:
+        import rclpy
+        from rclpy.experimental import EventsExecutor
+
+        self._context = rclpy.get_default_context()
+        self._executor = EventsExecutor(context=self._context)
+
+    def add_node(self, node: Any) -> None:
+        self._executor.add_node(node)
+
+    def spin(self) -> None:
+        while self._context.ok():
+            self._executor.spin_once(timeout_sec=0.1)
+
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        """Detach the nodes, then shut the executor down (run_node calls this before it
+        destroys the node and the context): the C++ executor aborts the process when it is
+        destroyed with entity callbacks still registered ("Destroying callback manager with
+        callbacks remaining", 8 of 60 Ctrl-Cs right after start-up without this)."""
+        for node in list(self._executor.get_nodes()):
+            self._executor.remove_node(node)
+        return bool(self._executor.shutdown(timeout_sec=timeout_sec))
+
+
+def make_events_executor() -> Any:
+    """:class:`EventsSpinner` unless ``BALANCE_EXECUTOR=single`` (rclpy's
+    SingleThreadedExecutor; also the fallback for an rclpy without the experimental
+    EventsExecutor). The nodes on the control path (estimator, gait, tracking) pass it to
+    `run_node`; the bag nodes keep the SingleThreadedExecutor (the replay node's publishing
+    thread lost messages under the EventsExecutor)."""
     import os
 
     from rclpy.executors import SingleThreadedExecutor
 
-    if os.environ.get("BALANCE_EXECUTOR", "single") != "events":
+    if os.environ.get("BALANCE_EXECUTOR", "events") == "single":
         return SingleThreadedExecutor()
     try:
-        from rclpy.experimental import EventsExecutor
-
-        return EventsExecutor()
-    except ImportError:  # pragma: no cover - older rclpy
+        return EventsSpinner()
+    except ImportError:  # pragma: no cover - an rclpy without rclpy.experimental
         return SingleThreadedExecutor()
+
+
+def _make_executor() -> Any:
+    """The default executor of `run_node`: rclpy's SingleThreadedExecutor
+    (``BALANCE_EXECUTOR=events`` gives :class:`EventsSpinner`)."""
+    import os
+
+    from rclpy.executors import SingleThreadedExecutor
+
+    if os.environ.get("BALANCE_EXECUTOR", "single") == "events":
+        return EventsSpinner()
+    return SingleThreadedExecutor()

@@ -19,7 +19,7 @@ Hot path (1 kHz input): the subscriptions are raw (CDR bytes), decoded by
 to (q, v) is built once per name order (:mod:`balance_estimators.nodes.joint_map`, same rules
 as ``state_from_joint_state``); the estimate and the PointStamped topics are published as CDR
 bytes (PointStamped only while someone subscribes); the start-up heap is frozen out of the
-cyclic GC. The executor is rclpy's EventsExecutor driven by ``spin_once`` (:class:`EventsSpinner`;
+cyclic GC. The executor is rclpy's EventsExecutor driven by ``spin_once`` (:class:`~balance_estimators.nodes.common.EventsSpinner`;
 ``BALANCE_EXECUTOR=single`` selects SingleThreadedExecutor). Figures:
 ``benchmarks/bench_estimator_node.py``.
 """
@@ -39,6 +39,7 @@ from balance_estimators.nodes.common import (
     declare_parameters,
     load_defaults,
     log_up_when_spinning,
+    make_events_executor,
     require_ros,
     run_node,
 )
@@ -361,59 +362,10 @@ def make_node() -> Any:
     return EstimatorNode()
 
 
-class EventsSpinner:
-    """rclpy's EventsExecutor, driven by ``spin_once`` until the context shuts down.
-
-    With rclpy 7.1.5 (the pinned wheel) ``EventsExecutor.spin()`` delivered no callback at
-    all and ignored SIGINT, for any node (reproduced with a one-subscription node), while
-    ``spin_once(timeout)`` in a loop delivers every callback and returns on Ctrl-C (the
-    context's shutdown wakes it: ExternalShutdownException, which run_node handles).
-    Per callback it costs ≈ 33 µs of CPU against ≈ 150 µs for SingleThreadedExecutor
-    (raw 3-topic flood at 1 kHz each, measured 2026 on this 2-core machine).
-    """
-
-    def __init__(self) -> None:
-        import rclpy
-        from rclpy.experimental import EventsExecutor
-
-        self._context = rclpy.get_default_context()
-        self._executor = EventsExecutor(context=self._context)
-
-    def add_node(self, node: Any) -> None:
-        self._executor.add_node(node)
-
-    def spin(self) -> None:
-        while self._context.ok():
-            self._executor.spin_once(timeout_sec=0.1)
-
-    def shutdown(self, timeout_sec: float | None = None) -> bool:
-        """Detach the nodes, then shut the executor down (run_node calls this before it
-        destroys the node and the context): the C++ executor aborts the process when it is
-        destroyed with entity callbacks still registered ("Destroying callback manager with
-        callbacks remaining", 8 of 60 Ctrl-Cs right after start-up without this)."""
-        for node in list(self._executor.get_nodes()):
-            self._executor.remove_node(node)
-        return bool(self._executor.shutdown(timeout_sec=timeout_sec))
-
-
-def make_executor() -> Any:
-    """:class:`EventsSpinner` unless ``BALANCE_EXECUTOR=single`` (rclpy's SingleThreadedExecutor)."""
-    import os
-
-    from rclpy.executors import SingleThreadedExecutor
-
-    if os.environ.get("BALANCE_EXECUTOR", "events") == "single":
-        return SingleThreadedExecutor()
-    try:
-        return EventsSpinner()
-    except ImportError:  # pragma: no cover - an rclpy without rclpy.experimental
-        return SingleThreadedExecutor()
-
-
 def main() -> int:
     """Console-script entry point (``ros2 run balance_estimation estimator_node``)."""
     require_ros(EXE)
-    return run_node(EXE, make_node, executor=make_executor)
+    return run_node(EXE, make_node, executor=make_events_executor)
 
 
 if __name__ == "__main__":

@@ -43,6 +43,7 @@ from balance_estimators.nodes.common import (
     ParamSpec,
     declare_parameters,
     log_up_when_spinning,
+    make_events_executor,
     require_ros,
     run_node,
 )
@@ -300,7 +301,7 @@ def make_node() -> Any:
 def main() -> int:
     """Console-script entry point (``ros2 run balance_estimation gait_node``)."""
     require_ros(EXE)
-    return run_node(EXE, make_node)
+    return run_node(EXE, make_node, executor=make_events_executor)
 
 
 if __name__ == "__main__":
