@@ -33,6 +33,7 @@ __all__ = [
     "make_events_executor",
     "require_ros",
     "run_node",
+    "subscribe_robot_state",
 ]
 
 PACKAGE = "balance_estimation"
@@ -202,6 +203,38 @@ def log_up_when_spinning(node: Node, line: str, then: Callable[[], None] | None 
             then()
 
     timer = node.create_timer(0.0, fire, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+
+def subscribe_robot_state(
+    node: Node,
+    sync: Any,
+    qos: Any,
+    then: Callable[[], None],
+    on_joint_stamp: Callable[[int], None] | None = None,
+) -> None:
+    """Subscribe ``/joint_states``, ``/base_odom`` and ``/foot_contacts`` into a
+    `~balance_estimators.nodes.sync.StampSync` (keys "joints", "odom", "contacts") and call
+    ``then`` (the node's drain) after each message; ``on_joint_stamp`` sees each joint-state
+    stamp [ns] first. The robot-state inputs of gait_node and tracking_node."""
+    from balance_msgs.msg import FootContacts
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import JointState
+
+    from balance_estimators.nodes.sync import stamp_ns
+
+    def into(key: str) -> Callable[[Any], None]:
+        def callback(msg: Any) -> None:
+            stamp = stamp_ns(msg.header.stamp)
+            if key == "joints" and on_joint_stamp is not None:
+                on_joint_stamp(stamp)
+            sync.add(key, stamp, msg)
+            then()
+
+        return callback
+
+    node.create_subscription(JointState, "/joint_states", into("joints"), qos)
+    node.create_subscription(Odometry, "/base_odom", into("odom"), qos)
+    node.create_subscription(FootContacts, "/foot_contacts", into("contacts"), qos)
 
 
 def run_node(

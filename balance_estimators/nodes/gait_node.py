@@ -46,6 +46,7 @@ from balance_estimators.nodes.common import (
     make_events_executor,
     require_ros,
     run_node,
+    subscribe_robot_state,
 )
 from balance_estimators.nodes.params import dataclass_specs, load_node_defaults
 
@@ -86,14 +87,12 @@ def make_node() -> Any:
     """Build the node (rclpy imported here, after the set-up check)."""
     import numpy as np
     import pinocchio as pin
-    from balance_msgs.msg import BalanceEstimate, FootContacts, GaitTargets
+    from balance_msgs.msg import BalanceEstimate, GaitTargets
     from geometry_msgs.msg import Twist
-    from nav_msgs.msg import Odometry
     from rcl_interfaces.msg import SetParametersResult
     from rclpy.node import Node
     from rclpy.parameter import Parameter
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from sensor_msgs.msg import JointState
 
     from balance_estimators.bags.convert import gait_targets_msg
     from balance_estimators.errors import ConfigError, StateError
@@ -133,9 +132,7 @@ def make_node() -> Any:
             self.diag = DiagnosticsCounter(self, "estimates and targets")
             qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
             self.pub = self.create_publisher(GaitTargets, "/gait/targets", qos)
-            self.create_subscription(JointState, "/joint_states", self.on_joints, qos)
-            self.create_subscription(Odometry, "/base_odom", self.on_odom, qos)
-            self.create_subscription(FootContacts, "/foot_contacts", self.on_contacts, qos)
+            subscribe_robot_state(self, self.sync, qos, self.drain, self.on_joint_stamp)
             self.create_subscription(BalanceEstimate, "/balance/estimate", self.on_estimate, qos)
             self.create_subscription(Twist, "/cmd_vel", self.on_cmd_vel, 10)
             self.add_on_set_parameters_callback(self.on_set_parameters)
@@ -161,20 +158,9 @@ def make_node() -> Any:
             return SetParametersResult(successful=True)
 
         # ------------------------------------------------------------ inputs
-        def on_joints(self, msg: Any) -> None:
-            stamp = stamp_ns(msg.header.stamp)
-            self.sync.add("joints", stamp, msg)
+        def on_joint_stamp(self, stamp: int) -> None:
             if self.last_estimate is None:
                 self.last_estimate = stamp  # the timeout runs from the first robot state
-            self.drain()
-
-        def on_odom(self, msg: Any) -> None:
-            self.sync.add("odom", stamp_ns(msg.header.stamp), msg)
-            self.drain()
-
-        def on_contacts(self, msg: Any) -> None:
-            self.sync.add("contacts", stamp_ns(msg.header.stamp), msg)
-            self.drain()
 
         def on_estimate(self, msg: Any) -> None:
             stamp = stamp_ns(msg.header.stamp)

@@ -42,6 +42,7 @@ from balance_estimators.nodes.common import (
     make_events_executor,
     require_ros,
     run_node,
+    subscribe_robot_state,
 )
 from balance_estimators.nodes.params import dataclass_specs, load_node_defaults
 
@@ -93,8 +94,7 @@ IK_KEYS = frozenset(s.name for s in IK_PARAMS) - {"robot_model"}
 def make_node() -> Any:
     """Build the node (rclpy imported here, after the set-up check)."""
     import numpy as np
-    from balance_msgs.msg import FootContacts, GaitTargets
-    from nav_msgs.msg import Odometry
+    from balance_msgs.msg import GaitTargets
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
@@ -150,27 +150,13 @@ def make_node() -> Any:
             self.diag = DiagnosticsCounter(self, "targets and commands")
             qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
             self.pub = self.create_publisher(JointState, "/joint_commands", qos)
-            self.create_subscription(JointState, "/joint_states", self.on_joints, qos)
-            self.create_subscription(Odometry, "/base_odom", self.on_odom, qos)
-            self.create_subscription(FootContacts, "/foot_contacts", self.on_contacts, qos)
+            subscribe_robot_state(self, self.sync, qos, self.drain)
             self.create_subscription(GaitTargets, "/gait/targets", self.on_targets, qos)
             up = (
                 f"{NODE_NAME} up: {model.name} ({len(self.names)} joints), feet "
                 f"{list(self.feet)}, IK dt {ik.dt:g} s, linearize at {ik.linearize_at}"
             )
             log_up_when_spinning(self, up)
-
-        def on_joints(self, msg: Any) -> None:
-            self.sync.add("joints", stamp_ns(msg.header.stamp), msg)
-            self.drain()
-
-        def on_odom(self, msg: Any) -> None:
-            self.sync.add("odom", stamp_ns(msg.header.stamp), msg)
-            self.drain()
-
-        def on_contacts(self, msg: Any) -> None:
-            self.sync.add("contacts", stamp_ns(msg.header.stamp), msg)
-            self.drain()
 
         def on_targets(self, msg: Any) -> None:
             problem = self.sync.trigger(stamp_ns(msg.header.stamp), msg)
