@@ -146,6 +146,7 @@ def make_node() -> Any:
     )
     from balance_estimators.nodes.joint_map import JointMapCache
     from balance_estimators.nodes.rosmsg import to_ros
+    from balance_estimators.nodes.sync import StampSync
     from balance_estimators.robot import load_robot
     from balance_estimators.suite import ESTIMATORS, BalanceEstimator, config_from_params
     from sim_bridge.sim import resolve_model
@@ -177,14 +178,16 @@ def make_node() -> Any:
             )
             # Approximate-time synchronizer: each joint state waits (bounded) for the odometry
             # and contacts whose stamps lie within input.max_skew of its own.
-            # Odometry and contacts are kept (stamp, data) until no pending or future joint
-            # state can match them any more (see _prune): the executor may drain the three
+            # Odometry and contacts are kept (stamp, data) in a StampSync until no pending or
+            # future joint state can match them any more: the executor may drain the three
             # topics at different speeds, so a fixed short history would evict matches still
-            # needed.
+            # needed. Without input.require_contacts, contacts that never come hold nothing up.
             self.pending: deque[JointStateData] = deque(maxlen=1000)
-            self.odoms: deque[tuple[int, OdometryData]] = deque(maxlen=5000)
-            self.contact_msgs: deque[tuple[int, FootContactsData]] = deque(maxlen=5000)
-            self.skew = int(p["input.max_skew"] * 1e9)
+            self.sync = StampSync(
+                ("odom", "contacts"),
+                int(p["input.max_skew"] * 1e9),
+                optional=() if p["input.require_contacts"] else ("contacts",),
+            )
             self.markers_every = int(p["publish.markers_every"])
             self.last_stamp = -1
             self.count = 0
@@ -229,13 +232,13 @@ def make_node() -> Any:
         def on_odom(self, raw: bytes) -> None:
             odom = self._decode(raw, decode_odometry, Odometry)
             if odom is not None:
-                self.odoms.append((odom.stamp, odom))
+                self.sync.add("odom", odom.stamp, odom)
                 self.drain()
 
         def on_contacts(self, raw: bytes) -> None:
             contacts = self._decode(raw, decode_foot_contacts, FootContacts)
             if contacts is not None:
-                self.contact_msgs.append((contacts.stamp, contacts))
+                self.sync.add("contacts", contacts.stamp, contacts)
                 self.drain()
 
         def on_joint_states(self, raw: bytes) -> None:
@@ -255,40 +258,17 @@ def make_node() -> Any:
             self.pending.append(js)
             self.drain()
 
-        def _match(self, buffer: deque[tuple[int, Any]], stamp: int) -> tuple[Any, bool]:
-            """(closest message within max_skew of ``stamp`` or None, whether to wait for more).
-
-            The choice is final once a message stamped at or after ``stamp`` has arrived;
-            before that a closer one may still come, so the caller waits.
-            """
-            best, best_dt = None, self.skew + 1
-            for t, m in buffer:
-                dt = abs(t - stamp)
-                if dt < best_dt:
-                    best, best_dt = m, dt
-                elif t > stamp:
-                    break
-            newest = buffer[-1][0] if buffer else -1
-            return best, newest < stamp
-
-        def _prune(self, stamp: int) -> None:
-            """Forget odometry/contacts too old for the joint state at ``stamp`` and any later one."""
-            horizon = stamp - self.skew
-            for buffer in (self.odoms, self.contact_msgs):
-                while len(buffer) > 1 and buffer[1][0] < horizon:
-                    buffer.popleft()
-
         def drain(self) -> None:
             """Estimate every pending joint state whose odometry and contacts have arrived."""
             while self.pending:
                 js = self.pending[0]
                 stamp = js.stamp
-                self._prune(stamp)
-                odom, wait_odom = self._match(self.odoms, stamp)
+                self.sync.prune(stamp)
+                odom, wait_odom = self.sync.match("odom", stamp)
                 if wait_odom:
                     return
-                contacts, wait_contacts = self._match(self.contact_msgs, stamp)
-                if wait_contacts and (self.contact_msgs or self.p["input.require_contacts"]):
+                contacts, wait_contacts = self.sync.match("contacts", stamp)
+                if wait_contacts:
                     return
                 self.pending.popleft()
                 if odom is None:

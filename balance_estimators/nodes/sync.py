@@ -8,8 +8,7 @@ at or after the trigger's stamp has arrived on that topic (before that a closer 
 come, so the trigger waits); a required topic with nothing within ``max_skew`` gives ``None``.
 Messages are kept until no pending or future trigger can match them any more.
 
-This is the synchronizer of ``estimator_node`` (which keeps its own copy while it is being
-optimized) as a reusable piece for ``gait_node`` and ``tracking_node``. No rclpy here: stamps
+``estimator_node``, ``gait_node`` and ``tracking_node`` use it. No rclpy here: stamps
 are integer nanoseconds, messages are opaque.
 """
 
