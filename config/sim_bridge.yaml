@@ -19,12 +19,16 @@ sim_bridge:
     status_period: 0.2          # /sim/status period, wall s
     # PD servo gains per model and joint group; a joint takes the longest group name its
     # name contains (e.g. ankle_yaw before ankle). servo.default serves other models.
+    # biped damping (2026-12-13): kd 6/8/5/2 -> 15/15/10/5 took the swing leg from
+    # zeta ~0.3 (a 5 cm lag and overshoot behind a 2 m/s swing target) towards critical
+    # damping; walking sweep (scripts/walk_sweep.py) mean time to fall 2.95 s -> 4.6-4.8 s,
+    # standing push campaign unchanged within one impulse step.
     servo:
       biped:
-        hip: {kp: 300.0, kd: 6.0}
-        knee: {kp: 400.0, kd: 8.0}
-        ankle: {kp: 300.0, kd: 5.0}
-        ankle_yaw: {kp: 100.0, kd: 2.0}
+        hip: {kp: 300.0, kd: 15.0}
+        knee: {kp: 400.0, kd: 15.0}
+        ankle: {kp: 300.0, kd: 10.0}
+        ankle_yaw: {kp: 100.0, kd: 5.0}
       humanoid:
         hip: {kp: 1500.0, kd: 30.0}
         knee: {kp: 2000.0, kd: 40.0}

@@ -103,8 +103,10 @@ def test_targets_match_the_library(ros) -> None:  # type: ignore[no-untyped-def]
         assert msg.reference_estimator == "sfpe"
         if not seen or seen[-1] != msg.state:
             seen.append(msg.state)
-    # the stream is worth comparing: the push makes the library take one recovery step
-    assert seen == ["Stand", "Push", "Lift", "Swing", "Drop", "Settle", "Stand"], seen
+    # the stream is worth comparing: the push makes the library take a full recovery step
+    # (how many steps the physics takes after it is the gait's business, not the node's)
+    i = seen.index("Push")
+    assert seen[:1] == ["Stand"] and seen[i : i + 5] == ["Push", "Lift", "Swing", "Drop", "Settle"]
 
 
 def test_no_estimate_holds_stand_and_warns(ros) -> None:  # type: ignore[no-untyped-def]
