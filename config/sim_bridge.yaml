@@ -29,11 +29,11 @@ sim_bridge:
         knee: {kp: 400.0, kd: 15.0}
         ankle: {kp: 300.0, kd: 10.0}
         ankle_yaw: {kp: 100.0, kd: 5.0}
-      humanoid:
-        hip: {kp: 1500.0, kd: 30.0}
-        knee: {kp: 2000.0, kd: 40.0}
-        ankle: {kp: 1500.0, kd: 25.0}
-        ankle_yaw: {kp: 400.0, kd: 8.0}
+      humanoid:                 # kd x2.5 (2026-12-13, as the biped's: zeta ~0.3 before)
+        hip: {kp: 1500.0, kd: 75.0}
+        knee: {kp: 2000.0, kd: 100.0}
+        ankle: {kp: 1500.0, kd: 60.0}
+        ankle_yaw: {kp: 400.0, kd: 20.0}
         waist: {kp: 1000.0, kd: 20.0}
         neck: {kp: 50.0, kd: 1.0}
         shoulder: {kp: 200.0, kd: 4.0}
