@@ -8,7 +8,9 @@ momentum balance of :mod:`~balance_estimators.bags.events`), the foot lift-offs 
 touchdowns, and a fall (pelvis below a fraction of its initial height). Per push and
 estimator it reports:
 
-* the first time at or after the push start that the estimator flagged ``step_needed``;
+* when the estimator flagged ``step_needed``: the first raising at or after the push start,
+  or, if the flag was already up before the push (in walking every single support raises
+  it), when that flag was raised — a negative time, not a response to the push;
 * its lead time before the first foot lift-off after the push, and before the fall;
 * its predicted step location at that lift-off vs the actual landing point (mean COP of the
   stepping foot over the first 0.1 s of the new contact), error in m;
@@ -110,7 +112,10 @@ class EstimatorOutcome:
 
     Attributes:
         name: estimator (icp, dcm, fpe, fpe3d, gfpe, sfpe).
-        first_flag: first ``step_needed`` at or after the push start, s after the push start.
+        first_flag: raising of the ``step_needed`` flag up at the push start, s after the push
+            start: negative when it was already up at the last state before the push (raised
+            before it, e.g. by a walking step's single support), else the first raising at or
+            after the push start.
         lead_to_liftoff: lift-off time − flag time, s (> 0: flagged before the foot lifted).
         lead_to_fall: fall time − flag time, s.
         predicted_step: the estimator's point (x, y) at the lift-off, m.
@@ -413,9 +418,15 @@ def analyze_recording(
         stop_idx = int(np.searchsorted(stamps, window_end, side="left"))
         outcomes: list[EstimatorOutcome] = []
         for e, name in enumerate(ESTIMATORS):
-            flags = batch.step_needed[start_idx:stop_idx, e] & batch.valid[start_idx:stop_idx, e]
-            hit = np.flatnonzero(flags)
-            flag_ns = int(stamps[start_idx + hit[0]]) if hit.size else None
+            flagged = batch.step_needed[:stop_idx, e] & batch.valid[:stop_idx, e]
+            if start_idx > 0 and flagged[start_idx - 1] and stamps[start_idx - 1] < push.start_ns:
+                raised = start_idx - 1  # up before the push: report when it was raised
+                while raised > 0 and flagged[raised - 1]:
+                    raised -= 1
+                flag_ns: int | None = int(stamps[raised])
+            else:
+                hit = np.flatnonzero(flagged[start_idx:])
+                flag_ns = int(stamps[start_idx + hit[0]]) if hit.size else None
             lead_lift = (
                 (liftoff.stamp_ns - flag_ns) * 1e-9
                 if liftoff is not None and flag_ns is not None

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
+import functools
 import json
 import math
 from pathlib import Path
@@ -13,7 +15,9 @@ import pytest
 from balance_estimators.bags.analyze import (
     AnalysisOptions,
     BagAnalysis,
+    PushOutcome,
     analyze_bag,
+    analyze_recording,
     main,
     to_json,
 )
@@ -29,8 +33,29 @@ BAGS = Path(__file__).resolve().parents[2] / "bags"
 NO_PLOTS = AnalysisOptions(plots=False)
 
 
+@functools.cache
 def _analyze(name: str) -> BagAnalysis:
     return analyze_bag(BAGS / name, NO_PLOTS)
+
+
+def _expected_first_flag(analysis: BagAnalysis, p: PushOutcome, e: int) -> float | None:
+    """When estimator ``e`` raised the step_needed flag for push ``p``, from the raising
+    edges of the recomputed estimates: the raising of the flag that is up at the last state
+    before the push (negative: raised before it), else the first raising from the push
+    start to the end of its window; s after the push start."""
+    assert analysis.recording is not None and analysis.estimates is not None
+    stamps = analysis.recording.stamps_ns
+    up = analysis.estimates.step_needed[:, e] & analysis.estimates.valid[:, e]
+    rising = np.flatnonzero(up & ~np.r_[False, up[:-1]])
+    first = int(np.searchsorted(stamps, p.push.start_ns))
+    if first > 0 and up[first - 1]:
+        raised = int(rising[rising < first][-1])
+    else:
+        later = rising[(rising >= first) & (stamps[rising] < p.window_end_ns)]
+        if later.size == 0:
+            return None
+        raised = int(later[0])
+    return float((stamps[raised] - p.push.start_ns) * 1e-9)
 
 
 def _copy_without(src: Path, dst: Path, topics: set[str]) -> Path:
@@ -65,14 +90,65 @@ def test_push_sequence_directions_and_impulses() -> None:
 
 def test_fall_bag_is_reported_as_a_fall_with_warnings_before_it() -> None:
     """stand_push_forward_fall: a fall after the push; every estimator flagged step_needed
-    after the push and before the pelvis dropped (positive lead to the fall)."""
+    before the pelvis dropped (positive lead to the fall), all but the GFPE after the push:
+    the GFPE's flag is up, on and off, while the robot stands still before the push (its
+    first_flag is when that flag was raised, before the push)."""
     analysis = _analyze("stand_push_forward_fall")
     (p,) = analysis.pushes
     assert p.outcome == "fell" and not p.recovered
     assert analysis.fall_ns is not None and analysis.fall_ns > p.push.start_ns
     for e in p.estimators:
-        assert e.first_flag is not None and e.first_flag >= 0.0, e.name
+        assert e.first_flag is not None, e.name
+        assert (e.first_flag < 0.0) == (e.name == "gfpe"), e.name
         assert e.lead_to_fall is not None and e.lead_to_fall > 0.2, e.name
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "stand_push_forward_small",
+        "stand_push_sequence",
+        "stand_push_forward_fall",
+        "gait_push_forward_11Ns",
+        "gait_push_forward_20Ns_fall",
+    ],
+)
+def test_first_flag_is_the_raising_of_step_needed(name: str) -> None:
+    """Each estimator's first_flag is a raising edge of its recomputed step_needed: the one
+    of the flag up at the push start (negative time) or the first one after it. A flag
+    already up before the push is never reported as raised at the push start."""
+    analysis = _analyze(name)
+    for p in analysis.pushes:
+        for e, outcome in enumerate(p.estimators):
+            want = _expected_first_flag(analysis, p, e)
+            if want is None:
+                assert outcome.first_flag is None, outcome.name
+            else:
+                assert outcome.first_flag == pytest.approx(want, abs=1e-9), outcome.name
+
+
+def test_flag_up_before_the_push_keeps_its_raising_time() -> None:
+    """A step_needed flag raised 0.1 s before a push, dropped 0.05 s after it and raised
+    again 0.3 s after it is reported at −0.1 s (not at the push start, as if the push had
+    raised it), with the lead times counted from there; raised only at +0.3 s it is
+    reported at +0.3 s."""
+    analysis = _analyze("stand_push_forward_small")
+    rec, batch = analysis.recording, analysis.estimates
+    assert rec is not None and batch is not None
+    (p,) = analysis.pushes
+    t = (rec.stamps_ns - p.push.start_ns) * 1e-9
+    e = 0  # icp
+    assert not batch.step_needed[:, e].any()  # this small push raises no ICP flag
+    valid = batch.valid.copy()
+    valid[:, e] = True
+    for raised_before, want in ((True, -0.1), (False, 0.3)):
+        step = batch.step_needed.copy()
+        step[:, e] = (t >= 0.3) | ((t >= -0.1) & (t < 0.05) & raised_before)
+        modified = dataclasses.replace(batch, step_needed=step, valid=valid)
+        (got,), _ = analyze_recording(rec, modified, [p.push])
+        icp = got.estimators[e]
+        assert icp.first_flag == pytest.approx(want, abs=0.002)
+        assert icp.lead_to_liftoff is None and icp.lead_to_fall is None  # no step, no fall
 
 
 def test_pushes_from_momentum_without_ground_truth(tmp_path: Path) -> None:
