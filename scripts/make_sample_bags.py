@@ -9,6 +9,11 @@ simulator alone) and ``gait`` (the closed loop of ``balance_estimators.gait.runn
 → state machine → IK, stepping with the SFPE as reference; its targets go to
 ``/gait/targets``). ``bags/README.md`` describes each scenario.
 
+Each bag's ``custom_data.code_version`` is the commit it was recorded at
+(:func:`code_version`). The ``gait_walk_*`` bags (walking 0.1 m/s, pushes at the first Swing
+after 2 s) were recorded at ``fbb1030``, whose biped gait and servos are those of
+``1dab062`` (servo damping); the other bags are older (no ``code_version``).
+
 Usage::
 
     .venv/bin/python scripts/make_sample_bags.py            # all scenarios into bags/
@@ -19,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import shutil
+import subprocess
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -74,6 +80,10 @@ class Scenario:
     keyframe: str = "standing"
     cmd_vel: tuple[tuple[float, float, float], ...] = ()
 
+
+WALK = ((0.5, 0.1, 0.0),)
+"""Walking command of the ``gait_walk_*`` scenarios: 0.1 m/s forward from 0.5 s (as
+``scripts/walk_sweep.py``); without a push it walks 10 s at 0.095, 0.1 and 0.105 m/s."""
 
 SCENARIOS: tuple[Scenario, ...] = (
     Scenario(
@@ -140,13 +150,57 @@ SCENARIOS: tuple[Scenario, ...] = (
         controller="gait",
     ),
     Scenario(
-        "gait_walk_push_left_4Ns",
-        "Walking command 0.1 m/s from 0.3 s; 4 N·s push to the left (+y) at the first Swing "
-        "after 1 s (walking is not yet robust in this controller version; see bags/README.md).",
-        4.0,
-        (Push(1.0, (0.0, 40.0, 0.0), during="swing"),),
+        "gait_walk_no_push",
+        "Walking 0.1 m/s (command from 0.5 s), no push: the reference for the gait_walk_push "
+        "bags (the same walk, unpushed, walks to the end).",
+        6.0,
         controller="gait",
-        cmd_vel=((0.3, 0.1, 0.0),),
+        cmd_vel=WALK,
+    ),
+    Scenario(
+        "gait_walk_push_forward_4Ns",
+        "Walking 0.1 m/s (command from 0.5 s); 4 N·s forward push (+x, from behind) at the "
+        "first Swing after 2 s: walks on to the end.",
+        6.0,
+        (Push(2.0, (40.0, 0.0, 0.0), during="swing"),),
+        controller="gait",
+        cmd_vel=WALK,
+    ),
+    Scenario(
+        "gait_walk_push_backward_3Ns",
+        "Walking 0.1 m/s (command from 0.5 s); 3 N·s backward push (−x, from the front) at "
+        "the first Swing after 2 s: the next step goes back, then walks on to the end.",
+        6.0,
+        (Push(2.0, (-30.0, 0.0, 0.0), during="swing"),),
+        controller="gait",
+        cmd_vel=WALK,
+    ),
+    Scenario(
+        "gait_walk_push_left_4Ns",
+        "Walking 0.1 m/s (command from 0.5 s); 4 N·s push to the left (+y) at the first Swing "
+        "after 2 s: walks on to the end.",
+        6.0,
+        (Push(2.0, (0.0, 40.0, 0.0), during="swing"),),
+        controller="gait",
+        cmd_vel=WALK,
+    ),
+    Scenario(
+        "gait_walk_push_right_6Ns",
+        "Walking 0.1 m/s (command from 0.5 s); 6 N·s push to the right (−y) at the first "
+        "Swing after 2 s: walks on to the end.",
+        6.0,
+        (Push(2.0, (0.0, -60.0, 0.0), during="swing"),),
+        controller="gait",
+        cmd_vel=WALK,
+    ),
+    Scenario(
+        "gait_walk_push_left_10Ns_fall",
+        "Walking 0.1 m/s (command from 0.5 s); 10 N·s push to the left (+y) at the first "
+        "Swing after 2 s: steps, then falls (the same walk without a push stays up).",
+        4.0,
+        (Push(2.0, (0.0, 100.0, 0.0), during="swing"),),
+        controller="gait",
+        cmd_vel=WALK,
     ),
     Scenario(
         "gait_push_forward_20Ns_fall",
@@ -157,6 +211,30 @@ SCENARIOS: tuple[Scenario, ...] = (
         controller="gait",
     ),
 )
+
+
+def code_version() -> str:
+    """``git log -1 --format=%h`` of the checkout, ``+dirty`` when the simulated code
+    (balance_estimators, sim_bridge, config) has uncommitted changes, ``unknown`` without
+    git."""
+    try:
+        head = subprocess.run(
+            ["git", "log", "-1", "--format=%h"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--", "balance_estimators", "sim_bridge", "config"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("+dirty" if dirty else "")
 
 
 def record(scenario: Scenario, out_dir: Path, *, force: bool = False) -> Path:
@@ -180,6 +258,7 @@ def record(scenario: Scenario, out_dir: Path, *, force: bool = False) -> Path:
         "description": scenario.description,
         "controller": scenario.controller,
         "generator": "scripts/make_sample_bags.py",
+        "code_version": code_version(),
     }
     with SimBagRecorder(
         path,

@@ -5,9 +5,12 @@ from __future__ import annotations
 import csv
 import dataclasses
 import functools
+import importlib.util
 import json
 import math
+import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -22,15 +25,24 @@ from balance_estimators.bags.analyze import (
     to_json,
 )
 from balance_estimators.bags.errors import MissingTopicError
+from balance_estimators.bags.events import foot_events
 from balance_estimators.bags.reader import BagReader
 from balance_estimators.bags.recorder import BagRecorder
 from balance_estimators.bags.recording import load_recording
 from balance_estimators.bags.writer import BagWriter
 from balance_estimators.robot import load_robot, state_from_joint_state
 from balance_estimators.suite import ESTIMATORS
+from balance_estimators.support_polygon import sole_points_from_mjcf
 
 BAGS = Path(__file__).resolve().parents[2] / "bags"
 NO_PLOTS = AnalysisOptions(plots=False)
+WALK_SURVIVED = (
+    "gait_walk_push_forward_4Ns",
+    "gait_walk_push_backward_3Ns",
+    "gait_walk_push_left_4Ns",
+    "gait_walk_push_right_6Ns",
+)
+WALK_PUSHED = (*WALK_SURVIVED, "gait_walk_push_left_10Ns_fall")
 
 
 @functools.cache
@@ -269,7 +281,8 @@ def test_stepping_bag_has_step_needed_lead_times() -> None:
         "gait_push_forward_left_11Ns",
         "gait_push_forward_right_11Ns",
         "gait_push_forward_20Ns_fall",
-        "gait_walk_push_left_4Ns",
+        "gait_walk_no_push",
+        *WALK_PUSHED,
     ],
 )
 def test_recovery_agrees_with_the_gait_runner(name: str) -> None:
@@ -292,13 +305,142 @@ def test_two_worker_processes_give_the_same_estimates() -> None:
     assert to_json(one) == to_json(two)
 
 
-def test_walking_push_happens_mid_swing() -> None:
-    """gait_walk_push_left_4Ns: the push starts while a foot is off the ground (a Swing push
-    during walking), 4 N·s towards +y."""
-    analysis = _analyze("gait_walk_push_left_4Ns")
+@functools.cache
+def _scenarios() -> dict[str, Any]:
+    """The scenarios of scripts/make_sample_bags.py by name: what each bag was made from."""
+    spec = importlib.util.spec_from_file_location(
+        "make_sample_bags", BAGS.parent / "scripts" / "make_sample_bags.py"
+    )
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return {s.name: s for s in module.SCENARIOS}
+
+
+def _swing_entries_ns(name: str) -> list[int]:
+    """Stamps of the /gait/targets messages at which the gait entered Swing."""
+    entries: list[int] = []
+    previous = None
+    for m in BagReader(BAGS / name).messages(["/gait/targets"]):
+        if m.msg.state == "Swing" and previous != "Swing":
+            entries.append(m.stamp_ns)
+        previous = m.msg.state
+    return entries
+
+
+@pytest.mark.parametrize("name", WALK_PUSHED)
+def test_walking_push_is_found_at_the_swing_entry_with_its_direction(name: str) -> None:
+    """Each walking bag's push (scenario: during="swing"): found at the first entry into
+    Swing of the recorded gait targets after the scenario's push time, with the scenario's
+    duration, impulse and direction, while one foot is in the air (the push lands mid-step)."""
+    (push,) = _scenarios()[name].pushes
+    assert push.during == "swing"
+    analysis = _analyze(name)
     (p,) = analysis.pushes
-    assert p.push.horizontal_impulse == pytest.approx(4.0) and round(p.push.direction_deg) == 90
+    assert p.push.start_ns == next(t for t in _swing_entries_ns(name) if t >= push.time * 1e9)
+    assert p.push.duration == pytest.approx(push.duration, abs=0.0021)  # one state
+    np.testing.assert_allclose(p.push.impulse, np.asarray(push.force) * push.duration, atol=1e-9)
+    want = math.degrees(math.atan2(push.force[1], push.force[0]))
+    assert abs((p.push.direction_deg - want + 180.0) % 360.0 - 180.0) < 1e-6
     rec = analysis.recording
     assert rec is not None
     i = int(np.searchsorted(rec.stamps_ns, p.push.start_ns))
-    assert not rec.in_contact[i].all()  # single support at the push
+    assert rec.in_contact[i].sum() == 1  # single support at the push
+
+
+@pytest.mark.parametrize("name", WALK_SURVIVED)
+def test_walking_push_is_survived_and_the_robot_walks_on(name: str) -> None:
+    """Survived walking pushes: no fall (the analysis and the gait runner agree), the push
+    answered by steps, and the robot still walks at the end like the same walk without a
+    push (gait_walk_no_push, same cmd_vel): a foot lifts in the last second and the pelvis
+    advances at least half the commanded speed over the last 2 s."""
+    analysis = _analyze(name)
+    (p,) = analysis.pushes
+    assert p.recovered and p.outcome == "stepped" and analysis.fall_ns is None
+    assert BagReader(BAGS / name).custom_data["gait_survived"] == "true"
+    scenarios = _scenarios()
+    assert scenarios[name].cmd_vel == scenarios["gait_walk_no_push"].cmd_vel
+    ((_, vx, _),) = scenarios[name].cmd_vel
+    for bag in (name, "gait_walk_no_push"):
+        rec = _analyze(bag).recording
+        assert rec is not None
+        stamps, end = rec.stamps_ns, int(rec.stamps_ns[-1])
+        lifts = [e for e in foot_events(rec) if e.kind == "liftoff" and e.stamp_ns > end - 1e9]
+        assert lifts, bag
+        x = rec.base_position[:, 0]
+        assert x[-1] - x[np.searchsorted(stamps, end - 2e9)] > 0.5 * vx * 2.0, bag
+
+
+@pytest.mark.parametrize("name", WALK_PUSHED)
+def test_walking_push_flags_and_footholds(name: str) -> None:
+    """Per estimator on the walking pushes: first_flag is a raising of the recomputed
+    step_needed; a flag already up at the push was raised within 20 ms of the lift-off of
+    the foot then in the air (by that walking step's single support, not by the push), all
+    others after the push start. The step after the push is the first lift-off after the
+    airborne foot has landed; every estimator predicted its foothold within 0.3 m, the SFPE
+    within the sole's length."""
+    analysis = _analyze(name)
+    (p,) = analysis.pushes
+    rec = analysis.recording
+    assert rec is not None
+    events = foot_events(rec)
+    i = int(np.searchsorted(rec.stamps_ns, p.push.start_ns))
+    airborne = rec.foot_names[int(np.flatnonzero(~rec.in_contact[i])[0])]
+    mine = [e for e in events if e.foot == airborne]
+    lifted = max(e.stamp_ns for e in mine if e.kind == "liftoff" and e.stamp_ns <= p.push.start_ns)
+    landed = min(e.stamp_ns for e in mine if e.kind == "touchdown" and e.stamp_ns > lifted)
+    assert p.liftoff is not None and p.liftoff.stamp_ns > landed > p.push.start_ns
+    for e, out in enumerate(p.estimators):
+        want = _expected_first_flag(analysis, p, e)
+        assert want is not None and out.first_flag == pytest.approx(want, abs=1e-9), out.name
+        if out.first_flag < 0.0:
+            raised_ns = p.push.start_ns + out.first_flag * 1e9
+            assert abs(raised_ns - lifted) <= 20e6, out.name
+        assert out.step_error is not None and out.step_error < 0.3, out.name
+    sole = np.asarray(
+        sole_points_from_mjcf(BAGS.parent / "sim_bridge/models/biped.xml", "left_foot")
+    )
+    sfpe = p.estimators[ESTIMATORS.index("sfpe")]
+    assert sfpe.step_error is not None and sfpe.step_error < np.ptp(sole[:, 0])
+
+
+def test_walking_push_fall_is_flagged_before_it() -> None:
+    """gait_walk_push_left_10Ns_fall: 10 N·s to the left mid-step; the robot steps, then
+    falls (the analysis and the gait runner agree) while the same walk without the push
+    stays up; every estimator had flagged step_needed more than 0.2 s before the fall."""
+    analysis = _analyze("gait_walk_push_left_10Ns_fall")
+    (p,) = analysis.pushes
+    assert p.outcome == "fell" and not p.recovered and p.liftoff is not None
+    assert BagReader(BAGS / "gait_walk_push_left_10Ns_fall").custom_data["gait_survived"] == "false"
+    assert _analyze("gait_walk_no_push").fall_ns is None
+    assert analysis.fall_ns is not None and analysis.fall_ns > p.liftoff.stamp_ns
+    for e in p.estimators:
+        assert e.lead_to_fall is not None and e.lead_to_fall > 0.2, e.name
+
+
+def test_walking_without_a_push() -> None:
+    """gait_walk_no_push: the momentum balance finds no push in a walk (foot impacts are not
+    pushes), and walking alone raises step_needed: every estimator flags during at least
+    half the swing phases (lift-off to touchdown) — so a walking push's first flag alone is
+    no proof of a reaction to the push."""
+    analysis = _analyze("gait_walk_no_push")
+    assert analysis.push_source == "momentum" and analysis.pushes == ()
+    assert analysis.fall_ns is None
+    rec, batch = analysis.recording, analysis.estimates
+    assert rec is not None and batch is not None
+    events = foot_events(rec)
+    swings = []
+    for lift in (e for e in events if e.kind == "liftoff"):
+        land = [
+            e
+            for e in events
+            if e.foot == lift.foot and e.kind == "touchdown" and e.stamp_ns > lift.stamp_ns
+        ]
+        if land:
+            swings.append((lift.index, land[0].index))
+    assert len(swings) >= 10
+    up = batch.step_needed & batch.valid
+    for e, name in enumerate(ESTIMATORS):
+        flagged = sum(bool(up[a:b, e].any()) for a, b in swings)
+        assert flagged >= len(swings) / 2, (name, flagged, len(swings))
