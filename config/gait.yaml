@@ -7,6 +7,7 @@ gait_node:
     single_support_gain: 5.0    # K during Push..Drop, 1/s
     max_com_speed: 0.5          # m/s
     max_com_lead: 0.0           # m, |c_target - c| bound; 0 = pure velocity reference
+    step_com_lead: 0.04         # m, the same bound from Push to Drop (push grid 20/40 -> 26/40)
     max_walk_lead: 0.08         # m, |S_bar - S| bound while walking
     max_height_lead: 0.01       # m, |c_target_z - c_z| bound (no hop back to Stand height)
     continuous_walking: true    # walking: the rear foot steps right after Settle

@@ -237,10 +237,12 @@ def run(
         kicks = 0
         while lockstep and commands[0] == 0:
             # The first state can miss a node whose discovery of the sim is not complete (then
-            # no command comes back): kick again. Later states are reliable.
+            # no command comes back): kick again. Later states are reliable. The first kicks
+            # republish the state at t = 0 (steps = 0), so that the loop starts where the
+            # in-process runner starts; only if that does not get through do they step.
             if kicks == 5:
                 raise RuntimeError("the loop did not start: no /joint_commands after 5 kicks")
-            call(step, StepSim.Request(steps=STEPS_PER_TICK))
+            call(step, StepSim.Request(steps=0 if kicks < 3 else STEPS_PER_TICK))
             kicks += 1
             deadline = time.monotonic() + 3.0
             while commands[0] == 0 and time.monotonic() < deadline:

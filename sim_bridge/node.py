@@ -58,8 +58,9 @@ Services: ``/sim/apply_push`` balance_msgs/ApplyPush (starts at the current step
 with the reason when the body is unknown, the force/point is not finite or absurd, or the
 duration is not in (0, 10] s); ``/sim/reset`` std_srvs/Trigger (to the ``keyframe``
 parameter; time 0; push script rescheduled); ``/sim/pause`` std_srvs/SetBool;
-``/sim/step`` balance_msgs/StepSim (N steps while paused or in lockstep; the response
-carries step_count and sim_time; states are published as in running).
+``/sim/step`` balance_msgs/StepSim (N steps while paused or in lockstep, 0 = publish the
+current state again; the response carries step_count and sim_time; states are published
+as in running).
 
 Modes. *realtime*: a steady-clock timer every ``loop_period`` steps the simulation up to
 ``real_time_factor`` × elapsed wall time (a backlog over 0.1 s sim time is dropped and
@@ -811,8 +812,9 @@ class SimBridgeNode(Node):
         if not (self._paused or self._mode is Pacing.LOCKSTEP):
             res.success = False
             res.message = "the simulation is running; pause it (/sim/pause) or use lockstep pacing"
-        elif req.steps < 1:
-            res.success, res.message = False, f"steps must be >= 1; got {req.steps}"
+        elif req.steps == 0:
+            self._publish_state()
+            res.success, res.message = True, "published the current state again"
         else:
             self._advance(int(req.steps))
             self._sync_viewer()

@@ -17,7 +17,10 @@ support (midway between the stance foot and the tracking point) in Lift/Swing/Dr
 position target integrates v̄_C and is kept within ``max_com_lead`` of the measured COM; the default
 0 makes it a pure velocity reference (target = measured COM, feed-forward v̄_C), as the
 momentum reference of Fig. 4.6b: an integrated position target adds a lagged integrator to
-the loop and made quiet standing oscillate with growing amplitude in MuJoCo.
+the loop and made quiet standing oscillate with growing amplitude in MuJoCo. While a step is
+under way (Push to Drop) the bound is ``step_com_lead`` (0.04 m): there the position error
+adds the push the servo-tracked COM lacks (standing push grid, 8 directions × 8–16 N·s:
+20/40 survived with 0, 24–28/40 with 0.03–0.06 m; walking sweep unchanged).
 
 Walking: S̄ starts at S on entering Lean and moves with v_cmd (at most ``max_walk_lead`` ahead
 of S); across the walking direction it goes to the stance foot in Push, to the coming support
@@ -74,6 +77,12 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 REFERENCES = ("sfpe", "fpe3d", "icp")
+STEPPING = (GaitState.PUSH, GaitState.LIFT, GaitState.SWING, GaitState.DROP)
+TIME_TOLERANCE = 1e-6
+"""[s] added to the time spent in a state before it is compared with a duration: in-process
+the time is MuJoCo's sum of 1 ms steps, over ROS an exact nanosecond stamp, so the same tick
+can be 1e-13 s short of a duration in one and not the other; without it a 0.05 s push timeout
+fired one control tick later over ROS than in-process (and the runs parted from there)."""
 
 
 class ReferenceSample(NamedTuple):
@@ -144,6 +153,9 @@ class GaitParameters:
         single_support_gain: K used in Push…Drop [1/s].
         max_com_speed: bound on |v̄_C| [m/s].
         max_com_lead: bound on |c_target − c_measured| horizontally [m].
+        step_com_lead: the same bound from Push to Drop (a step under way) [m]: there the
+            COM target integrates v̄_C up to this far from the measured COM, so a COM that
+            lags its velocity reference is pulled on by a position error too.
         max_walk_lead: bound on |S̄ − S| while walking [m] (S̄ waits for a slow robot).
         continuous_walking: while walking, after the first step the rear foot steps as soon
             as Settle ends (instead of waiting for S to leave the support polygon).
@@ -180,6 +192,7 @@ class GaitParameters:
     single_support_gain: float = 5.0
     max_com_speed: float = 0.5
     max_com_lead: float = 0.0
+    step_com_lead: float = 0.04
     max_walk_lead: float = 0.08
     max_height_lead: float = 0.01
     continuous_walking: bool = True
@@ -532,10 +545,9 @@ class GaitStateMachine:
         self._com_target = self._com_target + v_des * dt
         lead = self._com_target[:2] - np.asarray(inp.com[:2], dtype=float)
         n = float(np.linalg.norm(lead))
-        if n > p.max_com_lead:
-            self._com_target[:2] = np.asarray(inp.com[:2], dtype=float) + lead * (
-                p.max_com_lead / n
-            )
+        max_lead = p.step_com_lead if self.state in STEPPING else p.max_com_lead
+        if n > max_lead:
+            self._com_target[:2] = np.asarray(inp.com[:2], dtype=float) + lead * (max_lead / n)
         z = float(inp.com[2])
         rise = p.max_height_lead
         if self.state in (GaitState.LIFT, GaitState.SWING, GaitState.DROP):
@@ -600,7 +612,9 @@ class GaitStateMachine:
     ) -> None:
         """Evaluate the transition functions of the current state (at most one transition)."""
         p = self.params
-        elapsed = t - self._t_entry
+        # Time in the state, rounded up by TIME_TOLERANCE: the same tick must pass a timeout
+        # whether t is MuJoCo's accumulated time (in-process) or an exact ns stamp (ROS).
+        elapsed = t - self._t_entry + TIME_TOLERANCE
         state, F = self.state, self.foot
         stepping = p.stepping_enabled
         if state in (GaitState.STAND, GaitState.LEAN):
@@ -633,7 +647,7 @@ class GaitStateMachine:
             else:
                 self._need_since = None
             since = t if self._need_since is None else self._need_since
-            confirmed = need and t - since >= p.step_confirm_time - 1e-9
+            confirmed = need and t - since + TIME_TOLERANCE >= p.step_confirm_time
             if stepping and confirmed:
                 foot = tr.choose_swing_foot(tin)
                 for f in (Foot.LEFT, Foot.RIGHT):

@@ -680,7 +680,12 @@ class TestRunning:
         assert res.sim_time == pytest.approx((k0 + 37) * 1e-3, abs=1e-12)
         assert int(_status(running)["step_count"]) == k0 + 37
         assert running.wait(lambda: ns(running.got["/clock"][-1].clock) == (k0 + 37) * DT_NS)
-        assert not running.call("/sim/step", StepSim.Request(steps=0)).success
+        # steps = 0: the current state again, time unchanged
+        n_clock = len(running.got["/clock"])
+        res = running.call("/sim/step", StepSim.Request(steps=0))
+        assert res.success and res.step_count == k0 + 37
+        assert running.wait(lambda: len(running.got["/clock"]) > n_clock)
+        assert ns(running.got["/clock"][-1].clock) == (k0 + 37) * DT_NS
         assert running.call("/sim/pause", SetBool.Request(data=False)).success
         assert running.wait(lambda: int(_status(running)["step_count"]) > k0 + 137)
 
