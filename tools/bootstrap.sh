@@ -81,4 +81,8 @@ if [ "$(cat "$STAMPS/package" 2>/dev/null)" != "$h" ]; then
   echo "$h" > "$STAMPS/package"
 fi
 "$VENV/bin/python" tools/install_ament.py --prefix "$VENV"
+# 7. The reader on Foxglove's own decoding libraries that test/bags/test_foxglove_read.py runs
+#    over the bags (npm ci from tools/foxglove_read/package-lock.json; skipped when current).
+bash "$ROOT/tools/setup_foxglove_read.sh"
+
 say "ready: $VENV (AMENT_PREFIX_PATH=$VENV)"
