@@ -153,14 +153,23 @@ def take_step(foot: Foot, inp: TransitionInputs) -> bool:
 
 
 def choose_swing_foot(inp: TransitionInputs) -> Foot:
-    """The foot to step with: TakeStep's choice, unless that step would cross the legs.
+    """The foot to step with: TakeStep's choice, unless that step would cross the legs, and
+    never the only foot on the ground.
 
     TakeStep (section 3.2.1) picks the foot further from the reference. For a sideways push
     that is the foot on the far side, which would have to cross in front of the stance foot
     (the situation of failure mode 2); when the reference lies past the other foot's centre
     line (`wrong_foot`), the near foot side-steps instead. This keeps a new round of recovery
     after a wrong-foot put-down from choosing the same foot again.
+
+    When only one foot is in contact the other one steps, wherever the reference is: after a
+    long recovery step the trailing leg cannot reach the ground, and TakeStep then picked the
+    loaded front foot, whose lift timed out while the robot sank (9 N·s from behind fell so).
+    Measured on the standing push grid (16 directions × 8–16 N·s, 144 runs): 90 → 99
+    survived, 76 → 80 ending at rest; walking sweep 4.7 → 4.9 s.
     """
+    if inp.left.in_contact != inp.right.in_contact:
+        return Foot.RIGHT if inp.left.in_contact else Foot.LEFT
     first = Foot.LEFT if take_step(Foot.LEFT, inp) else Foot.RIGHT
     probe = dataclasses.replace(inp, tracking_point=inp.reference_point)
     if wrong_foot(first, probe):

@@ -161,3 +161,23 @@ def test_choose_swing_foot_side_steps_rather_than_crossing():
     assert tr.choose_swing_foot(inp) is Foot.RIGHT
     ahead = inputs(reference_point=np.array([0.3, -0.02, 0.0]))
     assert tr.choose_swing_foot(ahead) is Foot.LEFT
+
+
+def test_choose_swing_foot_never_lifts_the_only_foot_on_the_ground():
+    """Right foot hanging behind (after a long step), reference behind the left foot: TakeStep
+    says left (further away), but the left foot carries the robot alone, so the right steps;
+    with both feet down TakeStep's choice stands."""
+    front = make_foot(0.22, 0.07)
+    hanging = make_foot(-0.04, -0.07, z=0.06, in_contact=False)
+    S = np.array([0.06, 0.0, 0.0])
+    inp = inputs(left=front, right=hanging, reference_point=S)
+    assert tr.take_step(Foot.LEFT, inp)
+    assert tr.choose_swing_foot(inp) is Foot.RIGHT
+    both = inputs(left=front, right=make_foot(-0.04, -0.07), reference_point=S)
+    assert tr.choose_swing_foot(both) is Foot.LEFT
+    mirrored = inputs(
+        left=make_foot(-0.04, 0.07, z=0.06, in_contact=False),
+        right=make_foot(0.22, -0.07),
+        reference_point=S,
+    )
+    assert tr.choose_swing_foot(mirrored) is Foot.LEFT
