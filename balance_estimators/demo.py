@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parent.parent
 STATES = Path(__file__).resolve().parent / "data" / "demo_states.yaml"
 PUSH_DURATION = 0.1  # s (thesis section 3.3)
 PUSH_INTERVAL = 2.5  # s between pushes: time to recover and come to rest
-WALK_SPEED = 0.15  # m/s
+WALK_SPEED = 0.1  # m/s: slow walking is the robust range today (README: walking sweep)
 STATE_EVERY = 2  # physics steps (1 ms) between recorded states: 500 Hz
 ESTIMATE_EVERY = 10  # recorded states between /balance/estimate messages: 50 Hz
 
@@ -155,8 +155,8 @@ def run_demo(out_root: Path, quick: bool) -> int:
         walk = f"{walk_steps} step{'s' * (walk_steps != 1)}, {dist:+.2f} m along x, stayed up"
     else:
         walk = (
-            f"FELL after {walk_steps} step{'s' * (walk_steps != 1)} at t = {fell:.2f} s (walking is not stable yet: "
-            "the robot yaws about its stance foot and the swing foot lands past its target)"
+            f"FELL after {walk_steps} step{'s' * (walk_steps != 1)} at t = {fell:.2f} s (walking is "
+            "fragile: single runs flip with the speed; see the README's walking sweep)"
         )
     print(f"\nwalking at {WALK_SPEED} m/s for {walk_time} s: {walk}")
     print(f"outcome: {'survived' if result.survived else 'fell'}, {result.steps_taken} steps, "
