@@ -10,7 +10,10 @@ left) with increasing impulse J, applied
 for each stepping reference (``sfpe``, ``fpe3d``, ``icp``) and for leaning only (``lean``,
 stepping disabled). One task = one (condition, reference, direction) series, run with
 increasing J until the first fall. The largest survived impulse is reported in N·s and as
-the COM velocity change Δv = J / m [m/s].
+the COM velocity change Δv = J / m [m/s]. With ``--full-grid`` every impulse is tried
+whatever happened at the smaller ones, and the survived and at-rest counts over the grid are
+reported too: single runs flip near a threshold (a direction survives 13 N·s, falls at 11),
+so over many cells the counts compare two controllers better than the first falls do.
 
 Tasks run through a `concurrent.futures.Executor`: a `ProcessPoolExecutor` by default, a
 thread pool, or a Dask ``distributed`` cluster (``--executor dask``, ``--scheduler`` address;
@@ -57,6 +60,7 @@ class CampaignTask:
     duration: float = 2.5
     walk_speed: float = 0.15
     model: str = "biped"
+    full_grid: bool = False
 
 
 @dataclass(frozen=True)
@@ -65,8 +69,10 @@ class SeriesResult:
 
     Attributes:
         task: the series.
-        survived: per impulse tried, in order (the series stops at the first fall).
+        survived: per impulse tried, in order (the series stops at the first fall unless
+            the task is ``full_grid``).
         steps: steps taken per impulse tried.
+        at_rest: per impulse tried, whether the run ended standing at rest.
         largest_survived: largest J [N·s] survived before the first fall (0 if none).
         error: the exception text if the series could not run (then it counts as 0).
     """
@@ -76,6 +82,7 @@ class SeriesResult:
     steps: tuple[int, ...]
     largest_survived: float
     error: str | None = None
+    at_rest: tuple[bool, ...] = ()
 
 
 def tasks_for(
@@ -85,11 +92,12 @@ def tasks_for(
     conditions: Sequence[str] = CONDITIONS,
     duration: float = 2.5,
     walk_speed: float = 0.15,
+    full_grid: bool = False,
 ) -> list[CampaignTask]:
     """The grid of series (impulses sorted increasing)."""
     js = tuple(sorted(float(j) for j in impulses))
     return [
-        CampaignTask(c, r, 360.0 * k / directions, js, duration, walk_speed)
+        CampaignTask(c, r, 360.0 * k / directions, js, duration, walk_speed, full_grid=full_grid)
         for c in conditions
         for r in references
         for k in range(directions)
@@ -105,7 +113,9 @@ def run_series(task: CampaignTask) -> SeriesResult:
     a = math.radians(task.direction_deg)
     survived: list[bool] = []
     steps: list[int] = []
+    at_rest: list[bool] = []
     best = 0.0
+    fallen = False
     stepping = task.reference != "lean"
     reference = task.reference if stepping else "sfpe"
     for J in task.impulses:
@@ -133,10 +143,14 @@ def run_series(task: CampaignTask) -> SeriesResult:
         ok = r.survived and (task.condition == "standing" or len(r.pushes) > 0)
         survived.append(ok)
         steps.append(r.steps_taken)
+        at_rest.append(ok and r.ended_standing)
         if not ok:
-            break
-        best = J
-    return SeriesResult(task, tuple(survived), tuple(steps), best)
+            fallen = True
+            if not task.full_grid:
+                break
+        elif not fallen:
+            best = J
+    return SeriesResult(task, tuple(survived), tuple(steps), best, at_rest=tuple(at_rest))
 
 
 def summarize(results: Sequence[SeriesResult], mass: float) -> dict[str, Any]:
@@ -152,6 +166,7 @@ def summarize(results: Sequence[SeriesResult], mass: float) -> dict[str, Any]:
             "tried": list(t.impulses[: len(r.survived)]),
             "survived": list(r.survived),
             "steps": list(r.steps),
+            "at_rest": list(r.at_rest),
             "error": r.error,
         }
         out.setdefault(t.condition, {}).setdefault(t.reference, {})[f"{t.direction_deg:g}"] = entry
@@ -232,6 +247,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--executor", choices=("process", "thread", "dask"), default="process")
     ap.add_argument("--scheduler", type=str, default=None, help="Dask scheduler address")
     ap.add_argument("--workers", type=int, default=max(1, (os.cpu_count() or 2) - 1))
+    ap.add_argument(
+        "--full-grid",
+        action="store_true",
+        help="try every impulse in every direction (not only up to the first fall) and "
+        "report the survived / at-rest counts over the grid",
+    )
     args = ap.parse_args(argv)
 
     from tqdm import tqdm
@@ -247,7 +268,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"unknown references/conditions {bad}; known {list(REFERENCES)} / {list(CONDITIONS)}"
         )
     impulses = [float(x) for x in args.impulses.split(",") if x]
-    tasks = tasks_for(impulses, args.directions, refs, conds, args.duration, args.walk_speed)
+    tasks = tasks_for(
+        impulses, args.directions, refs, conds, args.duration, args.walk_speed, args.full_grid
+    )
     mass = load_robot(resolve_model("biped")).mass
     results: list[SeriesResult] = []
     with make_executor(args.executor, args.workers, args.scheduler) as ex:
@@ -278,6 +301,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         for ref, by_dir in by_ref.items():
             cells = " ".join(f"{d:>5}°:{v['impulse_Ns']:5.1f}" for d, v in by_dir.items())
             print(f"{cond:9s} {ref:6s} J_max [N·s] {cells}")
+            if args.full_grid:
+                tried = sum(len(v["survived"]) for v in by_dir.values())
+                ok = sum(sum(v["survived"]) for v in by_dir.values())
+                rest = sum(sum(v["at_rest"]) for v in by_dir.values())
+                print(f"{'':9s} {ref:6s} full grid: {ok}/{tried} survived, {rest} at rest")
     return 0
 
 

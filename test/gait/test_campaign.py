@@ -48,3 +48,19 @@ def test_main_runs_a_tiny_campaign_and_writes_json_and_plot(tmp_path):
     cell = doc["largest_survived"]["standing"]["lean"]["0"]
     assert cell["impulse_Ns"] == 3.0
     assert (tmp_path / "campaign.png").stat().st_size > 0
+
+
+def test_full_grid_tries_every_impulse_after_a_fall():
+    """Leaning only from behind at 3, 14, 16 N·s: the series stops at the first fall (14);
+    with full_grid it also tries 16, and the largest survived is still the one before the
+    first fall. at_rest is recorded per impulse tried (never at rest after a fall)."""
+    from balance_estimators.gait.campaign import run_series
+
+    stop = run_series(CampaignTask("standing", "lean", 0.0, (3.0, 14.0, 16.0), duration=1.5))
+    full = run_series(
+        CampaignTask("standing", "lean", 0.0, (3.0, 14.0, 16.0), duration=1.5, full_grid=True)
+    )
+    assert stop.survived == (True, False)
+    assert full.survived == (True, False, False)
+    assert stop.largest_survived == full.largest_survived == 3.0
+    assert len(full.at_rest) == 3 and not any(full.at_rest[1:])
