@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parent.parent
 STATES = Path(__file__).resolve().parent / "data" / "demo_states.yaml"
 PUSH_DURATION = 0.1  # s (thesis section 3.3)
 PUSH_INTERVAL = 2.5  # s between pushes: time to recover and come to rest
-WALK_SPEED = 0.1  # m/s: slow walking is the robust range today (README: walking sweep)
+WALK_SPEED = 0.09  # m/s: slow walking keeps up most often (README: walking sweep); single runs flip
 STATE_EVERY = 2  # physics steps (1 ms) between recorded states: 500 Hz
 ESTIMATE_EVERY = 10  # recorded states between /balance/estimate messages: 50 Hz
 

@@ -13,6 +13,7 @@ gait_node:
     continuous_walking: true    # walking: the rear foot steps right after Settle
     com_height: 0.0             # m, 0 = height measured at start
     filter_time_constant: 0.02  # s, first-order low-pass on S
+    walk_filter_time_constant: 0.06  # s, the same while walking (walking sweep 4.3 -> 5.1 s)
     median_window: 1            # samples, running median before the low-pass (1 = off)
     estimate_timeout: 0.2       # s
     walk_offset: 0.02           # m, tracking point behind S when walking

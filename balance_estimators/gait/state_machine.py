@@ -164,6 +164,10 @@ class GaitParameters:
             extends fast enough to hop off the ground.
         com_height: Stand COM height [m]; 0 = the height measured at reset.
         filter_time_constant: first-order low-pass on S [s].
+        walk_filter_time_constant: the same while walking is commanded [s]: a walking S
+            swings with every step, and reacting to each swing at 0.02 s made the gait
+            fragile (walking sweep, 3 shifted speed grids: mean time to fall 4.3 → 5.1 s at
+            0.06 s); standing push recovery wants the short one (full grid 99 → 87/144).
         median_window: samples of the running median applied before the low-pass (1 = off).
         estimate_timeout: hold Stand after this long without a valid estimate [s].
         walk_offset: tracking point behind S when walking [m].
@@ -198,6 +202,7 @@ class GaitParameters:
     continuous_walking: bool = True
     com_height: float = 0.0
     filter_time_constant: float = 0.02
+    walk_filter_time_constant: float = 0.06
     median_window: int = 1
     estimate_timeout: float = 0.2
     walk_offset: float = 0.02
@@ -226,7 +231,13 @@ class GaitParameters:
             raise ConfigError(
                 f'stepping reference must be one of {list(REFERENCES)}; got "{self.reference}"'
             )
-        for name in ("lean_gain", "filter_time_constant", "estimate_timeout", "max_com_speed"):
+        for name in (
+            "lean_gain",
+            "filter_time_constant",
+            "walk_filter_time_constant",
+            "estimate_timeout",
+            "max_com_speed",
+        ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"{name} must be finite and ≥ 0; got {value}")
@@ -391,7 +402,11 @@ class GaitStateMachine:
             if self._filtered is None:
                 self._filtered = x.copy()
             else:
-                a = dt / (p.filter_time_constant + dt) if p.filter_time_constant > 0.0 else 1.0
+                walking = (
+                    float(np.hypot(inp.cmd_vel[0], inp.cmd_vel[1])) > p.transitions.walking_speed
+                )
+                tau = p.walk_filter_time_constant if walking else p.filter_time_constant
+                a = dt / (tau + dt) if tau > 0.0 else 1.0
                 self._filtered = self._filtered + a * (x - self._filtered)
             self._t_valid = inp.time
             self._step_flag = bool(est.step_needed)
