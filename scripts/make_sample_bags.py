@@ -85,6 +85,17 @@ WALK = ((0.5, 0.1, 0.0),)
 """Walking command of the ``gait_walk_*`` scenarios: 0.1 m/s forward from 0.5 s (as
 ``scripts/walk_sweep.py``); without a push it walks 10 s at 0.095, 0.1 and 0.105 m/s."""
 
+
+def walking(
+    name: str, what: str, force: tuple[float, float, float] | None = None, duration: float = 6.0
+) -> Scenario:
+    """A ``gait_walk_*`` scenario: WALK, and ``force`` [N] for 0.1 s at the first Swing after
+    2 s (none if None); ``what`` finishes the description."""
+    head = "Walking 0.1 m/s (command from 0.5 s)"
+    pushes = () if force is None else (Push(2.0, force, during="swing"),)
+    return Scenario(name, f"{head}{what}", duration, pushes, controller="gait", cmd_vel=WALK)
+
+
 SCENARIOS: tuple[Scenario, ...] = (
     Scenario(
         "stand_push_forward_small",
@@ -149,58 +160,38 @@ SCENARIOS: tuple[Scenario, ...] = (
         (Push(0.5, (77.78, -77.78, 0.0)),),
         controller="gait",
     ),
-    Scenario(
+    walking(
         "gait_walk_no_push",
-        "Walking 0.1 m/s (command from 0.5 s), no push: the reference for the gait_walk_push "
+        ", no push: the reference for the gait_walk_push "
         "bags (the same walk, unpushed, walks to the end).",
-        6.0,
-        controller="gait",
-        cmd_vel=WALK,
     ),
-    Scenario(
+    walking(
         "gait_walk_push_forward_4Ns",
-        "Walking 0.1 m/s (command from 0.5 s); 4 N·s forward push (+x, from behind) at the "
-        "first Swing after 2 s: walks on to the end.",
-        6.0,
-        (Push(2.0, (40.0, 0.0, 0.0), during="swing"),),
-        controller="gait",
-        cmd_vel=WALK,
+        "; 4 N·s forward push (+x, from behind) at the first Swing after 2 s: walks on to the end.",
+        (40.0, 0.0, 0.0),
     ),
-    Scenario(
+    walking(
         "gait_walk_push_backward_3Ns",
-        "Walking 0.1 m/s (command from 0.5 s); 3 N·s backward push (−x, from the front) at "
+        "; 3 N·s backward push (−x, from the front) at "
         "the first Swing after 2 s: the next step goes back, then walks on to the end.",
-        6.0,
-        (Push(2.0, (-30.0, 0.0, 0.0), during="swing"),),
-        controller="gait",
-        cmd_vel=WALK,
+        (-30.0, 0.0, 0.0),
     ),
-    Scenario(
+    walking(
         "gait_walk_push_left_4Ns",
-        "Walking 0.1 m/s (command from 0.5 s); 4 N·s push to the left (+y) at the first Swing "
-        "after 2 s: walks on to the end.",
-        6.0,
-        (Push(2.0, (0.0, 40.0, 0.0), during="swing"),),
-        controller="gait",
-        cmd_vel=WALK,
+        "; 4 N·s push to the left (+y) at the first Swing after 2 s: walks on to the end.",
+        (0.0, 40.0, 0.0),
     ),
-    Scenario(
+    walking(
         "gait_walk_push_right_6Ns",
-        "Walking 0.1 m/s (command from 0.5 s); 6 N·s push to the right (−y) at the first "
-        "Swing after 2 s: walks on to the end.",
-        6.0,
-        (Push(2.0, (0.0, -60.0, 0.0), during="swing"),),
-        controller="gait",
-        cmd_vel=WALK,
+        "; 6 N·s push to the right (−y) at the first Swing after 2 s: walks on to the end.",
+        (0.0, -60.0, 0.0),
     ),
-    Scenario(
+    walking(
         "gait_walk_push_left_10Ns_fall",
-        "Walking 0.1 m/s (command from 0.5 s); 10 N·s push to the left (+y) at the first "
+        "; 10 N·s push to the left (+y) at the first "
         "Swing after 2 s: steps, then falls (the same walk without a push stays up).",
-        4.0,
-        (Push(2.0, (0.0, 100.0, 0.0), during="swing"),),
-        controller="gait",
-        cmd_vel=WALK,
+        (0.0, 100.0, 0.0),
+        duration=4.0,
     ),
     Scenario(
         "gait_push_forward_20Ns_fall",

@@ -13,7 +13,10 @@ import os
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
+BIPED = ROOT / "sim_bridge" / "models" / "biped.xml"
 _LOCK_DIR = Path(os.environ.get("TMPDIR", "/tmp"))
 _held: list[object] = []
 
@@ -36,3 +39,24 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
 os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@pytest.fixture(scope="module")
+def robot():  # type: ignore[no-untyped-def]
+    """The bundled biped's Pinocchio model (a test module may define its own ``robot``)."""
+    from balance_estimators.robot import load_robot
+
+    return load_robot(BIPED)
+
+
+@pytest.fixture(scope="module")
+def standing(robot):  # type: ignore[no-untyped-def]
+    """Pinocchio q of the biped's ``standing`` keyframe."""
+    import mujoco
+
+    from balance_estimators.robot import mujoco_to_pinocchio
+
+    mj = mujoco.MjModel.from_xml_path(str(BIPED))
+    d = mujoco.MjData(mj)
+    mujoco.mj_resetDataKeyframe(mj, d, mj.key("standing").id)
+    return mujoco_to_pinocchio(robot, d.qpos, d.qvel).q

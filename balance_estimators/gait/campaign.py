@@ -115,7 +115,6 @@ def run_series(task: CampaignTask) -> SeriesResult:
     steps: list[int] = []
     at_rest: list[bool] = []
     best = 0.0
-    fallen = False
     stepping = task.reference != "lean"
     reference = task.reference if stepping else "sfpe"
     for J in task.impulses:
@@ -144,12 +143,10 @@ def run_series(task: CampaignTask) -> SeriesResult:
         survived.append(ok)
         steps.append(r.steps_taken)
         at_rest.append(ok and r.ended_standing)
-        if not ok:
-            fallen = True
-            if not task.full_grid:
-                break
-        elif not fallen:
+        if all(survived):
             best = J
+        elif not task.full_grid:
+            break
     return SeriesResult(task, tuple(survived), tuple(steps), best, at_rest=tuple(at_rest))
 
 

@@ -388,6 +388,11 @@ class GaitStateMachine:
         self.transitions_log = [(inp.time, GaitState.STAND.value, Foot.NONE)]
 
     # ------------------------------------------------------------------ reference
+    def _walking_commanded(self, inp: GaitInputs) -> bool:
+        """cmd_vel asks for walking (horizontal speed above ``walking_speed``)."""
+        speed = float(np.hypot(inp.cmd_vel[0], inp.cmd_vel[1]))
+        return speed > self.params.transitions.walking_speed
+
     def _update_reference(self, inp: GaitInputs, dt: float) -> bool:
         """Low-pass filter the chosen reference; True while it is not timed out."""
         p = self.params
@@ -402,9 +407,7 @@ class GaitStateMachine:
             if self._filtered is None:
                 self._filtered = x.copy()
             else:
-                walking = (
-                    float(np.hypot(inp.cmd_vel[0], inp.cmd_vel[1])) > p.transitions.walking_speed
-                )
+                walking = self._walking_commanded(inp)
                 tau = p.walk_filter_time_constant if walking else p.filter_time_constant
                 a = dt / (tau + dt) if tau > 0.0 else 1.0
                 self._filtered = self._filtered + a * (x - self._filtered)
@@ -419,7 +422,7 @@ class GaitStateMachine:
     ) -> tuple[FloatArray, FloatArray]:
         """(raw, clamped) tracking point for swing foot `swing` (section 3.2.1, F Drop)."""
         p = self.params
-        walking = float(np.hypot(inp.cmd_vel[0], inp.cmd_vel[1])) > p.transitions.walking_speed
+        walking = self._walking_commanded(inp)
         stance = inp.foot(swing.other) if swing is not Foot.NONE else None
         if walking:
             u = _unit_xy(np.asarray(inp.cmd_vel[:2], dtype=float))

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -16,23 +15,8 @@ from balance_estimators.control.whole_body_ik import (
     WholeBodyIK,
     prioritized_solve,
 )
-from balance_estimators.robot import load_robot, mujoco_to_pinocchio
 
-MODEL = Path(__file__).resolve().parents[2] / "sim_bridge" / "models" / "biped.xml"
 DT = 0.005
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot(MODEL)
-
-
-@pytest.fixture(scope="module")
-def standing(robot):
-    mj = mujoco.MjModel.from_xml_path(str(MODEL))
-    d = mujoco.MjData(mj)
-    mujoco.mj_resetDataKeyframe(mj, d, mj.key("standing").id)
-    return mujoco_to_pinocchio(robot, d.qpos, d.qvel).q
 
 
 def targets_of(robot, ik: WholeBodyIK, q: np.ndarray) -> IkTargets:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -15,23 +14,9 @@ from balance_estimators.gait.spline import PoseSample
 from balance_estimators.gait.state_machine import FootGeometry
 from balance_estimators.gait.targets import GaitState, GaitTargets
 from balance_estimators.gait.tracking import FootContactSample, WholeBodyTracker
-from balance_estimators.robot import load_robot, mujoco_to_pinocchio
 from balance_estimators.support_polygon import sole_points_from_mjcf
 
 MODEL = Path(__file__).resolve().parents[2] / "sim_bridge" / "models" / "biped.xml"
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot(MODEL)
-
-
-@pytest.fixture(scope="module")
-def standing(robot):
-    mj = mujoco.MjModel.from_xml_path(str(MODEL))
-    d = mujoco.MjData(mj)
-    mujoco.mj_resetDataKeyframe(mj, d, mj.key("standing").id)
-    return mujoco_to_pinocchio(robot, d.qpos, d.qvel).q
 
 
 def _tracker(robot, priority: int) -> WholeBodyTracker:
