@@ -329,6 +329,10 @@ def test_estimator_node_fed_from_bag_reproduces_recorded_estimates(
         # "measured" since the thesis form diverges near the anchor's vertical
         node_args = () if which == "recorded_here" else ("-p", "sfpe.angular_momentum:=thesis")
         with peer_process(ESTIMATOR, "--ros-args", *node_args, ready=" up", timeout=60):
+            # The replay waits for the estimator's subscriptions, not for this reader to have
+            # matched the estimator's publisher: without this wait a slow discovery lost the
+            # first estimates (once only 39 of 200 arrived, in a fresh-clone CI run).
+            assert wait_for(lambda: node.count_publishers("/balance/estimate") > 0, spin, 30)
             with peer_process(REPLAY, *_replay(bag, *params), ready=" up") as proc:
                 _play_to_end(spin, proc)
                 # 5.2 s of bag at rate 0.5; the wait is generous because a loaded 2-core
