@@ -34,6 +34,7 @@
 
   <!-- Python libraries (rosdep keys; exact versions pinned in requirements.txt / constraints.txt) -->
   <exec_depend>pinocchio</exec_depend>
+  <exec_depend>proxsuite</exec_depend>
   <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>

@@ -35,3 +35,31 @@ tracking_node:
     feedforward: true             # static gravity torques at the commanded posture
     support_error: "single_support"  # measured pose error of loaded feet: single_support | always | never
     adaptive_height_priority: false  # COM height at IK level 2 in single support
+    # Torque-level tracking (balance_estimators/control/momentum_qp.py). ik: the IK reference
+    # on the PD servos with static feed-forward; qp: joint torques from one QP over joint
+    # accelerations and sole contact forces (COP inside the soles, friction pyramid, torque
+    # limits), the IK reference as its posture task, servo targets on the predicted motion.
+    controller: "ik"
+    qp:
+      friction: 0.7               # friction pyramid coefficient (the simulated floor has 1.0)
+      sole_margin: 0.005          # m, contact corners pulled towards the sole centre
+      com_kp: 150.0               # 1/s^2, COM acceleration feedback
+      com_kd: 25.0                # 1/s
+      angular_momentum_kd: 5.0    # 1/s, centroidal angular momentum damping
+      contact_kd: 20.0            # 1/s, support sole velocity damping
+      foot_kp: 400.0              # 1/s^2, moving sole pose feedback
+      foot_kd: 40.0               # 1/s
+      pelvis_kp: 150.0            # 1/s^2, pelvis orientation feedback
+      pelvis_kd: 25.0             # 1/s
+      posture_kp: 100.0           # 1/s^2, joint feedback towards the IK reference
+      posture_kd: 20.0            # 1/s
+      contact_weight: 100.0       # task weights (rows in m/s^2, rad/s^2)
+      com_weight: 10.0
+      angular_momentum_weight: 0.1
+      foot_weight: 10.0
+      pelvis_weight: 1.0
+      posture_weight: 0.05
+      acceleration_regularization: 1.0e-5
+      force_regularization: 1.0e-7
+      damping_compensation: true  # add the joints' viscous damping d*qdot to the torques
+      eps_abs: 1.0e-9             # ProxQP absolute tolerance

@@ -25,11 +25,27 @@ from typing import Any
 START = 0.5  # s, walking command starts
 
 
-def walk(speed: float, duration: float, gait: dict[str, Any], ik: dict[str, Any]) -> dict[str, Any]:
+def walk(
+    speed: float,
+    duration: float,
+    gait: dict[str, Any],
+    ik: dict[str, Any],
+    controller: str = "ik",
+    qp: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     """One walking run: speed [m/s] → fall time [s] or None, steps, distance [m]."""
     from balance_estimators.gait.runner import run, scenario
 
-    r = run(scenario(duration=duration, cmd_vel=((START, speed, 0.0),), gait=gait, ik=ik))
+    r = run(
+        scenario(
+            duration=duration,
+            cmd_vel=((START, speed, 0.0),),
+            gait=gait,
+            ik=ik,
+            controller=controller,
+            qp=qp,
+        )
+    )
     return {
         "speed": speed,
         "fell_at": r.fell_at,
@@ -47,16 +63,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1))
     ap.add_argument("--gait", default="{}", help="GaitParameters overrides as JSON")
     ap.add_argument("--ik", default="{}", help="IkParameters overrides as JSON")
+    ap.add_argument("--controller", choices=("ik", "qp"), default="ik", help="whole-body tracking")
+    ap.add_argument("--qp", default="{}", help="QpParameters overrides as JSON")
     a = ap.parse_args(argv)
     if a.speeds:
         speeds = [float(v) for v in a.speeds.split(",")]
     else:
         speeds = [round(0.08 + i * (0.30 - 0.08) / 18, 4) for i in range(19)]
-    gait, ik = json.loads(a.gait), json.loads(a.ik)
+    gait, ik, qp = json.loads(a.gait), json.loads(a.ik), json.loads(a.qp)
+    n = len(speeds)
     with ProcessPoolExecutor(max_workers=a.workers) as pool:
         rows = list(
             pool.map(
-                walk, speeds, [a.duration] * len(speeds), [gait] * len(speeds), [ik] * len(speeds)
+                walk,
+                speeds,
+                [a.duration] * n,
+                [gait] * n,
+                [ik] * n,
+                [a.controller] * n,
+                [qp] * n,
             )
         )
     times = []

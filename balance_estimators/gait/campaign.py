@@ -61,6 +61,7 @@ class CampaignTask:
     walk_speed: float = 0.15
     model: str = "biped"
     full_grid: bool = False
+    controller: str = "ik"
 
 
 @dataclass(frozen=True)
@@ -93,11 +94,21 @@ def tasks_for(
     duration: float = 2.5,
     walk_speed: float = 0.15,
     full_grid: bool = False,
+    controller: str = "ik",
 ) -> list[CampaignTask]:
     """The grid of series (impulses sorted increasing)."""
     js = tuple(sorted(float(j) for j in impulses))
     return [
-        CampaignTask(c, r, 360.0 * k / directions, js, duration, walk_speed, full_grid=full_grid)
+        CampaignTask(
+            c,
+            r,
+            360.0 * k / directions,
+            js,
+            duration,
+            walk_speed,
+            full_grid=full_grid,
+            controller=controller,
+        )
         for c in conditions
         for r in references
         for k in range(directions)
@@ -136,6 +147,7 @@ def run_series(task: CampaignTask) -> SeriesResult:
                 reference=reference,
                 stepping=stepping,
                 model=task.model,
+                controller=task.controller,
             ),
             sim,
         )
@@ -250,6 +262,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="try every impulse in every direction (not only up to the first fall) and "
         "report the survived / at-rest counts over the grid",
     )
+    ap.add_argument(
+        "--controller",
+        choices=("ik", "qp"),
+        default="ik",
+        help="whole-body tracking: ik (IK + static feed-forward on the PD servos) or qp "
+        "(momentum QP joint torques with contact forces)",
+    )
     args = ap.parse_args(argv)
 
     from tqdm import tqdm
@@ -266,7 +285,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     impulses = [float(x) for x in args.impulses.split(",") if x]
     tasks = tasks_for(
-        impulses, args.directions, refs, conds, args.duration, args.walk_speed, args.full_grid
+        impulses,
+        args.directions,
+        refs,
+        conds,
+        args.duration,
+        args.walk_speed,
+        args.full_grid,
+        args.controller,
     )
     mass = load_robot(resolve_model("biped")).mass
     results: list[SeriesResult] = []

@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from balance_estimators.control.momentum_qp import QpParameters
 from balance_estimators.control.whole_body_ik import IkParameters, IkResult
 from balance_estimators.gait.feet import Foot, FootState
 from balance_estimators.gait.state_machine import (
@@ -80,6 +81,8 @@ class BalanceController:
         feedforward: bool = True,
         measured_support_error: bool | str = True,
         adaptive_height_priority: bool = False,
+        controller: str = "ik",
+        qp: QpParameters | None = None,
     ) -> None:
         self.robot = robot
         self.gait = GaitStateMachine(gait or GaitParameters(), left_geometry, right_geometry)
@@ -93,6 +96,8 @@ class BalanceController:
             feedforward=feedforward,
             measured_support_error=measured_support_error,
             adaptive_height_priority=adaptive_height_priority,
+            controller=controller,
+            qp=qp,
         )
         self.data = robot.model.createData()
 
@@ -134,7 +139,7 @@ class BalanceController:
             cmd_vel=np.asarray(cmd_vel, dtype=float),
         )
         targets = self.gait.update(inp)
-        cmd = self.tracker.track(qa, targets, left, right)
+        cmd = self.tracker.track(qa, targets, left, right, va)
         return ControlCommand(
             joint_names=cmd.joint_names,
             positions=cmd.positions,

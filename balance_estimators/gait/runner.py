@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_estimators.control.momentum_qp import QpParameters
 from balance_estimators.control.whole_body_ik import IkParameters
 from balance_estimators.gait.controller import BalanceController, FootContactSample
 from balance_estimators.gait.feet import Foot
@@ -90,6 +91,8 @@ class Scenario:
             (ρ → 0): measured on the biped, ½ I^γ_C γ² reached +24 J of fictitious energy
             (E0 − m g l0 from +0.5 to +25 J within 0.15 s), so Ŝ collapsed onto Â0 (α = α_lo)
             and jumped 0.2–0.3 m between ticks. The measured k_A is continuous.
+        controller: "ik" (IK + static feed-forward) or "qp" (momentum QP torques).
+        qp: QpParameters overrides (dt follows the control period).
     """
 
     model: str = "biped"
@@ -105,6 +108,8 @@ class Scenario:
     fall_height_ratio: float = 0.7
     stop_on_fall: bool = True
     angular_momentum: str = "measured"
+    controller: str = "ik"
+    qp: tuple[tuple[str, Any], ...] = ()
 
     def command_at(self, t: float) -> FloatArray:
         """cmd_vel (vx, vy, 0) in force at time t [m/s]."""
@@ -216,8 +221,15 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
     gait = GaitParameters.from_mapping(gait_values)
     every = max(1, round(scenario.control_period / sim.timestep))
     ik = IkParameters(dt=every * sim.timestep, **dict(scenario.ik))
+    qp = QpParameters.from_mapping({"dt": ik.dt, **dict(scenario.qp)})
     controller = BalanceController(
-        robot, _geometry(sim.path, feet[0]), _geometry(sim.path, feet[1]), gait, ik
+        robot,
+        _geometry(sim.path, feet[0]),
+        _geometry(sim.path, feet[1]),
+        gait,
+        ik,
+        controller=scenario.controller,
+        qp=qp,
     )
     if list(sim.joint_names) != list(controller.joint_names):
         raise ValueError(
@@ -340,10 +352,13 @@ def scenario(
     pushes: Sequence[Push] = (),
     gait: dict[str, Any] | None = None,
     ik: dict[str, Any] | None = None,
+    qp: dict[str, Any] | None = None,
     **kwargs: Any,
 ) -> Scenario:
     """Convenience constructor taking dicts for the parameter overrides."""
-    return Scenario(pushes=tuple(pushes), gait=_as_pairs(gait), ik=_as_pairs(ik), **kwargs)
+    return Scenario(
+        pushes=tuple(pushes), gait=_as_pairs(gait), ik=_as_pairs(ik), qp=_as_pairs(qp), **kwargs
+    )
 
 
 __all__ += ["scenario"]

@@ -20,6 +20,14 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from balance_estimators.control.feedforward import static_torques
+from balance_estimators.control.momentum_qp import (
+    FrameTarget,
+    MomentumQP,
+    QpParameters,
+    QpResult,
+    QpStatus,
+    QpTargets,
+)
 from balance_estimators.control.whole_body_ik import IkParameters, IkResult, IkTargets, WholeBodyIK
 from balance_estimators.gait.feet import Foot, FootState
 from balance_estimators.gait.state_machine import FootGeometry
@@ -44,13 +52,15 @@ class FootContactSample:
 @dataclass(frozen=True)
 class TrackingCommand:
     """Servo command of one tick: joint order, positions [rad], velocities [rad/s],
-    feed-forward efforts [N·m], and the IK result (status flags, residuals)."""
+    feed-forward efforts [N·m], the IK result (status flags, residuals) and, with the
+    torque-level controller, the QP result (torques, contact wrenches)."""
 
     joint_names: tuple[str, ...]
     positions: FloatArray
     velocities: FloatArray
     efforts: FloatArray
     ik: IkResult
+    qp: QpResult | None = None
 
 
 def _yaw_rotation(yaw: float) -> FloatArray:
@@ -70,6 +80,10 @@ class WholeBodyTracker:
         measured_support_error: in single support, servo the stance foot's measured pose
             error (True), in every contact state too ("all"), or never (False).
         adaptive_height_priority: COM height at IK level 2 in single support, 3 otherwise.
+        controller: "ik" (IK reference + static feed-forward on the PD servos) or "qp"
+            (`control/momentum_qp.py`: joint torques from a momentum QP with contact forces,
+            the IK's reference as its posture task, servo targets on the predicted motion).
+        qp: parameters of the momentum QP.
     """
 
     def __init__(
@@ -84,7 +98,11 @@ class WholeBodyTracker:
         feedforward: bool = True,
         measured_support_error: bool | str = True,
         adaptive_height_priority: bool = False,
+        controller: str = "ik",
+        qp: QpParameters | None = None,
     ) -> None:
+        if controller not in ("ik", "qp"):
+            raise ValueError(f'controller must be "ik" or "qp"; got {controller!r}')
         self.robot = robot
         self.geometry = {Foot.LEFT: left_geometry, Foot.RIGHT: right_geometry}
         self.ik = WholeBodyIK(
@@ -96,6 +114,17 @@ class WholeBodyTracker:
         self.data = robot.model.createData()
         self._ff_data = robot.model.createData()
         self._started = False
+        self.controller = controller
+        self.qp: MomentumQP | None = None
+        if controller == "qp":
+            self.qp = MomentumQP(
+                robot,
+                {
+                    self.ik.left_id: left_geometry.corners_local,
+                    self.ik.right_id: right_geometry.corners_local,
+                },
+                qp or QpParameters(dt=self.ik.params.dt),
+            )
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -130,9 +159,17 @@ class WholeBodyTracker:
         return out[0], out[1]
 
     def track(
-        self, q: FloatArray, targets: GaitTargets, left: FootState, right: FootState
+        self,
+        q: FloatArray,
+        targets: GaitTargets,
+        left: FootState,
+        right: FootState,
+        v: FloatArray | None = None,
     ) -> TrackingCommand:
-        """One IK + feed-forward tick for `targets` at the measured q (Pinocchio conventions)."""
+        """One tick for `targets` at the measured q, v (Pinocchio conventions).
+
+        The "qp" controller needs the measured velocity v; without it the IK command is sent.
+        """
         qa = np.asarray(q, dtype=float)
         if not self._started:
             self.reset(qa)
@@ -156,10 +193,65 @@ class WholeBodyTracker:
             swing=self._swing(targets),
         )
         res = self.ik.solve(qa, ik_targets)
+        if self.qp is not None and v is not None:
+            qp_res = self.qp.solve(
+                qa,
+                np.asarray(v, dtype=float),
+                self._qp_targets(targets, res, left, right, ik_targets),
+            )
+            if not qp_res.status & QpStatus.INVALID_INPUT:
+                return TrackingCommand(
+                    self.joint_names,
+                    qp_res.positions,
+                    qp_res.velocities,
+                    qp_res.torques,
+                    res,
+                    qp_res,
+                )
         efforts = np.zeros(len(res.positions))
         if self.feedforward:
             efforts = self._feedforward(qa, res, targets, left, right)
         return TrackingCommand(self.joint_names, res.positions, res.velocities, efforts, res)
+
+    def _qp_targets(
+        self,
+        targets: GaitTargets,
+        res: IkResult,
+        left: FootState,
+        right: FootState,
+        ik_targets: IkTargets,
+    ) -> QpTargets:
+        """QP tasks: feet in contact carry load (not the swing foot in single support)."""
+        single = targets.state in SINGLE_SUPPORT
+        support: list[int] = []
+        moving: list[FrameTarget] = []
+        for foot, fid, fs in (
+            (Foot.LEFT, self.ik.left_id, left),
+            (Foot.RIGHT, self.ik.right_id, right),
+        ):
+            lifting = single and foot is targets.swing_foot
+            if fs.in_contact and not lifting:
+                support.append(fid)
+            else:
+                pose = targets.foot(foot)
+                moving.append(
+                    FrameTarget(
+                        fid,
+                        pose.position,
+                        pose.rotation,
+                        pose.linear_velocity,
+                        pose.angular_velocity,
+                    )
+                )
+        return QpTargets(
+            com_position=targets.com_position,
+            com_velocity=targets.com_velocity,
+            pelvis_rotation=ik_targets.pelvis_rotation,
+            support=tuple(support),
+            moving=tuple(moving),
+            posture=res.positions,
+            posture_velocity=res.velocities,
+        )
 
     def _support(
         self, targets: GaitTargets, left: FootState, right: FootState

@@ -58,15 +58,19 @@ def attribute_docs(cls: type) -> dict[str, str]:
 
 
 def dataclass_specs(
-    cls: type, *, exclude: Iterable[str] = (), choices: Mapping[str, tuple[str, ...]] = {}
+    cls: type,
+    *,
+    exclude: Iterable[str] = (),
+    choices: Mapping[str, tuple[str, ...]] = {},
+    prefix: str = "",
 ) -> list[ParamSpec]:
     """One ParamSpec per field of the dataclass ``cls`` (minus ``exclude``), described by its
-    docstring (``see <class>`` when the docstring has no entry)."""
+    docstring (``see <class>`` when the docstring has no entry), named ``prefix + field``."""
     docs = attribute_docs(cls)
     skip = set(exclude)
     return [
         ParamSpec(
-            f.name,
+            prefix + f.name,
             docs.get(f.name, f"see {cls.__module__}.{cls.__name__}"),
             choices=choices.get(f.name, ()),
         )

@@ -2,7 +2,8 @@
 
 A thin adapter around :class:`~balance_estimators.gait.tracking.WholeBodyTracker`
 (prioritized differential IK, feet at priority 1, COM and pelvis at 2, posture at 3, plus
-static feed-forward; Fig. 4.6b "IK + servos"). Each balance_msgs/GaitTargets on
+static feed-forward; Fig. 4.6b "IK + servos"; or, with ``controller: qp``, joint torques
+from the momentum QP of ``control/momentum_qp.py`` with the IK's reference as its posture). Each balance_msgs/GaitTargets on
 ``/gait/targets`` is paired by stamp with the robot state it answers (``/joint_states`` +
 ``/base_odom`` → Pinocchio q; ``/foot_contacts``) and answered with one command on
 ``/joint_commands`` (sensor_msgs/JointState, as the sim bridge's servos take it: ``name`` in
@@ -33,6 +34,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
+from balance_estimators.control.momentum_qp import QpParameters
 from balance_estimators.control.whole_body_ik import IkParameters
 from balance_estimators.nodes.common import (
     DiagnosticsCounter,
@@ -87,8 +89,22 @@ NODE_PARAMS = [
         read_only=True,
     ),
 ]
-PARAMS = IK_PARAMS + NODE_PARAMS
+QP_PARAMS = [
+    ParamSpec(
+        "controller",
+        "ik: IK reference + static feed-forward on the servos; qp: momentum QP joint torques "
+        "with contact forces (control/momentum_qp.py), the IK reference as its posture task",
+        choices=("ik", "qp"),
+        read_only=True,
+    ),
+    *(
+        ParamSpec(s.name, s.description, read_only=True)
+        for s in dataclass_specs(QpParameters, exclude=("dt",), prefix="qp.")
+    ),
+]
+PARAMS = IK_PARAMS + NODE_PARAMS + QP_PARAMS
 IK_KEYS = frozenset(s.name for s in IK_PARAMS) - {"robot_model"}
+QP_KEYS = frozenset(s.name for s in QP_PARAMS) - {"controller"}
 
 
 def make_node() -> Any:
@@ -99,6 +115,7 @@ def make_node() -> Any:
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
 
+    from balance_estimators.control.momentum_qp import QpStatus
     from balance_estimators.control.whole_body_ik import IkStatus
     from balance_estimators.errors import ConfigError, StateError
     from balance_estimators.gait.state_machine import FootGeometry
@@ -110,6 +127,7 @@ def make_node() -> Any:
     from sim_bridge.sim import resolve_model
 
     flags = [f for f in IkStatus if f is not IkStatus.OK]
+    qp_flags = [f for f in QpStatus if f is not QpStatus.OK]
 
     class TrackingNode(Node):
         def __init__(self) -> None:
@@ -120,6 +138,9 @@ def make_node() -> Any:
                 ik = IkParameters.from_mapping({k: p[k] for k in IK_KEYS})
             except TypeError as exc:
                 raise ConfigError(f"IK parameters: {exc}") from None
+            qp = QpParameters.from_mapping(
+                {"dt": ik.dt, **{k.removeprefix("qp."): p[k] for k in QP_KEYS}}
+            )
             path = resolve_model(p["robot_model"])
             self.robot = load_robot(path, root_body=p["root_body"])
             self.feet = (p["feet.left"], p["feet.right"])
@@ -137,6 +158,8 @@ def make_node() -> Any:
                 feedforward=bool(p["feedforward"]),
                 measured_support_error=SUPPORT_ERROR[p["support_error"]],
                 adaptive_height_priority=bool(p["adaptive_height_priority"]),
+                controller=p["controller"],
+                qp=qp,
             )
             self.dt = round(ik.dt * 1e9)
             model = self.robot.model
@@ -154,7 +177,8 @@ def make_node() -> Any:
             self.create_subscription(GaitTargets, "/gait/targets", self.on_targets, qos)
             up = (
                 f"{NODE_NAME} up: {model.name} ({len(self.names)} joints), feet "
-                f"{list(self.feet)}, IK dt {ik.dt:g} s, linearize at {ik.linearize_at}"
+                f"{list(self.feet)}, IK dt {ik.dt:g} s, linearize at {ik.linearize_at}, "
+                f"controller {p['controller']}"
             )
             log_up_when_spinning(self, up)
 
@@ -195,13 +219,20 @@ def make_node() -> Any:
                 self.diag.count("bad_state", f"robot state dropped: {exc}")
                 return self.hold(stamp)
             left, right = self.tracker.measure_feet(state.q, contacts)
-            cmd = self.tracker.track(state.q, targets, left, right)
+            cmd = self.tracker.track(state.q, targets, left, right, state.v)
             raised = [str(f.name) for f in flags if cmd.ik.status & f]
             for name in raised:
                 self.diag.count(f"ik_{name.lower()}")
             self.diag.values.update(
                 ik_status="|".join(raised) or "OK", feet_residual=f"{cmd.ik.feet_residual:.6g}"
             )
+            if cmd.qp is not None:
+                qp_raised = [str(f.name) for f in qp_flags if cmd.qp.status & f]
+                for name in qp_raised:
+                    self.diag.count(f"qp_{name.lower()}")
+                self.diag.values.update(
+                    qp_status="|".join(qp_raised) or "OK", qp_iterations=str(cmd.qp.iterations)
+                )
             values = (cmd.positions, cmd.velocities, cmd.efforts)
             if not all(np.all(np.isfinite(v)) for v in values):
                 self.diag.count("nonfinite_command", "IK command had NaN/inf: held")

@@ -80,3 +80,40 @@ def test_swing_foot_is_lifted_by_the_swing_leg_alone_in_single_support(robot, st
         np.testing.assert_allclose(change, 0.0, atol=1e-6)
     else:
         assert np.max(np.abs(change)) > 1.0
+
+
+def test_qp_controller_sends_the_qp_torques_and_loads_only_the_stance_foot(robot, standing):
+    """controller="qp" in single support: the efforts are the QP's joint torques, only the
+    stance (right) sole carries a wrench, and the swing (left) sole is accelerated upwards."""
+    geometry = {
+        f: FootGeometry(np.asarray(sole_points_from_mjcf(MODEL, f"{f}_foot"), dtype=float))
+        for f in ("left", "right")
+    }
+    tracker = WholeBodyTracker(
+        robot, geometry["left"], geometry["right"], IkParameters(dt=0.005), controller="qp"
+    )
+    tracker.reset(standing)
+    contact = FootContactSample(True, 150.0, np.zeros(3))
+    left, right = tracker.measure_feet(standing, {Foot.LEFT: contact, Foot.RIGHT: contact})
+    targets = _left_lift_targets(robot, tracker, standing, 0.02)
+    v = np.zeros(robot.model.nv)
+    cmd = tracker.track(standing, targets, left, right, v)
+    assert cmd.qp is not None
+    assert np.array_equal(cmd.efforts, cmd.qp.torques)
+    assert list(cmd.qp.wrenches) == [tracker.ik.right_id]
+    data = robot.model.createData()
+    pin.computeJointJacobians(robot.model, data, standing)
+    pin.updateFramePlacements(robot.model, data)
+    J = pin.getFrameJacobian(
+        robot.model, data, tracker.ik.left_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    )
+    assert (J @ cmd.qp.acceleration)[2] > 1.0  # m/s², towards the 2 cm higher target
+    # without the measured velocity the IK command (static feed-forward) is sent
+    cmd_ik = tracker.track(standing, targets, left, right)
+    assert cmd_ik.qp is None
+
+
+def test_controller_must_be_ik_or_qp(robot):
+    g = FootGeometry(np.asarray(sole_points_from_mjcf(MODEL, "left_foot"), dtype=float))
+    with pytest.raises(ValueError, match='"ik" or "qp"'):
+        WholeBodyTracker(robot, g, g, controller="torque")

@@ -31,10 +31,13 @@ QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 TICK = 5_000_000  # ns, the IK's dt in config/tracking.yaml
 
 
-@pytest.fixture(scope="module")
-def ros():  # type: ignore[no-untyped-def]
+@pytest.fixture(scope="module", params=["ik", "qp"])
+def ros(request):  # type: ignore[no-untyped-def]
+    """The node with each controller (IK + feed-forward, momentum QP torques)."""
     ticks = push_recovery_ticks()
-    with peer_process(NODE, ready=" up", timeout=60):
+    controller = request.param
+    args = ("--ros-args", "-p", f"controller:={controller}")
+    with peer_process(NODE, *args, ready=" up", timeout=60):
         rclpy.init()
         node = rclpy.create_node("test_tracking_node")
         got: dict[str, list] = {"commands": [], "diag": []}
@@ -51,7 +54,7 @@ def ros():  # type: ignore[no-untyped-def]
             lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), spin, 30
         )
         assert wait_for(lambda: node.count_publishers("/joint_commands") > 0, spin, 30)
-        yield node, pubs, got, spin, ticks
+        yield node, pubs, got, spin, ticks, controller
         node.destroy_node()
         rclpy.shutdown()
 
@@ -65,7 +68,7 @@ def _finite(msg: JointState) -> bool:
     return all(math.isfinite(x) for x in [*msg.position, *msg.velocity, *msg.effort])
 
 
-def _reference_commands(ticks) -> list:  # type: ignore[no-untyped-def]
+def _reference_commands(ticks, controller: str) -> list:  # type: ignore[no-untyped-def]
     """WholeBodyTracker (config/tracking.yaml) run over exactly the messages the node gets,
     decoded by the node's own `inputs` functions: the commands the node must publish."""
     from balance_msgs.msg import FootContacts, GaitTargets
@@ -88,7 +91,10 @@ def _reference_commands(ticks) -> list:  # type: ignore[no-untyped-def]
     feet = ("left_foot", "right_foot")
     geometry = [FootGeometry(np.asarray(sole_points_from_mjcf(path, b), dtype=float)) for b in feet]
     tracker = WholeBodyTracker(
-        robot, *geometry, IkParameters.from_yaml(ROOT / "config" / "tracking.yaml")
+        robot,
+        *geometry,
+        IkParameters.from_yaml(ROOT / "config" / "tracking.yaml"),
+        controller=controller,
     )
     out = []
     for tick in ticks:
@@ -104,13 +110,13 @@ def _reference_commands(ticks) -> list:  # type: ignore[no-untyped-def]
             to_ros(FootContacts, foot_contacts_msg(tick.state.contacts, tick.stamp)), feet
         )
         left, right = tracker.measure_feet(state.q, contacts)
-        out.append(tracker.track(state.q, targets, left, right))
+        out.append(tracker.track(state.q, targets, left, right, state.v))
     return out
 
 
 def test_commands_match_the_tracker(ros) -> None:  # type: ignore[no-untyped-def]
     """Over a push-recovery step, every command equals WholeBodyTracker.track of the targets
-    and state the node received (positions, velocities, efforts to 1e-9), in model joint
+    and state the node received (positions, velocities, efforts to 1e-9; QP 1e-7), in model joint
     order, and follows the library's in-process command (BalanceController) closely.
 
     The exact reference is the tracker run over the same messages: the IK integrates its
@@ -118,7 +124,7 @@ def test_commands_match_the_tracker(ros) -> None:  # type: ignore[no-untyped-def
     through /base_odom and /gait/targets grows tick by tick through its damped
     pseudo-inverses (measured against the in-process command: 4.6e-9 rad/s at 0.86 s,
     1.0e-8 rad/s at 0.955 s)."""
-    _, pubs, got, spin, ticks = ros
+    _, pubs, got, spin, ticks, controller = ros
     got["commands"].clear()
     for tick in ticks:
         _send(
@@ -130,7 +136,11 @@ def test_commands_match_the_tracker(ros) -> None:  # type: ignore[no-untyped-def
         spin()
     assert wait_for(lambda: len(got["commands"]) >= len(ticks), spin, 30), len(got["commands"])
     assert len(got["commands"]) == len(ticks)
-    expected = _reference_commands(ticks)
+    expected = _reference_commands(ticks, controller)
+    # The QP is solved iteratively (ProxQP to eps_abs = 1e-9 on its KKT residuals, warm
+    # started): the messages' rounding moves where the iterations stop (measured over runs:
+    # 0 to 2.0e-9 N·m, at eps_abs 1e-6 up to 2.4e-6 N·m), so its commands agree to 1e-7.
+    atol = 1e-9 if controller == "ik" else 1e-7
     for tick, msg, ref in zip(ticks, got["commands"], expected, strict=True):
         assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec == tick.stamp
         assert tuple(msg.name) == ref.joint_names
@@ -140,13 +150,14 @@ def test_commands_match_the_tracker(ros) -> None:  # type: ignore[no-untyped-def
             ("effort", ref.efforts),
         ):
             have = np.asarray(getattr(msg, field))
-            assert np.allclose(have, want, rtol=0.0, atol=1e-9), (
+            assert np.allclose(have, want, rtol=0.0, atol=atol), (
                 field,
                 tick.stamp,
                 float(np.max(np.abs(have - want))),
             )
-        # ... and the in-process command, up to the rounding described above
-        assert np.allclose(msg.position, tick.command.positions, rtol=0.0, atol=1e-6), tick.stamp
+        # ... and the in-process (IK) command, up to the rounding described above
+        if controller == "ik":
+            assert np.allclose(msg.position, tick.command.positions, atol=1e-6), tick.stamp
     # worth comparing: the stream has a swing (feet targets move) and non-zero feed-forward
     assert {t.targets.state_name for t in ticks} >= {"Lift", "Swing", "Drop"}
     assert max(np.abs(t.command.efforts).max() for t in ticks) > 1.0
@@ -155,7 +166,7 @@ def test_commands_match_the_tracker(ros) -> None:  # type: ignore[no-untyped-def
 def test_nan_never_leaves_the_node(ros) -> None:  # type: ignore[no-untyped-def]
     """NaN/inf in targets, joint states or contacts: every published command is finite (the
     last good one held), and each case is counted on /diagnostics."""
-    _, pubs, got, spin, ticks = ros
+    _, pubs, got, spin, ticks, _ = ros
     base = 100_000_000_000
     tick = ticks[0]
     good = gait_targets_msg(tick.targets, base)
@@ -220,7 +231,7 @@ def test_nan_never_leaves_the_node(ros) -> None:  # type: ignore[no-untyped-def]
 def test_unreachable_targets_stay_inside_the_joint_limits(ros) -> None:  # type: ignore[no-untyped-def]
     """Feet targets 1 m away and the COM 0.5 m down: the IK clamps, /diagnostics flags it
     infeasible, and no commanded position ever leaves the model's joint limits."""
-    _, pubs, got, spin, ticks = ros
+    _, pubs, got, spin, ticks, _ = ros
     base = 200_000_000_000
     tick = ticks[0]
     robot = load_robot(resolve_model("biped"))
