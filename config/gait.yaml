@@ -10,6 +10,7 @@ gait_node:
     step_com_lead: 0.04         # m, the same bound from Push to Drop (push grid 20/40 -> 26/40)
     max_walk_lead: 0.08         # m, |S_bar - S| bound while walking
     max_height_lead: 0.01       # m, |c_target_z - c_z| bound (no hop back to Stand height)
+    single_support_height_lead: 0.0  # m, the same bound upwards in Lift/Swing/Drop (0 = hold or sink)
     continuous_walking: true    # walking: the rear foot steps right after Settle
     com_height: 0.0             # m, 0 = height measured at start
     filter_time_constant: 0.02  # s, first-order low-pass on S

@@ -64,9 +64,14 @@ def _label(reference: str, stepping: bool) -> str:
     return f"{reference}{'+step' if stepping else ''}"
 
 
-def _one(args: tuple[float, str, bool, float]) -> ExperimentRun:
-    dv, reference, stepping, duration = args
-    cfg = ExperimentConfig(reference=reference, stepping=stepping, duration=duration)  # type: ignore[arg-type]
+def _one(args: tuple[float, str, bool, float, str]) -> ExperimentRun:
+    dv, reference, stepping, duration, controller = args
+    cfg = ExperimentConfig(
+        reference=reference,  # type: ignore[arg-type]
+        stepping=stepping,
+        duration=duration,
+        controller=controller,
+    )
     return run_disturbance(dv, cfg)
 
 
@@ -184,8 +189,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "humanoid_experiment")
     ap.add_argument("--workers", type=int, default=1, help="worker processes")
     ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument(
+        "--controller",
+        choices=("ik", "qp"),
+        default="ik",
+        help="ik: COM velocity through the IK on the PD servos; qp: the momentum reference "
+        "as the cost of the torque-level momentum QP (as in the thesis)",
+    )
     a = ap.parse_args(argv)
-    tasks = [(dv, ref, step, a.duration) for ref, step in CONTROLLERS for dv in a.disturbances]
+    tasks = [
+        (dv, ref, step, a.duration, a.controller)
+        for ref, step in CONTROLLERS
+        for dv in a.disturbances
+    ]
     if a.workers > 1:
         with ProcessPoolExecutor(a.workers) as ex:
             runs = list(ex.map(_one, tasks))

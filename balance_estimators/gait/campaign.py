@@ -62,6 +62,8 @@ class CampaignTask:
     model: str = "biped"
     full_grid: bool = False
     controller: str = "ik"
+    gait: tuple[tuple[str, Any], ...] = ()
+    qp: tuple[tuple[str, Any], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -95,6 +97,8 @@ def tasks_for(
     walk_speed: float = 0.15,
     full_grid: bool = False,
     controller: str = "ik",
+    gait: dict[str, Any] | None = None,
+    qp: dict[str, Any] | None = None,
 ) -> list[CampaignTask]:
     """The grid of series (impulses sorted increasing)."""
     js = tuple(sorted(float(j) for j in impulses))
@@ -108,6 +112,8 @@ def tasks_for(
             walk_speed,
             full_grid=full_grid,
             controller=controller,
+            gait=tuple(sorted((gait or {}).items())),
+            qp=tuple(sorted((qp or {}).items())),
         )
         for c in conditions
         for r in references
@@ -148,6 +154,8 @@ def run_series(task: CampaignTask) -> SeriesResult:
                 stepping=stepping,
                 model=task.model,
                 controller=task.controller,
+                gait=dict(task.gait),
+                qp=dict(task.qp),
             ),
             sim,
         )
@@ -269,6 +277,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="whole-body tracking: ik (IK + static feed-forward on the PD servos) or qp "
         "(momentum QP joint torques with contact forces)",
     )
+    ap.add_argument("--gait", type=json.loads, default={}, help="GaitParameters overrides as JSON")
+    ap.add_argument("--qp", type=json.loads, default={}, help="QpParameters overrides as JSON")
     args = ap.parse_args(argv)
 
     from tqdm import tqdm
@@ -293,6 +303,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.walk_speed,
         args.full_grid,
         args.controller,
+        args.gait,
+        args.qp,
     )
     mass = load_robot(resolve_model("biped")).mass
     results: list[SeriesResult] = []

@@ -56,6 +56,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from balance_estimators.control.feedforward import static_torques
+from balance_estimators.control.momentum_qp import FrameTarget, MomentumQP, QpParameters, QpTargets
 from balance_estimators.control.whole_body_ik import IkParameters, IkTargets, WholeBodyIK
 from balance_estimators.errors import ConfigError
 from balance_estimators.gait.spline import PoseSample, PoseSpline
@@ -123,6 +124,13 @@ class ExperimentConfig:
             that the swing leg (0.72 m hip–ankle at full stretch) reaches the landing point.
         damping: D of the commanded COM velocity (1 + D) v̄_C − D v_C [-], the damping on
             the COM velocity of section 4.2 (see the module docstring).
+        controller: "ik" (the kinematic loop above) or "qp": the momentum reference as the
+            cost of a torque-level QP, as in the thesis (`control/momentum_qp.py` on the full
+            robot: l̇ = m k_d (v̄_C − v_C) with the COP inside the stance sole, the IK's joint
+            reference and the keyframe upper body as its posture task, joint torques sent as
+            feed-forward with the servos following the predicted motion); ``damping`` is then
+            not used (k_d is the PD on the momentum error).
+        qp: QpParameters overrides (except ``dt``).
     """
 
     model: str = "humanoid"
@@ -143,6 +151,8 @@ class ExperimentConfig:
     ik: tuple[tuple[str, Any], ...] = ()
     damping: float = 0.5
     step_com_drop: float = 0.1
+    controller: str = "ik"
+    qp: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         if self.reference not in ("com", "sfpe"):
@@ -156,8 +166,10 @@ class ExperimentConfig:
             raise ConfigError(f"damping must be ≥ 0; got {self.damping}")
         if self.step_persistence < 1:
             raise ConfigError(f"step_persistence must be ≥ 1 tick; got {self.step_persistence}")
-        if any(k == "dt" for k, _ in self.ik):
-            raise ConfigError("ik must not set dt; it is the control_period")
+        if any(k == "dt" for k, _ in self.ik) or any(k == "dt" for k, _ in self.qp):
+            raise ConfigError("ik and qp must not set dt; it is the control_period")
+        if self.controller not in ("ik", "qp"):
+            raise ConfigError(f'controller must be "ik" or "qp"; got "{self.controller}"')
 
 
 @dataclass(frozen=True)
@@ -407,6 +419,14 @@ def run_disturbance(
         right_frame="right_foot",
     )
     suite = BalanceEstimator(robot, EstimatorConfig(angular_momentum="measured"))
+    wbc: MomentumQP | None = None
+    if cfg.controller == "qp":
+        wbc = MomentumQP(
+            robot,
+            {robot.frame_id(f): geometry[f].corners_local for f in (stance_frame, swing_frame)},
+            QpParameters(dt=dt, **dict(cfg.qp)),
+            root_frame=robot.root_body,
+        )
     full_data, ff_data, leg_data = robot.create_data(), robot.create_data(), legs.create_data()
     idx_full_q = np.array([robot.joint(n).idx_q for n in leg_names])
     idx_full_v = np.array([robot.joint(n).idx_v for n in robot.joint_names])
@@ -538,8 +558,35 @@ def run_disturbance(
         frames = [robot.frame_id(stance_frame)]
         if phase == "double":
             frames.append(robot.frame_id(swing_frame))
-        tau = static_torques(robot.model, ff_data, q_cmd, frames, None, idx_full_v)
-        sim.set_command(q_cmd[[robot.joint(n).idx_q for n in names]], names, qd_cmd, tau)
+        joint_q = q_cmd[[robot.joint(n).idx_q for n in names]]
+        if wbc is not None:
+            qp_res = wbc.solve(
+                st.q,
+                st.v,
+                QpTargets(
+                    com_position=np.array([est.com[0], est.com[1], height]),
+                    com_velocity=v_bar,
+                    pelvis_rotation=pelvis_rotation,
+                    support=tuple(frames),
+                    moving=()
+                    if phase == "double"
+                    else (
+                        FrameTarget(
+                            robot.frame_id(swing_frame),
+                            feet_targets[swing_frame].position,
+                            feet_targets[swing_frame].rotation,
+                            feet_targets[swing_frame].linear_velocity,
+                            feet_targets[swing_frame].angular_velocity,
+                        ),
+                    ),
+                    posture=joint_q,
+                    posture_velocity=qd_cmd,
+                ),
+            )
+            sim.set_command(qp_res.positions, names, qp_res.velocities, qp_res.torques)
+        else:
+            tau = static_torques(robot.model, ff_data, q_cmd, frames, None, idx_full_v)
+            sim.set_command(joint_q, names, qd_cmd, tau)
 
         vcom = np.asarray(est.com_velocity, dtype=float)
         rows["t"].append(t)

@@ -162,6 +162,8 @@ class GaitParameters:
         max_height_lead: bound on |c_target,z − c_z| [m]: after a long step the COM sits
             low; returning to the Stand height is rate-limited so the stance leg never
             extends fast enough to hop off the ground.
+        single_support_height_lead: the same bound upwards in Lift/Swing/Drop [m] (0: the
+            COM may only hold or sink on one leg).
         com_height: Stand COM height [m]; 0 = the height measured at reset.
         filter_time_constant: first-order low-pass on S [s].
         walk_filter_time_constant: the same while walking is commanded [s]: a walking S
@@ -199,6 +201,7 @@ class GaitParameters:
     step_com_lead: float = 0.04
     max_walk_lead: float = 0.08
     max_height_lead: float = 0.01
+    single_support_height_lead: float = 0.0
     continuous_walking: bool = True
     com_height: float = 0.0
     filter_time_constant: float = 0.02
@@ -569,9 +572,10 @@ class GaitStateMachine:
         z = float(inp.com[2])
         rise = p.max_height_lead
         if self.state in (GaitState.LIFT, GaitState.SWING, GaitState.DROP):
-            # Single support: never ask the stance leg to extend (the COM may only hold or
-            # sink); extending it while the swing leg lifts throws the robot off the ground.
-            rise = 0.0
+            # Single support: by default never ask the stance leg to extend (the COM may only
+            # hold or sink); with the IK, extending it while the swing leg lifts threw the
+            # robot off the ground.
+            rise = p.single_support_height_lead
         self._com_target[2] = min(max(self._com_height, z - p.max_height_lead), z + rise)
 
         if self.foot is Foot.NONE:

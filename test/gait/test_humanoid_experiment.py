@@ -62,6 +62,8 @@ def test_invalid_configuration_is_a_balance_error():
         ExperimentConfig(reference="icp")  # type: ignore[arg-type]
     with pytest.raises(BalanceError, match="gain must be > 0"):
         ExperimentConfig(gain=0.0)
+    with pytest.raises(BalanceError, match="controller"):
+        ExperimentConfig(controller="torque")
     with pytest.raises(BalanceError, match="Δv ≥ 0"):
         run_disturbance(-0.1)
 
@@ -171,3 +173,22 @@ def test_sfpe_step_is_triggered_at_once_and_lands_ahead_of_the_stance_foot(sim):
     assert abs(centre[0] - r.step_target[0]) < 0.1
     assert r.step_target[0] <= r.points["sfpe"][0, 0]  # the target is Ŝ_x, clipped
     assert "double" in r.phase
+
+
+def test_qp_controller_lands_the_step_on_its_target(sim):
+    """controller="qp" (the momentum reference as a torque-level QP cost, as in the thesis):
+    the swing foot is tracked on the measured robot, so the step lands where it was sent
+    (measured 1–5 mm from Ŝ_x clipped; the IK loop lands 7 cm past it)."""
+    cfg = ExperimentConfig(reference="sfpe", stepping=True, duration=1.0, controller="qp")
+    r = run_disturbance(LARGE, cfg, sim)
+    assert r.touchdown_time is not None and r.swing_sole is not None
+    assert r.step_target is not None
+    centre = r.swing_sole.mean(axis=0)
+    assert np.linalg.norm(centre[:2] - r.step_target[:2]) < 0.02
+
+
+def test_qp_controller_absorbs_a_small_disturbance(sim):
+    cfg = ExperimentConfig(reference="sfpe", duration=DURATION, controller="qp")
+    r = run_disturbance(SMALL, cfg, sim)
+    assert r.survived and not r.stepped
+    assert r.final_com_speed < 0.1
