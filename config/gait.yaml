@@ -8,6 +8,7 @@ gait_node:
     max_com_speed: 0.5          # m/s
     max_com_lead: 0.0           # m, |c_target - c| bound; 0 = pure velocity reference
     step_com_lead: 0.04         # m, the same bound from Push to Drop (push grid 20/40 -> 26/40)
+    walk_step_com_lead: 0.0     # m, step_com_lead while walking is commanded (QP walking sweep 3.3 -> 4.2 s)
     max_walk_lead: 0.08         # m, |S_bar - S| bound while walking
     max_height_lead: 0.01       # m, |c_target_z - c_z| bound (no hop back to Stand height)
     single_support_height_lead: 0.0  # m, the same bound upwards in Lift/Swing/Drop (0 = hold or sink)

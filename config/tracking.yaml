@@ -39,7 +39,8 @@ tracking_node:
     # on the PD servos with static feed-forward; qp: joint torques from one QP over joint
     # accelerations and sole contact forces (COP inside the soles, friction pyramid, torque
     # limits), the IK reference as its posture task, servo targets on the predicted motion.
-    controller: "ik"
+    controller: "qp"
+    swing_leg_ik: true            # qp: the swing leg's servo targets are the IK reference (walking sweep 4.4 -> 6.4 s)
     qp:
       friction: 0.7               # friction pyramid coefficient (the simulated floor has 1.0)
       sole_margin: 0.005          # m, contact corners pulled towards the sole centre
@@ -60,6 +61,6 @@ tracking_node:
       pelvis_weight: 1.0
       posture_weight: 0.05
       acceleration_regularization: 1.0e-5
-      force_regularization: 1.0e-7
+      force_regularization: 1.0e-4
       damping_compensation: true  # add the joints' viscous damping d*qdot to the torques
-      eps_abs: 1.0e-9             # ProxQP absolute tolerance
+      eps_abs: 1.0e-11            # ProxQP absolute tolerance

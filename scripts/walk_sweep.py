@@ -30,7 +30,7 @@ def walk(
     duration: float,
     gait: dict[str, Any],
     ik: dict[str, Any],
-    controller: str = "ik",
+    controller: str = "qp",
     qp: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """One walking run: speed [m/s] → fall time [s] or None, steps, distance [m]."""
@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1))
     ap.add_argument("--gait", default="{}", help="GaitParameters overrides as JSON")
     ap.add_argument("--ik", default="{}", help="IkParameters overrides as JSON")
-    ap.add_argument("--controller", choices=("ik", "qp"), default="ik", help="whole-body tracking")
+    ap.add_argument("--controller", choices=("ik", "qp"), default="qp", help="whole-body tracking")
     ap.add_argument("--qp", default="{}", help="QpParameters overrides as JSON")
     a = ap.parse_args(argv)
     if a.speeds:

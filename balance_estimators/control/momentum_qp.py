@@ -90,9 +90,14 @@ class QpParameters:
         posture_kp [1/s²], posture_kd [1/s]: joint feedback towards the posture reference.
         contact_weight, com_weight, angular_momentum_weight, foot_weight, pelvis_weight,
             posture_weight: task weights w_i (rows in m/s², rad/s²) [-].
-        acceleration_regularization, force_regularization: ε_q, ε_f [-].
+        acceleration_regularization, force_regularization: ε_q, ε_f [-]. ε_f = 1e-4 spreads
+            the load over the corners a little and keeps ProxQP converging: with 1e-7, 32 of
+            900 solves of a push recovery stopped unconverged (up to 6324 iterations); with
+            1e-4 none did (at most 61 iterations).
         damping_compensation: add the model's joint viscous damping d·q̇ to τ.
-        eps_abs: ProxQP absolute tolerance.
+        eps_abs: ProxQP absolute tolerance. Tight, so that a solve is reproducible: two
+            processes given states that differ by rounding (the DDS path) got torques 2e-9 N·m
+            apart at 1e-9, and the closed loop entered a touchdown one tick apart.
     """
 
     dt: float = 0.005
@@ -115,9 +120,9 @@ class QpParameters:
     pelvis_weight: float = 1.0
     posture_weight: float = 0.05
     acceleration_regularization: float = 1e-5
-    force_regularization: float = 1e-7
+    force_regularization: float = 1e-4
     damping_compensation: bool = True
-    eps_abs: float = 1e-9
+    eps_abs: float = 1e-11
 
     def __post_init__(self) -> None:
         for f in fields(self):

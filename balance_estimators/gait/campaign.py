@@ -61,7 +61,7 @@ class CampaignTask:
     walk_speed: float = 0.15
     model: str = "biped"
     full_grid: bool = False
-    controller: str = "ik"
+    controller: str = "qp"
     gait: tuple[tuple[str, Any], ...] = ()
     qp: tuple[tuple[str, Any], ...] = ()
 
@@ -96,7 +96,7 @@ def tasks_for(
     duration: float = 2.5,
     walk_speed: float = 0.15,
     full_grid: bool = False,
-    controller: str = "ik",
+    controller: str = "qp",
     gait: dict[str, Any] | None = None,
     qp: dict[str, Any] | None = None,
 ) -> list[CampaignTask]:
@@ -273,7 +273,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument(
         "--controller",
         choices=("ik", "qp"),
-        default="ik",
+        default="qp",
         help="whole-body tracking: ik (IK + static feed-forward on the PD servos) or qp "
         "(momentum QP joint torques with contact forces)",
     )

@@ -1,12 +1,13 @@
-"""The balance controller of Fig. 3.2 / Fig. 4.6b: state machine → task targets → IK → servos.
+"""The balance controller of Fig. 3.2 / Fig. 4.6b: state machine → task targets → IK/QP → servos.
 
 `BalanceController.step` takes one measured state (Pinocchio q, v from the simulator's
 ground-truth base and joint encoders), the measured foot contacts and the balance-point
 estimates, runs the gait state machine (`state_machine.py`) and hands its `GaitTargets` to the
-`WholeBodyTracker` (`tracking.py`: prioritized IK + static feed-forward). It returns the joint
-command for the PD servos (positions, velocities, efforts by joint name). No simulator and no
-ROS here: the in-process runner (`runner.py`) calls this; over ROS the same two halves run as
-`gait_node` (state machine) and `tracking_node` (tracker).
+`WholeBodyTracker` (`tracking.py`: prioritized IK, then the momentum QP's joint torques or
+static feed-forward). It returns the joint command for the PD servos (positions, velocities,
+efforts by joint name). No simulator and no ROS here: the in-process runner (`runner.py`)
+calls this; over ROS the same two halves run as `gait_node` (state machine) and
+`tracking_node` (tracker).
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ class BalanceController:
         feedforward: bool = True,
         measured_support_error: bool | str = True,
         adaptive_height_priority: bool = False,
-        controller: str = "ik",
+        controller: str = "qp",
         qp: QpParameters | None = None,
     ) -> None:
         self.robot = robot

@@ -108,7 +108,7 @@ class Scenario:
     fall_height_ratio: float = 0.7
     stop_on_fall: bool = True
     angular_momentum: str = "measured"
-    controller: str = "ik"
+    controller: str = "qp"
     qp: tuple[tuple[str, Any], ...] = ()
 
     def command_at(self, t: float) -> FloatArray:

@@ -156,6 +156,10 @@ class GaitParameters:
         step_com_lead: the same bound from Push to Drop (a step under way) [m]: there the
             COM target integrates v̄_C up to this far from the measured COM, so a COM that
             lags its velocity reference is pulled on by a position error too.
+        walk_step_com_lead: ``step_com_lead`` while walking is commanded [m]. With the
+            momentum QP the COM follows its target closely, and a lead that helps a recovery
+            step accelerates every walking step (walking sweep, QP: 3.3 s mean time to fall
+            with 0.04, 4.2 s with 0; standing full grid 120 → 110/144 with 0 for both).
         max_walk_lead: bound on |S̄ − S| while walking [m] (S̄ waits for a slow robot).
         continuous_walking: while walking, after the first step the rear foot steps as soon
             as Settle ends (instead of waiting for S to leave the support polygon).
@@ -199,6 +203,7 @@ class GaitParameters:
     max_com_speed: float = 0.5
     max_com_lead: float = 0.0
     step_com_lead: float = 0.04
+    walk_step_com_lead: float = 0.0
     max_walk_lead: float = 0.08
     max_height_lead: float = 0.01
     single_support_height_lead: float = 0.0
@@ -566,7 +571,9 @@ class GaitStateMachine:
         self._com_target = self._com_target + v_des * dt
         lead = self._com_target[:2] - np.asarray(inp.com[:2], dtype=float)
         n = float(np.linalg.norm(lead))
-        max_lead = p.step_com_lead if self.state in STEPPING else p.max_com_lead
+        max_lead = p.max_com_lead
+        if self.state in STEPPING:
+            max_lead = p.walk_step_com_lead if self._walking_commanded(inp) else p.step_com_lead
         if n > max_lead:
             self._com_target[:2] = np.asarray(inp.com[:2], dtype=float) + lead * (max_lead / n)
         z = float(inp.com[2])
@@ -682,6 +689,13 @@ class GaitStateMachine:
                 self._enter(GaitState.STAND, Foot.NONE, t)
             return
         if state is GaitState.PUSH:
+            if self._push_aborted(inp, tin):
+                # Checked first: a foot that lost contact (the stretched rear leg after a long
+                # step) makes the polygon shrink and calls for a step; when it touches again
+                # the step may no longer be needed, and re-choosing the foot then picked the
+                # loaded front foot (12 N·s from behind fell so, with the momentum QP).
+                self._enter(GaitState.STAND, Foot.NONE, t)
+                return
             chosen = tr.choose_swing_foot(tin)
             if chosen is not F:  # the filtered reference settled on the other side
                 self._enter(GaitState.PUSH, chosen, t)
@@ -694,11 +708,6 @@ class GaitStateMachine:
                 self._plan_swing(F, t, lift_target, p.lift_height, p.lift_duration)
                 self._planned_target = None
                 self._enter(GaitState.LIFT, F, t)
-                return
-            corners = np.vstack([inp.left.corners, inp.right.corners])
-            inside = tr.signed_distance_inside(tin.reference_point, corners)
-            if not tr.walking(tin) and not tr.step_needed(tin) and inside >= p.abort_margin:
-                self._enter(GaitState.STAND, Foot.NONE, t)
             return
         wrong = F is not Foot.NONE and tr.wrong_foot(
             F, dataclasses.replace(tin, tracking_point=raw_tp)
@@ -737,8 +746,13 @@ class GaitStateMachine:
         if state is GaitState.SETTLE:
             # Addition: a reference that already left the new support polygon ends Settle
             # early so that the next recovery step is not delayed by the settle timeout.
+            # Walking: a foot that has already left the ground (the stretched rear leg after
+            # a long step) starts its swing now instead of the settle timeout later, while
+            # the COM runs on over the front foot (QP walking sweep over 3 shifted speed
+            # grids: 3.9 → 4.4 s mean time to fall).
+            lifted = tr.walking(tin) and not (inp.left.in_contact and inp.right.in_contact)
             settled = elapsed >= p.settle_duration and (
-                tr.full_contact(tin) or (p.stepping_enabled and tr.step_needed(tin))
+                tr.full_contact(tin) or (p.stepping_enabled and (tr.step_needed(tin) or lifted))
             )
             if settled or elapsed >= p.settle_timeout:
                 for f in (Foot.LEFT, Foot.RIGHT):
@@ -747,6 +761,14 @@ class GaitStateMachine:
                     self._enter(GaitState.LEAN, Foot.NONE, t)
                 else:
                     self._enter(GaitState.STAND, Foot.NONE, t)
+
+    def _push_aborted(self, inp: GaitInputs, tin: tr.TransitionInputs) -> bool:
+        """Push returns to Stand: not walking, no step needed, S ``abort_margin`` inside."""
+        corners = np.vstack([inp.left.corners, inp.right.corners])
+        inside = tr.signed_distance_inside(tin.reference_point, corners)
+        return (
+            not tr.walking(tin) and not tr.step_needed(tin) and inside >= self.params.abort_margin
+        )
 
     def _drop(self, F: Foot, t: float, target: FloatArray) -> None:
         self._plan_swing(F, t, target, -self.params.press_depth, self.params.drop_duration)

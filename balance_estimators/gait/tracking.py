@@ -5,7 +5,12 @@ and velocity targets) and the measured state into a servo command: prioritized d
 IK (`control/whole_body_ik.py`: feet at priority 1, COM and pelvis at 2, posture at 3; in
 single support the swing foot, flagged in ``IkTargets.swing``, after the COM and pelvis) plus
 static feed-forward torques (`control/feedforward.py`) with the weight shared by the feet
-that carry it. It also measures the feet (forward kinematics of the measured q + contacts),
+that carry it (``controller="ik"``), or (``controller="qp"``, the default) joint torques from
+the momentum QP of `control/momentum_qp.py`, which takes the IK's joint reference as its
+posture task and the gait's COM, swing-foot and pelvis targets as its other tasks, with the
+feet in contact (not the swing foot in single support) as its supports. Measured on the
+biped's standing push grid (16 directions × 8–16 N·s): 99 → 119 of 144 survived with
+stepping, 52 → 96 with leaning only. It also measures the feet (forward kinematics of the measured q + contacts),
 which the gait state machine needs. No ROS here: `BalanceController` (in-process) and the
 `tracking_node` both call it.
 """
@@ -84,6 +89,8 @@ class WholeBodyTracker:
             (`control/momentum_qp.py`: joint torques from a momentum QP with contact forces,
             the IK's reference as its posture task, servo targets on the predicted motion).
         qp: parameters of the momentum QP.
+        swing_leg_ik: with the QP, servo the swing leg (joints named after the swing foot's
+            side, ``left_``/``right_``) to the IK reference in single support.
     """
 
     def __init__(
@@ -98,8 +105,9 @@ class WholeBodyTracker:
         feedforward: bool = True,
         measured_support_error: bool | str = True,
         adaptive_height_priority: bool = False,
-        controller: str = "ik",
+        controller: str = "qp",
         qp: QpParameters | None = None,
+        swing_leg_ik: bool = True,
     ) -> None:
         if controller not in ("ik", "qp"):
             raise ValueError(f'controller must be "ik" or "qp"; got {controller!r}')
@@ -115,6 +123,7 @@ class WholeBodyTracker:
         self._ff_data = robot.model.createData()
         self._started = False
         self.controller = controller
+        self.swing_leg_ik = swing_leg_ik
         self.qp: MomentumQP | None = None
         if controller == "qp":
             self.qp = MomentumQP(
@@ -200,18 +209,34 @@ class WholeBodyTracker:
                 self._qp_targets(targets, res, left, right, ik_targets),
             )
             if not qp_res.status & QpStatus.INVALID_INPUT:
+                positions, velocities = qp_res.positions, qp_res.velocities
+                swing = self._swing_leg(targets)
+                if swing is not None:
+                    positions = np.where(swing, res.positions, positions)
+                    velocities = np.where(swing, res.velocities, velocities)
                 return TrackingCommand(
-                    self.joint_names,
-                    qp_res.positions,
-                    qp_res.velocities,
-                    qp_res.torques,
-                    res,
-                    qp_res,
+                    self.joint_names, positions, velocities, qp_res.torques, res, qp_res
                 )
         efforts = np.zeros(len(res.positions))
         if self.feedforward:
             efforts = self._feedforward(qa, res, targets, left, right)
         return TrackingCommand(self.joint_names, res.positions, res.velocities, efforts, res)
+
+    def _swing_leg(self, targets: GaitTargets) -> NDArray[np.bool_] | None:
+        """Joints whose servo targets are the IK's with the QP: the swing leg in single support.
+
+        The QP alone sacrifices the swing foot when the stance leg saturates (the 10 N·m
+        stance ankle yaw, the 50 N·m hip pitch): the trailing foot of a walking step rose
+        3 cm in 0.2 s instead of the Lift spline's 0.08 s while the COM fell sideways. Servoing
+        the swing leg to the IK reference, with the QP torques as feed-forward, keeps the
+        swing on its spline (walking sweep over 3 shifted speed grids: 4.4 → 6.4 s mean time
+        to fall; with the walking Settle change of the state machine, measured together:
+        mid-swing push grid 28 → 41 of 64, standing grid 119 → 121 of 144).
+        """
+        if not self.swing_leg_ik or targets.state not in SINGLE_SUPPORT:
+            return None
+        prefix = f"{targets.swing_foot.label}_"
+        return np.array([n.startswith(prefix) for n in self.joint_names])
 
     def _qp_targets(
         self,

@@ -97,6 +97,11 @@ QP_PARAMS = [
         choices=("ik", "qp"),
         read_only=True,
     ),
+    ParamSpec(
+        "swing_leg_ik",
+        "with the qp controller, servo the swing leg to the IK reference in single support",
+        read_only=True,
+    ),
     *(
         ParamSpec(s.name, s.description, read_only=True)
         for s in dataclass_specs(QpParameters, exclude=("dt",), prefix="qp.")
@@ -104,7 +109,7 @@ QP_PARAMS = [
 ]
 PARAMS = IK_PARAMS + NODE_PARAMS + QP_PARAMS
 IK_KEYS = frozenset(s.name for s in IK_PARAMS) - {"robot_model"}
-QP_KEYS = frozenset(s.name for s in QP_PARAMS) - {"controller"}
+QP_KEYS = frozenset(s.name for s in QP_PARAMS) - {"controller", "swing_leg_ik"}
 
 
 def make_node() -> Any:
@@ -160,6 +165,7 @@ def make_node() -> Any:
                 adaptive_height_priority=bool(p["adaptive_height_priority"]),
                 controller=p["controller"],
                 qp=qp,
+                swing_leg_ik=bool(p["swing_leg_ik"]),
             )
             self.dt = round(ik.dt * 1e9)
             model = self.robot.model

@@ -143,10 +143,11 @@ def test_a_feasible_com_request_is_met(robot, standing, qp_setup):
     """1 cm forward COM error in double support: c̈ = k_p·0.01 m, ground force m c̈.
 
     Without the posture task (its reference here is the current posture, which a COM shift
-    must leave; the gait's posture reference comes from the IK and moves with the COM).
+    must leave; the gait's posture reference comes from the IK and moves with the COM) and
+    with a negligible force regularization (the default 1e-4 costs 2 % of this request).
     """
     feet, _ = qp_setup
-    ctl = make_qp(robot, qp_setup, posture_weight=0.0)
+    ctl = make_qp(robot, qp_setup, posture_weight=0.0, force_regularization=1e-8)
     v = np.zeros(robot.model.nv)
     res = ctl.solve(standing, v, hold_targets(robot, standing, feet, com_offset=(0.01, 0, 0)))
     fx = sum(w[0] for w in res.wrenches.values())

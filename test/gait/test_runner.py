@@ -1,4 +1,4 @@
-"""Closed loop in lockstep: real MuJoCo (sim_bridge.Simulation) + estimator suite + gait + IK.
+"""Closed loop in lockstep: real MuJoCo (sim_bridge.Simulation) + estimators + gait + tracking.
 
 Pushes are 0.1 s at the torso centre (thesis section 3.3); the biped weighs about 30 kg, so
 an impulse J gives the COM Δv = J / m.
@@ -39,12 +39,13 @@ def test_small_push_is_absorbed_by_leaning_without_a_step(sim):
 
 
 def test_moderate_push_triggers_exactly_one_recovery_step_and_ends_standing(sim):
-    """100 N × 0.1 s from behind (10 N·s, Δv ≈ 0.33 m/s): one step, then Stand at rest.
+    """120 N × 0.1 s from behind (12 N·s, Δv ≈ 0.4 m/s): one step, then Stand at rest.
 
-    (9 N·s, the push of this test before the swing foot moved below the COM task in the IK,
-    is now recovered with a recovery step that lands 12 cm beyond the tracking point and a
-    closing step; 10–13 N·s take exactly one.)"""
-    r = run(scenario(duration=3.0, pushes=[Push(0.3, (100.0, 0.0, 0.0))]), sim)
+    (With the momentum QP, leaning alone absorbs up to 10 N·s from behind; measured
+    2026-12-14 with steps: 11–13.5 N·s each one step and at rest (0.5 N·s apart), 14 and
+    15 N·s two steps, 14.5 N·s falls after four. With the IK controller the push of this
+    test was 10 N·s.)"""
+    r = run(scenario(duration=3.0, pushes=[Push(0.3, (120.0, 0.0, 0.0))]), sim)
     assert r.survived
     assert r.steps_taken == 1
     seq = r.state_sequence
@@ -58,9 +59,16 @@ def test_moderate_push_triggers_exactly_one_recovery_step_and_ends_standing(sim)
 
 def test_stepping_disabled_falls_where_stepping_recovers(sim):
     """Same moderate push with leaning only: the robot falls (a step was really needed)."""
-    r = run(scenario(duration=2.0, pushes=[Push(0.3, (100.0, 0.0, 0.0))], stepping=False), sim)
+    r = run(scenario(duration=2.0, pushes=[Push(0.3, (120.0, 0.0, 0.0))], stepping=False), sim)
     assert not r.survived
     assert r.steps_taken == 0
+
+
+def test_ik_controller_recovers_a_moderate_push_with_one_step(sim):
+    """The IK + feed-forward controller (controller="ik") closes the same loop: 10 N·s from
+    behind, one step, ends standing."""
+    r = run(scenario(duration=3.0, pushes=[Push(0.3, (100.0, 0.0, 0.0))], controller="ik"), sim)
+    assert r.survived and r.steps_taken == 1 and r.ended_standing
 
 
 @pytest.mark.parametrize("speed", [0.09, 0.10, 0.11])

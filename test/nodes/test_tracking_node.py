@@ -155,8 +155,9 @@ def test_commands_match_the_tracker(ros) -> None:  # type: ignore[no-untyped-def
                 tick.stamp,
                 float(np.max(np.abs(have - want))),
             )
-        # ... and the in-process (IK) command, up to the rounding described above
-        if controller == "ik":
+        # ... and the in-process command the ticks were recorded with (BalanceController's
+        # default controller, the QP), up to the rounding described above
+        if controller == "qp":
             assert np.allclose(msg.position, tick.command.positions, atol=1e-6), tick.stamp
     # worth comparing: the stream has a swing (feet targets move) and non-zero feed-forward
     assert {t.targets.state_name for t in ticks} >= {"Lift", "Swing", "Drop"}
