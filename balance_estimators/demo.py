@@ -56,13 +56,13 @@ class DemoPush:
 
 
 def pushes_for(quick: bool) -> list[DemoPush]:
-    """The pushes of the demo: leaning-sized (5–6 N·s) then a stepping-sized 10 N·s one.
+    """The pushes of the demo: leaning-sized (5–6 N·s) then a stepping-sized 12 N·s one.
 
-    10 N·s is the runner test's one-step push; 12 N·s sits at the edge of the one-step range
-    (after this sequence, measured: 10, 11 and 13 N·s recovered, 12 N·s fell).
+    12 N·s is the runner test's one-step push: with the momentum QP, leaning alone absorbs
+    up to 10 N·s from behind (with the IK controller the demo's stepping push was 10 N·s).
     """
-    plan = [(90.0, 5.0), (0.0, 10.0)] if quick else [
-        (90.0, 6.0), (0.0, 5.0), (180.0, 5.0), (270.0, 6.0), (0.0, 10.0),
+    plan = [(90.0, 5.0), (0.0, 12.0)] if quick else [
+        (90.0, 6.0), (0.0, 5.0), (180.0, 5.0), (270.0, 6.0), (0.0, 12.0),
     ]  # fmt: skip
     return [DemoPush(0.5 + PUSH_INTERVAL * i, d, j) for i, (d, j) in enumerate(plan)]
 

@@ -51,6 +51,7 @@ gait_node:
     crossing_margin: 0.02       # m
     ground_height: 0.0          # m
     step_margin: 0.01           # m, S this far outside the support polygon needs a step
+    hover_height: 0.01          # m, standing: a foot this close to the ground counts for that polygon (grid 120 -> 132/144)
 
 # ---- node only (balance_estimators/nodes/gait_node.py) ---------------------------------
 # Keys of the ROS node that GaitParameters does not have. They sit in a second section for the

@@ -80,6 +80,14 @@ class TransitionParameters:
             tracking point must be before wrong_foot fires [m].
         ground_height: height of the (flat) ground [m].
         step_margin: how far outside the support polygon S must be for step_needed [m].
+        hover_height: standing (not walking), a foot out of contact at most this high above
+            the ground still counts for step_needed's support polygon [m]. A push that tips
+            the biped unloads the far foot at once; stepping with that foot was then forced
+            (it is the one in the air) although leaning would have caught the push — with the
+            momentum QP, 45° pushes of 14 N·s fell with a step and survived without one.
+            Standing full grid (16 directions × 8–16 N·s): 120 → 132 of 144 survived with
+            0.01 m (130 with 0.005); while walking it cost the sweep 6.4 → 4.8 s, so it is
+            off there.
     """
 
     tie_tolerance: float = 0.005
@@ -95,6 +103,7 @@ class TransitionParameters:
     crossing_margin: float = 0.02
     ground_height: float = 0.0
     step_margin: float = 0.01
+    hover_height: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -182,13 +191,19 @@ def step_needed(inp: TransitionInputs) -> bool:
 
     "Outside" means more than ``step_margin`` beyond the convex hull of the corners of the
     feet in contact (a point on the edge, where the SFPE sits when the COM just comes to rest
-    over the anchor, is not a step); without any contact a step is always needed.
+    over the anchor, is not a step) — standing, also of a foot hovering at most
+    ``hover_height`` above the ground; without any contact a step is always needed.
     """
     if inp.reference_step_needed:
         return True
-    corners = [f.corners for f in (inp.left, inp.right) if f.in_contact]
-    if not corners:
+    if not (inp.left.in_contact or inp.right.in_contact):
         return True
+    hover = -1.0 if walking(inp) else inp.params.hover_height
+    corners = [
+        f.corners
+        for f in (inp.left, inp.right)
+        if f.in_contact or f.clearance(inp.params.ground_height) <= hover
+    ]
     margin = inp.params.step_margin
     return signed_distance_inside(inp.reference_point, np.vstack(corners)) < -margin
 

@@ -110,6 +110,18 @@ def test_step_needed_when_the_reference_leaves_the_support_polygon():
     assert tr.step_needed(inputs(reference_step_needed=True))
 
 
+def test_a_hovering_foot_counts_for_the_support_polygon_only_while_standing():
+    """Standing, a foot unloaded by a push but within hover_height (1 cm) of the ground still
+    spans the polygon (S between the feet needs no step); 3 cm up, or walking, it does not."""
+    between = np.array([0.02, 0.0, 0.0])
+    hovering = make_foot(0.0, -0.07, 0.055, in_contact=False)  # sole 5 mm up
+    assert not tr.step_needed(inputs(right=hovering, reference_point=between))
+    raised = make_foot(0.0, -0.07, 0.08, in_contact=False)  # 3 cm up
+    assert tr.step_needed(inputs(right=raised, reference_point=between))
+    walk = np.array([0.1, 0.0, 0.0])
+    assert tr.step_needed(inputs(right=hovering, reference_point=between, commanded_velocity=walk))
+
+
 def test_pushed_away_sends_drop_back_to_swing_only_in_the_air():
     """Failure mode 3: tracking point 20 cm from the airborne foot → back to Swing."""
     raised = make_foot(0.2, 0.07, 0.07, in_contact=False)
