@@ -156,6 +156,13 @@ class FrameTarget:
     linear_velocity: FloatArray = field(default_factory=lambda: np.zeros(3))
     angular_velocity: FloatArray = field(default_factory=lambda: np.zeros(3))
 
+    @staticmethod
+    def from_pose(frame: int, pose: Any) -> FrameTarget:
+        """The target of ``frame`` from a pose sample (position, rotation, world velocities)."""
+        return FrameTarget(
+            frame, pose.position, pose.rotation, pose.linear_velocity, pose.angular_velocity
+        )
+
 
 @dataclass(frozen=True)
 class QpTargets:
@@ -274,6 +281,8 @@ class MomentumQP:
             raise ConfigError(
                 "MomentumQP needs a free-flyer root and 1-DoF joints (nq − 7 = nv − 6)"
             )
+        self.mass = float(pin.computeTotalMass(self.model))
+        self._joint_selection = np.hstack([np.zeros((nv - 6, 6)), np.eye(nv - 6)])
         self._solvers: dict[int, Any] = {}
         self._initialized: set[int] = set()
         self.last_wrenches: dict[int, FloatArray] = {}
@@ -316,9 +325,9 @@ class MomentumQP:
         Ag = np.asarray(data.Ag, dtype=float)
         dAg_v = np.asarray(data.dAg, dtype=float) @ va
         hg = Ag @ va
-        com = np.asarray(pin.centerOfMass(model, data, qa, va, False), dtype=float)
-        vcom = hg[:3] / pin.computeTotalMass(model)
-        mass = pin.computeTotalMass(model)
+        com = np.asarray(data.com[0], dtype=float)  # filled by the centroidal map
+        mass = self.mass
+        vcom = hg[:3] / mass
 
         support = [f for f in targets.support if f in self.corners]
         nb = GENERATORS_PER_CORNER * sum(len(self.corners[f]) for f in support)
@@ -371,9 +380,8 @@ class MomentumQP:
                 p.pelvis_weight,
             )
         )
-        Sj = np.zeros((nv - 6, nv))
-        Sj[:, 6:] = np.eye(nv - 6)
-        qj = self._joint_positions(qa)
+        Sj = self._joint_selection
+        qj = qa[7:]
         rows.append(
             (
                 Sj,
@@ -467,9 +475,6 @@ class MomentumQP:
         """J̇ q̇ of frame fid: classical linear and angular acceleration at q̈ = 0 (world axes)."""
         a = pin.getFrameClassicalAcceleration(self.model, self.data, fid, LWA)
         return np.asarray(a.vector, dtype=float)
-
-    def _joint_positions(self, q: FloatArray) -> FloatArray:
-        return np.asarray(q[7:], dtype=float).copy()
 
     def _fallback(self, q: FloatArray, v: FloatArray) -> QpResult:
         nj = self.nv - 6

@@ -571,12 +571,8 @@ def run_disturbance(
                     moving=()
                     if phase == "double"
                     else (
-                        FrameTarget(
-                            robot.frame_id(swing_frame),
-                            feet_targets[swing_frame].position,
-                            feet_targets[swing_frame].rotation,
-                            feet_targets[swing_frame].linear_velocity,
-                            feet_targets[swing_frame].angular_velocity,
+                        FrameTarget.from_pose(
+                            robot.frame_id(swing_frame), feet_targets[swing_frame]
                         ),
                     ),
                     posture=joint_q,

@@ -258,16 +258,7 @@ class WholeBodyTracker:
             if fs.in_contact and not lifting:
                 support.append(fid)
             else:
-                pose = targets.foot(foot)
-                moving.append(
-                    FrameTarget(
-                        fid,
-                        pose.position,
-                        pose.rotation,
-                        pose.linear_velocity,
-                        pose.angular_velocity,
-                    )
-                )
+                moving.append(FrameTarget.from_pose(fid, targets.foot(foot)))
         return QpTargets(
             com_position=targets.com_position,
             com_velocity=targets.com_velocity,
