@@ -10,12 +10,13 @@ gait_node:
     step_com_lead: 0.04         # m, the same bound from Push to Drop (push grid 20/40 -> 26/40)
     walk_step_com_lead: 0.0     # m, step_com_lead while walking is commanded (QP walking sweep 3.3 -> 4.2 s)
     max_walk_lead: 0.08         # m, |S_bar - S| bound while walking
+    max_walk_acceleration: 0.1  # m/s^2, walking velocity follows cmd_vel this fast (sweep 7.3 -> 8.3 s)
     max_height_lead: 0.01       # m, |c_target_z - c_z| bound (no hop back to Stand height)
     single_support_height_lead: 0.0  # m, the same bound upwards in Lift/Swing/Drop (0 = hold or sink)
     continuous_walking: true    # walking: the rear foot steps right after Settle
     com_height: 0.0             # m, 0 = height measured at start
     filter_time_constant: 0.02  # s, first-order low-pass on S
-    walk_filter_time_constant: 0.06  # s, the same while walking (walking sweep 4.3 -> 5.1 s)
+    walk_filter_time_constant: 0.04  # s, the same while walking (QP walking sweep 6.5 s at 0.06 -> 7.3 s)
     median_window: 1            # samples, running median before the low-pass (1 = off)
     estimate_timeout: 0.2       # s
     walk_offset: 0.02           # m, tracking point behind S when walking

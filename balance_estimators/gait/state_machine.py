@@ -161,6 +161,11 @@ class GaitParameters:
             step accelerates every walking step (walking sweep, QP: 3.3 s mean time to fall
             with 0.04, 4.2 s with 0; standing full grid 120 → 110/144 with 0 for both).
         max_walk_lead: bound on |S̄ − S| while walking [m] (S̄ waits for a slow robot).
+        max_walk_acceleration: the walking velocity that moves S̄ and feeds eq. (L) forward
+            follows cmd_vel at most this fast [m/s²] (0 = at once). Started at full speed,
+            the first step from rest was a long lunge (0.28 m at 0.3 m/s), the COM sank 5 cm
+            and the stretched rear leg could not lift (walking sweep, 3 shifted speed grids:
+            mean time to fall 7.3 → 8.3 s with 0.1 m/s²).
         continuous_walking: while walking, after the first step the rear foot steps as soon
             as Settle ends (instead of waiting for S to leave the support polygon).
         max_height_lead: bound on |c_target,z − c_z| [m]: after a long step the COM sits
@@ -173,7 +178,8 @@ class GaitParameters:
         walk_filter_time_constant: the same while walking is commanded [s]: a walking S
             swings with every step, and reacting to each swing at 0.02 s made the gait
             fragile (walking sweep, 3 shifted speed grids: mean time to fall 4.3 → 5.1 s at
-            0.06 s); standing push recovery wants the short one (full grid 99 → 87/144).
+            0.06 s with the IK; with the momentum QP 6.5 s at 0.06, 6.5 at 0.02, 7.3 at
+            0.04); standing push recovery wants the short one (full grid 99 → 87/144).
         median_window: samples of the running median applied before the low-pass (1 = off).
         estimate_timeout: hold Stand after this long without a valid estimate [s].
         walk_offset: tracking point behind S when walking [m].
@@ -205,12 +211,13 @@ class GaitParameters:
     step_com_lead: float = 0.04
     walk_step_com_lead: float = 0.0
     max_walk_lead: float = 0.08
+    max_walk_acceleration: float = 0.1
     max_height_lead: float = 0.01
     single_support_height_lead: float = 0.0
     continuous_walking: bool = True
     com_height: float = 0.0
     filter_time_constant: float = 0.02
-    walk_filter_time_constant: float = 0.06
+    walk_filter_time_constant: float = 0.04
     median_window: int = 1
     estimate_timeout: float = 0.2
     walk_offset: float = 0.02
@@ -245,6 +252,7 @@ class GaitParameters:
             "walk_filter_time_constant",
             "estimate_timeout",
             "max_com_speed",
+            "max_walk_acceleration",
         ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
@@ -341,6 +349,7 @@ class GaitStateMachine:
         self._t_valid: float | None = None
         self._desired = np.zeros(3)
         self._com_target = np.zeros(3)
+        self._walk_velocity = np.zeros(3)
         self._com_height = params.com_height
         self._plans: dict[Foot, _FootPlan] = {}
         self._planned_target: FloatArray | None = None
@@ -383,6 +392,7 @@ class GaitStateMachine:
         self._t_valid = None
         self._recent = []
         self._com_target = np.asarray(inp.com, dtype=float).copy()
+        self._walk_velocity = np.zeros(3)
         self._com_height = p.com_height if p.com_height > 0.0 else float(inp.com[2])
         self._desired = self._support_centre(inp)
         self._plans = {
@@ -524,6 +534,16 @@ class GaitStateMachine:
         # --------------------------------------------- desired reference S̄ and eq. (L)
         walking_cmd = np.array([inp.cmd_vel[0], inp.cmd_vel[1], 0.0], dtype=float)
         walk_dir = _unit_xy(walking_cmd) if tr.walking(tin) else None
+        if walk_dir is None:
+            self._walk_velocity = np.zeros(3)
+        elif p.max_walk_acceleration > 0.0:
+            # Acceleration-limited walking velocity (a stop is not ramped: not walking, the
+            # machine steps onto S as for any recovery).
+            step = _clip_norm(walking_cmd - self._walk_velocity, p.max_walk_acceleration * dt)
+            self._walk_velocity = self._walk_velocity + step
+        else:
+            self._walk_velocity = walking_cmd.copy()
+        walking_cmd = self._walk_velocity.copy()
         gain = p.lean_gain
         stance_centre = None
         if self.foot is not Foot.NONE:

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from balance_estimators.gait.runner import Push, run, scenario
+from balance_estimators.gait.state_machine import GaitParameters
 
 
 @pytest.fixture(scope="module")
@@ -74,9 +75,10 @@ def test_ik_controller_recovers_a_moderate_push_with_one_step(sim):
 @pytest.mark.parametrize("speed", [0.09, 0.10, 0.11])
 def test_walking_run_covers_the_commanded_distance(sim, speed):
     """cmd_vel from 0.5 s to 3.5 s at 0.09–0.11 m/s: the COM covers at least 80 % of the
-    commanded distance, stepping, and stays up. (The slow range is where walking is robust
-    today: 0.09–0.14 m/s all survive 3.5 s, 0.145 and 0.155 m/s fall; README.)"""
+    commanded distance, stepping, and stays up. The gait ramps the walking velocity up at
+    max_walk_acceleration, so the commanded distance is v·T − v²/(2a)."""
     r = run(scenario(duration=3.5, cmd_vel=((0.5, speed, 0.0),)), sim)
+    a = GaitParameters().max_walk_acceleration
     assert r.survived
-    assert r.com[-1, 0] - r.com[0, 0] > 0.8 * speed * 3.0
+    assert r.com[-1, 0] - r.com[0, 0] > 0.8 * (speed * 3.0 - speed**2 / (2.0 * a))
     assert r.steps_taken >= 3

@@ -191,6 +191,35 @@ def test_walking_command_leans_then_steps_when_falling():
     assert [s for _, s, _ in sm.transitions_log][:3] == ["Stand", "Lean", "Push"]
 
 
+@pytest.mark.parametrize("accel", [0.1, 0.5])
+def test_walking_velocity_follows_cmd_vel_at_the_acceleration_limit(accel):
+    """Lean while walking, S held at the support centre: the COM velocity target is
+    K·(S̄ − S) + v_walk with S̄ − S = ∫ v_walk, v_walk ramping at max_walk_acceleration,
+    so it is a·t + K·a·t²/2 (while within max_walk_lead and below cmd_vel); without a
+    limit (0) the full cmd_vel feeds forward at once."""
+    cmd = (0.3, 0.0, 0.0)
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    centre = 0.5 * (left.centre + right.centre)
+    sm = machine(
+        filter_time_constant=0.0, walk_filter_time_constant=0.0, max_walk_acceleration=accel
+    )
+    k_gain = sm.params.lean_gain
+    sm.update(gait_inputs(0.0, left, right, centre, cmd=cmd))  # Stand → Lean
+    for k in range(1, 41):
+        t = k * DT
+        out = sm.update(gait_inputs(t, left, right, centre, cmd=cmd))
+        assert out.state is GaitState.LEAN
+        v = min(accel * t, cmd[0])
+        # Euler sum of the ramp (S̄ advances by v_walk·dt every tick, this one included)
+        lead = sum(min(accel * j * DT, cmd[0]) for j in range(1, k + 1)) * DT
+        assert out.com_velocity[0] == pytest.approx(v + k_gain * lead, abs=1e-9)
+        assert abs(out.com_velocity[1]) < 1e-9
+    sm0 = machine(filter_time_constant=0.0, max_walk_acceleration=0.0)
+    sm0.update(gait_inputs(0.0, left, right, centre, cmd=cmd))
+    out = sm0.update(gait_inputs(DT, left, right, centre, cmd=cmd))
+    assert out.com_velocity[0] == pytest.approx(cmd[0] + k_gain * cmd[0] * DT, abs=1e-9)
+
+
 def test_reference_choice_selects_the_named_estimate():
     """reference='icp' reads the 'icp' estimate and reports it; an unknown name is a ConfigError."""
     sm = machine(reference="icp")
