@@ -2,6 +2,7 @@
 gait_node:
   ros__parameters:
     reference: sfpe             # stepping reference: sfpe | fpe3d | icp
+    walk_reference: icp         # reference while walking: sfpe | fpe3d | icp | same (QP holds COM height: LIP; sweep 8.3 -> 9.5 s)
     stepping_enabled: true      # false = leaning only
     lean_gain: 5.0              # K of v_C = K (S_bar - S) + v_cmd, 1/s (Fig. 4.6b)
     single_support_gain: 5.0    # K during Push..Drop, 1/s
@@ -24,6 +25,7 @@ gait_node:
     max_step_length: 0.32       # m
     lift_height: 0.03           # m (0.05: walking at 0.15 m/s fell after 4 s, 0.03: 11 steps)
     lift_duration: 0.08         # s
+    lift_min_clearance: 0.005   # m, after lift_duration a foot off the ground this high may swing (stretched rear leg)
     drop_duration: 0.08         # s
     swing_speed: 1.5            # m/s
     min_swing_duration: 0.1     # s

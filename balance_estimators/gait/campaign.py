@@ -154,7 +154,9 @@ def run_series(task: CampaignTask) -> SeriesResult:
                 stepping=stepping,
                 model=task.model,
                 controller=task.controller,
-                gait=dict(task.gait),
+                # Walking, the gait steps onto walk_reference; the series compares
+                # references, so the walking one follows the tested one.
+                gait={"walk_reference": reference, **dict(task.gait)},
                 qp=dict(task.qp),
             ),
             sim,

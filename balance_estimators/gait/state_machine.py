@@ -77,6 +77,7 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 REFERENCES = ("sfpe", "fpe3d", "icp")
+WALK_REFERENCES = (*REFERENCES, "same")
 STEPPING = (GaitState.PUSH, GaitState.LIFT, GaitState.SWING, GaitState.DROP)
 TIME_TOLERANCE = 1e-6
 """[s] added to the time spent in a state before it is compared with a duration: in-process
@@ -148,6 +149,14 @@ class GaitParameters:
 
     Attributes:
         reference: stepping reference, one of REFERENCES.
+        walk_reference: the reference while walking is commanded, one of REFERENCES or
+            "same" (= ``reference``). Default ``icp``: the QP holds the COM height, so the
+            COM moves as the ICP's linear inverted pendulum assumes, while the SFPE's
+            rigid-leg pendulum must climb over the front foot: in double support at
+            0.38 m/s it put S 1 cm ahead of the COM (ICP 7.5 cm) — the walker sped up with
+            S saying "no step needed" — and jumped 0.01 ↔ 0.12 m between ticks in single
+            support (walking sweeps, 3 shifted speed grids: 8.3 s mean time to fall with
+            the SFPE, 9.5 s with the ICP). Push recovery from standing keeps ``reference``.
         stepping_enabled: False = leaning only (never leaves Stand/Lean).
         lean_gain: K of eq. (L) [1/s] (thesis: 5).
         single_support_gain: K used in Push…Drop [1/s].
@@ -186,6 +195,13 @@ class GaitParameters:
         recover_offset: tracking point in front of S when recovering/stopping [m].
         max_step_length: largest horizontal stance-to-swing-target distance [m].
         lift_height: swing sole clearance target [m].
+        lift_min_clearance: Lift also ends (→ Swing) once the lift spline has run its
+            ``lift_duration`` with the foot off the ground and its lowest corner at least
+            this high [m]. The stretched rear leg after a long walking step could raise the
+            sole only 1.9 cm of the 2 cm ClearOfGround asks, and Lift ran to its 0.3 s
+            timeout while the COM sank; swinging forward brings the foot under the hip, where
+            it rises (walking sweeps, 3 shifted speed grids: 8.3 → 8.7 s with the SFPE,
+            9.5 → 9.9 s with the ICP; 0.01 m: 8.7 s).
         lift_duration, drop_duration: spline durations [s].
         swing_speed: horizontal swing speed used to size the Swing spline [m/s].
         min_swing_duration: shortest Swing spline [s].
@@ -203,6 +219,7 @@ class GaitParameters:
     """
 
     reference: str = "sfpe"
+    walk_reference: str = "icp"
     stepping_enabled: bool = True
     lean_gain: float = 5.0
     single_support_gain: float = 5.0
@@ -224,6 +241,7 @@ class GaitParameters:
     recover_offset: float = 0.06
     max_step_length: float = 0.32
     lift_height: float = 0.03
+    lift_min_clearance: float = 0.005
     lift_duration: float = 0.08
     drop_duration: float = 0.08
     swing_speed: float = 1.5
@@ -245,6 +263,11 @@ class GaitParameters:
         if self.reference not in REFERENCES:
             raise ConfigError(
                 f'stepping reference must be one of {list(REFERENCES)}; got "{self.reference}"'
+            )
+        if self.walk_reference not in WALK_REFERENCES:
+            raise ConfigError(
+                f"walking reference must be one of {list(WALK_REFERENCES)}; "
+                f'got "{self.walk_reference}"'
             )
         for name in (
             "lean_gain",
@@ -411,10 +434,17 @@ class GaitStateMachine:
         speed = float(np.hypot(inp.cmd_vel[0], inp.cmd_vel[1]))
         return speed > self.params.transitions.walking_speed
 
+    def _active_reference(self, inp: GaitInputs) -> str:
+        """The estimator S comes from: ``walk_reference`` while walking is commanded."""
+        p = self.params
+        if self._walking_commanded(inp) and p.walk_reference != "same":
+            return p.walk_reference
+        return p.reference
+
     def _update_reference(self, inp: GaitInputs, dt: float) -> bool:
         """Low-pass filter the chosen reference; True while it is not timed out."""
         p = self.params
-        est = inp.estimates.get(p.reference)
+        est = inp.estimates.get(self._active_reference(inp))
         if est is not None and est.valid and np.all(np.isfinite(est.point)):
             self._recent.append(np.asarray(est.point, dtype=float))
             if len(self._recent) > max(1, p.median_window):
@@ -618,7 +648,7 @@ class GaitStateMachine:
             com_velocity=v_des,
             left_foot=self._plans[Foot.LEFT].sample(t),
             right_foot=self._plans[Foot.RIGHT].sample(t),
-            reference_estimator=p.reference,
+            reference_estimator=self._active_reference(inp),
             reference_point=S,
             tracking_point=tp,
             desired_reference=self._desired.copy(),
@@ -735,7 +765,11 @@ class GaitStateMachine:
         if state is GaitState.LIFT:
             if wrong:
                 self._drop(F, t, inp.foot(F).centre)
-            elif tr.clear_of_ground(F, tin) or elapsed >= p.lift_timeout:
+            elif (
+                tr.clear_of_ground(F, tin)
+                or elapsed >= p.lift_timeout
+                or self._lifted(inp, F, elapsed)
+            ):
                 self._plan_swing(F, t, tp, p.lift_height, self._swing_duration(F, t, tp))
                 self._enter(GaitState.SWING, F, t)
             return
@@ -781,6 +815,16 @@ class GaitStateMachine:
                     self._enter(GaitState.LEAN, Foot.NONE, t)
                 else:
                     self._enter(GaitState.STAND, Foot.NONE, t)
+
+    def _lifted(self, inp: GaitInputs, F: Foot, elapsed: float) -> bool:
+        """The lift spline has run and F is off the ground by ``lift_min_clearance``."""
+        p = self.params
+        f = inp.foot(F)
+        return (
+            elapsed >= p.lift_duration
+            and not f.in_contact
+            and f.clearance(p.transitions.ground_height) >= p.lift_min_clearance
+        )
 
     def _push_aborted(self, inp: GaitInputs, tin: tr.TransitionInputs) -> bool:
         """Push returns to Stand: not walking, no step needed, S ``abort_margin`` inside."""

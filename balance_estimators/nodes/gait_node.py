@@ -36,7 +36,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from balance_estimators.gait.state_machine import REFERENCES, GaitParameters
+from balance_estimators.gait.state_machine import REFERENCES, WALK_REFERENCES, GaitParameters
 from balance_estimators.gait.transitions import TransitionParameters
 from balance_estimators.nodes.common import (
     DiagnosticsCounter,
@@ -54,7 +54,11 @@ NODE_NAME = "gait_node"
 EXE = "gait_node"
 YAML_FILE = "gait.yaml"
 GAIT_PARAMS = [
-    *dataclass_specs(GaitParameters, exclude=("transitions",), choices={"reference": REFERENCES}),
+    *dataclass_specs(
+        GaitParameters,
+        exclude=("transitions",),
+        choices={"reference": REFERENCES, "walk_reference": WALK_REFERENCES},
+    ),
     *dataclass_specs(TransitionParameters),
 ]
 NODE_PARAMS = [
@@ -138,7 +142,7 @@ def make_node() -> Any:
             self.add_on_set_parameters_callback(self.on_set_parameters)
             up = (
                 f"{NODE_NAME} up: {self.robot.model.name}, feet {list(self.feet)}, "
-                f"reference {self.gait.reference}, stepping "
+                f"reference {self.gait.reference} (walking {self.gait.walk_reference}), stepping "
                 f"{'on' if self.gait.stepping_enabled else 'off'}, "
                 f"estimate timeout {self.gait.estimate_timeout:g} s"
             )

@@ -175,13 +175,14 @@ def test_stepping_disabled_never_leaves_stand_or_lean():
 
 
 def test_walking_command_leans_then_steps_when_falling():
-    """Walking: Stand → Lean at once; Lean → Push only when S leaves the support polygon."""
+    """Walking: Stand → Lean at once; Lean → Push only when S (from walk_reference, the ICP)
+    leaves the support polygon."""
     sm = machine()
     left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
     names = []
     for k in range(60):
         ref = [0.02, 0.0, 0.0] if k < 30 else [0.2, 0.0, 0.0]
-        out = sm.update(gait_inputs(k * DT, left, right, ref, cmd=(0.2, 0.0, 0.0)))
+        out = sm.update(gait_inputs(k * DT, left, right, ref, cmd=(0.2, 0.0, 0.0), name="icp"))
         if not names or names[-1] != out.state_name:
             names.append(out.state_name)
         if k == 29:
@@ -204,10 +205,10 @@ def test_walking_velocity_follows_cmd_vel_at_the_acceleration_limit(accel):
         filter_time_constant=0.0, walk_filter_time_constant=0.0, max_walk_acceleration=accel
     )
     k_gain = sm.params.lean_gain
-    sm.update(gait_inputs(0.0, left, right, centre, cmd=cmd))  # Stand → Lean
+    sm.update(gait_inputs(0.0, left, right, centre, cmd=cmd, name="icp"))  # Stand → Lean
     for k in range(1, 41):
         t = k * DT
-        out = sm.update(gait_inputs(t, left, right, centre, cmd=cmd))
+        out = sm.update(gait_inputs(t, left, right, centre, cmd=cmd, name="icp"))
         assert out.state is GaitState.LEAN
         v = min(accel * t, cmd[0])
         # Euler sum of the ramp (S̄ advances by v_walk·dt every tick, this one included)
@@ -215,8 +216,8 @@ def test_walking_velocity_follows_cmd_vel_at_the_acceleration_limit(accel):
         assert out.com_velocity[0] == pytest.approx(v + k_gain * lead, abs=1e-9)
         assert abs(out.com_velocity[1]) < 1e-9
     sm0 = machine(filter_time_constant=0.0, max_walk_acceleration=0.0)
-    sm0.update(gait_inputs(0.0, left, right, centre, cmd=cmd))
-    out = sm0.update(gait_inputs(DT, left, right, centre, cmd=cmd))
+    sm0.update(gait_inputs(0.0, left, right, centre, cmd=cmd, name="icp"))
+    out = sm0.update(gait_inputs(DT, left, right, centre, cmd=cmd, name="icp"))
     assert out.com_velocity[0] == pytest.approx(cmd[0] + k_gain * cmd[0] * DT, abs=1e-9)
 
 
@@ -229,6 +230,64 @@ def test_reference_choice_selects_the_named_estimate():
     assert out.reference_point[0] == pytest.approx(0.03)
     with pytest.raises(ConfigError, match="one of"):
         GaitParameters(reference="zmp")
+
+
+def test_walking_takes_s_from_walk_reference_and_standing_from_reference():
+    """walk_reference (icp) while cmd_vel asks for walking, reference (sfpe) otherwise;
+    "same" keeps reference while walking; unknown names are rejected."""
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+
+    def inputs(t, cmd):
+        est = {
+            "sfpe": ReferenceSample(np.array([0.01, 0.0, 0.0]), True, False),
+            "icp": ReferenceSample(np.array([0.03, 0.0, 0.0]), True, False),
+        }
+        return dataclasses.replace(gait_inputs(t, left, right, None, cmd=cmd), estimates=est)
+
+    sm = machine(filter_time_constant=0.0, walk_filter_time_constant=0.0)
+    out = sm.update(inputs(0.0, (0.0, 0.0, 0.0)))
+    assert out.reference_estimator == "sfpe" and out.reference_point[0] == pytest.approx(0.01)
+    out = sm.update(inputs(DT, (0.2, 0.0, 0.0)))
+    assert out.reference_estimator == "icp" and out.reference_point[0] == pytest.approx(0.03)
+    same = machine(filter_time_constant=0.0, walk_filter_time_constant=0.0, walk_reference="same")
+    out = same.update(inputs(0.0, (0.2, 0.0, 0.0)))
+    assert out.reference_estimator == "sfpe" and out.reference_point[0] == pytest.approx(0.01)
+    with pytest.raises(ConfigError, match="walking reference must be one of"):
+        GaitParameters(walk_reference="zmp")
+
+
+@pytest.mark.parametrize(("raised", "swings"), [(0.006, True), (0.004, False)])
+def test_lift_ends_after_its_spline_once_the_foot_is_off_the_ground(raised, swings):
+    """Lift → Swing by ClearOfGround (2 cm) or, after lift_duration, with the sole off the
+    ground at least lift_min_clearance (5 mm) up: a foot held 6 mm up swings once the
+    spline has run, one held 4 mm up stays in Lift."""
+    sm = machine()
+    p = sm.params
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    ref = np.array([0.22, 0.0, 0.0])
+    t, targets, t_lift = 0.0, None, None
+    while t < 1.0:
+        cop = None
+        if targets is not None and targets.state is GaitState.PUSH:
+            cop = (right if targets.stance_foot is Foot.RIGHT else left).centre
+        targets = sm.update(gait_inputs(t, left, right, ref, step=True, cop=cop))
+        if targets.state is GaitState.LIFT and t_lift is None:
+            t_lift = t
+            lifted = make_foot(0.0, 0.07, 0.05 + raised, in_contact=False)
+            if targets.swing_foot is Foot.LEFT:
+                left = lifted
+            else:
+                right = make_foot(0.0, -0.07, 0.05 + raised, in_contact=False)
+        if t_lift is not None:
+            elapsed = t - t_lift
+            if elapsed < p.lift_duration - 1e-9:
+                assert targets.state is GaitState.LIFT
+            elif elapsed > p.lift_duration + DT + 1e-9:
+                break
+        t += DT
+    assert t_lift is not None
+    assert (targets.state is GaitState.SWING) is swings
+    assert targets.state in (GaitState.LIFT, GaitState.SWING)
 
 
 def test_drop_returns_to_swing_when_pushed_away():
