@@ -34,7 +34,7 @@ gait_node:
     lift_timeout: 0.3           # s
     swing_timeout: 0.6          # s
     drop_timeout: 0.4           # s
-    settle_duration: 0.1        # s
+    settle_duration: 0.07       # s, also least Lean time while walking (20 s walks at 0.27-0.35 m/s: 13.1 -> 18.3 s)
     settle_timeout: 0.3         # s
     press_depth: 0.005          # m
     abort_margin: 0.02          # m
