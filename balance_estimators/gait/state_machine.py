@@ -51,6 +51,7 @@ If no valid estimate arrived for longer than ``estimate_timeout`` the machine ho
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -59,6 +60,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from balance_estimators.dcm import dcm_time_constant
 from balance_estimators.errors import ConfigError
 from balance_estimators.gait import transitions as tr
 from balance_estimators.gait.feet import Foot, FootState
@@ -192,6 +194,14 @@ class GaitParameters:
         median_window: samples of the running median applied before the low-pass (1 = off).
         estimate_timeout: hold Stand after this long without a valid estimate [s].
         walk_offset: tracking point behind S when walking [m].
+        walk_lateral_lookahead: while walking, from Push to Drop the tracking point's offset
+            across the walking direction from the stance foot is that of S grown by the
+            linear inverted pendulum over this time [s]: d·e^{T/b}, b = sqrt(z_c/g) (eq. of
+            the ICP's divergence, thesis ch. 2). The Drop target is fixed when the foot
+            reaches the point, but S keeps moving outward until touchdown: at 0.30 m/s the
+            foot landed 3 cm inside S and the walker fell sideways at 11 s. 0.05 s: 20 s walks
+            at 0.27–0.355 m/s 14 → 18 of 18 (0 = off; with the SFPE as walking reference the
+            same idea cost 0.7–1.0 s on the 10 s sweeps).
         recover_offset: tracking point in front of S when recovering/stopping [m].
         max_step_length: largest horizontal stance-to-swing-target distance [m].
         lift_height: swing sole clearance target [m].
@@ -241,6 +251,7 @@ class GaitParameters:
     median_window: int = 1
     estimate_timeout: float = 0.2
     walk_offset: float = 0.02
+    walk_lateral_lookahead: float = 0.05
     recover_offset: float = 0.06
     max_step_length: float = 0.32
     lift_height: float = 0.03
@@ -487,6 +498,18 @@ class GaitStateMachine:
         raw = S.copy()
         if u is not None:
             raw = raw + offset * u
+        if (
+            walking
+            and u is not None
+            and stance is not None
+            and p.walk_lateral_lookahead > 0.0
+            and self.state in STEPPING
+        ):
+            left_of_u = np.array([-u[1], u[0], 0.0])
+            across = float(np.dot(S - stance.centre, left_of_u))
+            b = dcm_time_constant(float(inp.com[2]) - p.transitions.ground_height)
+            if b > 0.0:
+                raw = raw + left_of_u * across * math.expm1(p.walk_lateral_lookahead / b)
         raw[2] = p.transitions.ground_height
         if stance is None:
             return raw, raw.copy()

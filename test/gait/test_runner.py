@@ -82,3 +82,14 @@ def test_walking_run_covers_the_commanded_distance(sim, speed):
     assert r.survived
     assert r.com[-1, 0] - r.com[0, 0] > 0.8 * (speed * 3.0 - speed**2 / (2.0 * a))
     assert r.steps_taken >= 3
+
+
+def test_walking_at_0_3_m_s_for_20_s_stays_up(sim):
+    """The issue's walking target: cmd_vel 0.3 m/s from 0.5 s, 20 s simulated — no fall, and
+    the COM covers at least 90 % of the commanded (ramped) distance v·T − v²/(2a)."""
+    speed, t_walk = 0.3, 19.5
+    r = run(scenario(duration=20.0, cmd_vel=((0.5, speed, 0.0),)), sim)
+    a = GaitParameters().max_walk_acceleration
+    assert r.survived, f"fell at {r.fell_at} s after {r.steps_taken} steps"
+    assert r.com[-1, 0] - r.com[0, 0] > 0.9 * (speed * t_walk - speed**2 / (2.0 * a))
+    assert r.steps_taken >= 30

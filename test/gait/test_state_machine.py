@@ -221,6 +221,28 @@ def test_walking_velocity_follows_cmd_vel_at_the_acceleration_limit(accel):
     assert out.com_velocity[0] == pytest.approx(cmd[0] + k_gain * cmd[0] * DT, abs=1e-9)
 
 
+@pytest.mark.parametrize("lookahead", [0.0, 0.05])
+def test_walking_step_grows_the_lateral_offset_by_the_lip_lookahead(lookahead):
+    """Walking, S 17 cm right of the left (stance) foot: in Push the right foot's tracking
+    point is S − walk_offset along v_cmd, its offset across v_cmd from the stance foot grown
+    to d·e^{T/b}, b = sqrt(z_c/g) (z_c 0.42 m); T = 0 leaves it at S."""
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    sm = machine(
+        filter_time_constant=0.0, walk_filter_time_constant=0.0, walk_lateral_lookahead=lookahead
+    )
+    s_point = np.array([0.2, -0.10, 0.0])
+    out = None
+    for k in range(20):
+        out = sm.update(gait_inputs(k * DT, left, right, s_point, cmd=(0.2, 0.0, 0.0), name="icp"))
+        if out.state is GaitState.PUSH:
+            break
+    assert out is not None and out.state is GaitState.PUSH and out.swing_foot is Foot.RIGHT
+    d = s_point[1] - left.centre[1]
+    grow = np.expm1(lookahead / np.sqrt(0.42 / 9.81))
+    assert out.tracking_point[0] == pytest.approx(0.2 - sm.params.walk_offset, abs=1e-9)
+    assert out.tracking_point[1] == pytest.approx(s_point[1] + d * grow, abs=1e-9)
+
+
 def test_reference_choice_selects_the_named_estimate():
     """reference='icp' reads the 'icp' estimate and reports it; an unknown name is a ConfigError."""
     sm = machine(reference="icp")
