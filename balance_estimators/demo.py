@@ -4,8 +4,8 @@ Default mode: one headless lockstep simulation (``sim_bridge.Simulation`` + esti
 gait state machine + whole-body IK, :func:`balance_estimators.gait.runner.run`) of the 30 kg
 biped standing; walking on a cmd_vel (0.25 m/s, the ICP as walking reference) and stopping;
 then pushes (0.1 s on the torso, thesis section 3.3) from several directions, small ones
-absorbed by leaning, larger ones by stepping with the SFPE as reference. Written to ``bags/demo_<UTC timestamp>/``: the MCAP bag
-(state topics, /balance/estimate, /sim/push, /gait/targets) and ``demo.png`` (balance points,
+absorbed by leaning, larger ones by stepping with the SFPE as reference. Written to
+``bags/demo_<UTC timestamp>/``: the MCAP bag (state topics, /balance/estimate, /sim/push, /gait/targets) and ``demo.png`` (balance points,
 COM and footsteps). Prints a summary table: push, direction, impulse, response (leaned / steps
 taken), survived. ``--quick`` runs two pushes and a short walk (for tests).
 

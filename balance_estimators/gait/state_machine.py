@@ -598,7 +598,7 @@ class GaitStateMachine:
             step = _clip_norm(walking_cmd - self._walk_velocity, p.max_walk_acceleration * dt)
             self._walk_velocity = self._walk_velocity + step
         else:
-            self._walk_velocity = walking_cmd.copy()
+            self._walk_velocity = walking_cmd
         walking_cmd = self._walk_velocity.copy()
         gain = p.lean_gain
         stance_centre = None
@@ -794,7 +794,10 @@ class GaitStateMachine:
             elif (
                 tr.clear_of_ground(F, tin)
                 or elapsed >= p.lift_timeout
-                or self._lifted(inp, F, elapsed)
+                or (
+                    # the lift spline has run and F is off the ground by lift_min_clearance
+                    elapsed >= p.lift_duration and tr.clear_of_ground(F, tin, p.lift_min_clearance)
+                )
             ):
                 self._plan_swing(F, t, tp, p.lift_height, self._swing_duration(F, t, tp))
                 self._enter(GaitState.SWING, F, t)
@@ -841,16 +844,6 @@ class GaitStateMachine:
                     self._enter(GaitState.LEAN, Foot.NONE, t)
                 else:
                     self._enter(GaitState.STAND, Foot.NONE, t)
-
-    def _lifted(self, inp: GaitInputs, F: Foot, elapsed: float) -> bool:
-        """The lift spline has run and F is off the ground by ``lift_min_clearance``."""
-        p = self.params
-        f = inp.foot(F)
-        return (
-            elapsed >= p.lift_duration
-            and not f.in_contact
-            and f.clearance(p.transitions.ground_height) >= p.lift_min_clearance
-        )
 
     def _push_aborted(self, inp: GaitInputs, tin: tr.TransitionInputs) -> bool:
         """Push returns to Stand: not walking, no step needed, S ``abort_margin`` inside."""

@@ -215,10 +215,12 @@ def cop_in_foot(foot: Foot, inp: TransitionInputs) -> bool:
     return signed_distance_inside(inp.cop, inp.foot(foot).corners) >= inp.params.cop_margin
 
 
-def clear_of_ground(foot: Foot, inp: TransitionInputs) -> bool:
-    """ClearOfGround(F): F is out of contact and its lowest sole corner is ≥ clearance up."""
+def clear_of_ground(foot: Foot, inp: TransitionInputs, clearance: float | None = None) -> bool:
+    """ClearOfGround(F): F is out of contact and its lowest sole corner is ≥ `clearance` up
+    (default the ``clearance`` threshold)."""
     f = inp.foot(foot)
-    return (not f.in_contact) and f.clearance(inp.params.ground_height) >= inp.params.clearance
+    h = inp.params.clearance if clearance is None else clearance
+    return (not f.in_contact) and f.clearance(inp.params.ground_height) >= h
 
 
 def at_fpe(foot: Foot, inp: TransitionInputs) -> bool:
