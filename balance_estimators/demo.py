@@ -2,9 +2,10 @@
 
 Default mode: one headless lockstep simulation (``sim_bridge.Simulation`` + estimator suite +
 gait state machine + whole-body IK, :func:`balance_estimators.gait.runner.run`) of the 30 kg
-biped standing; walking on a cmd_vel (0.25 m/s, the ICP as walking reference) and stopping;
-then pushes (0.1 s on the torso, thesis section 3.3) from several directions, small ones
-absorbed by leaning, larger ones by stepping with the SFPE as reference. Written to
+biped standing: pushes (0.1 s on the torso, thesis section 3.3) from several directions, small
+ones absorbed by leaning, the last (15 N·s) by a step with the SFPE as reference; then, from
+the staggered stance that step leaves, walking on a cmd_vel (0.25 m/s, the ICP as walking
+reference) and stopping. Written to
 ``bags/demo_<UTC timestamp>/``: the MCAP bag (state topics, /balance/estimate, /sim/push, /gait/targets) and ``demo.png`` (balance points,
 COM and footsteps). Prints a summary table: push, direction, impulse, response (leaned / steps
 taken), survived. ``--quick`` runs two pushes and a short walk (for tests).
@@ -33,6 +34,7 @@ ROOT = Path(__file__).resolve().parent.parent
 STATES = Path(__file__).resolve().parent / "data" / "demo_states.yaml"
 PUSH_DURATION = 0.1  # s (thesis section 3.3)
 PUSH_INTERVAL = 2.5  # s between pushes: time to recover and come to rest
+STOP_TIME = 2.0  # s simulated after the walking command returns to zero
 WALK_SPEED = 0.25  # m/s, reached after the gait's acceleration ramp (max_walk_acceleration)
 STATE_EVERY = 2  # physics steps (1 ms) between recorded states: 500 Hz
 ESTIMATE_EVERY = 10  # recorded states between /balance/estimate messages: 50 Hz
@@ -57,7 +59,7 @@ class DemoPush:
 
 def pushes_for(quick: bool, start: float = 0.5) -> list[DemoPush]:
     """The pushes of the demo from `start` [s]: leaning-sized (5–6 N·s), then a stepping one,
-    15 N·s (Δv = 0.5 m/s, the issue's target; measured 2026-12-14: one step after the walk).
+    15 N·s (Δv = 0.5 m/s, the issue's target; measured 2026-12-14: one step).
 
     With the momentum QP leaning alone absorbs up to 10 N·s from behind (12 N·s is the
     runner test's one-step push from a square stance).
@@ -102,12 +104,12 @@ def run_demo(out_root: Path, quick: bool) -> int:
     from balance_estimators.suite import BalanceEstimator
     from sim_bridge.sim import Simulation
 
-    # The walk comes first, from the square stance: a recovery step leaves the feet staggered
-    # 0.33 m, and walking from there fails today (README, What is missing).
-    walk_start = 0.5
+    # The walk starts from where the last push's recovery step left the feet (staggered along
+    # x): the gait's walk_transfer_distance brings the COM over the front foot first.
+    pushes = pushes_for(quick, start=0.5)
+    walk_start = pushes[-1].time + PUSH_INTERVAL
     walk_time = 1.5 if quick else 6.0
-    pushes = pushes_for(quick, start=walk_start + walk_time + PUSH_INTERVAL)
-    duration = pushes[-1].time + PUSH_INTERVAL
+    duration = walk_start + walk_time + STOP_TIME
     stamp = datetime.now(UTC).strftime("%Y%m%d_%H%M%S")
     bag = out_root / f"demo_{stamp}"
     sim = Simulation("biped", keyframe="standing", viewer=False)
@@ -115,9 +117,9 @@ def run_demo(out_root: Path, quick: bool) -> int:
     print(
         f"balance_estimation demo: biped {estimator.robot.mass:.1f} kg, lockstep "
         f"{sim.timestep * 1e3:.0f} ms physics, {len(pushes)} pushes of {PUSH_DURATION} s on the "
-        f"torso after walking at {WALK_SPEED} m/s for {walk_time} s; {duration:.1f} s simulated"
+        f"torso, then walking at {WALK_SPEED} m/s for {walk_time} s; {duration:.1f} s simulated"
     )
-    custom = {"demo": "walking then pushes", "reference": "sfpe", "walk_reference": "icp"}
+    custom = {"demo": "pushes then walking", "reference": "sfpe", "walk_reference": "icp"}
     with SimBagRecorder(
         bag, sim, estimator, estimate_every=ESTIMATE_EVERY, custom_data=custom, ordered=True
     ) as rec:
@@ -135,9 +137,9 @@ def run_demo(out_root: Path, quick: bool) -> int:
         rec.recorder.set_custom_data("gait_survived", str(result.survived).lower())
         rec.recorder.set_custom_data("gait_steps_taken", str(result.steps_taken))
         mcap = rec.recorder.mcap_path
-    png = plot_run(result, bag / "demo.png", "biped: walking (ICP) then pushes (SFPE stepping)")
+    png = plot_run(result, bag / "demo.png", "biped: pushes (SFPE stepping) then walking (ICP)")
 
-    rows = outcomes(result, pushes, duration)
+    rows = outcomes(result, pushes, walk_start)
     print(f"\n{'push':>4}  {'t [s]':>5}  {'direction':>9}  {'impulse':>10}  {'Δv [m/s]':>8}  "
           f"{'response':<14}  survived")  # fmt: skip
     for i, o in enumerate(rows, start=1):
@@ -148,10 +150,12 @@ def run_demo(out_root: Path, quick: bool) -> int:
             f"{o.push.impulse:6.1f} N·s  {o.push.impulse / estimator.robot.mass:8.2f}  "
             f"{response:<14}  {ok}"
         )
-    walk_end = pushes[0].time
+    walk_end = walk_start + walk_time
     walk_steps = sum(1 for ts, _, _ in result.footsteps if walk_start <= ts < walk_end)
     fell = result.fell_at
-    if fell is None or fell >= walk_end:
+    if fell is not None and fell < walk_start:
+        walk = "n/a (fallen before it)"
+    elif fell is None or fell >= walk_end:
         i0 = int(np.searchsorted(result.time, walk_start))
         i1 = min(int(np.searchsorted(result.time, walk_end)), len(result.time) - 1)
         dist = float(result.com[i1, 0] - result.com[i0, 0])

@@ -25,7 +25,9 @@ adds the push the servo-tracked COM lacks (standing push grid, 8 directions × 8
 Walking: S̄ starts at S on entering Lean and moves with v_cmd (at most ``max_walk_lead`` ahead
 of S); across the walking direction it goes to the stance foot in Push, to the coming support
 centre in single support. The robot leans until it falls (S leaves the support polygon) and
-then steps — "fall, catch, repeat" (chapter 3).
+then steps — "fall, catch, repeat" (chapter 3). From a staggered stance (one foot well ahead
+after a recovery step) Push first brings S onto the front stance foot along v_cmd as well
+(``walk_transfer_distance``), so the rear foot does not lift with the COM far behind it.
 
 Stepping (section 3.2.1): a step starts when the filtered S has been more than
 ``step_margin`` outside the support polygon for ``step_confirm_time`` (optionally also when
@@ -202,6 +204,18 @@ class GaitParameters:
             foot landed 3 cm inside S and the walker fell sideways at 11 s. 0.05 s: 20 s walks
             at 0.27–0.355 m/s 14 → 18 of 18 (0 = off; with the SFPE as walking reference the
             same idea cost 0.7–1.0 s on the 10 s sweeps).
+        walk_transfer_distance: walking from a staggered stance (a recovery step left one
+            foot ahead): while in Push the stance foot's centre is more than this far ahead of
+            S along v_cmd [m], S̄ is the stance-foot centre in both directions and Push waits
+            for S to come within this distance (``push_timeout`` does not end it, and the
+            swing foot is not re-chosen: with S midway TakeStep would pick the front foot), so the COM
+            is over the front foot before the rear one lifts. Without it the rear foot lifted
+            with the COM 17 cm behind the front foot and the robot fell back within 1 s;
+            walking at 0.15/0.25/−0.1 m/s after a step from 6 pushes (0°/180° 12 N·s, 0°
+            15 N·s, 45°, 90°, −135°): 11/18 → 18/18 walk 7 s (0.05 m: 18/18, but one of 5
+            walks at 0.1–0.3 m/s after a 15 N·s step fell; 0.12 m: the rear foot landed
+            beside the front one with the COM behind both; 0 = off).
+        walk_transfer_timeout: the longest such Push [s] (0.5 s: 17/18 of the runs above).
         recover_offset: tracking point in front of S when recovering/stopping [m].
         max_step_length: largest horizontal stance-to-swing-target distance [m].
         lift_height: swing sole clearance target [m].
@@ -252,6 +266,8 @@ class GaitParameters:
     estimate_timeout: float = 0.2
     walk_offset: float = 0.02
     walk_lateral_lookahead: float = 0.05
+    walk_transfer_distance: float = 0.08
+    walk_transfer_timeout: float = 1.0
     recover_offset: float = 0.06
     max_step_length: float = 0.32
     lift_height: float = 0.03
@@ -290,6 +306,8 @@ class GaitParameters:
             "estimate_timeout",
             "max_com_speed",
             "max_walk_acceleration",
+            "walk_transfer_distance",
+            "walk_transfer_timeout",
         ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
@@ -618,15 +636,18 @@ class GaitStateMachine:
             if n_lag > p.max_walk_lead:
                 self._desired[:2] = S[:2] + lag * (p.max_walk_lead / n_lag)
             side = np.array([-walk_dir[1], walk_dir[0], 0.0])
+            lateral_goal: FloatArray | None = None
             if self.state is GaitState.PUSH and stance_centre is not None:
-                lateral_goal: FloatArray | None = stance_centre
+                if self._stance_foot_ahead(inp, S):
+                    # Staggered stance: the COP goes into the stance foot along v_cmd too.
+                    self._desired = stance_centre.copy()
+                else:
+                    lateral_goal = stance_centre
             elif stance_centre is not None:
                 lateral_goal = 0.5 * (stance_centre + tp)
                 gain = p.single_support_gain
             elif self.state is GaitState.SETTLE:
                 lateral_goal = self._support_centre(inp)
-            else:
-                lateral_goal = None
             if lateral_goal is not None:
                 self._desired = self._desired + side * float(
                     np.dot(lateral_goal - self._desired, side)
@@ -772,11 +793,18 @@ class GaitStateMachine:
                 # loaded front foot (12 N·s from behind fell so, with the momentum QP).
                 self._enter(GaitState.STAND, Foot.NONE, t)
                 return
-            chosen = tr.choose_swing_foot(tin)
+            transferring = self._stance_foot_ahead(inp, tin.reference_point)
+            # (the rear foot of a staggered stance keeps the step while S moves forward: with
+            # S midway between the feet TakeStep's choice would swap it for the front foot)
+            chosen = F if transferring else tr.choose_swing_foot(tin)
             if chosen is not F:  # the filtered reference settled on the other side
                 self._enter(GaitState.PUSH, chosen, t)
                 return
-            if tr.cop_in_foot(F.other, tin) or elapsed >= p.push_timeout:
+            if transferring:
+                done = elapsed >= p.walk_transfer_timeout
+            else:
+                done = tr.cop_in_foot(F.other, tin) or elapsed >= p.push_timeout
+            if done:
                 lift_target = inp.foot(F).centre.copy()
                 u = _unit_xy(np.asarray(inp.cmd_vel[:2], dtype=float)) if tr.walking(tin) else None
                 if u is not None:
@@ -844,6 +872,17 @@ class GaitStateMachine:
                     self._enter(GaitState.LEAN, Foot.NONE, t)
                 else:
                     self._enter(GaitState.STAND, Foot.NONE, t)
+
+    def _stance_foot_ahead(self, inp: GaitInputs, S: FloatArray) -> bool:
+        """Walking Push from a staggered stance: the stance foot's centre is more than
+        ``walk_transfer_distance`` ahead of S along v_cmd (the COM must get onto it first)."""
+        d = self.params.walk_transfer_distance
+        if d <= 0.0 or self.state is not GaitState.PUSH or self.foot is Foot.NONE:
+            return False
+        u = _unit_xy(np.asarray(inp.cmd_vel[:2], dtype=float))
+        if u is None or not self._walking_commanded(inp):
+            return False
+        return float(np.dot(inp.foot(self.foot.other).centre - S, u)) > d
 
     def _push_aborted(self, inp: GaitInputs, tin: tr.TransitionInputs) -> bool:
         """Push returns to Stand: not walking, no step needed, S ``abort_margin`` inside."""

@@ -93,3 +93,33 @@ def test_walking_at_0_3_m_s_for_20_s_stays_up(sim):
     assert r.survived, f"fell at {r.fell_at} s after {r.steps_taken} steps"
     assert r.com[-1, 0] - r.com[0, 0] > 0.9 * (speed * t_walk - speed**2 / (2.0 * a))
     assert r.steps_taken >= 30
+
+
+@pytest.mark.parametrize("transfer", [0.08, 0.0])
+def test_walking_starts_from_the_staggered_stance_a_recovery_step_leaves(sim, transfer):
+    """12 N·s from behind: one recovery step leaves the feet 0.33 m apart along x. Walking
+    at 0.2 m/s from there: with ``walk_transfer_distance`` (default 0.08 m) Push first brings
+    the COM over the front foot and the robot walks, covering ≥ 80 % of the commanded
+    (ramped) distance; without it (0) the rear foot lifts with the COM 17 cm behind the
+    front foot and the robot falls within a second (the bug this parameter fixes)."""
+    speed, t_walk, t_end = 0.2, 2.5, 7.0
+    r = run(
+        scenario(
+            duration=t_end,
+            pushes=[Push(0.3, (120.0, 0.0, 0.0))],
+            cmd_vel=((t_walk, speed, 0.0),),
+            gait={"walk_transfer_distance": transfer},
+        ),
+        sim,
+    )
+    i = int(np.searchsorted(r.time, t_walk))
+    assert sum(1 for t, _, _ in r.footsteps if t < t_walk) == 1
+    assert abs(r.left_foot[i, 0] - r.right_foot[i, 0]) > 0.25  # staggered
+    if transfer == 0.0:
+        assert not r.survived and r.fell_at < t_walk + 1.5
+        return
+    a = GaitParameters().max_walk_acceleration
+    commanded = speed * (t_end - t_walk) - speed**2 / (2.0 * a)
+    assert r.survived, f"fell at {r.fell_at} s after {r.steps_taken} steps"
+    assert r.com[-1, 0] - r.com[i, 0] > 0.8 * commanded
+    assert r.steps_taken >= 8

@@ -221,6 +221,68 @@ def test_walking_velocity_follows_cmd_vel_at_the_acceleration_limit(accel):
     assert out.com_velocity[0] == pytest.approx(cmd[0] + k_gain * cmd[0] * DT, abs=1e-9)
 
 
+def _staggered_push(transfer: float, s_at):
+    """Left foot 0.35 m ahead of the right, walking +x after a step (steps_taken = 1, as a
+    recovery step leaves it), COP in the left foot from the start; S = s_at(t).
+    Returns the stance (left) foot and (t, targets) per tick until Lift or 1.5 s."""
+    left, right = make_foot(0.35, 0.07), make_foot(0.0, -0.07)
+    sm = machine(
+        filter_time_constant=0.0, walk_filter_time_constant=0.0, walk_transfer_distance=transfer
+    )
+    cmd = (0.2, 0.0, 0.0)
+    sm.update(gait_inputs(0.0, left, right, s_at(0.0), cmd=cmd, name="icp"))
+    sm.steps_taken = 1
+    ticks = []
+    for k in range(1, 301):
+        t = k * DT
+        out = sm.update(gait_inputs(t, left, right, s_at(t), cop=left.centre, cmd=cmd, name="icp"))
+        ticks.append((t, out))
+        if out.state is GaitState.LIFT:
+            break
+    return left, ticks
+
+
+def test_walking_push_from_a_staggered_stance_first_brings_s_onto_the_front_foot():
+    """Push with the rear (right) foot while the stance foot is 0.18 m ahead of S: S̄ is the
+    stance-foot centre in x and y, the COM velocity target points at it, and Push outlasts
+    push_timeout (COP already in the stance foot) until S is within walk_transfer_distance;
+    then Lift. With the distance 0, Lift comes at push_timeout as before."""
+    p = GaitParameters()
+    d = p.walk_transfer_distance
+    t_arrive = 0.4  # S moves from midway (0.17) to the stance foot over 0.4 s
+
+    def s_at(t):
+        return np.array([0.17 + min(t / t_arrive, 1.0) * 0.18, 0.0, 0.0])
+
+    left, ticks = _staggered_push(d, s_at)
+    pushing = [(t, o) for t, o in ticks if o.state is GaitState.PUSH]
+    assert pushing and all(o.swing_foot is Foot.RIGHT for _, o in pushing)
+    t0 = pushing[0][0]
+    for _, o in pushing:
+        assert o.desired_reference[:2] == pytest.approx(left.centre[:2], abs=1e-9)
+        assert o.com_velocity[0] > 0.0 and o.com_velocity[1] > 0.0
+    t_lift, last = ticks[-1]
+    assert last.state is GaitState.LIFT
+    assert t_lift - t0 > 2 * p.push_timeout
+    # Lift on the first tick S is within d of the stance foot (the reference before it was not).
+    s_x = s_at(t_lift)[0]
+    assert left.centre[0] - s_x <= d < left.centre[0] - s_at(t_lift - DT)[0]
+
+    _, ticks0 = _staggered_push(0.0, s_at)
+    t0_push = next(t for t, o in ticks0 if o.state is GaitState.PUSH)
+    assert ticks0[-1][1].state is GaitState.LIFT
+    assert ticks0[-1][0] - t0_push == pytest.approx(0.0, abs=2 * DT)  # COP in the foot
+
+
+def test_walking_push_from_a_staggered_stance_times_out():
+    """S never gets onto the front foot: Push ends at walk_transfer_timeout."""
+    p = GaitParameters()
+    _, ticks = _staggered_push(p.walk_transfer_distance, lambda t: np.array([0.17, 0.0, 0.0]))
+    t0 = next(t for t, o in ticks if o.state is GaitState.PUSH)
+    assert ticks[-1][1].state is GaitState.LIFT
+    assert ticks[-1][0] - t0 == pytest.approx(p.walk_transfer_timeout, abs=DT + 1e-9)
+
+
 @pytest.mark.parametrize("lookahead", [0.0, 0.05])
 def test_walking_step_grows_the_lateral_offset_by_the_lip_lookahead(lookahead):
     """Walking, S 17 cm right of the left (stance) foot: in Push the right foot's tracking
