@@ -176,11 +176,24 @@ def choose_swing_foot(inp: TransitionInputs) -> Foot:
     loaded front foot, whose lift timed out while the robot sank (9 N·s from behind fell so).
     Measured on the standing push grid (16 directions × 8–16 N·s, 144 runs): 90 → 99
     survived, 76 → 80 ending at rest; walking sweep 4.7 → 4.9 s.
+
+    Except, standing, when the other foot only hovers (within ``hover_height``) and S is
+    across the loaded foot (`wrong_foot`): a sideways push has tipped the robot onto the
+    loaded foot's outer edge, the near foot cannot step across it, and choosing it put it
+    down (wrong foot) round after round while the COM drifted out (15 N·s at 90°: fell after
+    two such rounds). The loaded foot steps instead: Push puts the hovering foot down and
+    moves the COP into it, then the loaded foot side-steps. Standing SFPE grid (16
+    directions × 8–16 N·s): 133 → 140 of 144; 15 N·s at 90° and 270° survived with one
+    side-step. Not while walking: the mid-swing grid (ICP walker) lost 2 of 64 cells.
     """
-    if inp.left.in_contact != inp.right.in_contact:
-        return Foot.RIGHT if inp.left.in_contact else Foot.LEFT
-    first = Foot.LEFT if take_step(Foot.LEFT, inp) else Foot.RIGHT
     probe = dataclasses.replace(inp, tracking_point=inp.reference_point)
+    if inp.left.in_contact != inp.right.in_contact:
+        airborne = Foot.RIGHT if inp.left.in_contact else Foot.LEFT
+        hovering = inp.foot(airborne).clearance(inp.params.ground_height) <= inp.params.hover_height
+        if hovering and not walking(inp) and wrong_foot(airborne, probe):
+            return airborne.other
+        return airborne
+    first = Foot.LEFT if take_step(Foot.LEFT, inp) else Foot.RIGHT
     if wrong_foot(first, probe):
         return first.other
     return first

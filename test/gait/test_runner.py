@@ -123,3 +123,18 @@ def test_walking_starts_from_the_staggered_stance_a_recovery_step_leaves(sim, tr
     assert r.survived, f"fell at {r.fell_at} s after {r.steps_taken} steps"
     assert r.com[-1, 0] - r.com[i, 0] > 0.8 * commanded
     assert r.steps_taken >= 8
+
+
+@pytest.mark.parametrize("direction", [90.0, 270.0])
+def test_sideways_push_of_15_Ns_is_caught_by_a_side_step_of_the_loaded_foot(sim, direction):
+    """150 N × 0.1 s from the side (15 N·s, Δv = 0.5 m/s, the issue's standing target; leaning
+    alone falls from 15 N·s sideways): the push tips the robot onto the loaded foot and the
+    other foot hovers; that foot goes down and the loaded one side-steps outwards, once, and
+    the robot ends standing."""
+    side = 1.0 if direction == 90.0 else -1.0
+    r = run(scenario(duration=3.0, pushes=[Push(0.3, (0.0, side * 150.0, 0.0))]), sim)
+    assert r.survived, f"fell at {r.fell_at} s after {r.steps_taken} steps"
+    assert r.steps_taken == 1 and r.ended_standing
+    _, foot, where = r.footsteps[0]
+    assert foot == ("left" if side > 0 else "right")
+    assert side * where[1] > 0.15  # outwards from 0.07 m

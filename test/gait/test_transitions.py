@@ -193,3 +193,23 @@ def test_choose_swing_foot_never_lifts_the_only_foot_on_the_ground():
         reference_point=S,
     )
     assert tr.choose_swing_foot(mirrored) is Foot.LEFT
+
+
+def test_choose_swing_foot_steps_with_the_loaded_foot_when_the_hovering_one_would_cross():
+    """Standing, pushed to the left: the right foot hovers 5 mm up and S is 12 cm left of the
+    loaded left foot. The right foot could only cross in front of it, so the loaded left foot
+    side-steps (the right one goes down in Push). Raised 3 cm, or walking, the airborne foot
+    still steps; with S between the feet the hovering foot steps as before."""
+    hovering = make_foot(0.0, -0.07, 0.055, in_contact=False)
+    out_left = CENTRE_L + np.array([0.0, 0.12, 0.0])
+    assert tr.choose_swing_foot(inputs(right=hovering, reference_point=out_left)) is Foot.LEFT
+    mirrored = make_foot(0.0, 0.07, 0.055, in_contact=False)
+    out_right = RIGHT.centre + np.array([0.0, -0.12, 0.0])
+    assert tr.choose_swing_foot(inputs(left=mirrored, reference_point=out_right)) is Foot.RIGHT
+    raised = make_foot(0.0, -0.07, 0.08, in_contact=False)
+    assert tr.choose_swing_foot(inputs(right=raised, reference_point=out_left)) is Foot.RIGHT
+    walk = np.array([0.1, 0.0, 0.0])
+    moving = inputs(right=hovering, reference_point=out_left, commanded_velocity=walk)
+    assert tr.choose_swing_foot(moving) is Foot.RIGHT
+    between = inputs(right=hovering, reference_point=np.array([0.02, 0.0, 0.0]))
+    assert tr.choose_swing_foot(between) is Foot.RIGHT
