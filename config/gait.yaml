@@ -41,7 +41,8 @@ gait_node:
     settle_timeout: 0.3         # s
     press_depth: 0.005          # m
     abort_margin: 0.02          # m
-    step_confirm_time: 0.01     # s, step needed this long before Push
+    step_confirm_time: 0.03     # s, step needed this long before Push (0.01: the push's SFPE transient picked the wrong foot; grid 154 -> 156/176)
+    walk_step_confirm_time: 0.01  # s, the same while walking (0.03: 20 s walks 18 -> 13/18)
     use_step_flag: false        # also trust the estimator's unfiltered step_needed flag
     # transition thresholds (section 3.2.1)
     tie_tolerance: 0.005        # m

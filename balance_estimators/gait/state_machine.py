@@ -239,7 +239,14 @@ class GaitParameters:
         abort_margin: Push returns to Stand if no step is needed and S is this far inside the
             support polygon [m].
         step_confirm_time: a step is needed for at least this long before Push starts [s]
-            (rejects single-tick excursions of S at the support polygon edge).
+            (rejects single-tick excursions of S at the support polygon edge). 0.03 s (was
+            0.01): during a push the filtered SFPE can first swing to the far side (12 cm at
+            22.5°, 12 N·s), TakeStep then picked the wrong foot and the re-chosen one swung
+            for 0.4 s beside the COM; standing SFPE grid, 16 directions × 8–18 N·s: 154 →
+            156 of 176, no isolated falls (0.05 s: 18 N·s from behind and from the front
+            fell).
+        walk_step_confirm_time: ``step_confirm_time`` while walking is commanded [s]
+            (0.03 s there: 20 s walks at 0.27–0.355 m/s 18 → 13 of 18 walked 20 s).
         use_step_flag: also trust the estimator's own (unfiltered) step_needed flag; by
             default only the filtered S leaving the support polygon calls for a step.
         transitions: thresholds of the transition functions.
@@ -285,7 +292,8 @@ class GaitParameters:
     settle_timeout: float = 0.3
     press_depth: float = 0.005
     abort_margin: float = 0.02
-    step_confirm_time: float = 0.01
+    step_confirm_time: float = 0.03
+    walk_step_confirm_time: float = 0.01
     use_step_flag: bool = False
     transitions: tr.TransitionParameters = field(default_factory=tr.TransitionParameters)
 
@@ -773,7 +781,8 @@ class GaitStateMachine:
             else:
                 self._need_since = None
             since = t if self._need_since is None else self._need_since
-            confirmed = need and t - since + TIME_TOLERANCE >= p.step_confirm_time
+            confirm = p.walk_step_confirm_time if walk else p.step_confirm_time
+            confirmed = need and t - since + TIME_TOLERANCE >= confirm
             if stepping and confirmed:
                 foot = tr.choose_swing_foot(tin)
                 for f in (Foot.LEFT, Foot.RIGHT):

@@ -131,6 +131,29 @@ def test_push_ahead_right_steps_with_the_further_left_foot():
     assert sm.footsteps[0][1] is Foot.LEFT
 
 
+@pytest.mark.parametrize("outside_for", [0.02, 0.03])
+def test_a_step_needs_s_outside_the_polygon_for_step_confirm_time(outside_for):
+    """S 20 cm ahead (outside the support polygon) from t = DT to t = DT + outside_for, then
+    back inside: 0.02 s (a push transient) makes no step; step_confirm_time (0.03 s) does,
+    and Push starts on the tick the need has lasted that long."""
+    sm = machine(filter_time_constant=0.0)
+    confirm = sm.params.step_confirm_time
+    assert confirm == pytest.approx(0.03)
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    inside, outside = [0.02, 0.0, 0.0], [0.2, 0.0, 0.0]
+    sm.update(gait_inputs(0.0, left, right, inside))
+    last_out = 1 + round(outside_for / DT)  # tick index
+    pushed_at = None
+    for k in range(1, last_out + 5):
+        out = sm.update(gait_inputs(k * DT, left, right, outside if k <= last_out else inside))
+        if out.state is GaitState.PUSH and pushed_at is None:
+            pushed_at = k
+    if outside_for < confirm - 1e-9:
+        assert pushed_at is None
+    else:
+        assert pushed_at == 1 + round(confirm / DT)
+
+
 def test_leaning_velocity_is_k_times_the_reference_error():
     """Fig. 4.6b: in Stand the COM velocity target is K·(S̄ − S), S̄ the support centre, K = 5."""
     sm = machine(filter_time_constant=0.0)
