@@ -101,7 +101,9 @@ def test_walking_starts_from_the_staggered_stance_a_recovery_step_leaves(sim, tr
     at 0.2 m/s from there: with ``walk_transfer_distance`` (default 0.08 m) Push first brings
     the COM over the front foot and the robot walks, covering ≥ 80 % of the commanded
     (ramped) distance; without it (0) the rear foot lifts with the COM 17 cm behind the
-    front foot and the robot falls within a second (the bug this parameter fixes)."""
+    front foot and the robot falls back (the bug this parameter fixes) or, when it catches
+    itself, does not walk the distance (measured 2026-12-14: 12 N·s, 0.40 m of 0.70;
+    13 and 15 N·s fell at 3.4 s)."""
     speed, t_walk, t_end = 0.2, 2.5, 7.0
     r = run(
         scenario(
@@ -115,14 +117,14 @@ def test_walking_starts_from_the_staggered_stance_a_recovery_step_leaves(sim, tr
     i = int(np.searchsorted(r.time, t_walk))
     assert sum(1 for t, _, _ in r.footsteps if t < t_walk) == 1
     assert abs(r.left_foot[i, 0] - r.right_foot[i, 0]) > 0.25  # staggered
-    if transfer == 0.0:
-        assert not r.survived and r.fell_at < t_walk + 1.5
-        return
     a = GaitParameters().max_walk_acceleration
     commanded = speed * (t_end - t_walk) - speed**2 / (2.0 * a)
+    walked = r.survived and r.com[-1, 0] - r.com[i, 0] > 0.8 * commanded
+    if transfer == 0.0:
+        assert not walked
+        return
     assert r.survived, f"fell at {r.fell_at} s after {r.steps_taken} steps"
-    assert r.com[-1, 0] - r.com[i, 0] > 0.8 * commanded
-    assert r.steps_taken >= 8
+    assert walked and r.steps_taken >= 8
 
 
 @pytest.mark.parametrize("direction", [90.0, 270.0])
