@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
+import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -37,6 +38,8 @@ __all__ = [
 ]
 
 PACKAGE = "balance_estimation"
+SIGINT_SETTLE = 0.1
+"""[s] `run_node` waits this long after Ctrl-C before tearing the executor down."""
 
 
 def require_ros(exe: str = "<node>") -> None:
@@ -266,7 +269,12 @@ def run_node(
         spinner.add_node(node)
         spinner.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        # rclpy's signal handler thread may still be triggering the registered SIGINT guard
+        # conditions when the woken executor lands here; destroying the executor's one at
+        # once raced it: "rcl_trigger_guard_condition() failed: guard condition handle not
+        # from this implementation", then SIGSEGV (1 of 60 Ctrl-Cs of bag_replay). Let it
+        # finish before tearing down.
+        time.sleep(SIGINT_SETTLE)
     except ConfigError as exc:
         print(f"{exe}: configuration error: {exc}", file=sys.stderr)
         return 2
