@@ -5,9 +5,9 @@ gait state machine + whole-body IK, :func:`balance_estimators.gait.runner.run`) 
 biped standing: pushes (0.1 s on the torso, thesis section 3.3) from several directions, small
 ones absorbed by leaning, the last (15 N·s) by a step with the SFPE as reference; then, from
 the staggered stance that step leaves, walking on a cmd_vel (0.25 m/s, the ICP as walking
-reference) and stopping. Written to
-``bags/demo_<UTC timestamp>/``: the MCAP bag (state topics, /balance/estimate, /sim/push, /gait/targets) and ``demo.png`` (balance points,
-COM and footsteps). Prints a summary table: push, direction, impulse, response (leaned / steps
+reference) and stopping. Written to ``bags/demo_<UTC timestamp>/``: the MCAP bag (state
+topics, /balance/estimate, /sim/push, /gait/targets) and ``demo.png`` (balance points, COM and
+footsteps). Prints a summary table: push, direction, impulse, response (leaned / steps
 taken), survived. ``--quick`` runs two pushes and a short walk (for tests).
 
 ``--states [FILE]``: the former demo — the estimator suite on bundled robot states (the

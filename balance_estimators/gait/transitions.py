@@ -47,6 +47,7 @@ __all__ = [
     "full_contact",
     "ground_contact",
     "horizontal_distance",
+    "hovering",
     "lateral_offset",
     "pushed_away",
     "retarget_needed",
@@ -189,14 +190,24 @@ def choose_swing_foot(inp: TransitionInputs) -> Foot:
     probe = dataclasses.replace(inp, tracking_point=inp.reference_point)
     if inp.left.in_contact != inp.right.in_contact:
         airborne = Foot.RIGHT if inp.left.in_contact else Foot.LEFT
-        hovering = inp.foot(airborne).clearance(inp.params.ground_height) <= inp.params.hover_height
-        if hovering and not walking(inp) and wrong_foot(airborne, probe):
+        if hovering(airborne, inp) and wrong_foot(airborne, probe):
             return airborne.other
         return airborne
     first = Foot.LEFT if take_step(Foot.LEFT, inp) else Foot.RIGHT
     if wrong_foot(first, probe):
         return first.other
     return first
+
+
+def hovering(foot: Foot, inp: TransitionInputs) -> bool:
+    """Standing (not walking), `foot` is out of contact but its lowest sole corner is within
+    ``hover_height`` of the ground: unloaded by a push, not lifted."""
+    f = inp.foot(foot)
+    return (
+        not f.in_contact
+        and not walking(inp)
+        and f.clearance(inp.params.ground_height) <= inp.params.hover_height
+    )
 
 
 def step_needed(inp: TransitionInputs) -> bool:
@@ -211,11 +222,10 @@ def step_needed(inp: TransitionInputs) -> bool:
         return True
     if not (inp.left.in_contact or inp.right.in_contact):
         return True
-    hover = -1.0 if walking(inp) else inp.params.hover_height
     corners = [
-        f.corners
-        for f in (inp.left, inp.right)
-        if f.in_contact or f.clearance(inp.params.ground_height) <= hover
+        inp.foot(f).corners
+        for f in (Foot.LEFT, Foot.RIGHT)
+        if inp.foot(f).in_contact or hovering(f, inp)
     ]
     margin = inp.params.step_margin
     return signed_distance_inside(inp.reference_point, np.vstack(corners)) < -margin
