@@ -3,12 +3,13 @@
 Default mode: one headless lockstep simulation (``sim_bridge.Simulation`` + estimator suite +
 gait state machine + whole-body IK, :func:`balance_estimators.gait.runner.run`) of the 30 kg
 biped standing: pushes (0.1 s on the torso, thesis section 3.3) from several directions, small
-ones absorbed by leaning, the last (15 N·s) by a step with the SFPE as reference; then, from
-the staggered stance that step leaves, walking on a cmd_vel (0.25 m/s, the ICP as walking
-reference) and stopping. Written to ``bags/demo_<UTC timestamp>/``: the MCAP bag (state
-topics, /balance/estimate, /sim/push, /gait/targets) and ``demo.png`` (balance points, COM and
-footsteps). Prints a summary table: push, direction, impulse, response (leaned / steps
-taken), survived. ``--quick`` runs two pushes and a short walk (for tests).
+ones absorbed by leaning, the last two (15 N·s from behind, then from the right) by a step with
+the SFPE as reference, after which the robot steps back to its stance at rest; then walking
+on a cmd_vel (0.25 m/s, the ICP as walking reference) and stopping. Written to
+``bags/demo_<UTC timestamp>/``: the MCAP bag (state topics, /balance/estimate, /sim/push,
+/gait/targets) and ``demo.png`` (balance points, COM and footsteps). Prints a summary table:
+push, direction, impulse, response (leaned / steps taken, steps back), survived.
+``--quick`` runs two pushes and a short walk (for tests).
 
 ``--states [FILE]``: the former demo — the estimator suite on bundled robot states (the
 standing biped given the velocities in ``balance_estimators/data/demo_states.yaml``).
@@ -33,8 +34,10 @@ __all__ = ["DemoPush", "main", "outcomes", "pushes_for"]
 ROOT = Path(__file__).resolve().parent.parent
 STATES = Path(__file__).resolve().parent / "data" / "demo_states.yaml"
 PUSH_DURATION = 0.1  # s (thesis section 3.3)
-PUSH_INTERVAL = 2.5  # s between pushes: time to recover and come to rest
-STOP_TIME = 2.0  # s simulated after the walking command returns to zero
+PUSH_INTERVAL = 2.5  # s after a leaning push: time to come to rest
+STEP_INTERVAL = 4.0  # s after a stepping push: time to recover, rest and step back to the stance
+STOP_TIME = 3.0  # s simulated after the walking command returns to zero
+STEPPING_IMPULSE = 12.0  # N·s, pushes of the demo this large are caught by a step
 WALK_SPEED = 0.25  # m/s, reached after the gait's acceleration ramp (max_walk_acceleration)
 STATE_EVERY = 2  # physics steps (1 ms) between recorded states: 500 Hz
 ESTIMATE_EVERY = 10  # recorded states between /balance/estimate messages: 50 Hz
@@ -58,25 +61,49 @@ class DemoPush:
 
 
 def pushes_for(quick: bool, start: float = 0.5) -> list[DemoPush]:
-    """The pushes of the demo from `start` [s]: leaning-sized (5–6 N·s), then a stepping one,
-    15 N·s (Δv = 0.5 m/s, the issue's target; measured 2026-12-14: one step).
+    """The pushes of the demo from `start` [s]: leaning-sized (5–6 N·s), then stepping ones,
+    15 N·s (Δv = 0.5 m/s, the issue's target) from behind, then from the right (pushing to
+    +y), each caught by one step after which the robot steps back to its stance (measured
+    2026-12-18). Single runs near the thresholds are chaotic: while tuning the step back, the
+    same second push was leaned out in one version and caught by a step in the next, and
+    15 N·s from the front fell in one (the pairs of pushes in the README: 23 of 24 survived).
 
     With the momentum QP leaning alone absorbs up to 10 N·s from behind (12 N·s is the
     runner test's one-step push from a square stance).
     """
     plan = [(90.0, 5.0), (0.0, 12.0)] if quick else [
-        (90.0, 6.0), (0.0, 5.0), (180.0, 5.0), (270.0, 6.0), (0.0, 15.0),
+        (90.0, 6.0), (0.0, 5.0), (180.0, 5.0), (270.0, 6.0), (0.0, 15.0), (90.0, 15.0),
     ]  # fmt: skip
-    return [DemoPush(start + PUSH_INTERVAL * i, d, j) for i, (d, j) in enumerate(plan)]
+    out, t = [], start
+    for d, j in plan:
+        out.append(DemoPush(t, d, j))
+        t += STEP_INTERVAL if j >= STEPPING_IMPULSE else PUSH_INTERVAL
+    return out
+
+
+def next_start(pushes: Sequence[DemoPush]) -> float:
+    """When the robot is back at rest after the last push [s] (the walk starts then)."""
+    last = pushes[-1]
+    return last.time + (STEP_INTERVAL if last.impulse >= STEPPING_IMPULSE else PUSH_INTERVAL)
 
 
 @dataclass(frozen=True)
 class PushOutcome:
-    """What one push did: steps completed before the next push and whether the robot stood."""
+    """What one push did: recovery steps and steps back to the stance completed before the
+    next push, and whether the robot stood."""
 
     push: DemoPush
     steps: int
     survived: bool | None  # None: already fallen before this push
+    realigns: int = 0
+
+    @property
+    def response(self) -> str:
+        """ "leaned", "1 step", "2 steps, 1 back", …"""
+        if self.steps == 0 and self.realigns == 0:
+            return "leaned"
+        text = f"{self.steps} step{'s' * (self.steps != 1)}"
+        return text + (f", {self.realigns} back" if self.realigns else "")
 
 
 def outcomes(result: RunResult, pushes: Sequence[DemoPush], end: float) -> list[PushOutcome]:
@@ -86,10 +113,12 @@ def outcomes(result: RunResult, pushes: Sequence[DemoPush], end: float) -> list[
     for i, p in enumerate(pushes):
         t1 = pushes[i + 1].time if i + 1 < len(pushes) else end
         steps = sum(1 for ts, _, _ in result.footsteps if p.time <= ts < t1)
+        back = sum(1 for ts, _, _ in result.realign_footsteps if p.time <= ts < t1)
         if result.fell_at is not None and result.fell_at < p.time:
-            out.append(PushOutcome(p, steps, None))
+            out.append(PushOutcome(p, steps, None, back))
         else:
-            out.append(PushOutcome(p, steps, result.fell_at is None or result.fell_at >= t1))
+            stood = result.fell_at is None or result.fell_at >= t1
+            out.append(PushOutcome(p, steps, stood, back))
     return out
 
 
@@ -104,10 +133,9 @@ def run_demo(out_root: Path, quick: bool) -> int:
     from balance_estimators.suite import BalanceEstimator
     from sim_bridge.sim import Simulation
 
-    # The walk starts from where the last push's recovery step left the feet (staggered along
-    # x): the gait's walk_transfer_distance brings the COM over the front foot first.
+    # The walk starts from the stance the last step back left (square).
     pushes = pushes_for(quick, start=0.5)
-    walk_start = pushes[-1].time + PUSH_INTERVAL
+    walk_start = next_start(pushes)
     walk_time = 1.5 if quick else 6.0
     duration = walk_start + walk_time + STOP_TIME
     stamp = datetime.now(UTC).strftime("%Y%m%d_%H%M%S")
@@ -143,7 +171,7 @@ def run_demo(out_root: Path, quick: bool) -> int:
     print(f"\n{'push':>4}  {'t [s]':>5}  {'direction':>9}  {'impulse':>10}  {'Δv [m/s]':>8}  "
           f"{'response':<14}  survived")  # fmt: skip
     for i, o in enumerate(rows, start=1):
-        response = "leaned" if o.steps == 0 else f"{o.steps} step{'s' * (o.steps > 1)}"
+        response = o.response
         ok = "n/a (fallen)" if o.survived is None else ("yes" if o.survived else "NO")
         print(
             f"{i:>4}  {o.push.time:5.1f}  {o.push.direction_deg:7.0f} °  "

@@ -44,6 +44,13 @@ gait_node:
     step_confirm_time: 0.03     # s, step needed this long before Push (0.01: the push's SFPE transient picked the wrong foot; grid 154 -> 156/176)
     walk_step_confirm_time: 0.01  # s, the same while walking (0.03: 20 s walks 18 -> 13/18)
     use_step_flag: false        # also trust the estimator's unfiltered step_needed flag
+    realign_distance: 0.05      # m, standing at rest: a voluntary step restores the reset stance when a foot is this far off it (0 = never)
+    realign_delay: 0.5          # s, at rest this long first
+    realign_speed: 0.05         # m/s, |v_C| below this counts as at rest
+    realign_transfer_margin: 0.02  # m, realigning Push lifts once S is this far inside the stance sole (COP in it, COM at rest)
+    realign_timeout: 1.5        # s, the longest realigning Push
+    realign_swing_speed: 0.8    # m/s, swing_speed of a realigning step (1.5: landed up to 3.7 cm short)
+    realign_max_com_speed: 0.2  # m/s, max_com_speed during a realigning step (0.5: the COM sank 8 cm; the IK controller fell)
     # transition thresholds (section 3.2.1)
     tie_tolerance: 0.005        # m
     cop_margin: 0.01            # m

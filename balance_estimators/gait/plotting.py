@@ -62,6 +62,11 @@ def plot_run(result: RunResult, path: Path, title: str = "") -> Path:
         top.annotate(str(i), (centre[0], centre[1]), textcoords="offset points", xytext=(5, 5))
         for ax in (ax_x, ax_y):
             ax.axvline(ts, color=color, ls=":", lw=0.8)
+    for ts, foot, centre in result.realign_footsteps:
+        color = _FOOT_COLOR.get(foot, "gray")
+        top.plot(centre[0], centre[1], "D", color=color, ms=7, mfc="white")
+        for ax in (ax_x, ax_y):
+            ax.axvline(ts, color=color, ls="--", lw=0.6)
     for t0, force, duration in result.pushes:
         for ax in (ax_x, ax_y):
             ax.axvspan(t0, t0 + duration, color="red", alpha=0.2)
@@ -79,7 +84,7 @@ def plot_run(result: RunResult, path: Path, title: str = "") -> Path:
     top.set_aspect("equal", adjustable="datalim")
     top.set_xlabel("x [m]")
     top.set_ylabel("y [m]")
-    top.set_title("top-down: points, COM, footsteps (■ = sole centre, numbered)")
+    top.set_title("top-down: points, COM, footsteps (■ numbered; ◇ = step back to the stance)")
     top.legend(loc="best", fontsize=8)
     ax_x.set_ylabel("x [m]")
     ax_y.set_ylabel("y [m]")

@@ -137,10 +137,11 @@ class RunResult:
         ik_status: (n,) IkStatus flags.
         contacts: (n, 2) measured (left, right) foot contact.
         footsteps: (time [s], foot label, sole centre (3,) [m]) per completed step.
+        realign_footsteps: the same for the voluntary steps back to the reset stance.
         pushes: the pushes actually applied: (start time [s], force (3,) [N], duration [s]).
         survived: the robot did not fall.
         fell_at: fall time [s] or None.
-        steps_taken: completed steps.
+        steps_taken: completed steps (recovery and walking; realigning steps apart).
         final_state: state name at the end.
         wall_time: [s].
     """
@@ -159,6 +160,7 @@ class RunResult:
     ik_status: NDArray[np.int64]
     contacts: NDArray[np.bool_]
     footsteps: tuple[tuple[float, str, FloatArray], ...]
+    realign_footsteps: tuple[tuple[float, str, FloatArray], ...]
     pushes: tuple[tuple[float, FloatArray, float], ...]
     survived: bool
     fell_at: float | None
@@ -319,6 +321,7 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
                 break
         sim.step(every)
     footsteps = tuple((t, f.label, c) for t, f, c in controller.gait.footsteps)
+    realign = tuple((t, f.label, c) for t, f, c in controller.gait.realign_footsteps)
     return RunResult(
         scenario=scenario,
         time=np.asarray(rows["t"], dtype=float),
@@ -334,6 +337,7 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         ik_status=np.asarray(rows["ik"], dtype=np.int64),
         contacts=np.asarray(rows["contact"], dtype=bool).reshape(-1, 2),
         footsteps=footsteps,
+        realign_footsteps=realign,
         pushes=tuple(applied),
         survived=fell_at is None,
         fell_at=fell_at,

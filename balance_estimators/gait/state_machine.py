@@ -46,6 +46,14 @@ round starts; (3) Drop → Swing when the tracking point moved ``pushed_away_dis
 Additions: Push times out after ``push_timeout`` (the COP need not reach the stance foot
 when the robot is already falling), Settle ends early when a new step is needed.
 
+Realigning (an addition): a recovery step leaves the feet staggered or wide. Standing at rest
+for ``realign_delay`` with one foot more than ``realign_distance`` off the stance measured at
+reset, the machine takes a voluntary step: Push moves S onto the stance foot (the rear foot
+of a staggered stance, else the foot nearer S), then the other foot goes to its reset
+placement beside it while S̄ stays on the stance foot. A step needed on the way makes it an
+ordinary recovery step. Realigning steps are counted apart (``realign_steps``), not in
+``steps_taken``.
+
 If no valid estimate arrived for longer than ``estimate_timeout`` the machine holds Stand
 (feet put down where they are, COM over the support centre) and reports it.
 """
@@ -247,6 +255,38 @@ class GaitParameters:
             fell).
         walk_step_confirm_time: ``step_confirm_time`` while walking is commanded [s]
             (0.03 s there: 20 s walks at 0.27–0.355 m/s 18 → 13 of 18 walked 20 s).
+        realign_distance: standing at rest, a voluntary step brings the feet back to the
+            stance measured at reset when the placement of one foot relative to the other
+            differs from it by more than this [m] (0 = never). A recovery step leaves the
+            feet staggered or wide (0.33 m apart along x after 12 N·s from behind, 0.28 m
+            across after 15 N·s sideways), and a second push from there had less polygon on
+            one side to lean on or no room to step.
+        realign_delay: the robot stands at rest (Stand, no step needed, |v_C| below
+            ``realign_speed``, both feet down) this long before such a step [s].
+        realign_speed: COM speed below which the robot counts as at rest [m/s] (before
+            the step, and again before its Lift).
+        realign_transfer_margin: the realigning Push moves S onto the stance foot (S̄ =
+            its centre) until S is this far inside its sole [m]; there S̄ stops, and the
+            foot lifts once the COP is in the stance sole and the COM is at rest again
+            (``realign_speed``). Going on to the centre made the COM sink 8–10 cm (the held
+            moving foot, out of reach, pulls the hip down) and fall (16 N·s from behind,
+            18 N·s at 157.5°); lifting while the COM still moved sideways (0.13 m/s) let it
+            run on past the stance foot and forced a recovery step after the realigning one
+            (16 N·s at 112.5°). 14 pushes of 12–18 N·s in 10 directions: all realign once
+            and end at rest. In single support S̄ stays on the stance
+            foot and the swing foot goes to the nominal placement beside it. Any step needed
+            on the way (a push) turns the step into an ordinary recovery step aimed at S.
+        realign_timeout: the longest realigning Push [s]; then back to Stand.
+        realign_swing_speed: ``swing_speed`` of a realigning step [m/s]. At 1.5 m/s the
+            foot landed up to 3.7 cm short of its place (touchdown before the Drop spline
+            ended), and a second 15 N·s push from behind then fell; at 0.8 m/s within 2 cm
+            (10 pushes of 12–18 N·s), and 5 of 6 pairs of 12–15 N·s pushes 4 s apart were
+            survived (4 of 6 at 1.5 m/s, 3 of 6 without realigning).
+        realign_max_com_speed: ``max_com_speed`` during a realigning step [m/s]. At 0.5
+            the transfer onto the stance foot reached 0.46 m/s and sank the COM 8 cm; with
+            the IK controller the stance foot lost contact and the robot fell (10 N·s from
+            behind). 0.2: the IK controller realigns too, the QP 10 of 10 single pushes and
+            6 of 6 pairs (0.15: 5 of 6 pairs; 0.3: the IK controller fell).
         use_step_flag: also trust the estimator's own (unfiltered) step_needed flag; by
             default only the filtered S leaving the support polygon calls for a step.
         transitions: thresholds of the transition functions.
@@ -295,6 +335,13 @@ class GaitParameters:
     step_confirm_time: float = 0.03
     walk_step_confirm_time: float = 0.01
     use_step_flag: bool = False
+    realign_distance: float = 0.05
+    realign_delay: float = 0.5
+    realign_speed: float = 0.05
+    realign_transfer_margin: float = 0.02
+    realign_timeout: float = 1.5
+    realign_swing_speed: float = 0.8
+    realign_max_com_speed: float = 0.2
     transitions: tr.TransitionParameters = field(default_factory=tr.TransitionParameters)
 
     def __post_init__(self) -> None:
@@ -316,11 +363,23 @@ class GaitParameters:
             "max_walk_acceleration",
             "walk_transfer_distance",
             "walk_transfer_timeout",
+            "realign_distance",
+            "realign_delay",
+            "realign_speed",
+            "realign_transfer_margin",
+            "realign_timeout",
+            "realign_max_com_speed",
         ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"{name} must be finite and ≥ 0; got {value}")
-        for name in ("lift_duration", "drop_duration", "min_swing_duration", "swing_speed"):
+        for name in (
+            "lift_duration",
+            "drop_duration",
+            "min_swing_duration",
+            "swing_speed",
+            "realign_swing_speed",
+        ):
             if not getattr(self, name) > 0.0:
                 raise ConfigError(f"{name} must be > 0; got {getattr(self, name)}")
         p = self.transitions
@@ -420,8 +479,14 @@ class GaitStateMachine:
         self._step_flag = False
         self._recent: list[FloatArray] = []
         self._need_since: float | None = None
+        self._nominal_stance: FloatArray | None = None
+        self._realign_target: FloatArray | None = None
+        self._realign_hold: FloatArray | None = None
+        self._rest_since: float | None = None
         self.steps_taken = 0
         self.footsteps: list[tuple[float, Foot, FloatArray]] = []
+        self.realign_steps = 0
+        self.realign_footsteps: list[tuple[float, Foot, FloatArray]] = []
         self.transitions_log: list[tuple[float, str, Foot]] = []
 
     # ------------------------------------------------------------------ helpers
@@ -437,10 +502,67 @@ class GaitStateMachine:
         c[2] = self.params.transitions.ground_height
         return c
 
+    @staticmethod
+    def _relative_stance(inp: GaitInputs) -> FloatArray:
+        """The right sole centre relative to the left one, in the left foot's heading frame
+        (x, y) [m]."""
+        R = _flat_rotation(inp.left.rotation)
+        return np.asarray((R.T @ (inp.right.centre - inp.left.centre))[:2], dtype=float)
+
+    def _realign_foot(self, inp: GaitInputs, tin: tr.TransitionInputs) -> Foot:
+        """The foot that realigns: the front one when the feet are staggered (by more than
+        half ``realign_distance`` along the heading), else TakeStep's choice.
+
+        With the rear foot moving up the COM had to go over the front foot with the rear leg
+        stretched behind; it sank, the swing foot scuffed the ground mid-swing and the robot
+        fell (after 12 N·s from behind). The front foot stepping back came to rest every
+        time (10 pushes of 12–18 N·s from 0°, 45°, 90°, 135°, 180°).
+        """
+        assert self._nominal_stance is not None
+        stagger = float(self._relative_stance(inp)[0] - self._nominal_stance[0])
+        if abs(stagger) > 0.5 * self.params.realign_distance:
+            return Foot.RIGHT if stagger > 0.0 else Foot.LEFT
+        return Foot.LEFT if tr.take_step(Foot.LEFT, tin) else Foot.RIGHT
+
+    def _realign_goal(self, inp: GaitInputs, foot: Foot) -> FloatArray:
+        """Where `foot` goes to restore the reset stance beside the other foot (ground, m)."""
+        assert self._nominal_stance is not None
+        stance = inp.foot(foot.other)
+        rel = np.array([*self._nominal_stance, 0.0])
+        goal = stance.centre + _flat_rotation(stance.rotation) @ (
+            rel if foot is Foot.RIGHT else -rel
+        )
+        goal[2] = self.params.transitions.ground_height
+        return np.asarray(goal, dtype=float)
+
+    def _realign_wanted(self, inp: GaitInputs, tin: tr.TransitionInputs, t: float) -> bool:
+        """Standing at rest for ``realign_delay`` with the feet off the reset stance."""
+        p = self.params
+        at_rest = (
+            p.realign_distance > 0.0
+            and p.stepping_enabled
+            and self._nominal_stance is not None
+            and inp.left.in_contact
+            and inp.right.in_contact
+            and float(np.hypot(inp.com_velocity[0], inp.com_velocity[1])) < p.realign_speed
+            and not tr.walking(tin)
+            and not tr.step_needed(tin)
+        )
+        if not at_rest:
+            self._rest_since = None
+            return False
+        if self._rest_since is None:
+            self._rest_since = t
+        assert self._nominal_stance is not None
+        off = float(np.linalg.norm(self._relative_stance(inp) - self._nominal_stance))
+        return off > p.realign_distance and t - self._rest_since + TIME_TOLERANCE >= p.realign_delay
+
     def _enter(self, state: GaitState, foot: Foot, t: float) -> None:
         self.state = state
         self.foot = foot
         self._t_entry = t
+        self._rest_since = None
+        self._realign_hold = None
         self.transitions_log.append((t, state.value, foot))
 
     def reset(self, inp: GaitInputs) -> None:
@@ -464,8 +586,13 @@ class GaitStateMachine:
         }
         self._planned_target = None
         self._tie_breaker = Foot.LEFT
+        self._nominal_stance = self._relative_stance(inp)
+        self._realign_target = None
+        self._rest_since = None
         self.steps_taken = 0
         self.footsteps = []
+        self.realign_steps = 0
+        self.realign_footsteps = []
         self.transitions_log = [(inp.time, GaitState.STAND.value, Foot.NONE)]
 
     # ------------------------------------------------------------------ reference
@@ -508,8 +635,11 @@ class GaitStateMachine:
     def _tracking_point(
         self, inp: GaitInputs, S: FloatArray, swing: Foot
     ) -> tuple[FloatArray, FloatArray]:
-        """(raw, clamped) tracking point for swing foot `swing` (section 3.2.1, F Drop)."""
+        """(raw, clamped) tracking point for swing foot `swing` (section 3.2.1, F Drop);
+        the nominal placement during a realigning step."""
         p = self.params
+        if self._realign_target is not None and swing is not Foot.NONE:
+            return self._realign_target.copy(), self._realign_target.copy()
         walking = self._walking_commanded(inp)
         stance = inp.foot(swing.other) if swing is not Foot.NONE else None
         if walking:
@@ -571,7 +701,9 @@ class GaitStateMachine:
         start = self._plans[foot].sample(t).position
         goal = self._geometry[foot].body_position_for(target, np.eye(3))
         d = float(np.hypot(*(goal[:2] - start[:2])))
-        return max(self.params.min_swing_duration, d / self.params.swing_speed)
+        p = self.params
+        speed = p.realign_swing_speed if self._realign_target is not None else p.swing_speed
+        return max(p.min_swing_duration, d / speed)
 
     # ------------------------------------------------------------------ main
     def update(self, inp: GaitInputs) -> GaitTargets:
@@ -608,9 +740,12 @@ class GaitStateMachine:
             if self.state is not GaitState.STAND:
                 self._to_stand(inp, t)
         else:
+            realigning = self._realign_target is not None
             self._transition(inp, tin, raw_tp, tp, t)
-            if self.foot is not swing_for_tp:
+            if self.foot is not swing_for_tp or realigning != (self._realign_target is not None):
                 raw_tp, tp = self._tracking_point(inp, S, self.foot)
+            if self._realign_target is not None:
+                status = "realigning"
         self._continuous_retarget(inp, tin, tp, t)
 
         # --------------------------------------------- desired reference S̄ and eq. (L)
@@ -663,8 +798,14 @@ class GaitStateMachine:
             self._desired[2] = p.transitions.ground_height
         elif self.state is GaitState.LEAN or self.state is GaitState.SETTLE:
             self._desired = self._support_centre(inp)
-        elif self.state is GaitState.PUSH and stance_centre is not None:
-            self._desired = stance_centre
+        elif stance_centre is not None and (
+            self.state is GaitState.PUSH or self._realign_target is not None
+        ):
+            # Push, and the whole of a realigning step: the COM over the stance foot (a
+            # realigning Push stops S where it got inside the stance sole).
+            realign_push = self.state is GaitState.PUSH and self._realign_target is not None
+            hold = self._realign_hold if realign_push else None
+            self._desired = stance_centre if hold is None else hold.copy()
         elif stance_centre is not None:
             # Single support: S̄ is the centre of the support polygon the step will make.
             self._desired = 0.5 * (stance_centre + tp)
@@ -672,7 +813,8 @@ class GaitStateMachine:
             gain = p.single_support_gain
         v_des = gain * (self._desired - S) + walking_cmd
         v_des[2] = 0.0
-        v_des = _clip_norm(v_des, p.max_com_speed)
+        speed_limit = p.max_com_speed if self._realign_target is None else p.realign_max_com_speed
+        v_des = _clip_norm(v_des, speed_limit)
         self._com_target = self._com_target + v_des * dt
         lead = self._com_target[:2] - np.asarray(inp.com[:2], dtype=float)
         n = float(np.linalg.norm(lead))
@@ -716,6 +858,7 @@ class GaitStateMachine:
         for f in (Foot.LEFT, Foot.RIGHT):
             self._plans[f].hold_at(self._ground_pose(f, inp.foot(f)))
         self._planned_target = None
+        self._realign_target = None
         self._enter(GaitState.STAND, Foot.NONE, t)
 
     def _continuous_retarget(
@@ -788,12 +931,36 @@ class GaitStateMachine:
                 for f in (Foot.LEFT, Foot.RIGHT):
                     self._plans[f].hold_at(self._plans[f].sample(t))
                 self._enter(GaitState.PUSH, foot, t)
+            elif state is GaitState.STAND and self._realign_wanted(inp, tin, t):
+                foot = self._realign_foot(inp, tin)
+                self._realign_target = self._realign_goal(inp, foot)
+                for f in (Foot.LEFT, Foot.RIGHT):
+                    self._plans[f].hold_at(self._plans[f].sample(t))
+                self._enter(GaitState.PUSH, foot, t)
             elif state is GaitState.STAND and walk:
                 self._desired = tin.reference_point.copy()
                 self._enter(GaitState.LEAN, Foot.NONE, t)
             elif state is GaitState.LEAN and not walk and not need:
                 self._enter(GaitState.STAND, Foot.NONE, t)
             return
+        if state is GaitState.PUSH and self._realign_target is not None:
+            if tr.walking(tin) or tr.step_needed(tin):
+                self._realign_target = None  # pushed, or told to walk: an ordinary step
+                self._realign_hold = None
+            else:
+                inside = tr.signed_distance_inside(tin.reference_point, inp.foot(F.other).corners)
+                speed = float(np.hypot(inp.com_velocity[0], inp.com_velocity[1]))
+                if inside >= p.realign_transfer_margin and self._realign_hold is None:
+                    self._realign_hold = tin.reference_point.copy()  # S̄ stops here
+                if (
+                    inside >= p.realign_transfer_margin
+                    and speed < p.realign_speed
+                    and tr.cop_in_foot(F.other, tin)
+                ):
+                    self._lift(inp, tin, F, t)
+                elif elapsed >= p.realign_timeout:
+                    self._to_stand(inp, t)
+                return
         if state is GaitState.PUSH:
             if self._push_aborted(inp, tin):
                 # Checked first: a foot that lost contact (the stretched rear leg after a long
@@ -814,14 +981,12 @@ class GaitStateMachine:
             else:
                 done = tr.cop_in_foot(F.other, tin) or elapsed >= p.push_timeout
             if done:
-                lift_target = inp.foot(F).centre.copy()
-                u = _unit_xy(np.asarray(inp.cmd_vel[:2], dtype=float)) if tr.walking(tin) else None
-                if u is not None:
-                    lift_target = lift_target + p.walk_lift_advance * u
-                self._plan_swing(F, t, lift_target, p.lift_height, p.lift_duration)
-                self._planned_target = None
-                self._enter(GaitState.LIFT, F, t)
+                self._lift(inp, tin, F, t)
             return
+        if self._realign_target is not None and tr.step_needed(tin):
+            # Pushed while realigning: from here it is a recovery step aimed at S.
+            self._realign_target = None
+            raw_tp, tp = self._tracking_point(inp, tin.reference_point, F)
         wrong = F is not Foot.NONE and tr.wrong_foot(
             F, dataclasses.replace(tin, tracking_point=raw_tp)
         )
@@ -882,6 +1047,17 @@ class GaitStateMachine:
                 else:
                     self._enter(GaitState.STAND, Foot.NONE, t)
 
+    def _lift(self, inp: GaitInputs, tin: tr.TransitionInputs, F: Foot, t: float) -> None:
+        """Push → Lift: raise F (walking, also a little along v_cmd)."""
+        p = self.params
+        lift_target = inp.foot(F).centre.copy()
+        u = _unit_xy(np.asarray(inp.cmd_vel[:2], dtype=float)) if tr.walking(tin) else None
+        if u is not None:
+            lift_target = lift_target + p.walk_lift_advance * u
+        self._plan_swing(F, t, lift_target, p.lift_height, p.lift_duration)
+        self._planned_target = None
+        self._enter(GaitState.LIFT, F, t)
+
     def _stance_foot_ahead(self, inp: GaitInputs, S: FloatArray) -> bool:
         """Walking Push from a staggered stance: the stance foot's centre is more than
         ``walk_transfer_distance`` ahead of S along v_cmd (the COM must get onto it first)."""
@@ -906,8 +1082,13 @@ class GaitStateMachine:
         self._enter(GaitState.DROP, F, t)
 
     def _land(self, inp: GaitInputs, F: Foot, t: float) -> None:
-        self.steps_taken += 1
-        self.footsteps.append((t, F, inp.foot(F).centre.copy()))
+        if self._realign_target is not None:
+            self.realign_steps += 1
+            self.realign_footsteps.append((t, F, inp.foot(F).centre.copy()))
+            self._realign_target = None
+        else:
+            self.steps_taken += 1
+            self.footsteps.append((t, F, inp.foot(F).centre.copy()))
         self._tie_breaker = F.other
         self._planned_target = None
         # Both feet are held flat exactly at the ground: a target below it (press depth) is

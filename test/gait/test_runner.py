@@ -40,22 +40,32 @@ def test_small_push_is_absorbed_by_leaning_without_a_step(sim):
 
 
 def test_moderate_push_triggers_exactly_one_recovery_step_and_ends_standing(sim):
-    """120 N × 0.1 s from behind (12 N·s, Δv ≈ 0.4 m/s): one step, then Stand at rest.
+    """120 N × 0.1 s from behind (12 N·s, Δv ≈ 0.4 m/s): one step, which leaves the left foot
+    0.33 m ahead; then, standing at rest, the front foot steps back beside the rear one (one
+    realigning step, not counted in steps_taken) and the robot ends standing at rest in its
+    reset stance.
 
     (With the momentum QP, leaning alone absorbs up to 10 N·s from behind; measured
     2026-12-14 with steps: 11–13.5 N·s each one step and at rest (0.5 N·s apart), 14 and
     15 N·s two steps, 14.5 N·s falls after four. With the IK controller the push of this
     test was 10 N·s.)"""
-    r = run(scenario(duration=3.0, pushes=[Push(0.3, (120.0, 0.0, 0.0))]), sim)
-    assert r.survived
+    r = run(scenario(duration=5.0, pushes=[Push(0.3, (120.0, 0.0, 0.0))]), sim)
+    assert r.survived, f"fell at {r.fell_at} s after {r.steps_taken} steps"
     assert r.steps_taken == 1
     seq = r.state_sequence
     i = seq.index("Push")
     assert seq[i : i + 6] == ["Push", "Lift", "Swing", "Drop", "Settle", "Stand"]
     assert r.ended_standing
     # The step went forward, in the direction of the push.
-    _, _, where = r.footsteps[0]
-    assert where[0] > 0.05
+    t_step, foot, where = r.footsteps[0]
+    assert foot == "left" and where[0] - r.left_foot[0, 0] > 0.25
+    # Then the front foot stepped back to the reset stance.
+    assert len(r.realign_footsteps) == 1
+    t_back, back_foot, back_where = r.realign_footsteps[0]
+    assert back_foot == "left" and t_back > t_step and back_where[0] < where[0] - 0.25
+    start = r.right_foot[0, :2] - r.left_foot[0, :2]
+    end = r.right_foot[-1, :2] - r.left_foot[-1, :2]
+    assert np.linalg.norm(end - start) < GaitParameters().realign_distance
 
 
 def test_stepping_disabled_falls_where_stepping_recovers(sim):
@@ -68,8 +78,9 @@ def test_stepping_disabled_falls_where_stepping_recovers(sim):
 def test_ik_controller_recovers_a_moderate_push_with_one_step(sim):
     """The IK + feed-forward controller (controller="ik") closes the same loop: 10 N·s from
     behind, one step, ends standing."""
-    r = run(scenario(duration=3.0, pushes=[Push(0.3, (100.0, 0.0, 0.0))], controller="ik"), sim)
+    r = run(scenario(duration=4.0, pushes=[Push(0.3, (100.0, 0.0, 0.0))], controller="ik"), sim)
     assert r.survived and r.steps_taken == 1 and r.ended_standing
+    assert len(r.realign_footsteps) == 1  # and stepped back to the stance
 
 
 @pytest.mark.parametrize("speed", [0.09, 0.10, 0.11])
@@ -110,7 +121,8 @@ def test_walking_starts_from_the_staggered_stance_a_recovery_step_leaves(sim, tr
             duration=t_end,
             pushes=[Push(0.3, (120.0, 0.0, 0.0))],
             cmd_vel=((t_walk, speed, 0.0),),
-            gait={"walk_transfer_distance": transfer},
+            # (no realigning step: the test walks from the staggered stance itself)
+            gait={"walk_transfer_distance": transfer, "realign_distance": 0.0},
         ),
         sim,
     )
@@ -131,12 +143,17 @@ def test_walking_starts_from_the_staggered_stance_a_recovery_step_leaves(sim, tr
 def test_sideways_push_of_15_Ns_is_caught_by_a_side_step_of_the_loaded_foot(sim, direction):
     """150 N × 0.1 s from the side (15 N·s, Δv = 0.5 m/s, the issue's standing target; leaning
     alone falls from 15 N·s sideways): the push tips the robot onto the loaded foot and the
-    other foot hovers; that foot goes down and the loaded one side-steps outwards, once, and
-    the robot ends standing."""
+    other foot hovers; that foot goes down and the loaded one side-steps outwards, once; at
+    rest the other foot then closes the 0.28 m wide stance (one realigning step) and the
+    robot ends standing."""
     side = 1.0 if direction == 90.0 else -1.0
-    r = run(scenario(duration=3.0, pushes=[Push(0.3, (0.0, side * 150.0, 0.0))]), sim)
+    r = run(scenario(duration=5.0, pushes=[Push(0.3, (0.0, side * 150.0, 0.0))]), sim)
     assert r.survived, f"fell at {r.fell_at} s after {r.steps_taken} steps"
     assert r.steps_taken == 1 and r.ended_standing
     _, foot, where = r.footsteps[0]
     assert foot == ("left" if side > 0 else "right")
     assert side * where[1] > 0.15  # outwards from 0.07 m
+    ((_, back, _),) = r.realign_footsteps
+    assert back == ("right" if side > 0 else "left")
+    width = abs(r.left_foot[-1, 1] - r.right_foot[-1, 1])
+    assert abs(width - abs(r.left_foot[0, 1] - r.right_foot[0, 1])) < 0.03

@@ -26,6 +26,9 @@ CONFIG = Path(__file__).resolve().parents[2] / "config" / "gait.yaml"
 
 
 def machine(**kw) -> GaitStateMachine:
+    """The machine with `kw` overrides; realigning steps off unless asked for (the scripted
+    worlds here leave S between the feet, so a realigning Push would only time out)."""
+    kw.setdefault("realign_distance", 0.0)
     return GaitStateMachine(GaitParameters(**kw), GEOM, GEOM)
 
 
@@ -427,3 +430,108 @@ def test_config_file_loads_into_parameters():
     with pytest.raises(ConfigError, match="unknown gait parameters"):
         GaitParameters.from_mapping({"lean_gian": 5.0})
     assert dataclasses.is_dataclass(p)
+
+
+def _realign_world(sm, pushed_to, t_end=4.0, s_of=None, com_speed=0.0):
+    """A scripted recovery step (S jumps to `pushed_to` at 0.1 s until the foot lands, as in
+    `run_scripted_push`) leaves the feet off the square reset stance; afterwards S and the COP
+    are the support centre, except while there is a stance foot (Push to Drop): then its
+    centre (the COM got onto it). The world tracks the foot targets perfectly; `s_of(t, targets, s)` may
+    override S. Returns the ticks after the landing and the final feet."""
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    ticks, out, t, landed = [], None, 0.0, False
+    while t < t_end:
+        s = np.array([0.02, 0.0, 0.0]) if t < 0.1 else np.asarray(pushed_to, float)
+        if landed:
+            s = 0.5 * (left.centre + right.centre)
+            if out.stance_foot is not Foot.NONE:
+                s = (right if out.stance_foot is Foot.RIGHT else left).centre
+            if s_of is not None:
+                s = s_of(t, out, s)
+        inp = gait_inputs(t, left, right, s, step=(t >= 0.1 and not landed), cop=s)
+        speed = com_speed if landed else 0.0
+        out = sm.update(dataclasses.replace(inp, com_velocity=np.array([speed, 0.0, 0.0])))
+        if landed:
+            ticks.append((t, out))
+        landed = landed or out.state is GaitState.SETTLE
+        left = foot_from_pose(out.left_foot.position, out.left_foot.rotation)
+        right = foot_from_pose(out.right_foot.position, out.right_foot.rotation)
+        t += DT
+    return ticks, left, right
+
+
+def _sequence(ticks):
+    seq: list[str] = []
+    for _, o in ticks:
+        if not seq or seq[-1] != o.state_name:
+            seq.append(o.state_name)
+    return seq
+
+
+def test_standing_at_rest_off_the_reset_stance_realigns_with_the_front_foot():
+    """A recovery step put the left foot ahead: after realign_delay in Stand at rest, Push
+    with the front (left) foot and S̄ on the rear foot, then Lift/Swing/Drop/Settle; the left
+    foot lands at its reset place beside the right one. Counted as a realigning step, not in
+    steps_taken; status "realigning" meanwhile."""
+    p = GaitParameters()
+    sm = GaitStateMachine(p, GEOM, GEOM)
+    ticks, left, right = _realign_world(sm, [0.22, 0.0, 0.0])
+    assert sm.footsteps[0][1] is Foot.LEFT and sm.footsteps[0][2][0] > 0.2
+    assert _sequence(ticks) == [
+        "Settle",
+        "Stand",
+        "Push",
+        "Lift",
+        "Swing",
+        "Drop",
+        "Settle",
+        "Stand",
+    ]
+    t_stand = next(t for t, o in ticks if o.state is GaitState.STAND)
+    t_push, first = next((t, o) for t, o in ticks if o.state is GaitState.PUSH)
+    assert t_push - t_stand == pytest.approx(p.realign_delay, abs=DT + 1e-9)
+    assert first.swing_foot is Foot.LEFT and first.status == "realigning"
+    assert first.desired_reference[:2] == pytest.approx(right.centre[:2], abs=1e-9)
+    assert sm.realign_steps == 1 and sm.steps_taken == 1
+    assert sm.realign_footsteps[0][1] is Foot.LEFT
+    assert left.centre[:2] == pytest.approx(right.centre[:2] + np.array([0.0, 0.14]), abs=0.005)
+    assert ticks[-1][1].status == "ok"
+
+
+@pytest.mark.parametrize(
+    ("overrides", "com_speed"),
+    [({"realign_distance": 0.0}, 0.0), ({}, 0.1), ({"realign_distance": 0.4}, 0.0)],
+    ids=["off", "moving", "close-enough"],
+)
+def test_no_realigning_step_when_off_moving_or_close_enough(overrides, com_speed):
+    """realign_distance 0, a COM moving faster than realign_speed, or feet within
+    realign_distance of the reset stance: the machine stays in Stand after the recovery."""
+    sm = GaitStateMachine(GaitParameters(**overrides), GEOM, GEOM)
+    ticks, _, _ = _realign_world(sm, [0.22, 0.0, 0.0], t_end=2.5, com_speed=com_speed)
+    assert _sequence(ticks) == ["Settle", "Stand"]
+    assert sm.realign_steps == 0
+
+
+def test_a_push_during_a_realigning_step_makes_it_a_recovery_step():
+    """Pushed in the realigning Swing (S jumps 0.25 m ahead, out of the stance foot): the
+    step is aimed at S from then on (tracking point in front of it) and counts as a recovery
+    step."""
+    sm = GaitStateMachine(GaitParameters(), GEOM, GEOM)
+    pushed = np.array([0.45, 0.0, 0.0])
+    swing_since: list[float] = []
+
+    def s_of(t, out, s):
+        if out.state is GaitState.SWING and out.status == "realigning" and not swing_since:
+            swing_since.append(t)
+        return pushed if swing_since else s
+
+    ticks, _, _ = _realign_world(sm, [0.22, 0.0, 0.0], t_end=3.0, s_of=s_of)
+    assert swing_since, "no realigning swing"
+    after = [o for t, o in ticks if t > swing_since[0] and o.state is GaitState.SWING]
+    assert after and all(o.status == "ok" for o in after)
+    assert after[-1].tracking_point[0] > pushed[0]
+    # It landed as a recovery step, forward towards S (the realigning target was beside the
+    # right foot, x = 0.02; max_step_length bounds it), not as a realigning one.
+    t_step, foot, where = sm.footsteps[1]
+    assert foot is Foot.LEFT and t_step > swing_since[0] and where[0] > 0.25
+    assert all(t > t_step for t, _, _ in sm.realign_footsteps)
