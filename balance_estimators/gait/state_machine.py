@@ -273,15 +273,17 @@ class GaitParameters:
             18 N·s at 157.5°); lifting while the COM still moved sideways (0.13 m/s) let it
             run on past the stance foot and forced a recovery step after the realigning one
             (16 N·s at 112.5°). 14 pushes of 12–18 N·s in 10 directions: all realign once
-            and end at rest. In single support S̄ stays on the stance
-            foot and the swing foot goes to the nominal placement beside it. Any step needed
-            on the way (a push) turns the step into an ordinary recovery step aimed at S.
+            and end at rest. In single support S̄ stays on the stance foot and the swing
+            foot goes to the nominal placement beside it. Any step needed on the way (a
+            push) turns the step into an ordinary recovery step aimed at S. A Push that
+            times out returns to Stand, and the step is tried again after realign_delay.
         realign_timeout: the longest realigning Push [s]; then back to Stand.
         realign_swing_speed: ``swing_speed`` of a realigning step [m/s]. At 1.5 m/s the
             foot landed up to 3.7 cm short of its place (touchdown before the Drop spline
             ended), and a second 15 N·s push from behind then fell; at 0.8 m/s within 2 cm
-            (10 pushes of 12–18 N·s), and 5 of 6 pairs of 12–15 N·s pushes 4 s apart were
-            survived (4 of 6 at 1.5 m/s, 3 of 6 without realigning).
+            (10 pushes of 12–18 N·s). With all the realign_* defaults, 23 of 24 pairs of
+            15 N·s pushes 4 s apart (first from 0°, 180° or 90°, second from 8 directions)
+            were survived, 16 of 24 without realigning.
         realign_max_com_speed: ``max_com_speed`` during a realigning step [m/s]. At 0.5
             the transfer onto the stance foot reached 0.46 m/s and sank the COM 8 cm; with
             the IK controller the stance foot lost contact and the robot fell (10 N·s from
