@@ -15,7 +15,8 @@ defaults in the ``gait_node:`` section of ``config/gait.yaml``, changeable at ru
 checked by ``GaitParameters``) plus the node-only keys of its ``/**/gait_node:`` section.
 
 Bad input never kills the node; each case is counted on ``/diagnostics`` (with the state,
-stance, steps taken and the machine's status) and logged at most every 5 s:
+stance, steps taken, steps back to the stance and the machine's status) and logged at most
+every 5 s:
 
 * an estimate with NaN/inf in its COM or balance points is dropped (the tick runs without it);
 * an estimate, joint state or contacts that cannot be converted, or an estimate without a
@@ -281,6 +282,7 @@ def make_node() -> Any:
                 stance_foot=targets.stance_foot.label,
                 swing_foot=targets.swing_foot.label,
                 steps_taken=str(targets.steps_taken),
+                realign_steps=str(self.machine.realign_steps),
                 status=targets.status,
                 reference=targets.reference_estimator,
             )

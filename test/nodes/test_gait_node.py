@@ -156,7 +156,8 @@ def test_no_estimate_holds_stand_and_warns(ros) -> None:  # type: ignore[no-unty
     assert wait_for(lambda: len(got["targets"]) >= 5, spin, 10)
     got["diag"].clear()
     assert wait_for(lambda: len(got["diag"]) > 0, spin, 5)
-    assert diag_values(got["diag"][-1])["status"] == "ok"
+    values = diag_values(got["diag"][-1])
+    assert values["status"] == "ok" and values["realign_steps"] == "0"
 
 
 def test_malformed_input_is_dropped_and_counted(ros) -> None:  # type: ignore[no-untyped-def]
