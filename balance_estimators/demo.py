@@ -53,6 +53,11 @@ class DemoPush:
     impulse: float
 
     @property
+    def rest_time(self) -> float:
+        """When the robot is back at rest after this push [s]: the next push or the walk."""
+        return self.time + (STEP_INTERVAL if self.impulse >= STEPPING_IMPULSE else PUSH_INTERVAL)
+
+    @property
     def force(self) -> tuple[float, float, float]:
         """World-frame force [N] over :data:`PUSH_DURATION`."""
         f = self.impulse / PUSH_DURATION
@@ -77,14 +82,8 @@ def pushes_for(quick: bool, start: float = 0.5) -> list[DemoPush]:
     out, t = [], start
     for d, j in plan:
         out.append(DemoPush(t, d, j))
-        t += STEP_INTERVAL if j >= STEPPING_IMPULSE else PUSH_INTERVAL
+        t = out[-1].rest_time
     return out
-
-
-def next_start(pushes: Sequence[DemoPush]) -> float:
-    """When the robot is back at rest after the last push [s] (the walk starts then)."""
-    last = pushes[-1]
-    return last.time + (STEP_INTERVAL if last.impulse >= STEPPING_IMPULSE else PUSH_INTERVAL)
 
 
 @dataclass(frozen=True)
@@ -135,7 +134,7 @@ def run_demo(out_root: Path, quick: bool) -> int:
 
     # The walk starts from the stance the last step back left (square).
     pushes = pushes_for(quick, start=0.5)
-    walk_start = next_start(pushes)
+    walk_start = pushes[-1].rest_time
     walk_time = 1.5 if quick else 6.0
     duration = walk_start + walk_time + STOP_TIME
     stamp = datetime.now(UTC).strftime("%Y%m%d_%H%M%S")

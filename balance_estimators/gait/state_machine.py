@@ -431,6 +431,12 @@ def _unit_xy(v: FloatArray) -> FloatArray | None:
     return np.array([v[0] / n, v[1] / n, 0.0])
 
 
+def _horizontal_norm(v: ArrayLike) -> float:
+    """|(v_x, v_y)|."""
+    a = np.asarray(v, dtype=float)
+    return float(np.hypot(a[0], a[1]))
+
+
 def _clip_norm(v: FloatArray, limit: float) -> FloatArray:
     n = float(np.linalg.norm(v))
     return v * (limit / n) if n > limit else v
@@ -481,7 +487,7 @@ class GaitStateMachine:
         self._step_flag = False
         self._recent: list[FloatArray] = []
         self._need_since: float | None = None
-        self._nominal_stance: FloatArray | None = None
+        self._nominal_stance = np.zeros(2)  # measured at reset
         self._realign_target: FloatArray | None = None
         self._realign_hold: FloatArray | None = None
         self._rest_since: float | None = None
@@ -520,7 +526,6 @@ class GaitStateMachine:
         fell (after 12 N·s from behind). The front foot stepping back came to rest every
         time (10 pushes of 12–18 N·s from 0°, 45°, 90°, 135°, 180°).
         """
-        assert self._nominal_stance is not None
         stagger = float(self._relative_stance(inp)[0] - self._nominal_stance[0])
         if abs(stagger) > 0.5 * self.params.realign_distance:
             return Foot.RIGHT if stagger > 0.0 else Foot.LEFT
@@ -528,7 +533,6 @@ class GaitStateMachine:
 
     def _realign_goal(self, inp: GaitInputs, foot: Foot) -> FloatArray:
         """Where `foot` goes to restore the reset stance beside the other foot (ground, m)."""
-        assert self._nominal_stance is not None
         stance = inp.foot(foot.other)
         rel = np.array([*self._nominal_stance, 0.0])
         goal = stance.centre + _flat_rotation(stance.rotation) @ (
@@ -543,10 +547,9 @@ class GaitStateMachine:
         at_rest = (
             p.realign_distance > 0.0
             and p.stepping_enabled
-            and self._nominal_stance is not None
             and inp.left.in_contact
             and inp.right.in_contact
-            and float(np.hypot(inp.com_velocity[0], inp.com_velocity[1])) < p.realign_speed
+            and _horizontal_norm(inp.com_velocity) < p.realign_speed
             and not tr.walking(tin)
             and not tr.step_needed(tin)
         )
@@ -555,7 +558,6 @@ class GaitStateMachine:
             return False
         if self._rest_since is None:
             self._rest_since = t
-        assert self._nominal_stance is not None
         off = float(np.linalg.norm(self._relative_stance(inp) - self._nominal_stance))
         return off > p.realign_distance and t - self._rest_since + TIME_TOLERANCE >= p.realign_delay
 
@@ -600,8 +602,7 @@ class GaitStateMachine:
     # ------------------------------------------------------------------ reference
     def _walking_commanded(self, inp: GaitInputs) -> bool:
         """cmd_vel asks for walking (horizontal speed above ``walking_speed``)."""
-        speed = float(np.hypot(inp.cmd_vel[0], inp.cmd_vel[1]))
-        return speed > self.params.transitions.walking_speed
+        return _horizontal_norm(inp.cmd_vel) > self.params.transitions.walking_speed
 
     def _active_reference(self, inp: GaitInputs) -> str:
         """The estimator S comes from: ``walk_reference`` while walking is commanded."""
@@ -951,14 +952,11 @@ class GaitStateMachine:
                 self._realign_hold = None
             else:
                 inside = tr.signed_distance_inside(tin.reference_point, inp.foot(F.other).corners)
-                speed = float(np.hypot(inp.com_velocity[0], inp.com_velocity[1]))
-                if inside >= p.realign_transfer_margin and self._realign_hold is None:
+                entered = inside >= p.realign_transfer_margin
+                if entered and self._realign_hold is None:
                     self._realign_hold = tin.reference_point.copy()  # S̄ stops here
-                if (
-                    inside >= p.realign_transfer_margin
-                    and speed < p.realign_speed
-                    and tr.cop_in_foot(F.other, tin)
-                ):
+                at_rest = _horizontal_norm(inp.com_velocity) < p.realign_speed
+                if entered and at_rest and tr.cop_in_foot(F.other, tin):
                     self._lift(inp, tin, F, t)
                 elif elapsed >= p.realign_timeout:
                     self._to_stand(inp, t)
