@@ -5,7 +5,9 @@ evenly spaced horizontal directions (0° = from behind, pushing +x; 90° = pushi
 left) with increasing impulse J, applied
 
 * ``standing``: at t = 0.3 s while standing still, and
-* ``walking``: at the first Swing entry after t = 1 s while walking at ``walk_speed``,
+* ``walking``: at the first Swing entry after t = ``walk_push_after`` (1 s by default: the
+  first step of the walk from standing, which falls out of a 1.5 s lean; later times push
+  during steady walking) while walking at ``walk_speed`` (commanded from t = 0.3 s),
 
 for each stepping reference (``sfpe``, ``fpe3d``, ``icp``) and for leaning only (``lean``,
 stepping disabled). One task = one (condition, reference, direction) series, run with
@@ -60,6 +62,7 @@ class CampaignTask:
     duration: float = 2.5
     walk_speed: float = 0.15
     model: str = "biped"
+    walk_push_after: float = 1.0
     full_grid: bool = False
     controller: str = "qp"
     gait: tuple[tuple[str, Any], ...] = ()
@@ -76,6 +79,8 @@ class SeriesResult:
             the task is ``full_grid``).
         steps: steps taken per impulse tried.
         at_rest: per impulse tried, whether the run ended standing at rest.
+        pushed_at: per impulse tried, when the push started [s] (None: never applied — a
+            walking run that did not reach a Swing after ``walk_push_after``).
         largest_survived: largest J [N·s] survived before the first fall (0 if none).
         error: the exception text if the series could not run (then it counts as 0).
     """
@@ -86,6 +91,7 @@ class SeriesResult:
     largest_survived: float
     error: str | None = None
     at_rest: tuple[bool, ...] = ()
+    pushed_at: tuple[float | None, ...] = ()
 
 
 def tasks_for(
@@ -99,6 +105,7 @@ def tasks_for(
     controller: str = "qp",
     gait: dict[str, Any] | None = None,
     qp: dict[str, Any] | None = None,
+    walk_push_after: float = 1.0,
 ) -> list[CampaignTask]:
     """The grid of series (impulses sorted increasing)."""
     js = tuple(sorted(float(j) for j in impulses))
@@ -111,6 +118,7 @@ def tasks_for(
             duration,
             walk_speed,
             full_grid=full_grid,
+            walk_push_after=walk_push_after,
             controller=controller,
             gait=tuple(sorted((gait or {}).items())),
             qp=tuple(sorted((qp or {}).items())),
@@ -131,6 +139,7 @@ def run_series(task: CampaignTask) -> SeriesResult:
     survived: list[bool] = []
     steps: list[int] = []
     at_rest: list[bool] = []
+    pushed_at: list[float | None] = []
     best = 0.0
     stepping = task.reference != "lean"
     reference = task.reference if stepping else "sfpe"
@@ -142,9 +151,9 @@ def run_series(task: CampaignTask) -> SeriesResult:
             cmd: tuple[tuple[float, float, float], ...] = ()
             duration = task.duration
         else:
-            pushes = [Push(1.0, force, PUSH_DURATION, during="swing")]
+            pushes = [Push(task.walk_push_after, force, PUSH_DURATION, during="swing")]
             cmd = ((0.3, task.walk_speed, 0.0),)
-            duration = task.duration + 1.0
+            duration = task.duration + task.walk_push_after
         r = run(
             scenario(
                 duration=duration,
@@ -165,11 +174,19 @@ def run_series(task: CampaignTask) -> SeriesResult:
         survived.append(ok)
         steps.append(r.steps_taken)
         at_rest.append(ok and r.ended_standing)
+        pushed_at.append(float(r.pushes[0][0]) if r.pushes else None)
         if all(survived):
             best = J
         elif not task.full_grid:
             break
-    return SeriesResult(task, tuple(survived), tuple(steps), best, at_rest=tuple(at_rest))
+    return SeriesResult(
+        task,
+        tuple(survived),
+        tuple(steps),
+        best,
+        at_rest=tuple(at_rest),
+        pushed_at=tuple(pushed_at),
+    )
 
 
 def summarize(results: Sequence[SeriesResult], mass: float) -> dict[str, Any]:
@@ -186,6 +203,7 @@ def summarize(results: Sequence[SeriesResult], mass: float) -> dict[str, Any]:
             "survived": list(r.survived),
             "steps": list(r.steps),
             "at_rest": list(r.at_rest),
+            "pushed_at_s": list(r.pushed_at),
             "error": r.error,
         }
         out.setdefault(t.condition, {}).setdefault(t.reference, {})[f"{t.direction_deg:g}"] = entry
@@ -263,6 +281,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--conditions", type=str, default=",".join(CONDITIONS))
     ap.add_argument("--duration", type=float, default=2.5, help="simulated time after the push [s]")
     ap.add_argument("--walk-speed", type=float, default=0.15, help="walking command [m/s]")
+    ap.add_argument(
+        "--walk-push-after",
+        type=float,
+        default=1.0,
+        help="walking: push at the first Swing entry after this time [s] (1 s: the first "
+        "step of the walk; later: steady walking)",
+    )
     ap.add_argument("--executor", choices=("process", "thread", "dask"), default="process")
     ap.add_argument("--scheduler", type=str, default=None, help="Dask scheduler address")
     ap.add_argument("--workers", type=int, default=max(1, (os.cpu_count() or 2) - 1))
@@ -307,6 +332,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.controller,
         args.gait,
         args.qp,
+        args.walk_push_after,
     )
     mass = load_robot(resolve_model("biped")).mass
     results: list[SeriesResult] = []

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
@@ -64,3 +65,18 @@ def test_full_grid_tries_every_impulse_after_a_fall():
     assert full.survived == (True, False, False)
     assert stop.largest_survived == full.largest_survived == 3.0
     assert len(full.at_rest) == 3 and not any(full.at_rest[1:])
+
+
+def test_walking_push_time_is_a_task_field_and_moves_the_push():
+    """``walk_push_after`` reaches every task, and a walking series pushes at the first Swing
+    entry after it: with 2 s and 1 s after the push the run lasts 3 s, and a series only
+    counts as survived when its push was applied (here in steady walking, 2–3 s)."""
+    from balance_estimators.gait.campaign import run_series
+
+    tasks = tasks_for([1.0], directions=2, references=["icp"], conditions=["walking"],
+                      walk_speed=0.1, walk_push_after=2.0)  # fmt: skip
+    assert [t.walk_push_after for t in tasks] == [2.0, 2.0]
+    res = run_series(dataclasses.replace(tasks[1], duration=1.0))  # 180°: from the front
+    assert res.survived == (True,)
+    (t_push,) = res.pushed_at
+    assert t_push is not None and 2.0 <= t_push < 3.0
