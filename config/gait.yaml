@@ -49,6 +49,7 @@ gait_node:
     realign_speed: 0.05         # m/s, |v_C| below this counts as at rest
     realign_transfer_margin: 0.02  # m, realigning Push lifts once S is this far inside the stance sole (COP in it, COM at rest)
     realign_timeout: 1.5        # s, the longest realigning Push
+    realign_attempts: 3         # realigning Pushes that may time out in a row before giving up until a step changes the stance (0 = no limit)
     realign_swing_speed: 0.8    # m/s, swing_speed of a realigning step (1.5: landed up to 3.7 cm short)
     realign_max_com_speed: 0.2  # m/s, max_com_speed during a realigning step (0.5: the COM sank 8 cm; the IK controller fell)
     # transition thresholds (section 3.2.1)

@@ -278,6 +278,10 @@ class GaitParameters:
             push) turns the step into an ordinary recovery step aimed at S. A Push that
             times out returns to Stand, and the step is tried again after realign_delay.
         realign_timeout: the longest realigning Push [s]; then back to Stand.
+        realign_attempts: realigning Pushes that may time out in a row before the machine
+            stops trying until a step (of any kind) changes the stance (0 = no limit). A
+            stance the COM cannot get onto (S never 2 cm inside the stance sole, or never at
+            rest there) would otherwise shift the weight to and fro every 2 s for ever.
         realign_swing_speed: ``swing_speed`` of a realigning step [m/s]. At 1.5 m/s the
             foot landed up to 3.7 cm short of its place (touchdown before the Drop spline
             ended), and a second 15 N·s push from behind then fell; at 0.8 m/s within 2 cm
@@ -342,6 +346,7 @@ class GaitParameters:
     realign_speed: float = 0.05
     realign_transfer_margin: float = 0.02
     realign_timeout: float = 1.5
+    realign_attempts: int = 3
     realign_swing_speed: float = 0.8
     realign_max_com_speed: float = 0.2
     transitions: tr.TransitionParameters = field(default_factory=tr.TransitionParameters)
@@ -384,6 +389,10 @@ class GaitParameters:
         ):
             if not getattr(self, name) > 0.0:
                 raise ConfigError(f"{name} must be > 0; got {getattr(self, name)}")
+        if not (isinstance(self.realign_attempts, int) and self.realign_attempts >= 0):
+            raise ConfigError(
+                f"realign_attempts must be an integer ≥ 0; got {self.realign_attempts!r}"
+            )
         p = self.transitions
         if p.pushed_away_distance <= p.at_fpe_distance:
             raise ConfigError(
@@ -495,6 +504,7 @@ class GaitStateMachine:
         self.footsteps: list[tuple[float, Foot, FloatArray]] = []
         self.realign_steps = 0
         self.realign_footsteps: list[tuple[float, Foot, FloatArray]] = []
+        self.realign_timeouts = 0  # in a row, since the last step
         self.transitions_log: list[tuple[float, str, Foot]] = []
 
     # ------------------------------------------------------------------ helpers
@@ -553,7 +563,8 @@ class GaitStateMachine:
             and not tr.walking(tin)
             and not tr.step_needed(tin)
         )
-        if not at_rest:
+        given_up = 0 < p.realign_attempts <= self.realign_timeouts
+        if not at_rest or given_up:
             self._rest_since = None
             return False
         if self._rest_since is None:
@@ -597,6 +608,7 @@ class GaitStateMachine:
         self.footsteps = []
         self.realign_steps = 0
         self.realign_footsteps = []
+        self.realign_timeouts = 0
         self.transitions_log = [(inp.time, GaitState.STAND.value, Foot.NONE)]
 
     # ------------------------------------------------------------------ reference
@@ -959,6 +971,7 @@ class GaitStateMachine:
                 if entered and at_rest and tr.cop_in_foot(F.other, tin):
                     self._lift(inp, tin, F, t)
                 elif elapsed >= p.realign_timeout:
+                    self.realign_timeouts += 1
                     self._to_stand(inp, t)
                 return
         if state is GaitState.PUSH:
@@ -1082,6 +1095,7 @@ class GaitStateMachine:
         self._enter(GaitState.DROP, F, t)
 
     def _land(self, inp: GaitInputs, F: Foot, t: float) -> None:
+        self.realign_timeouts = 0  # a new stance: realigning may be tried again
         if self._realign_target is not None:
             self.realign_steps += 1
             self.realign_footsteps.append((t, F, inp.foot(F).centre.copy()))

@@ -283,6 +283,7 @@ def make_node() -> Any:
                 swing_foot=targets.swing_foot.label,
                 steps_taken=str(targets.steps_taken),
                 realign_steps=str(self.machine.realign_steps),
+                realign_timeouts=str(self.machine.realign_timeouts),
                 status=targets.status,
                 reference=targets.reference_estimator,
             )

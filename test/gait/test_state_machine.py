@@ -535,3 +535,28 @@ def test_a_push_during_a_realigning_step_makes_it_a_recovery_step():
     t_step, foot, where = sm.footsteps[1]
     assert foot is Foot.LEFT and t_step > swing_since[0] and where[0] > 0.25
     assert all(t > t_step for t, _, _ in sm.realign_footsteps)
+
+
+@pytest.mark.parametrize(("attempts", "pushes"), [(3, 3), (0, 4)], ids=["limited", "no-limit"])
+def test_realigning_pushes_that_time_out_stop_after_realign_attempts(attempts, pushes):
+    """S stays at the support centre (the COM never gets onto the stance foot): each
+    realigning Push times out after realign_timeout and the machine goes back to Stand; after
+    realign_attempts of them in a row it stops trying (0 = tries for ever). 9 s leave room
+    for a fourth attempt (each takes realign_delay + realign_timeout = 2 s)."""
+    sm = GaitStateMachine(GaitParameters(realign_attempts=attempts), GEOM, GEOM)
+    held: list[np.ndarray] = []
+
+    def s_of(t, out, s):
+        if out.stance_foot is Foot.NONE:
+            held[:] = [s]  # the support centre, also while a realigning Push runs
+        return held[0]
+
+    ticks, _, _ = _realign_world(sm, [0.22, 0.0, 0.0], t_end=9.0, s_of=s_of)
+    assert _sequence(ticks) == ["Settle", "Stand", *(["Push", "Stand"] * pushes)]
+    assert sm.realign_steps == 0 and sm.realign_timeouts == pushes
+    assert ticks[-1][1].state is GaitState.STAND
+
+
+def test_realign_attempts_must_be_a_non_negative_integer():
+    with pytest.raises(ConfigError, match="realign_attempts"):
+        GaitParameters(realign_attempts=-1)

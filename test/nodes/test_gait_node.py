@@ -158,6 +158,7 @@ def test_no_estimate_holds_stand_and_warns(ros) -> None:  # type: ignore[no-unty
     assert wait_for(lambda: len(got["diag"]) > 0, spin, 5)
     values = diag_values(got["diag"][-1])
     assert values["status"] == "ok" and values["realign_steps"] == "0"
+    assert values["realign_timeouts"] == "0"
 
 
 def test_malformed_input_is_dropped_and_counted(ros) -> None:  # type: ignore[no-untyped-def]
