@@ -389,7 +389,8 @@ class GaitParameters:
         ):
             if not getattr(self, name) > 0.0:
                 raise ConfigError(f"{name} must be > 0; got {getattr(self, name)}")
-        if not (isinstance(self.realign_attempts, int) and self.realign_attempts >= 0):
+        n_attempts = self.realign_attempts
+        if isinstance(n_attempts, bool) or not (isinstance(n_attempts, int) and n_attempts >= 0):
             raise ConfigError(
                 f"realign_attempts must be an integer ≥ 0; got {self.realign_attempts!r}"
             )

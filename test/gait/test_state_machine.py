@@ -558,5 +558,6 @@ def test_realigning_pushes_that_time_out_stop_after_realign_attempts(attempts, p
 
 
 def test_realign_attempts_must_be_a_non_negative_integer():
-    with pytest.raises(ConfigError, match="realign_attempts"):
-        GaitParameters(realign_attempts=-1)
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ConfigError, match="realign_attempts"):
+            GaitParameters(realign_attempts=bad)
