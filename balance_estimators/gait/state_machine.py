@@ -389,11 +389,9 @@ class GaitParameters:
         ):
             if not getattr(self, name) > 0.0:
                 raise ConfigError(f"{name} must be > 0; got {getattr(self, name)}")
-        n_attempts = self.realign_attempts
-        if isinstance(n_attempts, bool) or not (isinstance(n_attempts, int) and n_attempts >= 0):
-            raise ConfigError(
-                f"realign_attempts must be an integer ≥ 0; got {self.realign_attempts!r}"
-            )
+        n = self.realign_attempts
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+            raise ConfigError(f"realign_attempts must be an integer ≥ 0; got {n!r}")
         p = self.transitions
         if p.pushed_away_distance <= p.at_fpe_distance:
             raise ConfigError(
