@@ -222,7 +222,11 @@ class GaitParameters:
             walking at 0.15/0.25/−0.1 m/s after a step from 6 pushes (0°/180° 12 N·s, 0°
             15 N·s, 45°, 90°, −135°): 11/18 → 18/18 walk 7 s (0.05 m: 18/18, but one of 5
             walks at 0.1–0.3 m/s after a 15 N·s step fell; 0.12 m: the rear foot landed
-            beside the front one with the COM behind both; 0 = off).
+            beside the front one with the COM behind both; 0 = off). Only while S is between
+            the feet (inside the hull of both soles): pushed backwards mid-swing, the front
+            foot stepping back saw the rear stance foot 0.1 m ahead of S and Push waited up to
+            the timeout while the robot fell (mid-swing grids, 12 and 13 N·s from the front:
+            fell → survived, no other cell changed; the 18 runs above still 18/18).
         walk_transfer_timeout: the longest such Push [s] (0.5 s: 17/18 of the runs above).
         recover_offset: tracking point in front of S when recovering/stopping [m].
         max_step_length: largest horizontal stance-to-swing-target distance [m].
@@ -1072,14 +1076,20 @@ class GaitStateMachine:
 
     def _stance_foot_ahead(self, inp: GaitInputs, S: FloatArray) -> bool:
         """Walking Push from a staggered stance: the stance foot's centre is more than
-        ``walk_transfer_distance`` ahead of S along v_cmd (the COM must get onto it first)."""
+        ``walk_transfer_distance`` ahead of S along v_cmd (the COM must get onto it first),
+        and S is between the feet (within ``step_margin`` of the hull of both soles,
+        contact or not): an S behind both feet is a fall backwards, which a step must catch.
+        """
         d = self.params.walk_transfer_distance
         if d <= 0.0 or self.state is not GaitState.PUSH or self.foot is Foot.NONE:
             return False
         u = _unit_xy(np.asarray(inp.cmd_vel[:2], dtype=float))
         if u is None or not self._walking_commanded(inp):
             return False
-        return float(np.dot(inp.foot(self.foot.other).centre - S, u)) > d
+        if float(np.dot(inp.foot(self.foot.other).centre - S, u)) <= d:
+            return False
+        soles = np.vstack([inp.left.corners, inp.right.corners])
+        return tr.signed_distance_inside(S, soles) >= -self.params.transitions.step_margin
 
     def _push_aborted(self, inp: GaitInputs, tin: tr.TransitionInputs) -> bool:
         """Push returns to Stand: not walking, no step needed, S ``abort_margin`` inside."""

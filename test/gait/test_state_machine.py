@@ -309,6 +309,18 @@ def test_walking_push_from_a_staggered_stance_times_out():
     assert ticks[-1][0] - t0 == pytest.approx(p.walk_transfer_timeout, abs=DT + 1e-9)
 
 
+def test_walking_push_with_s_behind_both_feet_is_no_transfer():
+    """S 3 cm behind the rear heel (pushed backwards while walking): the front (left) foot
+    steps back, and although the stance foot is more than walk_transfer_distance ahead of S
+    the Push does not wait for S to reach it (it never would): Lift at push_timeout."""
+    p = GaitParameters()
+    _, ticks = _staggered_push(p.walk_transfer_distance, lambda t: np.array([-0.10, 0.0, 0.0]))
+    pushing = [(t, o) for t, o in ticks if o.state is GaitState.PUSH]
+    assert pushing and all(o.swing_foot is Foot.LEFT for _, o in pushing)
+    assert ticks[-1][1].state is GaitState.LIFT
+    assert ticks[-1][0] - pushing[0][0] == pytest.approx(p.push_timeout, abs=DT + 1e-9)
+
+
 @pytest.mark.parametrize("lookahead", [0.0, 0.05])
 def test_walking_step_grows_the_lateral_offset_by_the_lip_lookahead(lookahead):
     """Walking, S 17 cm right of the left (stance) foot: in Push the right foot's tracking
