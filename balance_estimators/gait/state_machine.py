@@ -449,6 +449,11 @@ def _horizontal_norm(v: ArrayLike) -> float:
     return float(np.hypot(a[0], a[1]))
 
 
+def _inside_both_soles(inp: GaitInputs, point: FloatArray) -> float:
+    """Signed distance [m] of `point` inside the hull of both soles (contact or not)."""
+    return tr.signed_distance_inside(point, np.vstack([inp.left.corners, inp.right.corners]))
+
+
 def _clip_norm(v: FloatArray, limit: float) -> FloatArray:
     n = float(np.linalg.norm(v))
     return v * (limit / n) if n > limit else v
@@ -1088,13 +1093,11 @@ class GaitStateMachine:
             return False
         if float(np.dot(inp.foot(self.foot.other).centre - S, u)) <= d:
             return False
-        soles = np.vstack([inp.left.corners, inp.right.corners])
-        return tr.signed_distance_inside(S, soles) >= -self.params.transitions.step_margin
+        return _inside_both_soles(inp, S) >= -self.params.transitions.step_margin
 
     def _push_aborted(self, inp: GaitInputs, tin: tr.TransitionInputs) -> bool:
         """Push returns to Stand: not walking, no step needed, S ``abort_margin`` inside."""
-        corners = np.vstack([inp.left.corners, inp.right.corners])
-        inside = tr.signed_distance_inside(tin.reference_point, corners)
+        inside = _inside_both_soles(inp, tin.reference_point)
         return (
             not tr.walking(tin) and not tr.step_needed(tin) and inside >= self.params.abort_margin
         )
