@@ -13,6 +13,9 @@ s_i = +1 when the foot owns geom2 and −1 when it owns geom1:
 
 with p_i the contact point (``contact.pos``, midway through the penetration) and r the sole
 centre (the ``<foot>_sole`` site, else the foot body origin). Everything is in the world frame.
+A contact between two geoms of the robot itself (the bundled biped's legs collide with each
+other: one foot on or against the other) is internal: it is no foot's ground contact and no
+part of the non-foot force.
 The combined COP of the support is the normal-force weighted mean of the per-foot COPs.
 
 Timing: after ``mj_step`` the contact arrays belong to the state at the start of that step,
@@ -188,6 +191,7 @@ def _extract_kernel(  # pragma: no cover - compiled; checked against the numpy p
     frame: FloatArray,
     foot_geom: NDArray[np.int64],
     geom_body: NDArray[np.int32],
+    robot_geom: NDArray[np.bool_],
     ref: FloatArray,
     threshold: float,
     F: FloatArray,
@@ -218,6 +222,8 @@ def _extract_kernel(  # pragma: no cover - compiled; checked against the numpy p
     other[:] = 0.0
     counts[:] = 0
     for i in range(ncon):
+        if robot_geom[geom[i, 0]] and robot_geom[geom[i, 1]]:
+            continue  # the robot touching itself (one foot on the other): not ground contact
         a = efc_address[i]
         fn, f1, f2 = efc_force[a], efc_force[a + 1], efc_force[a + 2]
         fw0 = fn * frame[i, 0] + f1 * frame[i, 3] + f2 * frame[i, 6]
@@ -316,6 +322,11 @@ class ContactExtractor:
         self._buf = np.zeros((64, 6))
         self._pattern: dict[bytes, _Pattern] = {}
         self._geom_body = np.ascontiguousarray(model.geom_bodyid, dtype=np.int32)
+        # Geoms of the robot's own kinematic tree (the tree the first foot hangs from): a
+        # contact between two of them is internal, never a foot's ground contact.
+        root = int(model.body_rootid[model.body(self.feet[0]).id]) if self.feet else -1
+        self._robot_geom = np.zeros(model.ngeom + 1, dtype=np.bool_)  # [-1] for geom -1
+        self._robot_geom[:-1] = model.body_rootid[model.geom_bodyid] == root
         self._elliptic = int(mujoco.mjtCone.mjCONE_ELLIPTIC)
 
     def references(self, data: mujoco.MjData) -> FloatArray:
@@ -330,8 +341,11 @@ class ContactExtractor:
 
     def _owners(self, geom: NDArray[np.int32], dims: NDArray[np.int32]) -> _Pattern:
         """Sign matrix S (nf, ncon), membership A (nf, ncon) and Aᵀ, counts, non-foot signs."""
-        owner1 = self._foot_geom[geom[:, 0]]
-        owner2 = self._foot_geom[geom[:, 1]]
+        owner1 = self._foot_geom[geom[:, 0]].copy()
+        owner2 = self._foot_geom[geom[:, 1]].copy()
+        internal = self._robot_geom[geom[:, 0]] & self._robot_geom[geom[:, 1]]
+        owner1[internal] = -1  # the robot touching itself: no foot's ground contact
+        owner2[internal] = -1
         on2 = owner2[None, :] == self._rows
         on1 = owner1[None, :] == self._rows
         S = on2.astype(np.float64) - on1
@@ -341,7 +355,7 @@ class ContactExtractor:
         if nonfoot.any():  # force on the robot: +f on a robot geom2, −f on a robot geom1
             body = self._model.geom_bodyid
             other = (body[geom[:, 1]] > 0).astype(np.float64) - (body[geom[:, 0]] > 0)
-            other[~nonfoot] = 0.0
+            other[~nonfoot | internal] = 0.0
         counts = tuple(int(c) for c in A.sum(axis=1))
         dim3 = bool(np.all(dims == 3))  # condim of a geom pair is fixed by the model
         return _Pattern(S, A, np.ascontiguousarray(A.T), counts, other, dim3, other is None)
@@ -405,6 +419,7 @@ class ContactExtractor:
                 con.frame,
                 self._foot_geom,
                 self._geom_body,
+                self._robot_geom,
                 ref,
                 self.threshold,
                 F,

@@ -20,6 +20,31 @@
       <geom type="sphere" size="0.01" contype="1" conaffinity="1" group="3" condim="3"
             friction="1.0 0.005 0.0001" rgba="0.9 0.3 0.3 1"/>
     </default>
+    <!-- The two legs collide with each other (bit 4: left, bit 8: right), never with their
+         own side, and with the floor as before (floor contype 3 against conaffinity 2 for
+         shanks and thighs, 1 for the sole spheres; the sole boxes still never touch the
+         floor). The feet cannot pass through each other: a swing foot that meets the
+         stance foot is stopped by it, as on a real robot. -->
+    <default class="left_leg">
+      <geom contype="4" conaffinity="10"/>
+    </default>
+    <default class="right_leg">
+      <geom contype="8" conaffinity="6"/>
+    </default>
+    <default class="left_box">
+      <geom contype="4" conaffinity="8"/>
+    </default>
+    <default class="right_box">
+      <geom contype="8" conaffinity="4"/>
+    </default>
+    <default class="left_sole">
+      <geom type="sphere" size="0.01" contype="5" conaffinity="9" group="3" condim="3"
+            friction="1.0 0.005 0.0001" rgba="0.9 0.3 0.3 1"/>
+    </default>
+    <default class="right_sole">
+      <geom type="sphere" size="0.01" contype="9" conaffinity="5" group="3" condim="3"
+            friction="1.0 0.005 0.0001" rgba="0.9 0.3 0.3 1"/>
+    </default>
   </default>
 
   <asset>
@@ -57,11 +82,11 @@
           <body name="left_thigh" pos="0 0 0">
             <joint name="left_hip_pitch" axis="0 1 0" range="-1.8 0.6" actuatorfrcrange="-50 50"/>
             <inertial pos="0 0 -0.09" mass="3.0" diaginertia="0.0114 0.0114 0.0024"/>
-            <geom type="capsule" size="0.035" fromto="0 0 0 0 0 -0.2"/>
+            <geom class="left_leg" type="capsule" size="0.035" fromto="0 0 0 0 0 -0.2"/>
             <body name="left_shank" pos="0 0 -0.2">
               <joint name="left_knee" axis="0 1 0" range="0 2.3" actuatorfrcrange="-60 60"/>
               <inertial pos="0 0 -0.08" mass="2.0" diaginertia="0.0073 0.0073 0.0012"/>
-              <geom type="capsule" size="0.03" fromto="0 0 0 0 0 -0.2"/>
+              <geom class="left_leg" type="capsule" size="0.03" fromto="0 0 0 0 0 -0.2"/>
               <body name="left_ankle_yaw_link" pos="0 0 -0.17">
                 <joint name="left_ankle_yaw" class="ankle" axis="0 0 1" range="-0.4 0.4"
                        actuatorfrcrange="-10 10"/>
@@ -75,11 +100,11 @@
                     <joint name="left_ankle_roll" class="ankle" axis="1 0 0" range="-0.4 0.4"
                            actuatorfrcrange="-25 25"/>
                     <inertial pos="0.02 0 -0.03" mass="1.0" diaginertia="0.00097 0.00283 0.00353"/>
-                    <geom name="left_sole_box" conaffinity="0" type="box" size="0.09 0.05 0.015" pos="0.02 0 -0.035"/>
-                    <geom name="left_sole_fl" class="sole" pos="0.11 0.05 -0.04"/>
-                    <geom name="left_sole_fr" class="sole" pos="0.11 -0.05 -0.04"/>
-                    <geom name="left_sole_bl" class="sole" pos="-0.07 0.05 -0.04"/>
-                    <geom name="left_sole_br" class="sole" pos="-0.07 -0.05 -0.04"/>
+                    <geom name="left_sole_box" class="left_box" type="box" size="0.09 0.05 0.015" pos="0.02 0 -0.035"/>
+                    <geom name="left_sole_fl" class="left_sole" pos="0.11 0.05 -0.04"/>
+                    <geom name="left_sole_fr" class="left_sole" pos="0.11 -0.05 -0.04"/>
+                    <geom name="left_sole_bl" class="left_sole" pos="-0.07 0.05 -0.04"/>
+                    <geom name="left_sole_br" class="left_sole" pos="-0.07 -0.05 -0.04"/>
                     <site name="left_sole" pos="0.02 0 -0.05" size="0.01"/>
                   </body>
                 </body>
@@ -101,11 +126,11 @@
           <body name="right_thigh" pos="0 0 0">
             <joint name="right_hip_pitch" axis="0 1 0" range="-1.8 0.6" actuatorfrcrange="-50 50"/>
             <inertial pos="0 0 -0.09" mass="3.0" diaginertia="0.0114 0.0114 0.0024"/>
-            <geom type="capsule" size="0.035" fromto="0 0 0 0 0 -0.2"/>
+            <geom class="right_leg" type="capsule" size="0.035" fromto="0 0 0 0 0 -0.2"/>
             <body name="right_shank" pos="0 0 -0.2">
               <joint name="right_knee" axis="0 1 0" range="0 2.3" actuatorfrcrange="-60 60"/>
               <inertial pos="0 0 -0.08" mass="2.0" diaginertia="0.0073 0.0073 0.0012"/>
-              <geom type="capsule" size="0.03" fromto="0 0 0 0 0 -0.2"/>
+              <geom class="right_leg" type="capsule" size="0.03" fromto="0 0 0 0 0 -0.2"/>
               <body name="right_ankle_yaw_link" pos="0 0 -0.17">
                 <joint name="right_ankle_yaw" class="ankle" axis="0 0 1" range="-0.4 0.4"
                        actuatorfrcrange="-10 10"/>
@@ -119,11 +144,11 @@
                     <joint name="right_ankle_roll" class="ankle" axis="1 0 0" range="-0.4 0.4"
                            actuatorfrcrange="-25 25"/>
                     <inertial pos="0.02 0 -0.03" mass="1.0" diaginertia="0.00097 0.00283 0.00353"/>
-                    <geom name="right_sole_box" conaffinity="0" type="box" size="0.09 0.05 0.015" pos="0.02 0 -0.035"/>
-                    <geom name="right_sole_fl" class="sole" pos="0.11 0.05 -0.04"/>
-                    <geom name="right_sole_fr" class="sole" pos="0.11 -0.05 -0.04"/>
-                    <geom name="right_sole_bl" class="sole" pos="-0.07 0.05 -0.04"/>
-                    <geom name="right_sole_br" class="sole" pos="-0.07 -0.05 -0.04"/>
+                    <geom name="right_sole_box" class="right_box" type="box" size="0.09 0.05 0.015" pos="0.02 0 -0.035"/>
+                    <geom name="right_sole_fl" class="right_sole" pos="0.11 0.05 -0.04"/>
+                    <geom name="right_sole_fr" class="right_sole" pos="0.11 -0.05 -0.04"/>
+                    <geom name="right_sole_bl" class="right_sole" pos="-0.07 0.05 -0.04"/>
+                    <geom name="right_sole_br" class="right_sole" pos="-0.07 -0.05 -0.04"/>
                     <site name="right_sole" pos="0.02 0 -0.05" size="0.01"/>
                   </body>
                 </body>

@@ -448,3 +448,75 @@ def test_reset_starts_at_rest(name: str, key: str) -> None:
         assert abs(sim.contacts().forces[:, 2].sum() - mg) / mg < 0.005
     assert np.linalg.norm(sim.base_state().position - p0) < 1e-4
     assert np.abs(sim.data.qvel).max() < 1e-3
+
+
+_FOOT_ON_FOOT = """
+<mujoco>
+  <!-- both feet need a joint: bodies welded together are one body to the collision filter -->
+  <option timestep="0.001" cone="elliptic"/>
+  <worldbody>
+    <geom name="floor" type="plane" size="1 1 0.1" condim="3"/>
+    <body name="base" pos="0 0 0.025">
+      <freejoint/>
+      <geom type="box" size="0.02 0.02 0.02" pos="0 0 0.3" mass="1" contype="0" conaffinity="0"/>
+      <body name="right_foot">
+        <joint name="slide" type="slide" axis="1 0 0" range="-0.001 0.001"/>
+        <geom name="right_sole" type="box" size="0.09 0.05 0.025" mass="1" condim="3"/>
+      </body>
+      <body name="left_foot" pos="0 0 0.06">
+        <joint name="lift" type="slide" axis="0 0 1"/>
+        <geom name="left_sole" type="box" size="0.05 0.03 0.01" mass="0.5" condim="3"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_a_foot_resting_on_the_other_is_not_ground_contact() -> None:
+    """One foot resting on the other foot of the same robot: that contact is internal, so the
+    upper foot is not in contact and the lower one carries the whole weight (m g)."""
+    m = mujoco.MjModel.from_xml_string(_FOOT_ON_FOOT)
+    d = mujoco.MjData(m)
+    for _ in range(500):
+        mujoco.mj_step(m, d)
+    pairs = {frozenset(m.geom_bodyid[d.contact.geom[i]]) for i in range(d.ncon)}
+    assert frozenset({m.body("left_foot").id, m.body("right_foot").id}) in pairs
+    weight = float(np.sum(m.body_mass)) * G
+    c = ContactExtractor(m, ("left_foot", "right_foot")).extract(d)
+    left, right = c.foot("left_foot"), c.foot("right_foot")
+    assert not left.in_contact and left.normal_force == 0.0
+    assert right.in_contact
+    np.testing.assert_allclose(right.force, [0.0, 0.0, weight], atol=1e-6 * weight)
+    np.testing.assert_allclose(c.other_force, 0.0, atol=1e-9)
+    m.opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL  # the numpy path gives the same
+    mujoco.mj_forward(m, d)
+    p = ContactExtractor(m, ("left_foot", "right_foot")).extract(d)
+    assert not p.foot("left_foot").in_contact and p.foot("right_foot").in_contact
+
+
+def test_biped_legs_collide_with_each_other_not_the_sole_boxes_with_the_floor() -> None:
+    """The biped's feet cannot pass through each other (left-leg geoms collide with right-leg
+    geoms), while the floor still touches only the sole spheres among the foot geoms."""
+    m = Simulation("biped").model
+
+    def collide(a: int, b: int) -> bool:
+        return bool(
+            m.geom_contype[a] & m.geom_conaffinity[b] or m.geom_contype[b] & m.geom_conaffinity[a]
+        )
+
+    def geoms(body: str) -> list[int]:
+        return [g for g in range(m.ngeom) if m.geom_bodyid[g] == m.body(body).id]
+
+    floor = m.geom("floor").id
+    for side, other in (("left", "right"), ("right", "left")):
+        for g in geoms(f"{side}_foot") + geoms(f"{side}_shank") + geoms(f"{side}_thigh"):
+            hits = geoms(f"{other}_foot") + geoms(f"{other}_shank") + geoms(f"{other}_thigh")
+            assert all(collide(g, h) for h in hits), m.geom(g).name
+            own = geoms(f"{side}_foot") + geoms(f"{side}_shank") + geoms(f"{side}_thigh")
+            assert not any(collide(g, h) for h in own if m.geom_bodyid[h] != m.geom_bodyid[g])
+        assert not collide(m.geom(f"{side}_sole_box").id, floor)
+        spheres = [
+            g for g in geoms(f"{side}_foot") if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE
+        ]
+        assert len(spheres) == 4 and all(collide(g, floor) for g in spheres)
