@@ -24,6 +24,7 @@ gait_node:
     walk_lateral_lookahead: 0.05  # s, walking: lateral offset of the step from the stance foot grown by the LIP over this (20 s walks 14 -> 18/18)
     walk_transfer_distance: 0.08  # m, walking from a staggered stance: Push moves S onto the stance foot until within this (0 = off; 11/18 -> 18/18)
     walk_transfer_timeout: 1.0  # s, the longest such Push
+    walk_keep_heading: true     # walking: swing feet land with the heading of reset, not the stance foot's (yaw slip tripped the SFPE walker)
     recover_offset: 0.06        # m, tracking point in front of S when recovering/stopping (0.03 → 0.06: forward push survived 8 → 14 N·s)
     max_step_length: 0.32       # m
     lift_height: 0.03           # m (0.05: walking at 0.15 m/s fell after 4 s, 0.03: 11 steps)

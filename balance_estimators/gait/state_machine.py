@@ -228,6 +228,13 @@ class GaitParameters:
             the timeout while the robot fell (mid-swing grids, 12 and 13 N·s from the front:
             fell → survived, no other cell changed; the 18 runs above still 18/18).
         walk_transfer_timeout: the longest such Push [s] (0.5 s: 17/18 of the runs above).
+        walk_keep_heading: while walking, a swing foot lands with the heading the feet had at
+            reset (their mean yaw) instead of the stance foot's measured heading. Copying the
+            stance foot let yaw slip accumulate step after step (at 0.1 m/s with the SFPE as
+            walking reference both feet had turned 3–8° clockwise after 2.5 s), which swung
+            the rear inner sole corners into each other; since the legs collide that tripped
+            the SFPE walker (steady mid-swing grids A / B, SFPE walker 39 / 40 → 53 / 50 of
+            64, ICP walker 55 / 53 → 56 / 54; 20 s walks at 0.27–0.355 m/s still 18 / 18).
         recover_offset: tracking point in front of S when recovering/stopping [m].
         max_step_length: largest horizontal stance-to-swing-target distance [m].
         lift_height: swing sole clearance target [m].
@@ -325,6 +332,7 @@ class GaitParameters:
     walk_lateral_lookahead: float = 0.05
     walk_transfer_distance: float = 0.08
     walk_transfer_timeout: float = 1.0
+    walk_keep_heading: bool = True
     recover_offset: float = 0.06
     max_step_length: float = 0.32
     lift_height: float = 0.03
@@ -429,11 +437,19 @@ class GaitParameters:
         return cls.from_mapping(values)
 
 
-def _flat_rotation(rotation: FloatArray) -> FloatArray:
-    """Yaw-only rotation with the heading of `rotation` (foot put flat on the ground)."""
-    yaw = float(np.arctan2(rotation[1, 0], rotation[0, 0]))
+def _yaw(rotation: FloatArray) -> float:
+    """Heading of `rotation` [rad]."""
+    return float(np.arctan2(rotation[1, 0], rotation[0, 0]))
+
+
+def _yaw_rotation(yaw: float) -> FloatArray:
     c, s = np.cos(yaw), np.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _flat_rotation(rotation: FloatArray) -> FloatArray:
+    """Yaw-only rotation with the heading of `rotation` (foot put flat on the ground)."""
+    return _yaw_rotation(_yaw(rotation))
 
 
 def _unit_xy(v: FloatArray) -> FloatArray | None:
@@ -505,6 +521,8 @@ class GaitStateMachine:
         self._recent: list[FloatArray] = []
         self._need_since: float | None = None
         self._nominal_stance = np.zeros(2)  # measured at reset
+        self._heading = np.eye(3)  # the feet's mean heading at reset (walk_keep_heading)
+        self._walking = False  # walking commanded at this tick
         self._realign_target: FloatArray | None = None
         self._realign_hold: FloatArray | None = None
         self._rest_since: float | None = None
@@ -610,6 +628,11 @@ class GaitStateMachine:
         self._planned_target = None
         self._tie_breaker = Foot.LEFT
         self._nominal_stance = self._relative_stance(inp)
+        yaws = [_yaw(f.rotation) for f in (inp.left, inp.right)]
+        self._heading = _yaw_rotation(
+            float(np.arctan2(np.mean(np.sin(yaws)), np.mean(np.cos(yaws))))
+        )
+        self._walking = False
         self._realign_target = None
         self._rest_since = None
         self.steps_taken = 0
@@ -714,6 +737,8 @@ class GaitStateMachine:
         start = plan.sample(t)
         stance_pose = self._plans[foot.other].sample(t)
         R_goal = _flat_rotation(stance_pose.rotation)
+        if self._walking and self.params.walk_keep_heading:
+            R_goal = self._heading
         centre = target.copy()
         centre[2] = self.params.transitions.ground_height + height
         goal = self._geometry[foot].body_position_for(centre, R_goal)
@@ -745,6 +770,7 @@ class GaitStateMachine:
         if not p.stepping_enabled:
             status = "stepping disabled" if estimate_ok else status
 
+        self._walking = self._walking_commanded(inp)
         swing_for_tp = self.foot if self.foot is not Foot.NONE else Foot.NONE
         raw_tp, tp = self._tracking_point(inp, S, swing_for_tp)
         tin = tr.TransitionInputs(

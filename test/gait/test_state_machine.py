@@ -343,6 +343,28 @@ def test_walking_step_grows_the_lateral_offset_by_the_lip_lookahead(lookahead):
     assert out.tracking_point[1] == pytest.approx(s_point[1] + d * grow, abs=1e-9)
 
 
+@pytest.mark.parametrize("keep", [True, False])
+def test_walking_swing_foot_keeps_the_reset_heading_not_the_stance_foot_yaw(keep):
+    """Walking, the left (stance) foot turned 0.1 rad out and the right one 0.1 rad the other
+    way (mean heading 0): with walk_keep_heading the swing foot's goal has the feet's mean
+    heading at reset, else it copies the stance foot's yaw (a slip then carries on from step
+    to step)."""
+    sm = machine(filter_time_constant=0.0, walk_filter_time_constant=0.0, walk_keep_heading=keep)
+    left, right = make_foot(0.0, 0.07, yaw=0.1), make_foot(0.0, -0.07, yaw=-0.1)
+    s_point = np.array([0.2, -0.10, 0.0])
+    out, t = None, 0.0
+    while t < 0.5:
+        out = sm.update(gait_inputs(t, left, right, s_point, cmd=(0.2, 0.0, 0.0), name="icp"))
+        if out.state is GaitState.LIFT:
+            break
+        t += DT
+    assert out is not None and out.state is GaitState.LIFT
+    goal = sm._plans[out.swing_foot].sample(t + 1.0).rotation  # the end of the lift spline
+    yaw = float(np.arctan2(goal[1, 0], goal[0, 0]))
+    stance_yaw = 0.1 if out.stance_foot is Foot.LEFT else -0.1
+    assert yaw == pytest.approx(0.0 if keep else stance_yaw, abs=1e-9)
+
+
 def test_reference_choice_selects_the_named_estimate():
     """reference='icp' reads the 'icp' estimate and reports it; an unknown name is a ConfigError."""
     sm = machine(reference="icp")
