@@ -355,7 +355,7 @@ class ContactExtractor:
         if nonfoot.any():  # force on the robot: +f on a robot geom2, −f on a robot geom1
             body = self._model.geom_bodyid
             other = (body[geom[:, 1]] > 0).astype(np.float64) - (body[geom[:, 0]] > 0)
-            other[~nonfoot | internal] = 0.0
+            other[~nonfoot] = 0.0  # (an internal contact gives +f − f = 0 here)
         counts = tuple(int(c) for c in A.sum(axis=1))
         dim3 = bool(np.all(dims == 3))  # condim of a geom pair is fixed by the model
         return _Pattern(S, A, np.ascontiguousarray(A.T), counts, other, dim3, other is None)
