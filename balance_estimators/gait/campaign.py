@@ -78,7 +78,9 @@ class SeriesResult:
         survived: per impulse tried, in order (the series stops at the first fall unless
             the task is ``full_grid``).
         steps: steps taken per impulse tried.
-        at_rest: per impulse tried, whether the run ended standing at rest.
+        at_rest: per impulse tried, whether the run came to rest (`RunResult.came_to_rest`:
+            ended standing at rest, or stepping back to the reset stance, which the
+            machine starts only after standing at rest).
         pushed_at: per impulse tried, when the push started [s] (None: never applied — a
             walking run that did not reach a Swing after ``walk_push_after``).
         largest_survived: largest J [N·s] survived before the first fall (0 if none).
@@ -173,7 +175,7 @@ def run_series(task: CampaignTask) -> SeriesResult:
         ok = r.survived and (task.condition == "standing" or len(r.pushes) > 0)
         survived.append(ok)
         steps.append(r.steps_taken)
-        at_rest.append(ok and r.ended_standing)
+        at_rest.append(ok and r.came_to_rest)
         pushed_at.append(float(r.pushes[0][0]) if r.pushes else None)
         if all(survived):
             best = J

@@ -136,6 +136,7 @@ class RunResult:
         left_foot, right_foot: (n, 3) measured sole centres [m].
         ik_status: (n,) IkStatus flags.
         contacts: (n, 2) measured (left, right) foot contact.
+        realigning: (n,) a voluntary step back to the reset stance is under way.
         footsteps: (time [s], foot label, sole centre (3,) [m]) per completed step.
         realign_footsteps: the same for the voluntary steps back to the reset stance.
         pushes: the pushes actually applied: (start time [s], force (3,) [N], duration [s]).
@@ -159,6 +160,7 @@ class RunResult:
     right_foot: FloatArray
     ik_status: NDArray[np.int64]
     contacts: NDArray[np.bool_]
+    realigning: NDArray[np.bool_]
     footsteps: tuple[tuple[float, str, FloatArray], ...]
     realign_footsteps: tuple[tuple[float, str, FloatArray], ...]
     pushes: tuple[tuple[float, FloatArray, float], ...]
@@ -185,6 +187,18 @@ class RunResult:
             and self.final_state == GaitState.STAND.value
             and float(np.linalg.norm(self.com_velocity[-1])) < 0.05
         )
+
+    @property
+    def came_to_rest(self) -> bool:
+        """Survived and came to rest after the pushes: ended standing at rest, or took a
+        step back to the reset stance after them (the machine starts one only after
+        standing at rest for ``realign_delay``), which may still be under way at the end."""
+        if not self.survived:
+            return False
+        if self.ended_standing:
+            return True
+        after = max((t + d for t, _, d in self.pushes), default=-np.inf)
+        return bool(np.any(self.realigning & (self.time >= after)))
 
     def distance_travelled(self) -> float:
         """Horizontal COM displacement from start to end [m]."""
@@ -260,6 +274,7 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
             "ik",
             "reference",
             "contact",
+            "realigning",
             *POINTS,
         )
     }
@@ -308,6 +323,7 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         rows["right"].append(cmd.right.centre)
         rows["ik"].append(int(cmd.ik.status))
         rows["contact"].append((bool(lf.in_contact), bool(rf.in_contact)))
+        rows["realigning"].append(tg.status == "realigning")
         rows["reference"].append(tg.reference_point)
         for name in POINTS:
             rows[name].append(estimates[name].point)
@@ -336,6 +352,7 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         right_foot=np.asarray(rows["right"], dtype=float),
         ik_status=np.asarray(rows["ik"], dtype=np.int64),
         contacts=np.asarray(rows["contact"], dtype=bool).reshape(-1, 2),
+        realigning=np.asarray(rows["realigning"], dtype=bool),
         footsteps=footsteps,
         realign_footsteps=realign,
         pushes=tuple(applied),

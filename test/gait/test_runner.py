@@ -68,6 +68,20 @@ def test_moderate_push_triggers_exactly_one_recovery_step_and_ends_standing(sim)
     assert np.linalg.norm(end - start) < GaitParameters().realign_distance
 
 
+def test_a_run_ending_in_the_step_back_came_to_rest(sim):
+    """The same push cut at 2.5 s (the campaign's standing run) ends inside the step back to
+    the stance, which starts only after 0.5 s at rest: not ended standing, but came to rest.
+    Cut at 0.9 s, right after the recovery step, it had not."""
+    push = [Push(0.3, (120.0, 0.0, 0.0))]
+    late = run(scenario(duration=2.5, pushes=push), sim)
+    assert late.survived and late.steps_taken == 1
+    assert late.final_state != "Stand" and not late.ended_standing
+    assert late.realigning[-1] and late.came_to_rest
+    early = run(scenario(duration=0.9, pushes=push), sim)
+    assert early.survived and early.steps_taken == 1
+    assert not early.realigning.any() and not early.came_to_rest
+
+
 def test_stepping_disabled_falls_where_stepping_recovers(sim):
     """Same moderate push with leaning only: the robot falls (a step was really needed)."""
     r = run(scenario(duration=2.0, pushes=[Push(0.3, (120.0, 0.0, 0.0))], stepping=False), sim)
