@@ -25,7 +25,9 @@ adds the push the servo-tracked COM lacks (standing push grid, 8 directions × 8
 Walking: S̄ starts at S on entering Lean and moves with v_cmd (at most ``max_walk_lead`` ahead
 of S); across the walking direction it goes to the stance foot in Push, to the coming support
 centre in single support. The robot leans until it falls (S leaves the support polygon) and
-then steps — "fall, catch, repeat" (chapter 3). From a staggered stance (one foot well ahead
+then steps — "fall, catch, repeat" (chapter 3) — except that the first step from rest starts
+once S is ``walk_start_lead`` ahead of the support centre, and after it the rear foot steps
+as soon as Settle ends (``continuous_walking``). From a staggered stance (one foot well ahead
 after a recovery step) Push first brings S onto the front stance foot along v_cmd as well
 (``walk_transfer_distance``), so the rear foot does not lift with the COM far behind it.
 
@@ -189,6 +191,22 @@ class GaitParameters:
             mean time to fall 7.3 → 8.3 s with 0.1 m/s²).
         continuous_walking: while walking, after the first step the rear foot steps as soon
             as Settle ends (instead of waiting for S to leave the support polygon).
+        max_lateral_walk_speed: the part of cmd_vel across the feet's heading at reset is
+            clipped to this [m/s] (status "lateral cmd_vel clipped"): walking sideways is not
+            supported. Measured at 0: 0.1 m/s sideways fell after 3–5 steps (the trailing foot
+            cannot pass the leading one, and Push cannot move the COP back onto it while S̄
+            runs ahead along v_cmd), 0.1 m/s forward with 0.02 sideways fell at 7.5 s,
+            (0.07, 0.07) at 3.4 s; forward and backward walking are unaffected.
+        walk_start_lead: walking from rest (no step taken yet), the first step starts when S
+            is this far ahead of the support centre along v_cmd [m] (TakeStep's foot; 0 =
+            when S leaves the support polygon, the thesis's lean-until-falling). Leaning until
+            S left the 0.2 m long polygon took 1.5 s at 0.1 m/s and made the first step a
+            lunge (the COM at 0.33 m/s in its swing, 0.15 m/s in steady walking), and a push in
+            that step fell from 4–6 N·s sideways. Mid-swing grids at 0.1 m/s, ICP + SFPE
+            walker cells of 128: 0.07 (the COM at most 0.19 m/s): first step 98 → 105, steady
+            walking pushed after 3 s 109 → 112 and after 3.2 s 107 → 112; 0.05: 98 → 112, but
+            steady 109 → 104 and 107 → 102. Cost: 20 s walks at 0.27–0.355 m/s 36 → 33 of 36
+            (0.33, 0.345 and 0.35 m/s fell at 9–14 s; 0.30 walks); 10 s sweeps 57 of 57.
         max_height_lead: bound on |c_target,z − c_z| [m]: after a long step the COM sits
             low; returning to the Stand height is rate-limited so the stance leg never
             extends fast enough to hop off the ground.
@@ -323,6 +341,8 @@ class GaitParameters:
     max_height_lead: float = 0.01
     single_support_height_lead: float = 0.0
     continuous_walking: bool = True
+    walk_start_lead: float = 0.07
+    max_lateral_walk_speed: float = 0.0
     com_height: float = 0.0
     filter_time_constant: float = 0.02
     walk_filter_time_constant: float = 0.04
@@ -759,6 +779,7 @@ class GaitStateMachine:
         if not self._initialised:
             self.reset(inp)
         p = self.params
+        inp, clipped = self._clip_lateral_command(inp)
         t = inp.time
         dt = max(t - self._t_last, 0.0)
         self._t_last = t
@@ -769,6 +790,8 @@ class GaitStateMachine:
         status = "ok" if estimate_ok else "estimate timeout"
         if not p.stepping_enabled:
             status = "stepping disabled" if estimate_ok else status
+        elif clipped and estimate_ok:
+            status = "lateral cmd_vel clipped"
 
         self._walking = self._walking_commanded(inp)
         swing_for_tp = self.foot if self.foot is not Foot.NONE else Foot.NONE
@@ -967,6 +990,12 @@ class GaitStateMachine:
                         self._plans[f].hold_at(self._plans[f].sample(t))
                     self._enter(GaitState.PUSH, rear, t)
                     return
+            if walk and stepping and state is GaitState.LEAN and self._walk_start(inp, tin):
+                foot = tr.choose_swing_foot(tin)
+                for f in (Foot.LEFT, Foot.RIGHT):
+                    self._plans[f].hold_at(self._plans[f].sample(t))
+                self._enter(GaitState.PUSH, foot, t)
+                return
             if need:
                 if self._need_since is None:
                     self._need_since = t
@@ -1104,6 +1133,29 @@ class GaitStateMachine:
         self._plan_swing(F, t, lift_target, p.lift_height, p.lift_duration)
         self._planned_target = None
         self._enter(GaitState.LIFT, F, t)
+
+    def _clip_lateral_command(self, inp: GaitInputs) -> tuple[GaitInputs, bool]:
+        """cmd_vel with its part across the reset heading clipped to
+        ``max_lateral_walk_speed``, and whether more than ``walking_speed`` was cut off
+        (a forward command a few degrees off the heading is clipped silently)."""
+        cmd = np.asarray(inp.cmd_vel, dtype=float)
+        side = self._heading[:2, 1]
+        across = float(np.dot(cmd[:2], side))
+        cut = abs(across) - self.params.max_lateral_walk_speed
+        if cut <= 0.0:
+            return inp, False
+        out = cmd.copy()
+        out[:2] -= side * math.copysign(cut, across)
+        return dataclasses.replace(inp, cmd_vel=out), cut > self.params.transitions.walking_speed
+
+    def _walk_start(self, inp: GaitInputs, tin: tr.TransitionInputs) -> bool:
+        """The first step of a walk from rest: no step taken yet and S at least
+        ``walk_start_lead`` ahead of the support centre along v_cmd."""
+        lead = self.params.walk_start_lead
+        u = _unit_xy(np.asarray(inp.cmd_vel[:2], dtype=float))
+        if lead <= 0.0 or self.steps_taken > 0 or u is None:
+            return False
+        return float(np.dot(tin.reference_point - self._support_centre(inp), u)) >= lead
 
     def _stance_foot_ahead(self, inp: GaitInputs, S: FloatArray) -> bool:
         """Walking Push from a staggered stance: the stance foot's centre is more than

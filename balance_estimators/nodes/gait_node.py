@@ -8,7 +8,9 @@ balance_msgs/GaitTargets on ``/gait/targets`` with the same stamp. The node comp
 ``BalanceController.step`` computes in-process: the measured soles by forward kinematics,
 the COM and its velocity from (q, v), the COP of the feet in contact, the balance points of
 the estimate and the latest ``/cmd_vel`` (geometry_msgs/Twist: linear x, y = desired COM
-velocity in the world frame, m/s; angular z accepted and ignored by the library).
+velocity in the world frame, m/s; the part across the robot's heading is clipped to
+``max_lateral_walk_speed`` and counted (``lateral_cmd_vel_clipped``); angular z accepted and
+ignored by the library).
 
 Parameters: every ``GaitParameters`` field (flat, transition thresholds by their own names;
 defaults in the ``gait_node:`` section of ``config/gait.yaml``, changeable at run time and
@@ -277,6 +279,13 @@ def make_node() -> Any:
             )
             self.pub.publish(to_ros(GaitTargets, gait_targets_msg(targets, stamp)))
             self.diag.count("ok_targets")
+            if targets.status == "lateral cmd_vel clipped":
+                self.diag.count(
+                    "lateral_cmd_vel_clipped",
+                    "cmd_vel across the robot's heading is clipped to max_lateral_walk_speed "
+                    f"({self.machine.params.max_lateral_walk_speed} m/s): walking sideways is "
+                    "not supported",
+                )
             self.diag.values.update(
                 state=targets.state_name,
                 stance_foot=targets.stance_foot.label,

@@ -109,6 +109,19 @@ def test_walking_run_covers_the_commanded_distance(sim, speed):
     assert r.steps_taken >= 3
 
 
+def test_a_sideways_cmd_vel_is_clipped_not_walked_into_a_fall(sim):
+    """Walking sideways is not supported (it fell after 3–5 steps): a 0.1 m/s sideways
+    command is clipped to max_lateral_walk_speed (0), so the robot stands; a diagonal one
+    walks its forward part."""
+    side = run(scenario(duration=3.0, cmd_vel=((0.5, 0.0, 0.1),)), sim)
+    assert side.survived and side.steps_taken == 0
+    assert np.linalg.norm(side.com[-1, :2] - side.com[0, :2]) < 0.01
+    diagonal = run(scenario(duration=3.5, cmd_vel=((0.5, 0.1, 0.1),)), sim)
+    assert diagonal.survived and diagonal.steps_taken >= 3
+    moved = diagonal.com[-1, :2] - diagonal.com[0, :2]
+    assert moved[0] > 0.15 and abs(moved[1]) < 0.03
+
+
 def test_walking_at_0_3_m_s_for_20_s_stays_up(sim):
     """The issue's walking target: cmd_vel 0.3 m/s from 0.5 s, 20 s simulated — no fall, and
     the COM covers at least 90 % of the commanded (ramped) distance v·T − v²/(2a)."""

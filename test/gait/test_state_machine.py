@@ -218,6 +218,61 @@ def test_walking_command_leans_then_steps_when_falling():
     assert [s for _, s, _ in sm.transitions_log][:3] == ["Stand", "Lean", "Push"]
 
 
+@pytest.mark.parametrize("direction", [(1.0, 0.0), (-1.0, 0.0)])
+@pytest.mark.parametrize("lead", [0.0, 0.05])
+def test_first_walking_step_starts_once_s_is_walk_start_lead_ahead(direction, lead):
+    """Walking from rest: Lean → Push as soon as S is walk_start_lead ahead of the support
+    centre along v_cmd (forwards, backwards), not before; with 0 the machine leans
+    on while S is still inside the support polygon."""
+    sm = machine(walk_start_lead=lead)
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    u = np.array([*direction, 0.0])
+    cmd = tuple(0.2 * u)
+    states = []
+    for k in range(40):
+        ref = np.array([0.02, 0.0, 0.0]) + (0.04 if k < 20 else 0.06) * u  # sole centres at x 0.02
+        out = sm.update(gait_inputs(k * DT, left, right, ref, cmd=cmd, name="icp"))
+        states.append(out.state_name)
+    assert set(states[1:20]) == {"Lean"}  # 0.04 ahead: not yet
+    if lead == 0.0:
+        assert set(states[20:]) == {"Lean"}  # 0.06 ahead is inside the polygon
+    else:
+        # as soon as the filtered S passes 0.05 (no confirm time: S is not outside)
+        assert states.index("Push") <= 20 + round(0.05 / DT)
+
+
+@pytest.mark.parametrize("yaw", [0.0, np.pi / 2])
+def test_cmd_vel_across_the_heading_is_clipped_and_reported(yaw):
+    """Walking sideways is not supported: the part of cmd_vel across the feet's heading at
+    reset is clipped to max_lateral_walk_speed (0) and the status says so; the part along
+    the heading is followed. With the feet turned 90°, a world +y command is forward."""
+    sm = machine(walk_reference="sfpe")
+    c, s_ = np.cos(yaw), np.sin(yaw)
+    side = np.array([-s_, c])
+    left = make_foot(*(0.07 * side), yaw=yaw)
+    right = make_foot(*(-0.07 * side), yaw=yaw)
+    centre = [0.02 * c, 0.02 * s_, 0.0]
+    forward = np.array([c, s_])
+    sideways = tuple(0.1 * side)
+    out = sm.update(gait_inputs(0.0, left, right, centre, cmd=sideways, name="sfpe"))
+    out = sm.update(gait_inputs(DT, left, right, centre, cmd=sideways, name="sfpe"))
+    assert out.state_name == "Stand" and out.status == "lateral cmd_vel clipped"
+    diagonal = tuple(0.1 * forward + 0.1 * side)
+    for k in range(2, 40):
+        out = sm.update(gait_inputs(k * DT, left, right, centre, cmd=diagonal, name="sfpe"))
+    assert out.state_name == "Lean" and out.status == "lateral cmd_vel clipped"
+    # the COM is led along the heading only
+    v = out.com_velocity[:2]
+    assert np.dot(v, forward) > 0.0 and abs(np.dot(v, side)) < 1e-9
+    ahead = tuple(0.1 * forward + 0.01 * side)  # a few degrees off: clipped, not reported
+    out = sm.update(gait_inputs(40 * DT, left, right, centre, cmd=ahead, name="sfpe"))
+    assert out.status == "ok"
+    relaxed = machine(walk_reference="sfpe", max_lateral_walk_speed=0.2)
+    relaxed.update(gait_inputs(0.0, left, right, centre, cmd=sideways, name="sfpe"))
+    out = relaxed.update(gait_inputs(DT, left, right, centre, cmd=sideways, name="sfpe"))
+    assert out.state_name == "Lean" and out.status == "ok"
+
+
 @pytest.mark.parametrize("accel", [0.1, 0.5])
 def test_walking_velocity_follows_cmd_vel_at_the_acceleration_limit(accel):
     """Lean while walking, S held at the support centre: the COM velocity target is

@@ -213,6 +213,25 @@ def test_malformed_input_is_dropped_and_counted(ros) -> None:  # type: ignore[no
     got["diag"].clear()
     assert wait_for(counted, spin, 5), diag_values(got["diag"][-1]) if got["diag"] else None
 
+    # walking sideways is not supported: the lateral part is clipped, said and counted
+    sideways = Twist()
+    sideways.linear.y = 0.1
+    pubs["cmd_vel"].publish(sideways)
+    time.sleep(0.3)
+    _send(pubs, tick, base + 4 * TICK)
+    assert wait_for(lambda: len(got["targets"]) == 4, spin, 10)
+    pubs["cmd_vel"].publish(Twist())  # the later tests run without a command
+    time.sleep(0.3)
+    got["diag"].clear()
+
+    def clipped() -> bool:
+        v = diag_values(got["diag"][-1]) if got["diag"] else {}
+        return v.get("status") == "lateral cmd_vel clipped" and (
+            int(v.get("lateral_cmd_vel_clipped", "0")) >= 1
+        )
+
+    assert wait_for(clipped, spin, 5), diag_values(got["diag"][-1]) if got["diag"] else None
+
 
 def test_parameters_are_checked_by_the_library_and_applied_live(ros) -> None:  # type: ignore[no-untyped-def]
     """Set-parameters goes through GaitParameters: a negative gain or Drop/Swing thresholds
