@@ -15,7 +15,7 @@ gait_node:
     max_height_lead: 0.01       # m, |c_target_z - c_z| bound (no hop back to Stand height)
     single_support_height_lead: 0.0  # m, the same bound upwards in Lift/Swing/Drop (0 = hold or sink)
     continuous_walking: true    # walking: the rear foot steps right after Settle
-    walk_start_lead: 0.07       # m, walking from rest: first step once S is this far ahead (0 = when S leaves the polygon; mid-swing grids 314 -> 329 of 384)
+    walk_start_lead: 0.07       # m, walking from rest: first step once S is this far ahead (0 = when S leaves the polygon; first-step mid-swing grid 98 -> 105 of 128)
     max_lateral_walk_speed: 0.0  # m/s, cmd_vel across the heading is clipped to this (walking sideways is not supported)
     com_height: 0.0             # m, 0 = height measured at start
     filter_time_constant: 0.02  # s, first-order low-pass on S

@@ -202,11 +202,13 @@ class GaitParameters:
             when S leaves the support polygon, the thesis's lean-until-falling). Leaning until
             S left the 0.2 m long polygon took 1.5 s at 0.1 m/s and made the first step a
             lunge (the COM at 0.33 m/s in its swing, 0.15 m/s in steady walking), and a push in
-            that step fell from 4–6 N·s sideways. Mid-swing grids at 0.1 m/s, ICP + SFPE
-            walker cells of 128: 0.07 (the COM at most 0.19 m/s): first step 98 → 105, steady
-            walking pushed after 3 s 109 → 112 and after 3.2 s 107 → 112; 0.05: 98 → 112, but
-            steady 109 → 104 and 107 → 102. Cost: 20 s walks at 0.27–0.355 m/s 36 → 33 of 36
-            (0.33, 0.345 and 0.35 m/s fell at 9–14 s; 0.30 walks); 10 s sweeps 57 of 57.
+            that step fell from 4–6 N·s sideways. Mid-swing grids at 0.1 m/s, ICP / SFPE walker
+            cells of 64 on the two impulse grids: with 0.07 (the COM at most 0.19 m/s) first
+            step 53 / 52 and 53 / 47 (was 50 / 48 and 47 / 46), steady walking (pushed after
+            3 s) 58 / 54 and 52 / 50 (was 56 / 53 and 54 / 50); with 0.05 first step 56 / 56
+            and 52 / 50 but steady 53 / 51 and 50 / 45. Cost: 20 s walks at 0.27–0.355 m/s
+            36 → 33 of 36 (0.33, 0.345 and 0.35 m/s fell at 9–14 s; 0.30 walks); 10 s sweeps
+            57 of 57.
         max_height_lead: bound on |c_target,z − c_z| [m]: after a long step the COM sits
             low; returning to the Stand height is rate-limited so the stance leg never
             extends fast enough to hop off the ground.
