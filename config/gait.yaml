@@ -70,6 +70,7 @@ gait_node:
     ground_height: 0.0          # m
     step_margin: 0.01           # m, S this far outside the support polygon needs a step
     hover_height: 0.01          # m, standing: a foot this close to the ground counts for that polygon (grid 120 -> 132/144)
+    walk_bounce_height: 0.01    # m, walking: the foot that landed last, this close to the ground, bounced (not chosen again for being in the air)
 
 # ---- node only (balance_estimators/nodes/gait_node.py) ---------------------------------
 # Keys of the ROS node that GaitParameters does not have. They sit in a second section for the

@@ -206,9 +206,9 @@ class GaitParameters:
             cells of 64 on the two impulse grids: with 0.07 (the COM at most 0.19 m/s) first
             step 53 / 52 and 53 / 47 (was 50 / 48 and 47 / 46), steady walking (pushed after
             3 s) 58 / 54 and 52 / 50 (was 56 / 53 and 54 / 50); with 0.05 first step 56 / 56
-            and 52 / 50 but steady 53 / 51 and 50 / 45. Cost: 20 s walks at 0.27–0.355 m/s
-            36 → 33 of 36 (0.33, 0.345 and 0.35 m/s fell at 9–14 s; 0.30 walks); 10 s sweeps
-            57 of 57.
+            and 52 / 50 but steady 53 / 51 and 50 / 45. It cost 20 s walks at 0.27–0.355 m/s
+            (36 → 33 of 36: a foot that bounced off stepped again) until
+            ``walk_bounce_height`` (36 of 36); 10 s sweeps 57 of 57.
         max_height_lead: bound on |c_target,z − c_z| [m]: after a long step the COM sits
             low; returning to the Stand height is rate-limited so the stance leg never
             extends fast enough to hop off the ground.

@@ -89,6 +89,11 @@ class TransitionParameters:
             Standing full grid (16 directions × 8–16 N·s): 120 → 132 of 144 survived with
             0.01 m (130 with 0.005); while walking it cost the sweep 6.4 → 4.8 s, so it is
             off there.
+        walk_bounce_height: walking, a foot that landed last and is out of contact at most
+            this high above the ground has bounced off; it is not chosen to step again just
+            because it is the one in the air (TakeStep decides) [m] (0 = off). At 0.33–0.35
+            m/s the front foot lost contact 0.2 s after touchdown, stepped again, and the rear
+            foot was left a 0.48 m catch at 0.65 m/s (fell at 9–14 s).
     """
 
     tie_tolerance: float = 0.005
@@ -105,6 +110,7 @@ class TransitionParameters:
     ground_height: float = 0.0
     step_margin: float = 0.01
     hover_height: float = 0.01
+    walk_bounce_height: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -176,7 +182,8 @@ def choose_swing_foot(inp: TransitionInputs) -> Foot:
     long recovery step the trailing leg cannot reach the ground, and TakeStep then picked the
     loaded front foot, whose lift timed out while the robot sank (9 N·s from behind fell so).
     Measured on the standing push grid (16 directions × 8–16 N·s, 144 runs): 90 → 99
-    survived, 76 → 80 ending at rest; walking sweep 4.7 → 4.9 s.
+    survived, 76 → 80 ending at rest; walking sweep 4.7 → 4.9 s. Not, walking, when the
+    foot in the air is the one that landed last and has only bounced off (`bounced`).
 
     Except, standing, when the other foot only hovers (within ``hover_height``) and S is
     across the loaded foot (`wrong_foot`): a sideways push has tipped the robot onto the
@@ -192,11 +199,25 @@ def choose_swing_foot(inp: TransitionInputs) -> Foot:
         airborne = Foot.RIGHT if inp.left.in_contact else Foot.LEFT
         if hovering(airborne, inp) and wrong_foot(airborne, probe):
             return airborne.other
-        return airborne
+        if not bounced(airborne, inp):
+            return airborne
     first = Foot.LEFT if take_step(Foot.LEFT, inp) else Foot.RIGHT
     if wrong_foot(first, probe):
         return first.other
     return first
+
+
+def bounced(foot: Foot, inp: TransitionInputs) -> bool:
+    """Walking, `foot` landed last (the tie-breaker is the other foot) and is out of contact
+    but within ``walk_bounce_height`` of the ground: it bounced off, it was not lifted."""
+    f = inp.foot(foot)
+    return (
+        inp.params.walk_bounce_height > 0.0
+        and walking(inp)
+        and not f.in_contact
+        and foot is inp.tie_breaker.other
+        and f.clearance(inp.params.ground_height) <= inp.params.walk_bounce_height
+    )
 
 
 def hovering(foot: Foot, inp: TransitionInputs) -> bool:

@@ -209,7 +209,31 @@ def test_choose_swing_foot_steps_with_the_loaded_foot_when_the_hovering_one_woul
     raised = make_foot(0.0, -0.07, 0.08, in_contact=False)
     assert tr.choose_swing_foot(inputs(right=raised, reference_point=out_left)) is Foot.RIGHT
     walk = np.array([0.1, 0.0, 0.0])
-    moving = inputs(right=hovering, reference_point=out_left, commanded_velocity=walk)
+    moving = inputs(
+        right=hovering, reference_point=out_left, commanded_velocity=walk, tie_breaker=Foot.RIGHT
+    )  # (the left foot landed last: the right one is the trailing foot, not a bounce)
     assert tr.choose_swing_foot(moving) is Foot.RIGHT
     between = inputs(right=hovering, reference_point=np.array([0.02, 0.0, 0.0]))
     assert tr.choose_swing_foot(between) is Foot.RIGHT
+
+
+def test_walking_a_foot_that_bounced_off_after_landing_is_not_chosen_again():
+    """Walking, the front (left) foot landed last and lost contact 5 mm up: it bounced; TakeStep
+    picks the rear right foot (further from S ahead) instead of stepping the left one again.
+    The same foot 3 cm up, or the trailing foot in the air, or standing: the airborne one."""
+    walk = np.array([0.1, 0.0, 0.0])
+    right_behind = make_foot(-0.1, -0.07)
+    ahead = np.array([0.2, 0.0, 0.0])
+    front = make_foot(0.1, 0.07, 0.055, in_contact=False)
+    kw = dict(right=right_behind, reference_point=ahead, commanded_velocity=walk)
+    bounced = inputs(left=front, tie_breaker=Foot.RIGHT, **kw)  # left landed last
+    assert tr.bounced(Foot.LEFT, bounced)
+    assert tr.choose_swing_foot(bounced) is Foot.RIGHT
+    lifted = inputs(left=make_foot(0.1, 0.07, 0.08, in_contact=False), tie_breaker=Foot.RIGHT, **kw)
+    assert tr.choose_swing_foot(lifted) is Foot.LEFT
+    trailing = inputs(left=front, tie_breaker=Foot.LEFT, **kw)  # right landed last
+    assert tr.choose_swing_foot(trailing) is Foot.LEFT
+    standing = inputs(left=front, right=right_behind, reference_point=ahead, tie_breaker=Foot.RIGHT)
+    assert tr.choose_swing_foot(standing) is Foot.LEFT
+    off = dataclasses.replace(bounced, params=tr.TransitionParameters(walk_bounce_height=0.0))
+    assert tr.choose_swing_foot(off) is Foot.LEFT
