@@ -589,7 +589,14 @@ class TestLockstep:
             assert lockstep.wait(lambda: int(_status(lockstep)["step_count"]) > 200)
         finally:
             set_pacing("lockstep")
+        # The fast clock's chunk in flight may still land after the parameter service
+        # answered (CI once read 2666 then 2692): stopped means the count settles.
         k = int(_status(lockstep)["step_count"])
+        for _ in range(20):
+            now = int(_status(lockstep)["step_count"])
+            if now == k:
+                break
+            k = now
         assert int(_status(lockstep)["step_count"]) == k
         assert lockstep.call("/sim/step", StepSim.Request(steps=4)).step_count == k + 4
         lockstep.node.destroy_client(client)
