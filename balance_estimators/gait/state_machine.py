@@ -620,6 +620,12 @@ class GaitStateMachine:
         off = float(np.linalg.norm(self._relative_stance(inp) - self._nominal_stance))
         return off > p.realign_distance and t - self._rest_since + TIME_TOLERANCE >= p.realign_delay
 
+    def _start_push(self, foot: Foot, t: float) -> None:
+        """Leave Stand/Lean for F Push: both feet held where their plans are now."""
+        for f in (Foot.LEFT, Foot.RIGHT):
+            self._plans[f].hold_at(self._plans[f].sample(t))
+        self._enter(GaitState.PUSH, foot, t)
+
     def _enter(self, state: GaitState, foot: Foot, t: float) -> None:
         self.state = state
         self.foot = foot
@@ -988,15 +994,11 @@ class GaitStateMachine:
                         f: float(np.dot(inp.foot(f).centre, u)) for f in (Foot.LEFT, Foot.RIGHT)
                     }
                     rear = min(ahead, key=ahead.__getitem__)
-                    for f in (Foot.LEFT, Foot.RIGHT):
-                        self._plans[f].hold_at(self._plans[f].sample(t))
-                    self._enter(GaitState.PUSH, rear, t)
+                    self._start_push(rear, t)
                     return
             if walk and stepping and state is GaitState.LEAN and self._walk_start(inp, tin):
                 foot = tr.choose_swing_foot(tin)
-                for f in (Foot.LEFT, Foot.RIGHT):
-                    self._plans[f].hold_at(self._plans[f].sample(t))
-                self._enter(GaitState.PUSH, foot, t)
+                self._start_push(foot, t)
                 return
             if need:
                 if self._need_since is None:
@@ -1008,15 +1010,11 @@ class GaitStateMachine:
             confirmed = need and t - since + TIME_TOLERANCE >= confirm
             if stepping and confirmed:
                 foot = tr.choose_swing_foot(tin)
-                for f in (Foot.LEFT, Foot.RIGHT):
-                    self._plans[f].hold_at(self._plans[f].sample(t))
-                self._enter(GaitState.PUSH, foot, t)
+                self._start_push(foot, t)
             elif state is GaitState.STAND and self._realign_wanted(inp, tin, t):
                 foot = self._realign_foot(inp, tin)
                 self._realign_target = self._realign_goal(inp, foot)
-                for f in (Foot.LEFT, Foot.RIGHT):
-                    self._plans[f].hold_at(self._plans[f].sample(t))
-                self._enter(GaitState.PUSH, foot, t)
+                self._start_push(foot, t)
             elif state is GaitState.STAND and walk:
                 self._desired = tin.reference_point.copy()
                 self._enter(GaitState.LEAN, Foot.NONE, t)
