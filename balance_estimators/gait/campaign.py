@@ -7,7 +7,9 @@ left) with increasing impulse J, applied
 * ``standing``: at t = 0.3 s while standing still, and
 * ``walking``: at the first Swing entry after t = ``walk_push_after`` (1 s by default: the
   first step of the walk from standing, which falls out of a 1.5 s lean; later times push
-  during steady walking) while walking at ``walk_speed`` (commanded from t = 0.3 s),
+  during steady walking) while walking at ``walk_speed`` (commanded from t = 0.3 s);
+  ``walk_swing_foot`` ("left" / "right") pushes at the first Swing of that foot instead, so
+  that a grid pushes in one phase of the gait whatever the push time,
 
 for each stepping reference (``sfpe``, ``fpe3d``, ``icp``) and for leaning only (``lean``,
 stepping disabled). One task = one (condition, reference, direction) series, run with
@@ -40,9 +42,12 @@ from concurrent.futures import (
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from balance_estimators.gait.runner import RunResult
 
 __all__ = ["CampaignTask", "SeriesResult", "main", "run_series", "summarize", "tasks_for"]
 
@@ -67,6 +72,7 @@ class CampaignTask:
     controller: str = "qp"
     gait: tuple[tuple[str, Any], ...] = ()
     qp: tuple[tuple[str, Any], ...] = ()
+    walk_swing_foot: str = "any"
 
 
 @dataclass(frozen=True)
@@ -83,6 +89,8 @@ class SeriesResult:
             machine starts only after standing at rest).
         pushed_at: per impulse tried, when the push started [s] (None: never applied — a
             walking run that did not reach a Swing after ``walk_push_after``).
+        pushed_swing_foot: per impulse tried, the foot swinging when the push started
+            ("left", "right"; None: standing, or never applied).
         largest_survived: largest J [N·s] survived before the first fall (0 if none).
         error: the exception text if the series could not run (then it counts as 0).
     """
@@ -94,6 +102,7 @@ class SeriesResult:
     error: str | None = None
     at_rest: tuple[bool, ...] = ()
     pushed_at: tuple[float | None, ...] = ()
+    pushed_swing_foot: tuple[str | None, ...] = ()
 
 
 def tasks_for(
@@ -108,6 +117,7 @@ def tasks_for(
     gait: dict[str, Any] | None = None,
     qp: dict[str, Any] | None = None,
     walk_push_after: float = 1.0,
+    walk_swing_foot: str = "any",
 ) -> list[CampaignTask]:
     """The grid of series (impulses sorted increasing)."""
     js = tuple(sorted(float(j) for j in impulses))
@@ -124,6 +134,7 @@ def tasks_for(
             controller=controller,
             gait=tuple(sorted((gait or {}).items())),
             qp=tuple(sorted((qp or {}).items())),
+            walk_swing_foot=walk_swing_foot,
         )
         for c in conditions
         for r in references
@@ -142,6 +153,7 @@ def run_series(task: CampaignTask) -> SeriesResult:
     steps: list[int] = []
     at_rest: list[bool] = []
     pushed_at: list[float | None] = []
+    pushed_swing: list[str | None] = []
     best = 0.0
     stepping = task.reference != "lean"
     reference = task.reference if stepping else "sfpe"
@@ -153,7 +165,15 @@ def run_series(task: CampaignTask) -> SeriesResult:
             cmd: tuple[tuple[float, float, float], ...] = ()
             duration = task.duration
         else:
-            pushes = [Push(task.walk_push_after, force, PUSH_DURATION, during="swing")]
+            pushes = [
+                Push(
+                    task.walk_push_after,
+                    force,
+                    PUSH_DURATION,
+                    during="swing",
+                    swing_foot=task.walk_swing_foot,
+                )
+            ]
             cmd = ((0.3, task.walk_speed, 0.0),)
             duration = task.duration + task.walk_push_after
         r = run(
@@ -177,6 +197,9 @@ def run_series(task: CampaignTask) -> SeriesResult:
         steps.append(r.steps_taken)
         at_rest.append(ok and r.came_to_rest)
         pushed_at.append(float(r.pushes[0][0]) if r.pushes else None)
+        pushed_swing.append(
+            _swinging_at(r, r.pushes[0][0]) if r.pushes and task.condition == "walking" else None
+        )
         if all(survived):
             best = J
         elif not task.full_grid:
@@ -188,7 +211,14 @@ def run_series(task: CampaignTask) -> SeriesResult:
         best,
         at_rest=tuple(at_rest),
         pushed_at=tuple(pushed_at),
+        pushed_swing_foot=tuple(pushed_swing),
     )
+
+
+def _swinging_at(r: RunResult, t: float) -> str | None:
+    """The foot swinging at time `t` of run `r` (None in double support)."""
+    i = min(int(np.searchsorted(r.time, t - 1e-9)), len(r.time) - 1)
+    return {"left": "right", "right": "left"}.get(r.stance[i])
 
 
 def summarize(results: Sequence[SeriesResult], mass: float) -> dict[str, Any]:
@@ -206,6 +236,7 @@ def summarize(results: Sequence[SeriesResult], mass: float) -> dict[str, Any]:
             "steps": list(r.steps),
             "at_rest": list(r.at_rest),
             "pushed_at_s": list(r.pushed_at),
+            "pushed_swing_foot": list(r.pushed_swing_foot),
             "error": r.error,
         }
         out.setdefault(t.condition, {}).setdefault(t.reference, {})[f"{t.direction_deg:g}"] = entry
@@ -290,6 +321,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="walking: push at the first Swing entry after this time [s] (1 s: the first "
         "step of the walk; later: steady walking)",
     )
+    ap.add_argument(
+        "--walk-swing-foot",
+        choices=("any", "left", "right"),
+        default="any",
+        help="walking: push at the first Swing of this foot after --walk-push-after "
+        "(any: whichever swings first)",
+    )
     ap.add_argument("--executor", choices=("process", "thread", "dask"), default="process")
     ap.add_argument("--scheduler", type=str, default=None, help="Dask scheduler address")
     ap.add_argument("--workers", type=int, default=max(1, (os.cpu_count() or 2) - 1))
@@ -335,6 +373,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.gait,
         args.qp,
         args.walk_push_after,
+        args.walk_swing_foot,
     )
     mass = load_robot(resolve_model("biped")).mass
     results: list[SeriesResult] = []

@@ -39,6 +39,7 @@ __all__ = ["Push", "RunResult", "Scenario", "run"]
 
 FloatArray = NDArray[np.float64]
 POINTS = ("icp", "dcm", "fpe3d", "gfpe", "sfpe")
+SWING_FEET = ("any", "left", "right")
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,10 @@ class Push:
         body: body name (default the torso).
         point: application point in the body frame [m].
         during: "time" = at ``time``; "swing" = at the first Swing entry after ``time``.
+        swing_foot: with ``during="swing"``, only a Swing of this foot ("left", "right";
+            "any" = whichever swings first): pushing toward the stance side and toward the
+            swing side are different tests, and the first swing after ``time`` alternates
+            between the feet as ``time`` or the gait changes.
     """
 
     time: float
@@ -60,6 +65,15 @@ class Push:
     body: str = "torso"
     point: tuple[float, float, float] = (0.0, 0.0, 0.0)
     during: str = "time"
+    swing_foot: str = "any"
+
+    def __post_init__(self) -> None:
+        if self.during not in ("time", "swing"):
+            raise ValueError(f'push "during" must be "time" or "swing"; got "{self.during}"')
+        if self.swing_foot not in SWING_FEET:
+            raise ValueError(
+                f"push swing_foot must be one of {list(SWING_FEET)}; got {self.swing_foot!r}"
+            )
 
     @property
     def impulse(self) -> FloatArray:
@@ -305,7 +319,8 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         sim.set_command(cmd.positions, cmd.joint_names, cmd.velocities, cmd.efforts)
         tg = cmd.targets
         if tg.state is GaitState.SWING and last_state != GaitState.SWING.value:
-            for p in [p for p in swing_pushes if t >= p.time]:
+            swinging = tg.swing_foot.label
+            for p in [p for p in swing_pushes if t >= p.time and p.swing_foot in ("any", swinging)]:
                 sim.apply_push(p.body, p.force, p.point, p.duration)
                 applied.append((t, np.asarray(p.force, dtype=float), p.duration))
                 swing_pushes.remove(p)

@@ -222,6 +222,10 @@ class GaitParameters:
             0.06 s with the IK; with the momentum QP 6.5 s at 0.06, 6.5 at 0.02, 7.3 at
             0.04); standing push recovery wants the short one (full grid 99 → 87/144).
         median_window: samples of the running median applied before the low-pass (1 = off).
+            Against the SFPE's swing-leg oscillations while walking (thesis Fig. 3.7) 5 and
+            7 samples were tried: three mid-swing grids, both walkers, 325 → 321 and 315 of
+            384 survived (the SFPE walker's first step 52 → 55 and 54 of 64, steady grids
+            worse), so it stays off.
         estimate_timeout: hold Stand after this long without a valid estimate [s].
         walk_offset: tracking point behind S when walking [m].
         walk_lateral_lookahead: while walking, from Push to Drop the tracking point's offset
@@ -423,9 +427,10 @@ class GaitParameters:
         ):
             if not getattr(self, name) > 0.0:
                 raise ConfigError(f"{name} must be > 0; got {getattr(self, name)}")
-        n = self.realign_attempts
-        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
-            raise ConfigError(f"realign_attempts must be an integer ≥ 0; got {n!r}")
+        for name, least in (("realign_attempts", 0), ("median_window", 1)):
+            n = getattr(self, name)
+            if isinstance(n, bool) or not isinstance(n, int) or n < least:
+                raise ConfigError(f"{name} must be an integer ≥ {least}; got {n!r}")
         p = self.transitions
         if p.pushed_away_distance <= p.at_fpe_distance:
             raise ConfigError(
@@ -688,7 +693,7 @@ class GaitStateMachine:
         est = inp.estimates.get(self._active_reference(inp))
         if est is not None and est.valid and np.all(np.isfinite(est.point)):
             self._recent.append(np.asarray(est.point, dtype=float))
-            if len(self._recent) > max(1, p.median_window):
+            if len(self._recent) > p.median_window:
                 self._recent.pop(0)
             # Median pre-filter: rejects the few-sample jumps of the raw point (e.g. the SFPE
             # switching between its no-step and step branches), then the first-order low-pass.

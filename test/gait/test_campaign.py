@@ -80,3 +80,28 @@ def test_walking_push_time_is_a_task_field_and_moves_the_push():
     assert res.survived == (True,)
     (t_push,) = res.pushed_at
     assert t_push is not None and 2.0 <= t_push < 3.0
+
+
+def test_walking_series_can_push_during_a_chosen_foot_s_swing():
+    """``walk_swing_foot`` pushes at the first Swing of that foot after ``walk_push_after``,
+    and every walking series records which foot was swinging: left and right pushes from
+    the same time land in consecutive swings (different times), each in the foot asked for;
+    "any" takes whichever comes first, the earlier of the two."""
+    from balance_estimators.gait.campaign import run_series
+
+    base = CampaignTask("walking", "icp", 0.0, (1.0,), duration=1.0, walk_speed=0.1,
+                        walk_push_after=2.0)  # fmt: skip
+    runs = {
+        foot: run_series(dataclasses.replace(base, walk_swing_foot=foot))
+        for foot in ("any", "left", "right")
+    }
+    assert runs["left"].pushed_swing_foot == ("left",)
+    assert runs["right"].pushed_swing_foot == ("right",)
+    t = {foot: r.pushed_at[0] for foot, r in runs.items()}
+    assert all(v is not None and v >= 2.0 for v in t.values())
+    assert t["left"] != t["right"]
+    assert t["any"] == min(t["left"], t["right"])  # type: ignore[type-var]
+    first = min(("left", "right"), key=t.__getitem__)
+    assert runs["any"].pushed_swing_foot == (first,)
+    doc = summarize([runs["left"]], mass=30.0)
+    assert doc["walking"]["icp"]["0"]["pushed_swing_foot"] == ["left"]

@@ -20,6 +20,16 @@ def sim():
     return Simulation("biped", keyframe="standing", viewer=False)
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [({"during": "stance"}, '"time" or "swing"'), ({"swing_foot": "both"}, "'any', 'left'")],
+)
+def test_a_push_with_an_unknown_phase_or_foot_is_refused_with_the_choices(kwargs, message):
+    """Push(during=…, swing_foot=…) outside the known values is a ValueError naming them."""
+    with pytest.raises(ValueError, match=message):
+        Push(1.0, (10.0, 0.0, 0.0), **{"during": "swing", **kwargs})
+
+
 def test_quiet_standing_for_five_seconds_stays_up(sim):
     """No disturbance: 5 s in Stand, COM drifts < 1 cm horizontally and < 1 cm in height."""
     r = run(scenario(duration=5.0), sim)

@@ -180,6 +180,26 @@ def test_reference_is_low_pass_filtered():
     assert out.reference_point[0] == pytest.approx(0.1 * (1 - np.exp(-1)), rel=0.05)
 
 
+@pytest.mark.parametrize(("window", "passed"), [(1, True), (5, False)])
+def test_a_one_sample_spike_in_s_is_rejected_by_the_running_median(window, passed):
+    """No low-pass: one sample 0.2 m off passes straight through with median_window 1 and
+    is rejected by a median over 5 samples; the next sample back on the line is followed."""
+    sm = machine(filter_time_constant=0.0, median_window=window, stepping_enabled=False)
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    for k in range(5):
+        sm.update(gait_inputs(k * DT, left, right, [0.01, 0.0, 0.0]))
+    out = sm.update(gait_inputs(5 * DT, left, right, [0.2, 0.0, 0.0]))
+    assert out.reference_point[0] == pytest.approx(0.2 if passed else 0.01)
+    out = sm.update(gait_inputs(6 * DT, left, right, [0.01, 0.0, 0.0]))
+    assert out.reference_point[0] == pytest.approx(0.01)
+
+
+@pytest.mark.parametrize("value", [0, 2.5, True])
+def test_a_median_window_that_is_not_a_positive_integer_is_refused(value):
+    with pytest.raises(ConfigError, match="median_window must be an integer ≥ 1"):
+        GaitParameters(median_window=value)
+
+
 def test_estimate_timeout_holds_stand_and_reports_it():
     """No estimate for longer than the timeout → Stand, estimate_ok False, status says so."""
     sm = machine(estimate_timeout=0.1)
