@@ -26,6 +26,9 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
+from numpy.typing import NDArray
+
 if TYPE_CHECKING:
     from balance_estimators.gait.runner import RunResult
 
@@ -195,8 +198,21 @@ def run_demo(out_root: Path, quick: bool) -> int:
     print(f"\nwalking at {WALK_SPEED} m/s for {walk_time} s: {walk}")
     print(f"outcome: {'survived' if result.survived else 'fell'}, {result.steps_taken} steps, "
           f"wall time {result.wall_time:.1f} s")  # fmt: skip
+    print(landing_summary(result.landing_errors))
     print(f"bag:  {mcap}\nplot: {png}")
     return 0
+
+
+def landing_summary(errors: NDArray[np.float64]) -> str:
+    """How far from where they were sent the feet landed (median and worst over the steps)."""
+    e = np.linalg.norm(np.asarray(errors, dtype=float).reshape(-1, 2), axis=1)
+    e = e[np.isfinite(e)]
+    if not e.size:
+        return "footsteps: none landed"
+    return (
+        f"footsteps landed {100 * np.median(e):.1f} cm (median; worst {100 * e.max():.1f} cm) "
+        f"from where the gait sent them, over {e.size} steps"
+    )
 
 
 def print_states(states: Path) -> int:

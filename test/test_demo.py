@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from balance_estimators import demo
@@ -24,6 +25,14 @@ def test_quick_demo_writes_a_bag_a_plot_and_a_summary(
     assert len(rows) == len(demo.pushes_for(quick=True))
     assert str(mcaps[0]) in out and str(bag / "demo.png") in out
     assert "walking at" in out
+    assert "footsteps landed" in out and "from where the gait sent them" in out
+
+
+def test_landing_summary_gives_the_median_and_the_worst_in_cm() -> None:
+    errors = np.array([[0.01, 0.0], [0.0, -0.03], [np.nan, np.nan], [0.02, 0.0]])
+    text = demo.landing_summary(errors)
+    assert "2.0 cm (median; worst 3.0 cm)" in text and "over 3 steps" in text
+    assert demo.landing_summary(np.zeros((0, 2))) == "footsteps: none landed"
 
 
 def test_states_mode_prints_every_estimator(capsys: pytest.CaptureFixture[str]) -> None:

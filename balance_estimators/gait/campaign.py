@@ -91,6 +91,8 @@ class SeriesResult:
             walking run that did not reach a Swing after ``walk_push_after``).
         pushed_swing_foot: per impulse tried, the foot swinging when the push started
             ("left", "right"; None: standing, or never applied).
+        max_landing_error: per impulse tried, the largest distance of a sole at touchdown
+            from where the foot was sent [m] (`RunResult.landing_errors`; None: no step).
         largest_survived: largest J [N·s] survived before the first fall (0 if none).
         error: the exception text if the series could not run (then it counts as 0).
     """
@@ -103,6 +105,7 @@ class SeriesResult:
     at_rest: tuple[bool, ...] = ()
     pushed_at: tuple[float | None, ...] = ()
     pushed_swing_foot: tuple[str | None, ...] = ()
+    max_landing_error: tuple[float | None, ...] = ()
 
 
 def tasks_for(
@@ -154,6 +157,7 @@ def run_series(task: CampaignTask) -> SeriesResult:
     at_rest: list[bool] = []
     pushed_at: list[float | None] = []
     pushed_swing: list[str | None] = []
+    landing: list[float | None] = []
     best = 0.0
     stepping = task.reference != "lean"
     reference = task.reference if stepping else "sfpe"
@@ -197,6 +201,9 @@ def run_series(task: CampaignTask) -> SeriesResult:
         steps.append(r.steps_taken)
         at_rest.append(ok and r.came_to_rest)
         pushed_at.append(float(r.pushes[0][0]) if r.pushes else None)
+        errors = np.linalg.norm(r.landing_errors, axis=1)
+        errors = errors[np.isfinite(errors)]
+        landing.append(float(errors.max()) if errors.size else None)
         pushed_swing.append(
             _swinging_at(r, r.pushes[0][0]) if r.pushes and task.condition == "walking" else None
         )
@@ -212,6 +219,7 @@ def run_series(task: CampaignTask) -> SeriesResult:
         at_rest=tuple(at_rest),
         pushed_at=tuple(pushed_at),
         pushed_swing_foot=tuple(pushed_swing),
+        max_landing_error=tuple(landing),
     )
 
 
@@ -237,6 +245,7 @@ def summarize(results: Sequence[SeriesResult], mass: float) -> dict[str, Any]:
             "at_rest": list(r.at_rest),
             "pushed_at_s": list(r.pushed_at),
             "pushed_swing_foot": list(r.pushed_swing_foot),
+            "max_landing_error_m": list(r.max_landing_error),
             "error": r.error,
         }
         out.setdefault(t.condition, {}).setdefault(t.reference, {})[f"{t.direction_deg:g}"] = entry

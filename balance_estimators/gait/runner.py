@@ -153,6 +153,9 @@ class RunResult:
         realigning: (n,) a voluntary step back to the reset stance is under way.
         footsteps: (time [s], foot label, sole centre (3,) [m]) per completed step.
         realign_footsteps: the same for the voluntary steps back to the reset stance.
+        landing_errors: (steps, 2) per footstep, the sole centre at touchdown minus where the
+            foot was sent (the Drop target; the swing target if it touched down in Swing),
+            x and y [m]: how well the whole-body controller placed the feet.
         pushes: the pushes actually applied: (start time [s], force (3,) [N], duration [s]).
         survived: the robot did not fall.
         fell_at: fall time [s] or None.
@@ -177,6 +180,7 @@ class RunResult:
     realigning: NDArray[np.bool_]
     footsteps: tuple[tuple[float, str, FloatArray], ...]
     realign_footsteps: tuple[tuple[float, str, FloatArray], ...]
+    landing_errors: FloatArray
     pushes: tuple[tuple[float, FloatArray, float], ...]
     survived: bool
     fell_at: float | None
@@ -370,6 +374,7 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         realigning=np.asarray(rows["realigning"], dtype=bool),
         footsteps=footsteps,
         realign_footsteps=realign,
+        landing_errors=np.asarray(controller.gait.landing_errors, dtype=float).reshape(-1, 2),
         pushes=tuple(applied),
         survived=fell_at is None,
         fell_at=fell_at,

@@ -555,6 +555,9 @@ class GaitStateMachine:
         self._rest_since: float | None = None
         self.steps_taken = 0
         self.footsteps: list[tuple[float, Foot, FloatArray]] = []
+        # per footstep: measured sole centre at touchdown − where the foot was sent (the Drop
+        # target; the swing target when it touched down in Swing), x and y [m]
+        self.landing_errors: list[FloatArray] = []
         self.realign_steps = 0
         self.realign_footsteps: list[tuple[float, Foot, FloatArray]] = []
         self.realign_timeouts = 0  # in a row, since the last step
@@ -670,6 +673,7 @@ class GaitStateMachine:
         self._rest_since = None
         self.steps_taken = 0
         self.footsteps = []
+        self.landing_errors = []
         self.realign_steps = 0
         self.realign_footsteps = []
         self.realign_timeouts = 0
@@ -1198,6 +1202,9 @@ class GaitStateMachine:
         else:
             self.steps_taken += 1
             self.footsteps.append((t, F, inp.foot(F).centre.copy()))
+            sent = self._planned_target  # the Drop target, or the swing's (touched down)
+            error = np.full(2, np.nan) if sent is None else (inp.foot(F).centre - sent)[:2]
+            self.landing_errors.append(np.asarray(error, dtype=float).copy())
         self._tie_breaker = F.other
         self._planned_target = None
         # Both feet are held flat exactly at the ground: a target below it (press depth) is

@@ -17,8 +17,9 @@ defaults in the ``gait_node:`` section of ``config/gait.yaml``, changeable at ru
 checked by ``GaitParameters``) plus the node-only keys of its ``/**/gait_node:`` section.
 
 Bad input never kills the node; each case is counted on ``/diagnostics`` (with the state,
-stance, steps taken, steps back to the stance and the machine's status) and logged at most
-every 5 s:
+stance, steps taken, steps back to the stance, the landing error of the last step and the
+median over all steps — the sole centre at touchdown from where the foot was sent, m — and
+the machine's status) and logged at most every 5 s:
 
 * an estimate with NaN/inf in its COM or balance points is dropped (the tick runs without it);
 * an estimate, joint state or contacts that cannot be converted, or an estimate without a
@@ -37,7 +38,11 @@ out of order until time passes the last tick again; restart the node after a res
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
 
 from balance_estimators.gait.state_machine import REFERENCES, WALK_REFERENCES, GaitParameters
 from balance_estimators.gait.transitions import TransitionParameters
@@ -83,6 +88,18 @@ NODE_PARAMS = [
 ]
 PARAMS = GAIT_PARAMS + NODE_PARAMS
 GAIT_KEYS = frozenset(s.name for s in GAIT_PARAMS)
+
+
+def landing_error_values(errors: Sequence[NDArray[np.float64]]) -> dict[str, str]:
+    """/diagnostics values: the last step's landing error and the median over all steps [m]
+    ("n/a" before the first step with a known target)."""
+    norms = [float(np.hypot(e[0], e[1])) for e in errors if np.all(np.isfinite(e))]
+    if not norms:
+        return {"last_landing_error_m": "n/a", "median_landing_error_m": "n/a"}
+    return {
+        "last_landing_error_m": f"{norms[-1]:.3f}",
+        "median_landing_error_m": f"{float(np.median(norms)):.3f}",
+    }
 
 
 def gait_parameters(values: dict[str, Any]) -> GaitParameters:
@@ -293,6 +310,7 @@ def make_node() -> Any:
                 steps_taken=str(targets.steps_taken),
                 realign_steps=str(self.machine.realign_steps),
                 realign_timeouts=str(self.machine.realign_timeouts),
+                **landing_error_values(self.machine.landing_errors),
                 status=targets.status,
                 reference=targets.reference_estimator,
             )

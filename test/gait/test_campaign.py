@@ -105,3 +105,6 @@ def test_walking_series_can_push_during_a_chosen_foot_s_swing():
     assert runs["any"].pushed_swing_foot == (first,)
     doc = summarize([runs["left"]], mass=30.0)
     assert doc["walking"]["icp"]["0"]["pushed_swing_foot"] == ["left"]
+    # and the worst landing error of each run's steps (a few cm at most walking at 0.1 m/s)
+    (worst,) = doc["walking"]["icp"]["0"]["max_landing_error_m"]
+    assert worst is not None and 0.0 <= worst < 0.05

@@ -69,6 +69,10 @@ def test_moderate_push_triggers_exactly_one_recovery_step_and_ends_standing(sim)
     # The step went forward, in the direction of the push.
     t_step, foot, where = r.footsteps[0]
     assert foot == "left" and where[0] - r.left_foot[0, 0] > 0.25
+    # It landed within 5 cm of where it was sent (measured 2026-12-22: 3.3 cm long, along x;
+    # the realigning step back has no landing error).
+    assert r.landing_errors.shape == (1, 2)
+    assert np.linalg.norm(r.landing_errors[0]) < 0.05
     # Then the front foot stepped back to the reset stance.
     assert len(r.realign_footsteps) == 1
     t_back, back_foot, back_where = r.realign_footsteps[0]

@@ -91,6 +91,24 @@ def test_push_from_behind_runs_the_full_step_sequence():
     assert final.state is GaitState.STAND
 
 
+def test_landing_error_is_the_touchdown_sole_centre_minus_the_drop_target():
+    """One landing error per footstep: where the sole touched down minus where Drop sent it
+    (the scripted world tracks the targets exactly, so it is the few mm of the press-depth
+    spline still to go when the sole reaches the ground, along the step)."""
+    sm = machine()
+    drop_targets: list[np.ndarray] = []
+
+    def on_tick(tg):  # type: ignore[no-untyped-def]
+        if tg.state is GaitState.DROP and not drop_targets:
+            drop_targets.append(sm._planned_target.copy())
+
+    run_scripted_push(sm, np.array([0.22, 0.0, 0.0]), on_tick=on_tick)
+    assert len(sm.footsteps) == len(sm.landing_errors) == 1
+    (_, _, landed), (target,) = sm.footsteps[0], drop_targets
+    np.testing.assert_allclose(sm.landing_errors[0], (landed - target)[:2], atol=1e-12)
+    assert np.linalg.norm(sm.landing_errors[0]) < 0.005
+
+
 def test_single_support_never_asks_the_com_to_rise():
     """Lift/Swing/Drop: COM height target ≤ measured height (no stance-leg extension → no hop);
     in double support it climbs back towards the Stand height at most max_height_lead above."""

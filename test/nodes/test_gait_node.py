@@ -107,6 +107,12 @@ def test_targets_match_the_library(ros) -> None:  # type: ignore[no-untyped-def]
     # (how many steps the physics takes after it is the gait's business, not the node's)
     i = seen.index("Push")
     assert seen[:1] == ["Stand"] and seen[i : i + 5] == ["Push", "Lift", "Swing", "Drop", "Settle"]
+    # /diagnostics reports how far from its Drop target the recovery step landed
+    got["diag"].clear()
+    assert wait_for(lambda: len(got["diag"]) > 0, spin, 5)
+    values = diag_values(got["diag"][-1])
+    assert 0.0 <= float(values["last_landing_error_m"]) < 0.05, values
+    assert values["median_landing_error_m"] == values["last_landing_error_m"]  # one step
 
 
 def test_no_estimate_holds_stand_and_warns(ros) -> None:  # type: ignore[no-untyped-def]
@@ -159,6 +165,25 @@ def test_no_estimate_holds_stand_and_warns(ros) -> None:  # type: ignore[no-unty
     values = diag_values(got["diag"][-1])
     assert values["status"] == "ok" and values["realign_steps"] == "0"
     assert values["realign_timeouts"] == "0"
+
+
+def test_landing_errors_on_diagnostics_are_the_last_and_the_median() -> None:
+    """The last step's landing error and the median over the steps, m; steps without a known
+    target (NaN) are skipped, none at all is "n/a"."""
+    from balance_estimators.nodes.gait_node import landing_error_values
+
+    assert landing_error_values([])["last_landing_error_m"] == "n/a"
+    assert landing_error_values([np.full(2, np.nan)])["median_landing_error_m"] == "n/a"
+    steps = [
+        np.array([0.0, 0.01]),
+        np.array([0.03, 0.04]),
+        np.full(2, np.nan),
+        np.array([0.0, 0.02]),
+    ]
+    assert landing_error_values(steps) == {
+        "last_landing_error_m": "0.020",
+        "median_landing_error_m": "0.020",
+    }
 
 
 def test_malformed_input_is_dropped_and_counted(ros) -> None:  # type: ignore[no-untyped-def]
