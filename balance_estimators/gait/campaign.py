@@ -18,6 +18,8 @@ the COM velocity change Δv = J / m [m/s]. With ``--full-grid`` every impulse is
 whatever happened at the smaller ones, and the survived and at-rest counts over the grid are
 reported too: single runs flip near a threshold (a direction survives 13 N·s, falls at 11),
 so over many cells the counts compare two controllers better than the first falls do.
+Every run's worst landing error (a sole at touchdown from where the gait sent it) is kept,
+and the summary gives the worst over each reference's runs.
 
 Tasks run through a `concurrent.futures.Executor`: a `ProcessPoolExecutor` by default, a
 thread pool, or a Dask ``distributed`` cluster (``--executor dask``, ``--scheduler`` address;
@@ -419,6 +421,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                 ok = sum(sum(v["survived"]) for v in by_dir.values())
                 rest = sum(sum(v["at_rest"]) for v in by_dir.values())
                 print(f"{'':9s} {ref:6s} full grid: {ok}/{tried} survived, {rest} at rest")
+            worst = [e for v in by_dir.values() for e in v["max_landing_error_m"] if e is not None]
+            if worst:
+                print(
+                    f"{'':9s} {ref:6s} landing error: worst {100 * max(worst):.1f} cm, median of "
+                    f"the runs' worst {100 * float(np.median(worst)):.1f} cm"
+                )
     return 0
 
 

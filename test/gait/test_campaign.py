@@ -51,6 +51,25 @@ def test_main_runs_a_tiny_campaign_and_writes_json_and_plot(tmp_path):
     assert (tmp_path / "campaign.png").stat().st_size > 0
 
 
+def test_main_prints_the_landing_errors_of_a_walking_campaign(tmp_path, capsys):
+    """A walking series steps, so the summary also gives the worst landing error (cm)."""
+    rc = main(
+        [
+            "--out", str(tmp_path), "--impulses", "1", "--directions", "1",
+            "--references", "icp", "--conditions", "walking", "--walk-speed", "0.1",
+            "--walk-push-after", "2", "--duration", "1", "--executor", "thread",
+            "--workers", "1",
+        ]
+    )  # fmt: skip
+    assert rc == 0
+    out = capsys.readouterr().out
+    line = next(x for x in out.splitlines() if "landing error" in x)
+    worst = float(line.split("worst ")[1].split(" cm")[0])
+    doc = json.loads((tmp_path / "campaign.json").read_text())
+    (recorded,) = doc["largest_survived"]["walking"]["icp"]["0"]["max_landing_error_m"]
+    assert worst == pytest.approx(100 * recorded, abs=0.05)
+
+
 def test_full_grid_tries_every_impulse_after_a_fall():
     """Leaning only from behind at 3, 14, 16 N·s: the series stops at the first fall (14);
     with full_grid it also tries 16, and the largest survived is still the one before the
