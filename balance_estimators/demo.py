@@ -205,8 +205,9 @@ def run_demo(out_root: Path, quick: bool) -> int:
 
 def landing_summary(errors: NDArray[np.float64]) -> str:
     """How far from where they were sent the feet landed (median and worst over the steps)."""
-    e = np.linalg.norm(np.asarray(errors, dtype=float).reshape(-1, 2), axis=1)
-    e = e[np.isfinite(e)]
+    from balance_estimators.gait.state_machine import landing_distances
+
+    e = landing_distances(errors)
     if not e.size:
         return "footsteps: none landed"
     return (

@@ -150,6 +150,7 @@ def tasks_for(
 def run_series(task: CampaignTask) -> SeriesResult:
     """Run one series with increasing impulse until the first fall (in this process)."""
     from balance_estimators.gait.runner import Push, run, scenario
+    from balance_estimators.gait.state_machine import landing_distances
     from sim_bridge.sim import Simulation
 
     sim = Simulation(task.model, keyframe="standing", viewer=False)
@@ -203,8 +204,7 @@ def run_series(task: CampaignTask) -> SeriesResult:
         steps.append(r.steps_taken)
         at_rest.append(ok and r.came_to_rest)
         pushed_at.append(float(r.pushes[0][0]) if r.pushes else None)
-        errors = np.linalg.norm(r.landing_errors, axis=1)
-        errors = errors[np.isfinite(errors)]
+        errors = landing_distances(r.landing_errors)
         landing.append(float(errors.max()) if errors.size else None)
         pushed_swing.append(
             _swinging_at(r, r.pushes[0][0]) if r.pushes and task.condition == "walking" else None

@@ -64,7 +64,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -86,6 +86,7 @@ __all__ = [
     "GaitParameters",
     "GaitStateMachine",
     "ReferenceSample",
+    "landing_distances",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -490,6 +491,13 @@ def _horizontal_norm(v: ArrayLike) -> float:
     """|(v_x, v_y)|."""
     a = np.asarray(v, dtype=float)
     return float(np.hypot(a[0], a[1]))
+
+
+def landing_distances(errors: Sequence[FloatArray] | FloatArray) -> FloatArray:
+    """Horizontal distances [m] of the landing errors (`GaitStateMachine.landing_errors`),
+    in step order, the steps without a known target (NaN) left out."""
+    e = np.linalg.norm(np.asarray(errors, dtype=float).reshape(-1, 2), axis=1)
+    return np.asarray(e[np.isfinite(e)], dtype=float)
 
 
 def _inside_both_soles(inp: GaitInputs, point: FloatArray) -> float:

@@ -44,7 +44,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from balance_estimators.gait.state_machine import REFERENCES, WALK_REFERENCES, GaitParameters
+from balance_estimators.gait.state_machine import (
+    REFERENCES,
+    WALK_REFERENCES,
+    GaitParameters,
+    landing_distances,
+)
 from balance_estimators.gait.transitions import TransitionParameters
 from balance_estimators.nodes.common import (
     DiagnosticsCounter,
@@ -93,8 +98,8 @@ GAIT_KEYS = frozenset(s.name for s in GAIT_PARAMS)
 def landing_error_values(errors: Sequence[NDArray[np.float64]]) -> dict[str, str]:
     """/diagnostics values: the last step's landing error and the median over all steps [m]
     ("n/a" before the first step with a known target)."""
-    norms = [float(np.hypot(e[0], e[1])) for e in errors if np.all(np.isfinite(e))]
-    if not norms:
+    norms = landing_distances(errors)
+    if not norms.size:
         return {"last_landing_error_m": "n/a", "median_landing_error_m": "n/a"}
     return {
         "last_landing_error_m": f"{norms[-1]:.3f}",
@@ -154,6 +159,7 @@ def make_node() -> Any:
             self.last_tick = -1
             self.last_estimate: int | None = None  # stamp of the last estimate (or first state)
             self.diag = DiagnosticsCounter(self, "estimates and targets")
+            self.landing: tuple[tuple[int, int], dict[str, str]] = ((0, 0), {})
             qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
             self.pub = self.create_publisher(GaitTargets, "/gait/targets", qos)
             subscribe_robot_state(self, self.sync, qos, self.drain, self.on_joint_stamp)
@@ -262,6 +268,15 @@ def make_node() -> Any:
             self.sync.prune(stamp)
             self.tick(stamp, others, {})
 
+        def landing_values(self) -> dict[str, str]:
+            """landing_error_values, recomputed only when a step has landed (or the machine
+            was reset: a new list)."""
+            errors = self.machine.landing_errors
+            key = (id(errors), len(errors))
+            if key != self.landing[0]:
+                self.landing = (key, landing_error_values(errors))
+            return self.landing[1]
+
         def tick(self, stamp: int, msgs: dict[str, Any], estimates: dict[str, Any]) -> None:
             """One state-machine update at ``stamp`` from the matched messages."""
             if stamp <= self.last_tick:
@@ -310,7 +325,7 @@ def make_node() -> Any:
                 steps_taken=str(targets.steps_taken),
                 realign_steps=str(self.machine.realign_steps),
                 realign_timeouts=str(self.machine.realign_timeouts),
-                **landing_error_values(self.machine.landing_errors),
+                **self.landing_values(),
                 status=targets.status,
                 reference=targets.reference_estimator,
             )
