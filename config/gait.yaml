@@ -17,6 +17,7 @@ gait_node:
     continuous_walking: true    # walking: the rear foot steps right after Settle
     walk_start_lead: 0.07       # m, walking from rest: first step once S is this far ahead (0 = when S leaves the polygon; first-step mid-swing grid 98 -> 105 of 128)
     max_lateral_walk_speed: 0.0  # m/s, cmd_vel across the heading is clipped to this (walking sideways is not supported)
+    max_turn_rate: 0.3          # rad/s, cmd_vel angular z clipped to this; walking, the heading turns and each swing foot lands with it (0 = no turning)
     com_height: 0.0             # m, 0 = height measured at start
     filter_time_constant: 0.02  # s, first-order low-pass on S
     walk_filter_time_constant: 0.04  # s, the same while walking (QP walking sweep 6.5 s at 0.06 -> 7.3 s)

@@ -90,7 +90,8 @@ class Scenario:
         keyframe: reset keyframe.
         duration: simulated time [s].
         pushes: pushes to apply.
-        cmd_vel: piecewise-constant walking command: (t_start, vx, vy) entries [s, m/s].
+        cmd_vel: piecewise-constant walking command: (t_start, vx, vy) or (t_start, vx, vy,
+            wz) entries [s, m/s, rad/s] (heading frame, see `GaitInputs.cmd_vel`).
         reference: stepping reference ("sfpe", "fpe3d", "icp").
         stepping: False = leaning only.
         control_period: controller period [s] (a multiple of the physics step).
@@ -113,7 +114,7 @@ class Scenario:
     keyframe: str = "standing"
     duration: float = 3.0
     pushes: tuple[Push, ...] = ()
-    cmd_vel: tuple[tuple[float, float, float], ...] = ()
+    cmd_vel: tuple[tuple[float, ...], ...] = ()
     reference: str = "sfpe"
     stepping: bool = True
     control_period: float = 0.005
@@ -125,12 +126,21 @@ class Scenario:
     controller: str = "qp"
     qp: tuple[tuple[str, Any], ...] = ()
 
+    def __post_init__(self) -> None:
+        for entry in self.cmd_vel:
+            if len(entry) not in (3, 4):
+                raise ValueError(
+                    "cmd_vel entries must be (t_start, vx, vy) or (t_start, vx, vy, wz); "
+                    f"got {entry!r}"
+                )
+
     def command_at(self, t: float) -> FloatArray:
-        """cmd_vel (vx, vy, 0) in force at time t [m/s]."""
+        """cmd_vel (vx, vy, wz) in force at time t [m/s, rad/s]."""
         v = np.zeros(3)
-        for t0, vx, vy in sorted(self.cmd_vel):
+        for t0, *command in sorted(self.cmd_vel):
             if t >= t0:
-                v = np.array([vx, vy, 0.0])
+                v = np.zeros(3)
+                v[: len(command)] = command
         return v
 
 
@@ -148,6 +158,7 @@ class RunResult:
         tracking_point: (n, 3) [m].
         com_target: (n, 3) [m].
         left_foot, right_foot: (n, 3) measured sole centres [m].
+        foot_yaw: (n, 2) measured (left, right) sole headings [rad].
         ik_status: (n,) IkStatus flags.
         contacts: (n, 2) measured (left, right) foot contact.
         realigning: (n,) a voluntary step back to the reset stance is under way.
@@ -175,6 +186,7 @@ class RunResult:
     com_target: FloatArray
     left_foot: FloatArray
     right_foot: FloatArray
+    foot_yaw: FloatArray
     ik_status: NDArray[np.int64]
     contacts: NDArray[np.bool_]
     realigning: NDArray[np.bool_]
@@ -289,6 +301,7 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
             "ctgt",
             "left",
             "right",
+            "yaw",
             "ik",
             "reference",
             "contact",
@@ -340,6 +353,7 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         rows["ctgt"].append(tg.com_position)
         rows["left"].append(cmd.left.centre)
         rows["right"].append(cmd.right.centre)
+        rows["yaw"].append((cmd.left.yaw, cmd.right.yaw))
         rows["ik"].append(int(cmd.ik.status))
         rows["contact"].append((bool(lf.in_contact), bool(rf.in_contact)))
         rows["realigning"].append(tg.status == "realigning")
@@ -369,6 +383,7 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         com_target=np.asarray(rows["ctgt"], dtype=float),
         left_foot=np.asarray(rows["left"], dtype=float),
         right_foot=np.asarray(rows["right"], dtype=float),
+        foot_yaw=np.asarray(rows["yaw"], dtype=float),
         ik_status=np.asarray(rows["ik"], dtype=np.int64),
         contacts=np.asarray(rows["contact"], dtype=bool).reshape(-1, 2),
         realigning=np.asarray(rows["realigning"], dtype=bool),

@@ -136,8 +136,10 @@ class GaitInputs:
         cop: overall centre of pressure [m] or None.
         estimates: balance points by name ("sfpe", "fpe3d", "icp", …); a missing or invalid
             entry counts as no estimate this tick.
-        cmd_vel: commanded walking velocity (vx, vy) or (vx, vy, wz) in the world frame
-            [m/s]; a yaw rate is accepted and ignored.
+        cmd_vel: commanded walking velocity (vx, vy) [m/s] or (vx, vy, wz) [m/s, rad/s]: the
+            COM velocity in the walking heading frame (the feet's mean heading at reset,
+            turned by the yaw rate commanded since while walking; for a robot that starts
+            facing +x it is the world frame until it turns) and the yaw rate of that heading.
     """
 
     time: float
@@ -192,12 +194,16 @@ class GaitParameters:
             mean time to fall 7.3 → 8.3 s with 0.1 m/s²).
         continuous_walking: while walking, after the first step the rear foot steps as soon
             as Settle ends (instead of waiting for S to leave the support polygon).
-        max_lateral_walk_speed: the part of cmd_vel across the feet's heading at reset is
+        max_lateral_walk_speed: the part of cmd_vel across the walking heading (its y) is
             clipped to this [m/s] (status "lateral cmd_vel clipped"): walking sideways is not
             supported. Measured at 0: 0.1 m/s sideways fell after 3–5 steps (the trailing foot
             cannot pass the leading one, and Push cannot move the COP back onto it while S̄
             runs ahead along v_cmd), 0.1 m/s forward with 0.02 sideways fell at 7.5 s,
             (0.07, 0.07) at 3.4 s; forward and backward walking are unaffected.
+        max_turn_rate: cmd_vel's yaw rate is clipped to this [rad/s] (0 = no turning). While
+            walking, the walking heading (the frame of cmd_vel) turns at that rate and each
+            swing foot lands with it, so the walk turns a step at a time; standing, a yaw
+            rate alone does not step (turning on the spot is not supported).
         walk_start_lead: walking from rest (no step taken yet), the first step starts when S
             is this far ahead of the support centre along v_cmd [m] (TakeStep's foot; 0 =
             when S leaves the support polygon, the thesis's lean-until-falling). Leaning until
@@ -350,6 +356,7 @@ class GaitParameters:
     continuous_walking: bool = True
     walk_start_lead: float = 0.07
     max_lateral_walk_speed: float = 0.0
+    max_turn_rate: float = 0.3
     com_height: float = 0.0
     filter_time_constant: float = 0.02
     walk_filter_time_constant: float = 0.04
@@ -415,6 +422,7 @@ class GaitParameters:
             "realign_transfer_margin",
             "realign_timeout",
             "realign_max_com_speed",
+            "max_turn_rate",
         ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
@@ -556,7 +564,8 @@ class GaitStateMachine:
         self._recent: list[FloatArray] = []
         self._need_since: float | None = None
         self._nominal_stance = np.zeros(2)  # measured at reset
-        self._heading = np.eye(3)  # the feet's mean heading at reset (walk_keep_heading)
+        self._heading_yaw = 0.0  # walking heading: the feet's mean yaw at reset, turned by wz
+        self._heading = np.eye(3)  # its rotation (the frame of cmd_vel, walk_keep_heading)
         self._walking = False  # walking commanded at this tick
         self._realign_target: FloatArray | None = None
         self._realign_hold: FloatArray | None = None
@@ -570,6 +579,12 @@ class GaitStateMachine:
         self.realign_footsteps: list[tuple[float, Foot, FloatArray]] = []
         self.realign_timeouts = 0  # in a row, since the last step
         self.transitions_log: list[tuple[float, str, Foot]] = []
+
+    @property
+    def heading(self) -> float:
+        """The walking heading [rad]: the feet's mean yaw at reset, turned by cmd_vel's yaw
+        rate while walking (the frame of cmd_vel; swing feet land with it)."""
+        return self._heading_yaw
 
     # ------------------------------------------------------------------ helpers
     def _ground_pose(self, foot: Foot, f: FootState, depth: float = 0.0) -> PoseSample:
@@ -673,9 +688,8 @@ class GaitStateMachine:
         self._tie_breaker = Foot.LEFT
         self._nominal_stance = self._relative_stance(inp)
         yaws = [_yaw(f.rotation) for f in (inp.left, inp.right)]
-        self._heading = _yaw_rotation(
-            float(np.arctan2(np.mean(np.sin(yaws)), np.mean(np.cos(yaws))))
-        )
+        self._heading_yaw = float(np.arctan2(np.mean(np.sin(yaws)), np.mean(np.cos(yaws))))
+        self._heading = _yaw_rotation(self._heading_yaw)
         self._walking = False
         self._realign_target = None
         self._rest_since = None
@@ -804,10 +818,10 @@ class GaitStateMachine:
         if not self._initialised:
             self.reset(inp)
         p = self.params
-        inp, clipped = self._clip_lateral_command(inp)
         t = inp.time
         dt = max(t - self._t_last, 0.0)
         self._t_last = t
+        inp, clipped = self._command_in_world(inp, dt)
         self._step_flag = False
         estimate_ok = self._update_reference(inp, dt)
         com_ground = np.array([inp.com[0], inp.com[1], p.transitions.ground_height])
@@ -1151,19 +1165,29 @@ class GaitStateMachine:
         self._planned_target = None
         self._enter(GaitState.LIFT, F, t)
 
-    def _clip_lateral_command(self, inp: GaitInputs) -> tuple[GaitInputs, bool]:
-        """cmd_vel with its part across the reset heading clipped to
-        ``max_lateral_walk_speed``, and whether more than ``walking_speed`` was cut off
-        (a forward command a few degrees off the heading is clipped silently)."""
-        cmd = np.asarray(inp.cmd_vel, dtype=float)
-        side = self._heading[:2, 1]
-        across = float(np.dot(cmd[:2], side))
-        cut = abs(across) - self.params.max_lateral_walk_speed
-        if cut <= 0.0:
-            return inp, False
-        out = cmd.copy()
-        out[:2] -= side * math.copysign(cut, across)
-        return dataclasses.replace(inp, cmd_vel=out), cut > self.params.transitions.walking_speed
+    def _command_in_world(self, inp: GaitInputs, dt: float) -> tuple[GaitInputs, bool]:
+        """cmd_vel (heading frame) → (vx, vy, wz) in the world frame, and whether more than
+        ``walking_speed`` of it was cut off across the heading.
+
+        While walking is commanded (and the machine is not in Stand) the heading turns by the
+        yaw rate, clipped to ``max_turn_rate``; swing feet land with it (walk_keep_heading),
+        so the walk turns a step at a time. The part across the heading is clipped to
+        ``max_lateral_walk_speed``.
+        """
+        p = self.params
+        cmd = np.zeros(3)
+        given = np.asarray(inp.cmd_vel, dtype=float).ravel()[:3]
+        cmd[: given.size] = given
+        wz = float(np.clip(cmd[2], -p.max_turn_rate, p.max_turn_rate))
+        if wz != 0.0 and self.state is not GaitState.STAND and self._walking_commanded(inp):
+            self._heading_yaw = math.remainder(self._heading_yaw + wz * dt, math.tau)
+            self._heading = _yaw_rotation(self._heading_yaw)
+        cut = abs(cmd[1]) - p.max_lateral_walk_speed
+        if cut > 0.0:
+            cmd[1] -= math.copysign(cut, cmd[1])
+        world = self._heading[:2, :2] @ cmd[:2]
+        out = np.array([world[0], world[1], wz])
+        return dataclasses.replace(inp, cmd_vel=out), cut > p.transitions.walking_speed
 
     def _walk_start(self, inp: GaitInputs, tin: tr.TransitionInputs) -> bool:
         """The first step of a walk from rest: no step taken yet and S at least

@@ -17,6 +17,7 @@ which the gait state machine needs. No ROS here: `BalanceController` (in-process
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -182,7 +183,9 @@ class WholeBodyTracker:
         qa = np.asarray(q, dtype=float)
         if not self._started:
             self.reset(qa)
-        yaw = 0.5 * (targets.left_foot.yaw + targets.right_foot.yaw)
+        # the feet's mean heading, through the shorter arc (a turning walk crosses ±π)
+        left_yaw = targets.left_foot.yaw
+        yaw = left_yaw + 0.5 * math.remainder(targets.right_foot.yaw - left_yaw, math.tau)
         ik_targets = IkTargets(
             left_position=targets.left_foot.position,
             left_rotation=targets.left_foot.rotation,

@@ -8,9 +8,10 @@ balance_msgs/GaitTargets on ``/gait/targets`` with the same stamp. The node comp
 ``BalanceController.step`` computes in-process: the measured soles by forward kinematics,
 the COM and its velocity from (q, v), the COP of the feet in contact, the balance points of
 the estimate and the latest ``/cmd_vel`` (geometry_msgs/Twist: linear x, y = desired COM
-velocity in the world frame, m/s; the part across the robot's heading is clipped to
-``max_lateral_walk_speed`` and counted (``lateral_cmd_vel_clipped``); angular z accepted and
-ignored by the library).
+velocity in the walking heading frame, m/s — the feet's mean heading at reset, so the world
+frame for a robot that starts facing +x, until it turns; linear y is clipped to
+``max_lateral_walk_speed`` and counted (``lateral_cmd_vel_clipped``); angular z = yaw rate of
+that heading while walking, clipped to ``max_turn_rate``: the walk turns a step at a time).
 
 Parameters: every ``GaitParameters`` field (flat, transition thresholds by their own names;
 defaults in the ``gait_node:`` section of ``config/gait.yaml``, changeable at run time and

@@ -136,6 +136,28 @@ def test_a_sideways_cmd_vel_is_clipped_not_walked_into_a_fall(sim):
     assert moved[0] > 0.15 and abs(moved[1]) < 0.03
 
 
+def test_walking_turns_at_the_commanded_yaw_rate_and_mirrors(sim):
+    """cmd_vel 0.2 m/s forward with ±0.3 rad/s yaw rate from 0.5 s, 6 s: the robot walks a
+    curve without falling; the feet end turned by the integrated yaw rate (the last step
+    landed with the heading of its swing, less than a step ago), the COM has moved to the
+    side it turned to, and the mirrored command gives the mirrored walk (the biped is
+    left-right symmetric)."""
+    runs = {
+        wz: run(scenario(duration=6.0, cmd_vel=((0.5, 0.2, 0.0, wz),)), sim) for wz in (0.3, -0.3)
+    }
+    turned = 0.3 * (6.0 - 0.5)
+    for wz, r in runs.items():
+        assert r.survived, f"turning at {wz} rad/s fell at {r.fell_at} s"
+        assert r.steps_taken >= 10
+        yaw = np.sign(wz) * r.foot_yaw[-1]
+        assert np.all(yaw > turned - 0.25) and np.all(yaw < turned + 0.02)
+        assert np.sign(wz) * (r.com[-1, 1] - r.com[0, 1]) > 0.3
+    left, right = runs[0.3], runs[-0.3]
+    assert right.steps_taken == left.steps_taken
+    np.testing.assert_allclose(right.foot_yaw[-1], -left.foot_yaw[-1][::-1], atol=1e-3)
+    np.testing.assert_allclose(right.com[-1, :2], left.com[-1, :2] * [1.0, -1.0], atol=1e-3)
+
+
 def test_walking_at_0_3_m_s_for_20_s_stays_up(sim):
     """The issue's walking target: cmd_vel 0.3 m/s from 0.5 s, 20 s simulated — no fall, and
     the COM covers at least 90 % of the commanded (ramped) distance v·T − v²/(2a)."""

@@ -281,9 +281,10 @@ def test_first_walking_step_starts_once_s_is_walk_start_lead_ahead(direction, le
 
 @pytest.mark.parametrize("yaw", [0.0, np.pi / 2])
 def test_cmd_vel_across_the_heading_is_clipped_and_reported(yaw):
-    """Walking sideways is not supported: the part of cmd_vel across the feet's heading at
-    reset is clipped to max_lateral_walk_speed (0) and the status says so; the part along
-    the heading is followed. With the feet turned 90°, a world +y command is forward."""
+    """Walking sideways is not supported: cmd_vel is in the walking heading frame (the
+    feet's mean heading at reset), its y is clipped to max_lateral_walk_speed (0) and the
+    status says so; its x is followed along the heading. With the feet turned 90°, cmd x
+    leads the COM along world +y."""
     sm = machine(walk_reference="sfpe")
     c, s_ = np.cos(yaw), np.sin(yaw)
     side = np.array([-s_, c])
@@ -291,24 +292,71 @@ def test_cmd_vel_across_the_heading_is_clipped_and_reported(yaw):
     right = make_foot(*(-0.07 * side), yaw=yaw)
     centre = [0.02 * c, 0.02 * s_, 0.0]
     forward = np.array([c, s_])
-    sideways = tuple(0.1 * side)
+    sideways = (0.0, 0.1)
     out = sm.update(gait_inputs(0.0, left, right, centre, cmd=sideways, name="sfpe"))
     out = sm.update(gait_inputs(DT, left, right, centre, cmd=sideways, name="sfpe"))
     assert out.state_name == "Stand" and out.status == "lateral cmd_vel clipped"
-    diagonal = tuple(0.1 * forward + 0.1 * side)
+    diagonal = (0.1, 0.1)
     for k in range(2, 40):
         out = sm.update(gait_inputs(k * DT, left, right, centre, cmd=diagonal, name="sfpe"))
     assert out.state_name == "Lean" and out.status == "lateral cmd_vel clipped"
     # the COM is led along the heading only
     v = out.com_velocity[:2]
     assert np.dot(v, forward) > 0.0 and abs(np.dot(v, side)) < 1e-9
-    ahead = tuple(0.1 * forward + 0.01 * side)  # a few degrees off: clipped, not reported
+    ahead = (0.1, 0.01)  # a few degrees off: clipped, not reported
     out = sm.update(gait_inputs(40 * DT, left, right, centre, cmd=ahead, name="sfpe"))
     assert out.status == "ok"
     relaxed = machine(walk_reference="sfpe", max_lateral_walk_speed=0.2)
     relaxed.update(gait_inputs(0.0, left, right, centre, cmd=sideways, name="sfpe"))
     out = relaxed.update(gait_inputs(DT, left, right, centre, cmd=sideways, name="sfpe"))
     assert out.state_name == "Lean" and out.status == "ok"
+    v = out.com_velocity[:2]
+    assert np.dot(v, side) > 0.0 and abs(np.dot(v, forward)) < 1e-9
+
+
+@pytest.mark.parametrize("wz", [0.2, -0.2, 1.0])
+def test_the_walking_heading_turns_at_the_commanded_yaw_rate(wz):
+    """cmd_vel's yaw rate (clipped to max_turn_rate, 0.3 rad/s) turns the walking heading
+    while walking (not in Stand, not without a walking speed); cmd x then leads the COM
+    along the turned heading, and a swing foot is sent there with that heading."""
+    sm = machine(walk_reference="sfpe")
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    centre = [0.02, 0.0, 0.0]
+    sm.update(gait_inputs(0.0, left, right, centre, cmd=(0.0, 0.0, wz)))
+    for k in range(1, 20):  # a yaw rate alone: standing, nothing turns
+        out = sm.update(gait_inputs(k * DT, left, right, centre, cmd=(0.0, 0.0, wz)))
+    assert out.state_name == "Stand" and sm.heading == 0.0
+    rate = float(np.clip(wz, -0.3, 0.3))
+    k0 = 20
+    sm.update(gait_inputs(k0 * DT, left, right, centre, cmd=(0.1, 0.0, wz)))  # Stand → Lean
+    n = 100
+    for k in range(k0 + 1, k0 + 1 + n):
+        out = sm.update(gait_inputs(k * DT, left, right, centre, cmd=(0.1, 0.0, wz)))
+    assert out.state_name == "Lean"
+    assert sm.heading == pytest.approx(rate * n * DT, abs=1e-12)
+    # S held at rest: v = K (S̄ − S) + v_walk, v_walk along the heading now and S̄ − S its
+    # integral along the turn, so v points between the start heading (0) and the heading
+    v = out.com_velocity[:2]
+    assert 0.3 < np.arctan2(v[1], v[0]) / sm.heading <= 1.0
+    # a step (S ahead, out of the polygon; the scripted world follows the targets and puts
+    # the COP into the stance foot in Push): the swing foot is sent with the turned heading
+    targets = out
+    for k in range(k0 + 1 + n, k0 + 1 + n + 400):
+        cop = 0.5 * (left.centre + right.centre)
+        if targets.state is GaitState.PUSH:
+            cop = (right if targets.stance_foot is Foot.RIGHT else left).centre
+        targets = sm.update(
+            gait_inputs(k * DT, left, right, [0.25, 0.0, 0.0], cop=cop, cmd=(0.1, 0.0, wz))
+        )
+        if targets.state is GaitState.SWING:
+            break
+        left = foot_from_pose(targets.left_foot.position, targets.left_foot.rotation)
+        right = foot_from_pose(targets.right_foot.position, targets.right_foot.rotation)
+    assert targets.state is GaitState.SWING
+    spline = sm._plans[targets.swing_foot].spline
+    assert spline is not None
+    assert spline.sample(spline.end_time).yaw == pytest.approx(sm.heading, abs=2 * abs(rate) * DT)
+    assert abs(sm.heading) > abs(rate) * n * DT
 
 
 @pytest.mark.parametrize("accel", [0.1, 0.5])
