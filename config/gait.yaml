@@ -20,7 +20,7 @@ gait_node:
     max_turn_rate: 0.3          # rad/s, cmd_vel angular z clipped to this; walking, the heading turns and each swing foot lands with it (0 = no turning)
     com_height: 0.0             # m, 0 = height measured at start
     filter_time_constant: 0.02  # s, first-order low-pass on S
-    walk_filter_time_constant: 0.04  # s, the same while walking (QP walking sweep 6.5 s at 0.06 -> 7.3 s)
+    walk_filter_time_constant: 0.02  # s, the same while walking (mid-swing grids 325 -> 332/384 from 0.04; 0: 20 s walks 13/18)
     median_window: 1            # samples, running median before the low-pass (1 = off)
     estimate_timeout: 0.2       # s
     walk_offset: 0.02           # m, tracking point behind S when walking

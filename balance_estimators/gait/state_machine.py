@@ -228,6 +228,12 @@ class GaitParameters:
             fragile (walking sweep, 3 shifted speed grids: mean time to fall 4.3 → 5.1 s at
             0.06 s with the IK; with the momentum QP 6.5 s at 0.06, 6.5 at 0.02, 7.3 at
             0.04); standing push recovery wants the short one (full grid 99 → 87/144).
+            Session 13, with the ICP walking reference: 0.04 → 0.02 s; the lag of the
+            filtered point during a mid-swing push put the foot down on a stale point (a
+            sideways push in the left swing: landed at y 0.045 with the ICP heading for
+            0.1). Three mid-swing grids, both walkers: 325 → 332 of 384 (no walker-grid
+            worse, 5 of 6 better); 20 s walks 18 / 18, 10 s sweeps 57 / 57 kept. Without
+            a filter (0): first-step grid 110 against 104, but 20 s walks 13 / 18.
         median_window: samples of the running median applied before the low-pass (1 = off).
             Against the SFPE's swing-leg oscillations while walking (thesis Fig. 3.7) 5 and
             7 samples were tried: three mid-swing grids, both walkers, 325 → 321 and 315 of
@@ -359,7 +365,7 @@ class GaitParameters:
     max_turn_rate: float = 0.3
     com_height: float = 0.0
     filter_time_constant: float = 0.02
-    walk_filter_time_constant: float = 0.04
+    walk_filter_time_constant: float = 0.02
     median_window: int = 1
     estimate_timeout: float = 0.2
     walk_offset: float = 0.02
