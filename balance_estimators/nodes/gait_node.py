@@ -19,8 +19,8 @@ checked by ``GaitParameters``) plus the node-only keys of its ``/**/gait_node:``
 
 Bad input never kills the node; each case is counted on ``/diagnostics`` (with the state,
 stance, steps taken, steps back to the stance, the landing error of the last step and the
-median over all steps — the sole centre at touchdown from where the foot was sent, m — and
-the machine's status) and logged at most every 5 s:
+median over all steps — the sole centre at touchdown from where the foot was sent, m — the
+walking heading, rad, and the machine's status) and logged at most every 5 s:
 
 * an estimate with NaN/inf in its COM or balance points is dropped (the tick runs without it);
 * an estimate, joint state or contacts that cannot be converted, or an estimate without a
@@ -326,6 +326,7 @@ def make_node() -> Any:
                 steps_taken=str(targets.steps_taken),
                 realign_steps=str(self.machine.realign_steps),
                 realign_timeouts=str(self.machine.realign_timeouts),
+                heading_rad=f"{self.machine.heading:.4f}",
                 **self.landing_values(),
                 status=targets.status,
                 reference=targets.reference_estimator,

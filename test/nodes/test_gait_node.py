@@ -113,6 +113,7 @@ def test_targets_match_the_library(ros) -> None:  # type: ignore[no-untyped-def]
     values = diag_values(got["diag"][-1])
     assert 0.0 <= float(values["last_landing_error_m"]) < 0.05, values
     assert values["median_landing_error_m"] == values["last_landing_error_m"]  # one step
+    assert abs(float(values["heading_rad"])) < 0.01  # no yaw rate commanded: as at reset
 
 
 def test_no_estimate_holds_stand_and_warns(ros) -> None:  # type: ignore[no-untyped-def]
