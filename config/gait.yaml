@@ -24,7 +24,7 @@ gait_node:
     median_window: 1            # samples, running median before the low-pass (1 = off)
     estimate_timeout: 0.2       # s
     walk_offset: 0.02           # m, tracking point behind S when walking
-    walk_lateral_lookahead: 0.05  # s, walking: lateral offset of the step from the stance foot grown by the LIP over this (20 s walks 14 -> 18/18)
+    walk_lateral_lookahead: 0.08  # s, walking: lateral offset of the step from the stance foot grown by the LIP over this (0.05: 20 s walks 14 -> 18/18; 0.08: mid-swing grids 332 -> 343/384)
     walk_transfer_distance: 0.08  # m, walking from a staggered stance: Push moves S onto the stance foot until within this (0 = off; 11/18 -> 18/18)
     walk_transfer_timeout: 1.0  # s, the longest such Push
     walk_keep_heading: true     # walking: swing feet land with the heading of reset, not the stance foot's (yaw slip tripped the SFPE walker)

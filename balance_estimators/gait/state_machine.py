@@ -248,7 +248,9 @@ class GaitParameters:
             reaches the point, but S keeps moving outward until touchdown: at 0.30 m/s the
             foot landed 3 cm inside S and the walker fell sideways at 11 s. 0.05 s: 20 s walks
             at 0.27–0.355 m/s 14 → 18 of 18 (0 = off; with the SFPE as walking reference the
-            same idea cost 0.7–1.0 s on the 10 s sweeps).
+            same idea cost 0.7–1.0 s on the 10 s sweeps). Session 13: 0.05 → 0.08 s, three
+            mid-swing grids 332 → 343 of 384 (ICP walker 165 → 176, SFPE walker 167 → 167);
+            20 s walks 18 / 18 and 10 s sweeps 57 / 57 kept.
         walk_transfer_distance: walking from a staggered stance (a recovery step left one
             foot ahead): while in Push the stance foot's centre is more than this far ahead of
             S along v_cmd [m], S̄ is the stance-foot centre in both directions and Push waits
@@ -369,7 +371,7 @@ class GaitParameters:
     median_window: int = 1
     estimate_timeout: float = 0.2
     walk_offset: float = 0.02
-    walk_lateral_lookahead: float = 0.05
+    walk_lateral_lookahead: float = 0.08
     walk_transfer_distance: float = 0.08
     walk_transfer_timeout: float = 1.0
     walk_keep_heading: bool = True
