@@ -9,6 +9,7 @@ function uses the same one.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -19,6 +20,7 @@ __all__ = [
     "Foot",
     "FootState",
     "convex_hull_2d",
+    "mean_yaw",
     "signed_distance_inside",
 ]
 
@@ -86,6 +88,12 @@ class FootState:
     def clearance(self, ground_height: float = 0.0) -> float:
         """Height of the lowest sole corner above the ground [m]."""
         return float(np.min(self.corners[:, 2]) - ground_height)
+
+
+def mean_yaw(a: float, b: float) -> float:
+    """The mean of two headings [rad] along the shorter arc between them (the arithmetic
+    mean is off by π when they straddle ±π, as a turning walk's feet do)."""
+    return a + 0.5 * math.remainder(b - a, math.tau)
 
 
 def convex_hull_2d(points: ArrayLike) -> FloatArray:

@@ -75,7 +75,7 @@ from numpy.typing import ArrayLike, NDArray
 from balance_estimators.dcm import dcm_time_constant
 from balance_estimators.errors import ConfigError
 from balance_estimators.gait import transitions as tr
-from balance_estimators.gait.feet import Foot, FootState
+from balance_estimators.gait.feet import Foot, FootState, mean_yaw
 from balance_estimators.gait.spline import PoseSample, PoseSpline
 from balance_estimators.gait.targets import GaitState, GaitTargets
 
@@ -695,8 +695,7 @@ class GaitStateMachine:
         self._planned_target = None
         self._tie_breaker = Foot.LEFT
         self._nominal_stance = self._relative_stance(inp)
-        yaws = [_yaw(f.rotation) for f in (inp.left, inp.right)]
-        self._heading_yaw = float(np.arctan2(np.mean(np.sin(yaws)), np.mean(np.cos(yaws))))
+        self._heading_yaw = mean_yaw(_yaw(inp.left.rotation), _yaw(inp.right.rotation))
         self._heading = _yaw_rotation(self._heading_yaw)
         self._walking = False
         self._realign_target = None

@@ -17,7 +17,6 @@ which the gait state machine needs. No ROS here: `BalanceController` (in-process
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -35,7 +34,7 @@ from balance_estimators.control.momentum_qp import (
     QpTargets,
 )
 from balance_estimators.control.whole_body_ik import IkParameters, IkResult, IkTargets, WholeBodyIK
-from balance_estimators.gait.feet import Foot, FootState
+from balance_estimators.gait.feet import Foot, FootState, mean_yaw
 from balance_estimators.gait.state_machine import FootGeometry
 from balance_estimators.gait.targets import GaitState, GaitTargets
 from balance_estimators.robot import Robot
@@ -183,9 +182,7 @@ class WholeBodyTracker:
         qa = np.asarray(q, dtype=float)
         if not self._started:
             self.reset(qa)
-        # the feet's mean heading, through the shorter arc (a turning walk crosses ±π)
-        left_yaw = targets.left_foot.yaw
-        yaw = left_yaw + 0.5 * math.remainder(targets.right_foot.yaw - left_yaw, math.tau)
+        yaw = mean_yaw(targets.left_foot.yaw, targets.right_foot.yaw)
         ik_targets = IkTargets(
             left_position=targets.left_foot.position,
             left_rotation=targets.left_foot.rotation,

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from balance_estimators.gait import transitions as tr
-from balance_estimators.gait.feet import Foot, signed_distance_inside
+from balance_estimators.gait.feet import Foot, mean_yaw, signed_distance_inside
 
 LEFT = make_foot(0.0, 0.07)
 RIGHT = make_foot(0.0, -0.07)
@@ -237,3 +237,13 @@ def test_walking_a_foot_that_bounced_off_after_landing_is_not_chosen_again():
     assert tr.choose_swing_foot(standing) is Foot.LEFT
     off = dataclasses.replace(bounced, params=tr.TransitionParameters(walk_bounce_height=0.0))
     assert tr.choose_swing_foot(off) is Foot.LEFT
+
+
+def test_mean_yaw_takes_the_shorter_arc():
+    """Two headings either side of ±π average to π (the arithmetic mean would give 0); near
+    0 it is the arithmetic mean; the order does not matter (up to 2π)."""
+    assert abs(abs(mean_yaw(3.1, -3.1)) - np.pi) < 1e-12
+    assert abs(mean_yaw(0.2, -0.1) - 0.05) < 1e-12
+    for a, b in ((3.0, -2.9), (-1.0, 2.5), (0.4, 0.4)):
+        d = mean_yaw(a, b) - mean_yaw(b, a)
+        assert abs(np.remainder(d + np.pi, 2 * np.pi) - np.pi) < 1e-12
