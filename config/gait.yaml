@@ -16,7 +16,10 @@ gait_node:
     single_support_height_lead: 0.0  # m, the same bound upwards in Lift/Swing/Drop (0 = hold or sink)
     continuous_walking: true    # walking: the rear foot steps right after Settle
     walk_start_lead: 0.07       # m, walking from rest: first step once S is this far ahead (0 = when S leaves the polygon; first-step mid-swing grid 98 -> 105 of 128)
-    max_lateral_walk_speed: 0.0  # m/s, cmd_vel across the heading is clipped to this (walking sideways is not supported)
+    max_lateral_walk_speed: 0.15  # m/s, cmd_vel across the heading is clipped to this (0 = no sideways walking)
+    lateral_walk_forward_limit: 0.2  # m/s, the lateral limit is full up to half this forward speed, none at it (0 = no taper)
+    walk_lateral_stride_time: 0.7  # s, sideways stride period before two steps (then measured)
+    walk_lateral_max_lag: 0.03  # m, sideways: commanded lateral position kept this close to the COM (0.08: first strides 0.3 m wide, fell)
     max_turn_rate: 0.3          # rad/s, cmd_vel angular z clipped to this; walking, the heading turns and each swing foot lands with it (0 = no turning)
     com_height: 0.0             # m, 0 = height measured at start
     filter_time_constant: 0.02  # s, first-order low-pass on S

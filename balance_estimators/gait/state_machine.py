@@ -195,11 +195,24 @@ class GaitParameters:
         continuous_walking: while walking, after the first step the rear foot steps as soon
             as Settle ends (instead of waiting for S to leave the support polygon).
         max_lateral_walk_speed: the part of cmd_vel across the walking heading (its y) is
-            clipped to this [m/s] (status "lateral cmd_vel clipped"): walking sideways is not
-            supported. Measured at 0: 0.1 m/s sideways fell after 3–5 steps (the trailing foot
-            cannot pass the leading one, and Push cannot move the COP back onto it while S̄
-            runs ahead along v_cmd), 0.1 m/s forward with 0.02 sideways fell at 7.5 s,
-            (0.07, 0.07) at 3.4 s; forward and backward walking are unaffected.
+            clipped to this [m/s] (status "lateral cmd_vel clipped"; 0 = no sideways
+            walking). Walking sideways (session 14) the feet alternate, the lead foot first
+            (the one on the side of the motion), the trailing foot comes in to the reset
+            stance width and the lead foot goes out to it plus a stride (see
+            ``walk_lateral_stride_time``); the weight moves across as in forward walking (S̄
+            onto the stance foot in Push, between the feet in single support). 20 s walks:
+            0.03–0.2 m/s straight sideways and 20 diagonal commands with |vx| ≤ 0.12 m/s
+            and |vy| ≤ 0.15 m/s walked; before it 0.1 m/s sideways fell after 3–5 steps
+            (the rear foot along v_cmd always stepped, in, and could not pass the other).
+        lateral_walk_forward_limit: the lateral limit shrinks with the forward command:
+            full up to half this forward speed, linearly to none at it [m/s] (0 = no
+            taper). Measured 20 s walks with the sideways gait: at 0.15 m/s forward 0.03 and
+            0.05 sideways walked, 0.1 fell; at 0.2–0.3 forward all of 0.02–0.1 fell.
+        walk_lateral_stride_time: the stride period [s] before a sideways walk has taken two
+            steps (then the time of the last two); measured 0.7 s.
+        walk_lateral_max_lag: the commanded lateral position, which adds the COM's lag
+            behind it to the lead foot's stride, stays this close to the COM [m]. With
+            0.08 the first strides of a diagonal walk went 0.3 m wide and the robot fell.
         max_turn_rate: cmd_vel's yaw rate is clipped to this [rad/s] (0 = no turning). While
             walking, the walking heading (the frame of cmd_vel) turns at that rate and each
             swing foot lands with it, so the walk turns a step at a time; standing, a yaw
@@ -363,8 +376,11 @@ class GaitParameters:
     single_support_height_lead: float = 0.0
     continuous_walking: bool = True
     walk_start_lead: float = 0.07
-    max_lateral_walk_speed: float = 0.0
+    max_lateral_walk_speed: float = 0.15
     max_turn_rate: float = 0.3
+    lateral_walk_forward_limit: float = 0.2
+    walk_lateral_stride_time: float = 0.7
+    walk_lateral_max_lag: float = 0.03
     com_height: float = 0.0
     filter_time_constant: float = 0.02
     walk_filter_time_constant: float = 0.02
@@ -575,6 +591,7 @@ class GaitStateMachine:
         self._heading_yaw = 0.0  # walking heading: the feet's mean yaw at reset, turned by wz
         self._heading = np.eye(3)  # its rotation (the frame of cmd_vel, walk_keep_heading)
         self._walking = False  # walking commanded at this tick
+        self._lateral_ref: float | None = None  # commanded lateral position (sideways walk)
         self._realign_target: FloatArray | None = None
         self._realign_hold: FloatArray | None = None
         self._rest_since: float | None = None
@@ -698,6 +715,7 @@ class GaitStateMachine:
         self._heading_yaw = mean_yaw(_yaw(inp.left.rotation), _yaw(inp.right.rotation))
         self._heading = _yaw_rotation(self._heading_yaw)
         self._walking = False
+        self._lateral_ref = None
         self._realign_target = None
         self._rest_since = None
         self.steps_taken = 0
@@ -773,20 +791,24 @@ class GaitStateMachine:
             and p.walk_lateral_lookahead > 0.0
             and self.state in STEPPING
         ):
-            left_of_u = np.array([-u[1], u[0], 0.0])
-            across = float(np.dot(S - stance.centre, left_of_u))
+            left = self._heading_left()  # (for forward walking: across u, either sign)
+            across = float(np.dot(S - stance.centre, left))
             b = dcm_time_constant(float(inp.com[2]) - p.transitions.ground_height)
             if b > 0.0:
-                raw = raw + left_of_u * across * math.expm1(p.walk_lateral_lookahead / b)
+                raw = raw + left * across * math.expm1(p.walk_lateral_lookahead / b)
         raw[2] = p.transitions.ground_height
         if stance is None:
             return raw, raw.copy()
         # Clamp into the reachable region: at least min_step_width to the swing side of the
-        # stance foot and at most max_step_length from it.
+        # stance foot (walking sideways: the lead foot out by a stride, see
+        # `_sideways_width`) and at most max_step_length from it.
         R = _flat_rotation(stance.rotation)
         rel = R.T @ (raw - stance.centre)
         side = 1.0 if swing is Foot.LEFT else -1.0
-        rel[1] = side * max(side * rel[1], p.transitions.min_step_width)
+        width = p.transitions.min_step_width
+        if walking and self._realign_target is None:
+            width = max(width, self._sideways_width(inp, swing))
+        rel[1] = side * max(side * rel[1], width)
         rel[2] = 0.0
         n = float(np.hypot(rel[0], rel[1]))
         if n > p.max_step_length:
@@ -829,6 +851,7 @@ class GaitStateMachine:
         dt = max(t - self._t_last, 0.0)
         self._t_last = t
         inp, clipped = self._command_in_world(inp, dt)
+        self._track_lateral_ref(inp, dt)
         self._step_flag = False
         estimate_ok = self._update_reference(inp, dt)
         com_ground = np.array([inp.com[0], inp.com[1], p.transitions.ground_height])
@@ -896,7 +919,7 @@ class GaitStateMachine:
             n_lag = float(np.linalg.norm(lag))
             if n_lag > p.max_walk_lead:
                 self._desired[:2] = S[:2] + lag * (p.max_walk_lead / n_lag)
-            side = np.array([-walk_dir[1], walk_dir[0], 0.0])
+            side = self._heading_left()
             lateral_goal: FloatArray | None = None
             if self.state is GaitState.PUSH and stance_centre is not None:
                 if self._stance_foot_ahead(inp, S):
@@ -1027,6 +1050,11 @@ class GaitStateMachine:
                 # without waiting for S to leave the support polygon; the stretched rear leg
                 # cannot wait that long, and S moves ahead while the foot swings.
                 u = _unit_xy(np.asarray(inp.cmd_vel[:2], dtype=float))
+                if u is not None and self._lateral_speed(inp) != 0.0:
+                    # Sideways: the feet alternate (the trailing foot stays the rear one
+                    # along v_cmd, which would step it in again and again).
+                    self._start_push(self._tie_breaker, t)
+                    return
                 if u is not None:
                     ahead = {
                         f: float(np.dot(inp.foot(f).centre, u)) for f in (Foot.LEFT, Foot.RIGHT)
@@ -1035,7 +1063,11 @@ class GaitStateMachine:
                     self._start_push(rear, t)
                     return
             if walk and stepping and state is GaitState.LEAN and self._walk_start(inp, tin):
-                foot = tr.choose_swing_foot(tin)
+                v_lat = self._lateral_speed(inp)
+                if v_lat != 0.0:  # sideways: the lead foot first (TakeStep: the far one)
+                    foot = Foot.LEFT if v_lat > 0.0 else Foot.RIGHT
+                else:
+                    foot = tr.choose_swing_foot(tin)
                 self._start_push(foot, t)
                 return
             if need:
@@ -1086,7 +1118,9 @@ class GaitStateMachine:
             transferring = self._stance_foot_ahead(inp, tin.reference_point)
             # (the rear foot of a staggered stance keeps the step while S moves forward: with
             # S midway between the feet TakeStep's choice would swap it for the front foot)
-            chosen = F if transferring else tr.choose_swing_foot(tin)
+            # (nor, walking sideways, the foot the alternation chose)
+            keep = transferring or (tr.walking(tin) and self._lateral_speed(inp) != 0.0)
+            chosen = F if keep else tr.choose_swing_foot(tin)
             if chosen is not F:  # the filtered reference settled on the other side
                 self._enter(GaitState.PUSH, chosen, t)
                 return
@@ -1189,12 +1223,77 @@ class GaitStateMachine:
         if wz != 0.0 and self.state is not GaitState.STAND and self._walking_commanded(inp):
             self._heading_yaw = math.remainder(self._heading_yaw + wz * dt, math.tau)
             self._heading = _yaw_rotation(self._heading_yaw)
-        cut = abs(cmd[1]) - p.max_lateral_walk_speed
+        limit = p.max_lateral_walk_speed
+        if p.lateral_walk_forward_limit > 0.0:
+            # the full lateral speed up to half the forward limit, none at the limit
+            limit *= min(max(2.0 * (1.0 - abs(cmd[0]) / p.lateral_walk_forward_limit), 0.0), 1.0)
+        cut = abs(cmd[1]) - limit
         if cut > 0.0:
             cmd[1] -= math.copysign(cut, cmd[1])
         world = self._heading[:2, :2] @ cmd[:2]
         out = np.array([world[0], world[1], wz])
         return dataclasses.replace(inp, cmd_vel=out), cut > p.transitions.walking_speed
+
+    # ------------------------------------------------------------------ sideways walking
+    def _heading_left(self) -> FloatArray:
+        """Horizontal unit vector to the left of the walking heading."""
+        return np.array([self._heading[0, 1], self._heading[1, 1], 0.0])
+
+    def _lateral_speed(self, inp: GaitInputs) -> float:
+        """The commanded (world) velocity across the walking heading [m/s], 0 within
+        ``walking_speed``: nonzero = walking sideways (or diagonally)."""
+        v = float(np.dot(self._heading_left()[:2], np.asarray(inp.cmd_vel[:2], dtype=float)))
+        return v if abs(v) > self.params.transitions.walking_speed else 0.0
+
+    def _ramped_lateral_speed(self) -> float:
+        """The acceleration-limited walking velocity across the heading [m/s]."""
+        return float(np.dot(self._heading_left(), self._walk_velocity))
+
+    def _track_lateral_ref(self, inp: GaitInputs, dt: float) -> None:
+        """Walking sideways: integrate the commanded lateral position (along the heading's
+        left, from the COM when the sideways walk starts), kept within
+        ``walk_lateral_max_lag`` of the COM; None otherwise."""
+        walking = self._walking_commanded(inp) and self.state is not GaitState.STAND
+        if not walking or self._lateral_speed(inp) == 0.0:
+            self._lateral_ref = None
+            return
+        c = float(np.dot(self._heading_left(), inp.com))
+        ref = (
+            c
+            if self._lateral_ref is None
+            else self._lateral_ref + self._ramped_lateral_speed() * dt
+        )
+        lag = self.params.walk_lateral_max_lag
+        self._lateral_ref = min(max(ref, c - lag), c + lag)
+
+    def _stride_period(self) -> float:
+        """The time the last two footsteps took (one of each foot) [s], within half and
+        twice ``walk_lateral_stride_time``, which stands in before there are two."""
+        T = self.params.walk_lateral_stride_time
+        if len(self.footsteps) < 3:
+            return T
+        return min(max(self.footsteps[-1][0] - self.footsteps[-3][0], 0.5 * T), 2.0 * T)
+
+    def _sideways_width(self, inp: GaitInputs, swing: Foot) -> float:
+        """Walking sideways, the least lateral distance of `swing`'s target from the stance
+        foot [m] (0 when not walking sideways): the trailing foot comes in to the width of
+        the reset stance, the lead foot goes out to it plus a stride, the ramped lateral
+        speed times the stride period plus the COM's lag behind the commanded lateral
+        position. The stride alone walked 0.066 m/s for 0.05: the feet landed about 1 cm
+        wider each stride than sent; the lag term holds the mean speed to the command.
+        """
+        v_lat = self._lateral_speed(inp)
+        if v_lat == 0.0 or swing is Foot.NONE:
+            return 0.0
+        width = abs(float(self._nominal_stance[1]))
+        lead = Foot.LEFT if v_lat > 0.0 else Foot.RIGHT
+        if swing is lead:
+            sign = math.copysign(1.0, v_lat)
+            stride = max(sign * self._ramped_lateral_speed(), 0.0) * self._stride_period()
+            if self._lateral_ref is not None:
+                stride += sign * (self._lateral_ref - float(np.dot(self._heading_left(), inp.com)))
+            width += max(stride, 0.0)
+        return width
 
     def _walk_start(self, inp: GaitInputs, tin: tr.TransitionInputs) -> bool:
         """The first step of a walk from rest: no step taken yet and S at least

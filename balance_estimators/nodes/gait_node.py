@@ -9,9 +9,10 @@ balance_msgs/GaitTargets on ``/gait/targets`` with the same stamp. The node comp
 the COM and its velocity from (q, v), the COP of the feet in contact, the balance points of
 the estimate and the latest ``/cmd_vel`` (geometry_msgs/Twist: linear x, y = desired COM
 velocity in the walking heading frame, m/s — the feet's mean heading at reset, so the world
-frame for a robot that starts facing +x, until it turns; linear y is clipped to
-``max_lateral_walk_speed`` and counted (``lateral_cmd_vel_clipped``); angular z = yaw rate of
-that heading while walking, clipped to ``max_turn_rate``: the walk turns a step at a time).
+frame for a robot that starts facing +x, until it turns; linear y walks sideways, clipped to
+``max_lateral_walk_speed``, less at forward speeds above half ``lateral_walk_forward_limit``,
+and what is cut off counted (``lateral_cmd_vel_clipped``); angular z = yaw rate of that
+heading while walking, clipped to ``max_turn_rate``: the walk turns a step at a time).
 
 Parameters: every ``GaitParameters`` field (flat, transition thresholds by their own names;
 defaults in the ``gait_node:`` section of ``config/gait.yaml``, changeable at run time and
@@ -316,8 +317,8 @@ def make_node() -> Any:
                 self.diag.count(
                     "lateral_cmd_vel_clipped",
                     "cmd_vel across the robot's heading is clipped to max_lateral_walk_speed "
-                    f"({self.machine.params.max_lateral_walk_speed} m/s): walking sideways is "
-                    "not supported",
+                    f"({self.machine.params.max_lateral_walk_speed} m/s), tapering to none at "
+                    f"{self.machine.params.lateral_walk_forward_limit} m/s forward",
                 )
             self.diag.values.update(
                 state=targets.state_name,

@@ -6,6 +6,8 @@ an impulse J gives the COM Δv = J / m.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -123,17 +125,27 @@ def test_walking_run_covers_the_commanded_distance(sim, speed):
     assert r.steps_taken >= 3
 
 
-def test_a_sideways_cmd_vel_is_clipped_not_walked_into_a_fall(sim):
-    """Walking sideways is not supported (it fell after 3–5 steps): a 0.1 m/s sideways
-    command is clipped to max_lateral_walk_speed (0), so the robot stands; a diagonal one
-    walks its forward part."""
-    side = run(scenario(duration=3.0, cmd_vel=((0.5, 0.0, 0.1),)), sim)
-    assert side.survived and side.steps_taken == 0
-    assert np.linalg.norm(side.com[-1, :2] - side.com[0, :2]) < 0.01
-    diagonal = run(scenario(duration=3.5, cmd_vel=((0.5, 0.1, 0.1),)), sim)
-    assert diagonal.survived and diagonal.steps_taken >= 3
-    moved = diagonal.com[-1, :2] - diagonal.com[0, :2]
-    assert moved[0] > 0.15 and abs(moved[1]) < 0.03
+def test_walking_sideways_covers_the_commanded_distance_and_mirrors(sim):
+    """cmd_vel 0.1 m/s sideways (heading frame y) from 0.5 s, 6 s: the robot walks to the
+    side without falling, the lead foot first and then the feet alternating; the COM
+    covers the commanded distance (ramped: v·T − v²/(2a) = 0.5 m; measured 0.54) within
+    ±25 % and stays within 5 cm along the heading (measured 2.5 cm), and −0.1 m/s gives
+    the mirrored walk (the biped is left-right symmetric; measured 1e-12)."""
+    runs = {vy: run(scenario(duration=6.0, cmd_vel=((0.5, 0.0, vy),)), sim) for vy in (0.1, -0.1)}
+    a = GaitParameters().max_walk_acceleration
+    commanded = 0.1 * 5.5 - 0.1**2 / (2.0 * a)
+    for vy, r in runs.items():
+        assert r.survived, f"walking sideways at {vy} m/s fell at {r.fell_at} s"
+        labels = [f for _, f, _ in r.footsteps]
+        assert len(labels) >= 8
+        assert labels[0] == ("left" if vy > 0 else "right")
+        assert all(x != y for x, y in itertools.pairwise(labels)), labels
+        moved = r.com[-1, :2] - r.com[0, :2]
+        assert 0.75 * commanded < np.sign(vy) * moved[1] < 1.25 * commanded
+        assert abs(moved[0]) < 0.05
+    left, right = runs[0.1], runs[-0.1]
+    assert right.steps_taken == left.steps_taken
+    np.testing.assert_allclose(right.com[-1, :2], left.com[-1, :2] * [1.0, -1.0], atol=1e-3)
 
 
 def test_walking_turns_at_the_commanded_yaw_rate_and_mirrors(sim):

@@ -281,10 +281,10 @@ def test_first_walking_step_starts_once_s_is_walk_start_lead_ahead(direction, le
 
 @pytest.mark.parametrize("yaw", [0.0, np.pi / 2])
 def test_cmd_vel_across_the_heading_is_clipped_and_reported(yaw):
-    """Walking sideways is not supported: cmd_vel is in the walking heading frame (the
-    feet's mean heading at reset), its y is clipped to max_lateral_walk_speed (0) and the
-    status says so; its x is followed along the heading. With the feet turned 90°, cmd x
-    leads the COM along world +y."""
+    """cmd_vel is in the walking heading frame (the feet's mean heading at reset): its y is
+    walked up to max_lateral_walk_speed (0.15 m/s) at forward speeds up to half of
+    lateral_walk_forward_limit (0.2 m/s), less above, none from it on; what is cut off is
+    reported. With the feet turned 90°, cmd x leads the COM along world +y."""
     sm = machine(walk_reference="sfpe")
     c, s_ = np.cos(yaw), np.sin(yaw)
     side = np.array([-s_, c])
@@ -292,26 +292,53 @@ def test_cmd_vel_across_the_heading_is_clipped_and_reported(yaw):
     right = make_foot(*(-0.07 * side), yaw=yaw)
     centre = [0.02 * c, 0.02 * s_, 0.0]
     forward = np.array([c, s_])
-    sideways = (0.0, 0.1)
-    out = sm.update(gait_inputs(0.0, left, right, centre, cmd=sideways, name="sfpe"))
-    out = sm.update(gait_inputs(DT, left, right, centre, cmd=sideways, name="sfpe"))
-    assert out.state_name == "Stand" and out.status == "lateral cmd_vel clipped"
-    diagonal = (0.1, 0.1)
-    for k in range(2, 40):
-        out = sm.update(gait_inputs(k * DT, left, right, centre, cmd=diagonal, name="sfpe"))
-    assert out.state_name == "Lean" and out.status == "lateral cmd_vel clipped"
-    # the COM is led along the heading only
-    v = out.com_velocity[:2]
-    assert np.dot(v, forward) > 0.0 and abs(np.dot(v, side)) < 1e-9
-    ahead = (0.1, 0.01)  # a few degrees off: clipped, not reported
-    out = sm.update(gait_inputs(40 * DT, left, right, centre, cmd=ahead, name="sfpe"))
-    assert out.status == "ok"
-    relaxed = machine(walk_reference="sfpe", max_lateral_walk_speed=0.2)
-    relaxed.update(gait_inputs(0.0, left, right, centre, cmd=sideways, name="sfpe"))
-    out = relaxed.update(gait_inputs(DT, left, right, centre, cmd=sideways, name="sfpe"))
+
+    def lean(sm, cmd, k0=0, n=2):
+        for k in range(k0, k0 + n):
+            out = sm.update(gait_inputs(k * DT, left, right, centre, cmd=cmd, name="sfpe"))
+        return out
+
+    out = lean(sm, (0.0, 0.1))  # sideways within the limit: walked, along the heading's left
     assert out.state_name == "Lean" and out.status == "ok"
     v = out.com_velocity[:2]
     assert np.dot(v, side) > 0.0 and abs(np.dot(v, forward)) < 1e-9
+    out = lean(sm, (0.0, 0.3), k0=2)  # too fast: clipped to 0.15 and said
+    assert out.status == "lateral cmd_vel clipped"
+    # fast forward: the lateral part goes (0.2 m/s forward: none; 0.15: half the limit)
+    for cmd, kept in (((0.2, 0.1), 0.0), ((0.15, 0.1), 0.075), ((0.1, 0.1), 0.1)):
+        fresh = machine(walk_reference="sfpe", max_walk_acceleration=0.0, lean_gain=0.0)
+        out = lean(fresh, cmd)
+        assert out.status == ("ok" if kept == 0.1 else "lateral cmd_vel clipped")
+        np.testing.assert_allclose(out.com_velocity[:2], cmd[0] * forward + kept * side, atol=1e-12)
+    ahead = (0.2, 0.01)  # a few degrees off: clipped, not reported
+    out = lean(machine(walk_reference="sfpe"), ahead)
+    assert out.status == "ok"
+    none = machine(walk_reference="sfpe", max_lateral_walk_speed=0.0)  # no sideways walking
+    out = lean(none, (0.0, 0.1))
+    assert out.state_name == "Stand" and out.status == "lateral cmd_vel clipped"
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_walking_sideways_starts_with_the_lead_foot_stepping_out_by_a_stride(sign):
+    """Sideways from rest: once S is walk_start_lead towards v_cmd, the foot on that side
+    (the lead foot, not TakeStep's far foot) steps, and its tracking point is at least the
+    reset stance width plus the stride (speed × walk_lateral_stride_time) from the stance
+    foot."""
+    p = GaitParameters(realign_distance=0.0, max_walk_acceleration=0.0)
+    sm = GaitStateMachine(p, GEOM, GEOM)
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    cmd = (0.0, 0.1 * sign, 0.0)
+    out = None
+    for k in range(40):
+        ref = [0.02, (0.04 if k < 20 else 0.08) * sign, 0.0]
+        out = sm.update(gait_inputs(k * DT, left, right, ref, cmd=cmd, name="icp"))
+        if out.state_name == "Push":
+            break
+    assert out is not None and out.state_name == "Push" and k >= 20
+    lead, stance = (Foot.LEFT, right) if sign > 0 else (Foot.RIGHT, left)
+    assert out.swing_foot is lead
+    width = sign * (out.tracking_point[1] - stance.centre[1])
+    assert width >= 0.14 + 0.1 * p.walk_lateral_stride_time - 1e-9
 
 
 @pytest.mark.parametrize("wz", [0.2, -0.2, 1.0])

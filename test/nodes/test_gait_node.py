@@ -239,9 +239,9 @@ def test_malformed_input_is_dropped_and_counted(ros) -> None:  # type: ignore[no
     got["diag"].clear()
     assert wait_for(counted, spin, 5), diag_values(got["diag"][-1]) if got["diag"] else None
 
-    # walking sideways is not supported: the lateral part is clipped, said and counted
+    # faster sideways than max_lateral_walk_speed: the lateral part is clipped, said, counted
     sideways = Twist()
-    sideways.linear.y = 0.1
+    sideways.linear.y = 0.3
     pubs["cmd_vel"].publish(sideways)
     time.sleep(0.3)
     _send(pubs, tick, base + 4 * TICK)
