@@ -13,15 +13,18 @@ runs at whatever speed the machine allows and is the in-process runner's tick se
 (``balance_estimators.gait.runner``), only over DDS. This driver starts the four nodes, waits
 until they are connected, kicks the loop with one ``/sim/step`` (again if no command comes
 back: a node may not have discovered the sim yet), applies the ``--push`` es through
-``/sim/apply_push`` when their time is reached, pauses the simulation at ``--duration`` and prints one
-JSON summary line: simulated and wall time, ticks per wall second, the gait states entered,
-steps taken, the pelvis height range, whether the robot stayed up, and how often the loop had
-to be re-kicked (a stall: no state for ``--stall-timeout`` wall seconds).
+``/sim/apply_push`` when their time is reached, publishes each ``--cmd-vel`` on ``/cmd_vel``
+when its time is reached (one at time 0 before the loop starts, so it holds from the first
+tick), pauses the simulation at ``--duration`` and prints one JSON summary line: simulated and
+wall time, ticks per wall second, the gait states entered, steps taken, the pelvis height
+range and horizontal travel, whether the robot stayed up, and how often the loop had to be
+re-kicked (a stall: no state for ``--stall-timeout`` wall seconds).
 
 Usage::
 
     .venv/bin/python scripts/ros_closed_loop.py --duration 3 --push 1.0 40 0
     .venv/bin/python scripts/ros_closed_loop.py --push 1.0 120 0   # 12 N·s: a recovery step
+    .venv/bin/python scripts/ros_closed_loop.py --duration 6 --cmd-vel 0 0 0.1 0  # walk left
 
 Run it on a ROS domain of its own (``ROS_DOMAIN_ID``) when other ROS processes share the
 machine; the tests pick a free one (``test/conftest.py``).
@@ -98,6 +101,7 @@ def run(
     start_timeout: float = 120.0,
     stall_timeout: float = 10.0,
     pacing: str = "lockstep",
+    cmd_vel: Sequence[tuple[float, float, float, float]] = (),
 ) -> dict[str, Any]:
     """Start the graph, run the loop for ``duration`` simulated seconds; the summary dict.
 
@@ -107,6 +111,9 @@ def run(
     ``/sim/apply_push`` when the time is reached.
     ``pacing``: the sim bridge's; "realtime" runs without kicks (the sim steps on its own), and
     times (duration, pushes) count from the sim time when the graph is complete.
+    ``cmd_vel``: (time [s], linear x, linear y [m/s], angular z [rad/s]) published on
+    ``/cmd_vel`` when the time is reached (at time ≤ 0: before the loop starts). Over DDS a
+    later command takes effect at the tick it arrives, not on the step grid.
     """
     import tempfile
 
@@ -115,7 +122,7 @@ def run(
     from balance_msgs.msg import GaitTargets
     from balance_msgs.srv import ApplyPush, StepSim
     from diagnostic_msgs.msg import DiagnosticArray
-    from geometry_msgs.msg import WrenchStamped
+    from geometry_msgs.msg import Twist, WrenchStamped
     from nav_msgs.msg import Odometry
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
@@ -126,6 +133,7 @@ def run(
     node = rclpy.create_node("ros_closed_loop_driver")
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     odom: list[tuple[int, float]] = []
+    odom_xy: list[tuple[float, float]] = []
     states: list[tuple[str, float]] = []  # (state, first tick in it [s])
     steps_taken = [0]
     commands = [0]
@@ -138,6 +146,7 @@ def run(
 
     def on_odom(msg: Any) -> None:
         odom.append((stamp_of(msg), msg.pose.pose.position.z))
+        odom_xy.append((msg.pose.pose.position.x, msg.pose.pose.position.y))
         received[stamp_of(msg)] = time.monotonic()
 
     def on_command(msg: Any) -> None:
@@ -190,6 +199,12 @@ def run(
     step = node.create_client(StepSim, "/sim/step")
     apply_push = node.create_client(ApplyPush, "/sim/apply_push")
     pause = node.create_client(SetBool, "/sim/pause")
+    cmd_pub = node.create_publisher(Twist, "/cmd_vel", 10)
+
+    def twist(vx: float, vy: float, wz: float) -> Any:
+        msg = Twist()
+        msg.linear.x, msg.linear.y, msg.angular.z = float(vx), float(vy), float(wz)
+        return msg
 
     def spin(t: float = 0.01) -> None:
         rclpy.spin_once(node, timeout_sec=t)
@@ -220,6 +235,8 @@ def run(
             "/gait/targets": 2,  # tracking + this driver
             "/joint_commands": 2,  # sim + this driver
         }
+        if cmd_vel:
+            graph["/cmd_vel"] = 1  # gait
         while not all(node.count_subscribers(t) >= n for t, n in graph.items()) or not all(
             c.service_is_ready() for c in (step, apply_push, pause)
         ):
@@ -232,8 +249,15 @@ def run(
         end_time = time.monotonic() + 1.0  # let the nodes' own discovery finish too
         while time.monotonic() < end_time:
             spin(0.05)
+        commands_todo = sorted(cmd_vel)
+        if commands_todo and commands_todo[0][0] <= 0.0:
+            cmd_pub.publish(twist(*commands_todo.pop(0)[1:]))
+            end_time = time.monotonic() + 0.5  # delivered before the first tick
+            while time.monotonic() < end_time:
+                spin(0.05)
         t0 = time.monotonic()
         sim_t0 = odom[-1][0] if odom else 0
+        i0 = len(odom) - 1 if odom else 0
         kicks = 0
         while lockstep and commands[0] == 0:
             # The first state can miss a node whose discovery of the sim is not complete (then
@@ -260,6 +284,8 @@ def run(
                 stalls += 1
                 last_t = time.monotonic()
                 call(step, StepSim.Request(steps=STEPS_PER_TICK))
+            if commands_todo and odom and odom[-1][0] >= sim_t0 + round(commands_todo[0][0] * 1e9):
+                cmd_pub.publish(twist(*commands_todo.pop(0)[1:]))
             if todo and odom and odom[-1][0] >= sim_t0 + round(todo[0][0] * 1e9):
                 t_push, fx, fy = todo.pop(0)
                 req = ApplyPush.Request(body="torso", duration=0.1)
@@ -303,6 +329,7 @@ def run(
             "states": states,
             "steps_taken": steps_taken[0],
             "pelvis_height": {"start": z0, "min": min(heights), "end": heights[-1]},
+            "pelvis_travel": [odom_xy[-1][k] - odom_xy[max(i0, 0)][k] for k in (0, 1)],
             "survived": min(heights) > 0.7 * z0,
             "final_state": states[-1][0] if states else None,
             "pushes": applied,
@@ -331,6 +358,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         metavar=("TIME", "FX", "FY"),
         help="a 0.1 s push at the torso: start [s], force x, y [N] (repeatable)",
     )
+    ap.add_argument(
+        "--cmd-vel",
+        nargs=4,
+        type=float,
+        action="append",
+        metavar=("TIME", "VX", "VY", "WZ"),
+        help="publish /cmd_vel at this sim time [s]: linear x, y [m/s], angular z [rad/s] "
+        "(heading frame; repeatable; time 0 = from the first tick)",
+    )
     ap.add_argument("--stall-timeout", type=float, default=10.0, help="wall s without a state")
     ap.add_argument(
         "--pacing",
@@ -340,7 +376,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     a = ap.parse_args(argv)
     pushes = [tuple(p) for p in (a.push or [])]
-    summary = run(a.duration, pushes, stall_timeout=a.stall_timeout, pacing=a.pacing)
+    commands = [(t, vx, vy, wz) for t, vx, vy, wz in (a.cmd_vel or [])]
+    summary = run(
+        a.duration, pushes, stall_timeout=a.stall_timeout, pacing=a.pacing, cmd_vel=commands
+    )
     print(json.dumps(summary))
     return 0 if summary.get("survived") else 1
 

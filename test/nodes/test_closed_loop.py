@@ -81,3 +81,42 @@ def test_lean_then_recovery_step_over_ros() -> None:
     assert s["steps_taken"] >= 1 and ref.steps_taken >= 1
     assert s["survived"] and ref.survived
     assert res.returncode == 0
+
+
+def test_walking_sideways_over_ros() -> None:
+    """/cmd_vel from the driver (0.1 m/s along linear y, published before the first tick)
+    walks the biped to its left over DDS: the first two steps enter their states at exactly
+    the ticks of the in-process run with the same command (measured: all 43 entries of the
+    4 s), it stays up, takes at least 5 steps and its pelvis travels what the in-process
+    COM travels (0.35 m; ±20 %), within 5 cm along x; the gait node reports no clipping."""
+    from balance_estimators.gait.runner import run, scenario
+
+    ref = run(scenario(duration=4.0, cmd_vel=((0.0, 0.0, 0.1),)))
+    ref_entries = [
+        (name, round(float(t), 9))
+        for i, (name, t) in enumerate(zip(ref.states, ref.time, strict=True))
+        if i == 0 or ref.states[i - 1] != name
+    ]
+    res = subprocess.run(
+        [sys.executable, str(SCRIPT), "--duration", "4", "--cmd-vel", "0", "0", "0.1", "0"],
+        capture_output=True,
+        text=True,
+        timeout=240,
+        cwd=ROOT,
+    )
+    lines = [x for x in res.stdout.splitlines() if x.startswith("{")]
+    assert lines, f"no summary (rc={res.returncode}):\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}"
+    s = json.loads(lines[-1])
+    assert s["exit_codes"] == dict.fromkeys(
+        ("estimator_node", "gait_node", "tracking_node", "sim_bridge"), 0
+    )
+    assert s["survived"] and ref.survived and res.returncode == 0
+    got = [(name, round(t, 9)) for name, t in s["states"]]
+    assert got[:13] == ref_entries[:13], (got[:13], ref_entries[:13])
+    assert s["steps_taken"] >= 5
+    travel = ref.com[-1, :2] - ref.com[0, :2]
+    assert 0.8 * travel[1] < s["pelvis_travel"][1] < 1.2 * travel[1] and travel[1] > 0.25
+    assert abs(s["pelvis_travel"][0]) < 0.05
+    gait = s["diagnostics"]["gait_node: estimates and targets"]
+    assert gait["status"] == "ok" and "lateral_cmd_vel_clipped" not in gait, gait
+    assert int(gait["steps_taken"]) == s["steps_taken"]
