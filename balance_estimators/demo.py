@@ -5,11 +5,12 @@ gait state machine + whole-body IK, :func:`balance_estimators.gait.runner.run`) 
 biped standing: pushes (0.1 s on the torso, thesis section 3.3) from several directions, small
 ones absorbed by leaning, the last two (15 N·s from behind, then from the right) by a step with
 the SFPE as reference, after which the robot steps back to its stance at rest; then walking
-on a cmd_vel (0.25 m/s, the ICP as walking reference) and stopping. Written to
+on a cmd_vel (0.25 m/s, the ICP as walking reference) and stopping, and walking sideways to
+the left (0.1 m/s) and stopping. Written to
 ``bags/demo_<UTC timestamp>/``: the MCAP bag (state topics, /balance/estimate, /sim/push,
 /gait/targets) and ``demo.png`` (balance points, COM and footsteps). Prints a summary table:
 push, direction, impulse, response (leaned / steps taken, steps back), survived.
-``--quick`` runs two pushes and a short walk (for tests).
+``--quick`` runs two pushes and two short walks (for tests).
 
 ``--states [FILE]``: the former demo — the estimator suite on bundled robot states (the
 standing biped given the velocities in ``balance_estimators/data/demo_states.yaml``).
@@ -42,6 +43,7 @@ STEP_INTERVAL = 4.0  # s after a stepping push: time to recover, rest and step b
 STOP_TIME = 3.0  # s simulated after the walking command returns to zero
 STEPPING_IMPULSE = 12.0  # N·s, pushes of the demo this large are caught by a step
 WALK_SPEED = 0.25  # m/s, reached after the gait's acceleration ramp (max_walk_acceleration)
+SIDE_SPEED = 0.1  # m/s, then walking to the left (cmd_vel linear y)
 STATE_EVERY = 2  # physics steps (1 ms) between recorded states: 500 Hz
 ESTIMATE_EVERY = 10  # recorded states between /balance/estimate messages: 50 Hz
 
@@ -126,8 +128,6 @@ def outcomes(result: RunResult, pushes: Sequence[DemoPush], end: float) -> list[
 
 def run_demo(out_root: Path, quick: bool) -> int:
     """Simulate, record, plot and print the summary; return 0."""
-    import numpy as np
-
     from balance_estimators.bags.simrecord import RecordingSimulation, SimBagRecorder
     from balance_estimators.gait.plotting import plot_run
     from balance_estimators.gait.runner import Push, run, scenario
@@ -139,7 +139,9 @@ def run_demo(out_root: Path, quick: bool) -> int:
     pushes = pushes_for(quick, start=0.5)
     walk_start = pushes[-1].rest_time
     walk_time = 1.5 if quick else 6.0
-    duration = walk_start + walk_time + STOP_TIME
+    side_start = walk_start + walk_time + STOP_TIME
+    side_time = 1.5 if quick else 4.0
+    duration = side_start + side_time + STOP_TIME
     stamp = datetime.now(UTC).strftime("%Y%m%d_%H%M%S")
     bag = out_root / f"demo_{stamp}"
     sim = Simulation("biped", keyframe="standing", viewer=False)
@@ -147,7 +149,8 @@ def run_demo(out_root: Path, quick: bool) -> int:
     print(
         f"balance_estimation demo: biped {estimator.robot.mass:.1f} kg, lockstep "
         f"{sim.timestep * 1e3:.0f} ms physics, {len(pushes)} pushes of {PUSH_DURATION} s on the "
-        f"torso, then walking at {WALK_SPEED} m/s for {walk_time} s; {duration:.1f} s simulated"
+        f"torso, then walking at {WALK_SPEED} m/s for {walk_time} s and sideways at {SIDE_SPEED} "
+        f"m/s for {side_time} s; {duration:.1f} s simulated"
     )
     custom = {"demo": "pushes then walking", "reference": "sfpe", "walk_reference": "icp"}
     with SimBagRecorder(
@@ -157,7 +160,12 @@ def run_demo(out_root: Path, quick: bool) -> int:
             scenario(
                 duration=duration,
                 pushes=[Push(p.time, p.force, PUSH_DURATION) for p in pushes],
-                cmd_vel=((walk_start, WALK_SPEED, 0.0), (walk_start + walk_time, 0.0, 0.0)),
+                cmd_vel=(
+                    (walk_start, WALK_SPEED, 0.0),
+                    (walk_start + walk_time, 0.0, 0.0),
+                    (side_start, 0.0, SIDE_SPEED),
+                    (side_start + side_time, 0.0, 0.0),
+                ),
                 reference="sfpe",
                 stop_on_fall=True,  # the recording ends at a fall; later pushes are n/a
             ),
@@ -167,7 +175,11 @@ def run_demo(out_root: Path, quick: bool) -> int:
         rec.recorder.set_custom_data("gait_survived", str(result.survived).lower())
         rec.recorder.set_custom_data("gait_steps_taken", str(result.steps_taken))
         mcap = rec.recorder.mcap_path
-    png = plot_run(result, bag / "demo.png", "biped: pushes (SFPE stepping) then walking (ICP)")
+    png = plot_run(
+        result,
+        bag / "demo.png",
+        "biped: pushes (SFPE stepping), then walking ahead and sideways (ICP)",
+    )
 
     rows = outcomes(result, pushes, walk_start)
     print(f"\n{'push':>4}  {'t [s]':>5}  {'direction':>9}  {'impulse':>10}  {'Δv [m/s]':>8}  "
@@ -180,27 +192,36 @@ def run_demo(out_root: Path, quick: bool) -> int:
             f"{o.push.impulse:6.1f} N·s  {o.push.impulse / estimator.robot.mass:8.2f}  "
             f"{response:<14}  {ok}"
         )
-    walk_end = walk_start + walk_time
-    walk_steps = sum(1 for ts, _, _ in result.footsteps if walk_start <= ts < walk_end)
-    fell = result.fell_at
-    if fell is not None and fell < walk_start:
-        walk = "n/a (fallen before it)"
-    elif fell is None or fell >= walk_end:
-        i0 = int(np.searchsorted(result.time, walk_start))
-        i1 = min(int(np.searchsorted(result.time, walk_end)), len(result.time) - 1)
-        dist = float(result.com[i1, 0] - result.com[i0, 0])
-        walk = f"{walk_steps} step{'s' * (walk_steps != 1)}, {dist:+.2f} m along x, stayed up"
-    else:
-        walk = (
-            f"FELL after {walk_steps} step{'s' * (walk_steps != 1)} at t = {fell:.2f} s (walking is "
-            "fragile: single runs flip with the speed; see the README's walking sweep)"
-        )
-    print(f"\nwalking at {WALK_SPEED} m/s for {walk_time} s: {walk}")
+    for what, t0, t1, axis in (
+        (f"walking at {WALK_SPEED} m/s", walk_start, walk_start + walk_time, 0),
+        (f"walking sideways (left) at {SIDE_SPEED} m/s", side_start, side_start + side_time, 1),
+    ):
+        print(f"\n{what} for {t1 - t0} s: {walk_summary(result, t0, t1, axis)}", end="")
+    print()
     print(f"outcome: {'survived' if result.survived else 'fell'}, {result.steps_taken} steps, "
           f"wall time {result.wall_time:.1f} s")  # fmt: skip
     print(landing_summary(result.landing_errors))
     print(f"bag:  {mcap}\nplot: {png}")
     return 0
+
+
+def walk_summary(result: RunResult, t0: float, t1: float, axis: int) -> str:
+    """Steps taken from t0 to t1 [s], the COM's travel along world `axis` (0 = x, 1 = y), and
+    whether the robot stayed up (or when it fell)."""
+    steps = sum(1 for ts, _, _ in result.footsteps if t0 <= ts < t1)
+    plural = "s" * (steps != 1)
+    fell = result.fell_at
+    if fell is not None and fell < t0:
+        return "n/a (fallen before it)"
+    if fell is None or fell >= t1:
+        i0 = int(np.searchsorted(result.time, t0))
+        i1 = min(int(np.searchsorted(result.time, t1)), len(result.time) - 1)
+        dist = float(result.com[i1, axis] - result.com[i0, axis])
+        return f"{steps} step{plural}, {dist:+.2f} m along {'xy'[axis]}, stayed up"
+    return (
+        f"FELL after {steps} step{plural} at t = {fell:.2f} s (walking is fragile: single runs "
+        "flip with the speed; see the README's walking sweep)"
+    )
 
 
 def landing_summary(errors: NDArray[np.float64]) -> str:
@@ -270,7 +291,7 @@ def main(argv: list[str] | None = None) -> int:
         "--states", type=Path, nargs="?", const=STATES, default=None,
         help="print the estimator suite on bundled states (YAML file; default bundled)",
     )  # fmt: skip
-    parser.add_argument("--quick", action="store_true", help="two pushes and a short walk")
+    parser.add_argument("--quick", action="store_true", help="two pushes and two short walks")
     parser.add_argument(
         "--out", type=Path, default=ROOT / "bags", help="directory for demo_<timestamp>/"
     )

@@ -14,7 +14,8 @@ def test_quick_demo_writes_a_bag_a_plot_and_a_summary(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """--quick: exit code 0; bags/demo_<timestamp>/ holds the MCAP bag (metadata.yaml and a
-    non-empty .mcap) and demo.png; the summary table has one row per push and the paths."""
+    non-empty .mcap) and demo.png; the summary table has one row per push, a line for each
+    walk (ahead, then sideways: both stay up) and the paths."""
     assert demo.main(["--quick", "--out", str(tmp_path)]) == 0
     (bag,) = tmp_path.glob("demo_*")
     mcaps = list(bag.glob("*.mcap"))
@@ -24,7 +25,9 @@ def test_quick_demo_writes_a_bag_a_plot_and_a_summary(
     rows = [line for line in out.splitlines() if "N·s" in line and "°" in line]
     assert len(rows) == len(demo.pushes_for(quick=True))
     assert str(mcaps[0]) in out and str(bag / "demo.png") in out
-    assert "walking at" in out
+    walks = [line for line in out.splitlines() if line.startswith("walking")]
+    assert [w.split(" at ")[0] for w in walks] == ["walking", "walking sideways (left)"]
+    assert "m along x, stayed up" in walks[0] and "m along y, stayed up" in walks[1]
     assert "footsteps landed" in out and "from where the gait sent them" in out
 
 
