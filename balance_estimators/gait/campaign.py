@@ -9,7 +9,8 @@ left) with increasing impulse J, applied
   first step of the walk from standing, which falls out of a 1.5 s lean; later times push
   during steady walking) while walking at ``walk_speed`` (commanded from t = 0.3 s);
   ``walk_swing_foot`` ("left" / "right") pushes at the first Swing of that foot instead, so
-  that a grid pushes in one phase of the gait whatever the push time,
+  that a grid pushes in one phase of the gait whatever the push time; ``walk_lateral_speed``
+  adds a sideways command (cmd_vel linear y: with ``walk_speed`` 0, walking to the left),
 
 for each stepping reference (``sfpe``, ``fpe3d``, ``icp``) and for leaning only (``lean``,
 stepping disabled). One task = one (condition, reference, direction) series, run with
@@ -75,6 +76,7 @@ class CampaignTask:
     gait: tuple[tuple[str, Any], ...] = ()
     qp: tuple[tuple[str, Any], ...] = ()
     walk_swing_foot: str = "any"
+    walk_lateral_speed: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -123,6 +125,7 @@ def tasks_for(
     qp: dict[str, Any] | None = None,
     walk_push_after: float = 1.0,
     walk_swing_foot: str = "any",
+    walk_lateral_speed: float = 0.0,
 ) -> list[CampaignTask]:
     """The grid of series (impulses sorted increasing)."""
     js = tuple(sorted(float(j) for j in impulses))
@@ -140,6 +143,7 @@ def tasks_for(
             gait=tuple(sorted((gait or {}).items())),
             qp=tuple(sorted((qp or {}).items())),
             walk_swing_foot=walk_swing_foot,
+            walk_lateral_speed=walk_lateral_speed,
         )
         for c in conditions
         for r in references
@@ -181,7 +185,7 @@ def run_series(task: CampaignTask) -> SeriesResult:
                     swing_foot=task.walk_swing_foot,
                 )
             ]
-            cmd = ((0.3, task.walk_speed, 0.0),)
+            cmd = ((0.3, task.walk_speed, task.walk_lateral_speed),)
             duration = task.duration + task.walk_push_after
         r = run(
             scenario(
@@ -326,6 +330,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=2.5, help="simulated time after the push [s]")
     ap.add_argument("--walk-speed", type=float, default=0.15, help="walking command [m/s]")
     ap.add_argument(
+        "--walk-lateral-speed",
+        type=float,
+        default=0.0,
+        help="walking: sideways command [m/s] (cmd_vel linear y, + = left; with --walk-speed 0 "
+        "a sideways walk)",
+    )
+    ap.add_argument(
         "--walk-push-after",
         type=float,
         default=1.0,
@@ -385,6 +396,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.qp,
         args.walk_push_after,
         args.walk_swing_foot,
+        args.walk_lateral_speed,
     )
     mass = load_robot(resolve_model("biped")).mass
     results: list[SeriesResult] = []

@@ -127,3 +127,20 @@ def test_walking_series_can_push_during_a_chosen_foot_s_swing():
     # and the worst landing error of each run's steps (a few cm at most walking at 0.1 m/s)
     (worst,) = doc["walking"]["icp"]["0"]["max_landing_error_m"]
     assert worst is not None and 0.0 <= worst < 0.05
+
+
+def test_walking_series_can_walk_sideways():
+    """``walk_lateral_speed`` reaches the tasks and the run's cmd_vel: walking to the left at
+    0.1 m/s (``walk_speed`` 0), a 3 N·s push from the right in the first swing after 2 s is
+    applied mid-swing and survived."""
+    from balance_estimators.gait.campaign import run_series
+
+    (task,) = tasks_for([3.0], directions=1, references=["icp"], conditions=["walking"],
+                        walk_speed=0.0, walk_lateral_speed=0.1, walk_push_after=2.0)  # fmt: skip
+    assert task.walk_lateral_speed == 0.1
+    res = run_series(dataclasses.replace(task, direction_deg=270.0, duration=1.5))
+    assert res.survived == (True,) and res.error is None
+    (t_push,) = res.pushed_at
+    assert t_push is not None and t_push >= 2.0
+    assert res.pushed_swing_foot[0] in ("left", "right")
+    assert res.steps[0] >= 4  # it walked: the sideways walk starts stepping at about 1.2 s
