@@ -215,8 +215,21 @@ class GaitParameters:
             0.08 the first strides of a diagonal walk went 0.3 m wide and the robot fell.
         max_turn_rate: cmd_vel's yaw rate is clipped to this [rad/s] (0 = no turning). While
             walking, the walking heading (the frame of cmd_vel) turns at that rate and each
-            swing foot lands with it, so the walk turns a step at a time; standing, a yaw
-            rate alone does not step (turning on the spot is not supported).
+            swing foot lands with it, so the walk turns a step at a time. A yaw rate without
+            a walking speed turns on the spot (``turn_step_angle``).
+        turn_step_angle: turning on the spot (session 14): the heading turns at the yaw rate
+            but at most this far ahead of the feet's mean yaw [rad] (0 = no turning on the
+            spot), and while a foot is more than ``turn_tolerance`` off it the robot, at rest
+            in Stand, takes turn steps: a realigning step (the weight onto the stance foot,
+            S̄ held where S got ``realign_transfer_margin`` inside its sole, lift once the
+            COP is in it and the COM at rest) that puts the foot further off the heading
+            at its place in the reset stance turned to the heading about the support centre
+            where the turn started, with the heading's yaw. About 1.1 s per step, so the turn
+            reaches ≈ 0.17 rad/s however fast it is asked (20 s at 0.2 and ±0.3 rad/s: 3.2 rad
+            turned, the COM within 4 cm of where it started; 0.05 rad/s: 0.93 of 0.98 rad;
+            0.5 rad fell at 3 s).
+        turn_tolerance: a foot this close to the heading's yaw needs no turn step [rad]; the
+            turn ends when both are.
         walk_start_lead: walking from rest (no step taken yet), the first step starts when S
             is this far ahead of the support centre along v_cmd [m] (TakeStep's foot; 0 =
             when S leaves the support polygon, the thesis's lean-until-falling). Leaning until
@@ -378,6 +391,8 @@ class GaitParameters:
     walk_start_lead: float = 0.07
     max_lateral_walk_speed: float = 0.15
     max_turn_rate: float = 0.3
+    turn_step_angle: float = 0.3
+    turn_tolerance: float = 0.05
     lateral_walk_forward_limit: float = 0.2
     walk_lateral_stride_time: float = 0.7
     walk_lateral_max_lag: float = 0.03
@@ -592,6 +607,9 @@ class GaitStateMachine:
         self._heading = np.eye(3)  # its rotation (the frame of cmd_vel, walk_keep_heading)
         self._walking = False  # walking commanded at this tick
         self._lateral_ref: float | None = None  # commanded lateral position (sideways walk)
+        self._turning = False  # turning on the spot: turn steps until the feet face the heading
+        self._turn_centre = np.zeros(3)  # the support centre when the turn started
+        self._turn_step = False  # the step under way is a turn step
         self._realign_target: FloatArray | None = None
         self._realign_hold: FloatArray | None = None
         self._rest_since: float | None = None
@@ -601,6 +619,7 @@ class GaitStateMachine:
         # target; the swing target when it touched down in Swing), x and y [m]
         self.landing_errors: list[FloatArray] = []
         self.realign_steps = 0
+        self.turn_steps = 0  # steps of turning on the spot
         self.realign_footsteps: list[tuple[float, Foot, FloatArray]] = []
         self.realign_timeouts = 0  # in a row, since the last step
         self.transitions_log: list[tuple[float, str, Foot]] = []
@@ -716,12 +735,15 @@ class GaitStateMachine:
         self._heading = _yaw_rotation(self._heading_yaw)
         self._walking = False
         self._lateral_ref = None
+        self._turning = False
+        self._turn_step = False
         self._realign_target = None
         self._rest_since = None
         self.steps_taken = 0
         self.footsteps = []
         self.landing_errors = []
         self.realign_steps = 0
+        self.turn_steps = 0
         self.realign_footsteps = []
         self.realign_timeouts = 0
         self.transitions_log = [(inp.time, GaitState.STAND.value, Foot.NONE)]
@@ -825,7 +847,7 @@ class GaitStateMachine:
         start = plan.sample(t)
         stance_pose = self._plans[foot.other].sample(t)
         R_goal = _flat_rotation(stance_pose.rotation)
-        if self._walking and self.params.walk_keep_heading:
+        if (self._walking and self.params.walk_keep_heading) or self._turn_step:
             R_goal = self._heading
         centre = target.copy()
         centre[2] = self.params.transitions.ground_height + height
@@ -1000,6 +1022,7 @@ class GaitStateMachine:
             self._plans[f].hold_at(self._ground_pose(f, inp.foot(f)))
         self._planned_target = None
         self._realign_target = None
+        self._turn_step = False
         self._enter(GaitState.STAND, Foot.NONE, t)
 
     def _continuous_retarget(
@@ -1081,6 +1104,11 @@ class GaitStateMachine:
             if stepping and confirmed:
                 foot = tr.choose_swing_foot(tin)
                 self._start_push(foot, t)
+            elif state is GaitState.STAND and not walk and self._turn_wanted(inp, tin):
+                foot = self._turn_foot(inp)
+                self._realign_target = self._turn_goal(inp, foot)
+                self._turn_step = True
+                self._start_push(foot, t)
             elif state is GaitState.STAND and self._realign_wanted(inp, tin, t):
                 foot = self._realign_foot(inp, tin)
                 self._realign_target = self._realign_goal(inp, foot)
@@ -1095,9 +1123,12 @@ class GaitStateMachine:
             if tr.walking(tin) or tr.step_needed(tin):
                 self._realign_target = None  # pushed, or told to walk: an ordinary step
                 self._realign_hold = None
+                self._turn_step = False
             else:
                 inside = tr.signed_distance_inside(tin.reference_point, inp.foot(F.other).corners)
                 entered = inside >= p.realign_transfer_margin
+                if self._turn_step and self._realign_hold is not None:
+                    entered = True  # (S settles back a few mm from where it entered)
                 if entered and self._realign_hold is None:
                     self._realign_hold = tin.reference_point.copy()  # S̄ stops here
                 at_rest = _horizontal_norm(inp.com_velocity) < p.realign_speed
@@ -1134,6 +1165,7 @@ class GaitStateMachine:
         if self._realign_target is not None and tr.step_needed(tin):
             # Pushed while realigning: from here it is a recovery step aimed at S.
             self._realign_target = None
+            self._turn_step = False
             raw_tp, tp = self._tracking_point(inp, tin.reference_point, F)
         wrong = F is not Foot.NONE and tr.wrong_foot(
             F, dataclasses.replace(tin, tracking_point=raw_tp)
@@ -1223,6 +1255,25 @@ class GaitStateMachine:
         if wz != 0.0 and self.state is not GaitState.STAND and self._walking_commanded(inp):
             self._heading_yaw = math.remainder(self._heading_yaw + wz * dt, math.tau)
             self._heading = _yaw_rotation(self._heading_yaw)
+        elif (
+            wz != 0.0
+            and p.turn_step_angle > 0.0
+            and p.stepping_enabled
+            and not (
+                _horizontal_norm(np.append(self._heading[:2, :2] @ cmd[:2], 0.0))
+                > p.transitions.walking_speed
+            )
+        ):
+            # Turning on the spot: the heading turns, at most turn_step_angle ahead of the
+            # feet's mean yaw; turn steps bring the feet round to it.
+            if not self._turning:
+                self._turn_centre = self._support_centre(inp)
+            self._turning = True
+            feet = mean_yaw(_yaw(inp.left.rotation), _yaw(inp.right.rotation))
+            ahead = math.remainder(self._heading_yaw + wz * dt - feet, math.tau)
+            ahead = min(max(ahead, -p.turn_step_angle), p.turn_step_angle)
+            self._heading_yaw = math.remainder(feet + ahead, math.tau)
+            self._heading = _yaw_rotation(self._heading_yaw)
         limit = p.max_lateral_walk_speed
         if p.lateral_walk_forward_limit > 0.0:
             # the full lateral speed up to half the forward limit, none at the limit
@@ -1295,6 +1346,46 @@ class GaitStateMachine:
             width += max(stride, 0.0)
         return width
 
+    # ------------------------------------------------------------------ turning on the spot
+    def _foot_off_heading(self, inp: GaitInputs, foot: Foot) -> float:
+        """|yaw of `foot` − the walking heading| [rad]."""
+        return abs(math.remainder(_yaw(inp.foot(foot).rotation) - self._heading_yaw, math.tau))
+
+    def _turn_wanted(self, inp: GaitInputs, tin: tr.TransitionInputs) -> bool:
+        """Standing, turning on the spot: a foot is more than ``turn_tolerance`` off the
+        heading, both feet are down, no step is needed and the COM is at rest
+        (``realign_speed``). Ends the turn when both feet face the heading."""
+        if not self._turning:
+            return False
+        off = max(self._foot_off_heading(inp, f) for f in (Foot.LEFT, Foot.RIGHT))
+        if off <= self.params.turn_tolerance:
+            self._turning = False
+            return False
+        return (
+            self.params.stepping_enabled
+            and inp.left.in_contact
+            and inp.right.in_contact
+            and not tr.step_needed(tin)
+            and _horizontal_norm(inp.com_velocity) < self.params.realign_speed
+        )
+
+    def _turn_foot(self, inp: GaitInputs) -> Foot:
+        """The foot further off the heading (a tie: the one on the side of the turn)."""
+        off = {f: self._foot_off_heading(inp, f) for f in (Foot.LEFT, Foot.RIGHT)}
+        if abs(off[Foot.LEFT] - off[Foot.RIGHT]) > self.params.turn_tolerance:
+            return max(off, key=off.__getitem__)
+        turn = math.remainder(self._heading_yaw - _yaw(inp.left.rotation), math.tau)
+        return Foot.LEFT if turn > 0.0 else Foot.RIGHT
+
+    def _turn_goal(self, inp: GaitInputs, foot: Foot) -> FloatArray:
+        """Where `foot` goes on a turn step: its place in the reset stance turned to the
+        heading about the support centre where the turn started (so the robot turns on the
+        spot instead of walking round its stance foot)."""
+        rel = 0.5 * np.array([*self._nominal_stance, 0.0])  # left → right, half
+        goal = self._turn_centre + self._heading @ (rel if foot is Foot.RIGHT else -rel)
+        goal[2] = self.params.transitions.ground_height
+        return np.asarray(goal, dtype=float)
+
     def _walk_start(self, inp: GaitInputs, tin: tr.TransitionInputs) -> bool:
         """The first step of a walk from rest: no step taken yet and S at least
         ``walk_start_lead`` ahead of the support centre along v_cmd."""
@@ -1333,6 +1424,10 @@ class GaitStateMachine:
 
     def _land(self, inp: GaitInputs, F: Foot, t: float) -> None:
         self.realign_timeouts = 0  # a new stance: realigning may be tried again
+        if self._turn_step:
+            self.turn_steps += 1
+            self._turn_step = False
+            self._realign_target = None
         if self._realign_target is not None:
             self.realign_steps += 1
             self.realign_footsteps.append((t, F, inp.foot(F).centre.copy()))

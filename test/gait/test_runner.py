@@ -148,6 +148,26 @@ def test_walking_sideways_covers_the_commanded_distance_and_mirrors(sim):
     np.testing.assert_allclose(right.com[-1, :2], left.com[-1, :2] * [1.0, -1.0], atol=1e-3)
 
 
+def test_turning_on_the_spot_and_mirrored(sim):
+    """A yaw rate alone (±0.3 rad/s from 0.5 s, 8 s): the robot turns on the spot by turn
+    steps without falling: at least 5 steps, both feet turned by more than 1 rad the way
+    asked (measured 1.17 and 1.48: the steps, about 1.1 s each, reach ≈ 0.17 rad/s), the
+    COM within 3 cm of where it started (measured 1.4 cm); the mirrored command gives the
+    mirrored turn."""
+    runs = {
+        wz: run(scenario(duration=8.0, cmd_vel=((0.5, 0.0, 0.0, wz),)), sim) for wz in (0.3, -0.3)
+    }
+    for wz, r in runs.items():
+        assert r.survived, f"turning on the spot at {wz} rad/s fell at {r.fell_at} s"
+        assert r.steps_taken >= 5
+        assert np.all(np.sign(wz) * r.foot_yaw[-1] > 1.0)
+        assert np.linalg.norm(r.com[-1, :2] - r.com[0, :2]) < 0.03
+    left, right = runs[0.3], runs[-0.3]
+    assert right.steps_taken == left.steps_taken
+    np.testing.assert_allclose(right.foot_yaw[-1], -left.foot_yaw[-1][::-1], atol=1e-3)
+    np.testing.assert_allclose(right.com[-1, :2], left.com[-1, :2] * [1.0, -1.0], atol=1e-3)
+
+
 def test_walking_turns_at_the_commanded_yaw_rate_and_mirrors(sim):
     """cmd_vel 0.2 m/s forward with ±0.3 rad/s yaw rate from 0.5 s, 6 s: the robot walks a
     curve without falling; the feet end turned by the integrated yaw rate (the last step

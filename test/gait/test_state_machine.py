@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 from gait.gait_factories import SOLE_LOCAL, foot_from_pose, make_foot
 
 from balance_estimators.errors import ConfigError
-from balance_estimators.gait.feet import Foot
+from balance_estimators.gait.feet import Foot, mean_yaw
 from balance_estimators.gait.state_machine import (
     FootGeometry,
     GaitInputs,
@@ -344,9 +345,10 @@ def test_walking_sideways_starts_with_the_lead_foot_stepping_out_by_a_stride(sig
 @pytest.mark.parametrize("wz", [0.2, -0.2, 1.0])
 def test_the_walking_heading_turns_at_the_commanded_yaw_rate(wz):
     """cmd_vel's yaw rate (clipped to max_turn_rate, 0.3 rad/s) turns the walking heading
-    while walking (not in Stand, not without a walking speed); cmd x then leads the COM
-    along the turned heading, and a swing foot is sent there with that heading."""
-    sm = machine(walk_reference="sfpe")
+    while walking (not in Stand without a walking speed, with turning on the spot off);
+    cmd x then leads the COM along the turned heading, and a swing foot is sent there with
+    that heading."""
+    sm = machine(walk_reference="sfpe", turn_step_angle=0.0)
     left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
     centre = [0.02, 0.0, 0.0]
     sm.update(gait_inputs(0.0, left, right, centre, cmd=(0.0, 0.0, wz)))
@@ -384,6 +386,60 @@ def test_the_walking_heading_turns_at_the_commanded_yaw_rate(wz):
     assert spline is not None
     assert spline.sample(spline.end_time).yaw == pytest.approx(sm.heading, abs=2 * abs(rate) * DT)
     assert abs(sm.heading) > abs(rate) * n * DT
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_a_yaw_rate_alone_turns_on_the_spot_by_turn_steps(sign):
+    """Standing with only a yaw rate: the heading turns, but at most turn_step_angle ahead of
+    the feet; at rest, turn steps follow (the scripted world tracks the targets, puts S and
+    the COP on the stance foot in Push): the foot on the side of the turn first, then the
+    feet alternate, each sent to its place in the reset stance turned to the heading about
+    the starting support centre, with the heading's yaw. The feet turn on, the support
+    centre stays where it was."""
+    p = GaitParameters(realign_distance=0.0, max_turn_rate=0.3)
+    sm = GaitStateMachine(p, GEOM, GEOM)
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    start = 0.5 * (left.centre + right.centre)
+    cmd = (0.0, 0.0, 0.3 * sign)
+    targets, prev, heading_at_push = None, "Stand", 0.0
+    swings: list[tuple[Foot, float, np.ndarray]] = []  # foot, heading, Drop target
+    first_push = None
+    for k in range(1400):  # 7 s
+        S = 0.5 * (left.centre + right.centre)
+        if targets is not None and targets.stance_foot is not Foot.NONE:  # Push … Drop
+            S = (right if targets.stance_foot is Foot.RIGHT else left).centre
+        targets = sm.update(gait_inputs(k * DT, left, right, S, cop=S, cmd=cmd))
+        feet_yaw = mean_yaw(
+            *(np.arctan2(f.rotation[1, 0], f.rotation[0, 0]) for f in (left, right))
+        )
+        assert abs(np.remainder(sm.heading - feet_yaw + np.pi, 2 * np.pi) - np.pi) <= (
+            p.turn_step_angle + 1e-9
+        )
+        if targets.state_name == "Push" and prev != "Push":
+            first_push = k if first_push is None else first_push
+            heading_at_push = sm.heading  # the turn step's goal is fixed here
+        if targets.state is GaitState.DROP and prev != "Drop":
+            swings.append((targets.swing_foot, heading_at_push, targets.tracking_point.copy()))
+            spline = sm._plans[targets.swing_foot].spline  # put down with the heading's yaw
+            assert spline is not None
+            assert spline.sample(spline.end_time).yaw == pytest.approx(sm.heading, abs=1e-9)
+        prev = targets.state_name
+        left = foot_from_pose(targets.left_foot.position, targets.left_foot.rotation)
+        right = foot_from_pose(targets.right_foot.position, targets.right_foot.rotation)
+    # the first turn step once the heading is turn_tolerance ahead (at rest at once)
+    assert first_push == round(p.turn_tolerance / 0.3 / DT) + 1
+    assert sm.steps_taken >= 4 and sm.turn_steps == sm.steps_taken
+    feet = [f for f, _, _ in swings]
+    assert feet[0] is (Foot.LEFT if sign > 0 else Foot.RIGHT)
+    assert all(a is not b for a, b in itertools.pairwise(feet))
+    for foot, heading, target in swings:
+        c, s_ = np.cos(heading), np.sin(heading)
+        half = 0.07 * np.array([-s_, c, 0.0]) * (1.0 if foot is Foot.LEFT else -1.0)
+        np.testing.assert_allclose(target[:2], (start + half)[:2], atol=1e-9)
+    yaw = [np.arctan2(f.rotation[1, 0], f.rotation[0, 0]) for f in (left, right)]
+    assert min(sign * y for y in yaw) > 0.5  # both feet have turned
+    centre = 0.5 * (left.centre + right.centre)
+    np.testing.assert_allclose(centre[:2], start[:2], atol=0.01)
 
 
 @pytest.mark.parametrize("accel", [0.1, 0.5])
