@@ -1106,7 +1106,7 @@ class GaitStateMachine:
                 self._start_push(foot, t)
             elif state is GaitState.STAND and not walk and self._turn_wanted(inp, tin):
                 foot = self._turn_foot(inp)
-                self._realign_target = self._turn_goal(inp, foot)
+                self._realign_target = self._turn_goal(foot)
                 self._turn_step = True
                 self._start_push(foot, t)
             elif state is GaitState.STAND and self._realign_wanted(inp, tin, t):
@@ -1242,28 +1242,30 @@ class GaitStateMachine:
         """cmd_vel (heading frame) → (vx, vy, wz) in the world frame, and whether more than
         ``walking_speed`` of it was cut off across the heading.
 
-        While walking is commanded (and the machine is not in Stand) the heading turns by the
-        yaw rate, clipped to ``max_turn_rate``; swing feet land with it (walk_keep_heading),
-        so the walk turns a step at a time. The part across the heading is clipped to
-        ``max_lateral_walk_speed``.
+        The part across the heading is clipped to ``max_lateral_walk_speed`` (less at
+        forward speeds above half ``lateral_walk_forward_limit``). While walking is commanded
+        (and the machine is not in Stand) the heading turns by the yaw rate, clipped to
+        ``max_turn_rate``; swing feet land with it (walk_keep_heading), so the walk turns a
+        step at a time. Without a walking speed the yaw rate turns on the spot
+        (``turn_step_angle``).
         """
         p = self.params
         cmd = np.zeros(3)
         given = np.asarray(inp.cmd_vel, dtype=float).ravel()[:3]
         cmd[: given.size] = given
         wz = float(np.clip(cmd[2], -p.max_turn_rate, p.max_turn_rate))
-        if wz != 0.0 and self.state is not GaitState.STAND and self._walking_commanded(inp):
+        limit = p.max_lateral_walk_speed
+        if p.lateral_walk_forward_limit > 0.0:
+            # the full lateral speed up to half the forward limit, none at the limit
+            limit *= min(max(2.0 * (1.0 - abs(cmd[0]) / p.lateral_walk_forward_limit), 0.0), 1.0)
+        cut = abs(cmd[1]) - limit
+        if cut > 0.0:
+            cmd[1] -= math.copysign(cut, cmd[1])
+        walking = math.hypot(cmd[0], cmd[1]) > p.transitions.walking_speed
+        if wz != 0.0 and walking and self.state is not GaitState.STAND:
             self._heading_yaw = math.remainder(self._heading_yaw + wz * dt, math.tau)
             self._heading = _yaw_rotation(self._heading_yaw)
-        elif (
-            wz != 0.0
-            and p.turn_step_angle > 0.0
-            and p.stepping_enabled
-            and not (
-                _horizontal_norm(np.append(self._heading[:2, :2] @ cmd[:2], 0.0))
-                > p.transitions.walking_speed
-            )
-        ):
+        elif wz != 0.0 and not walking and p.turn_step_angle > 0.0 and p.stepping_enabled:
             # Turning on the spot: the heading turns, at most turn_step_angle ahead of the
             # feet's mean yaw; turn steps bring the feet round to it.
             if not self._turning:
@@ -1274,13 +1276,6 @@ class GaitStateMachine:
             ahead = min(max(ahead, -p.turn_step_angle), p.turn_step_angle)
             self._heading_yaw = math.remainder(feet + ahead, math.tau)
             self._heading = _yaw_rotation(self._heading_yaw)
-        limit = p.max_lateral_walk_speed
-        if p.lateral_walk_forward_limit > 0.0:
-            # the full lateral speed up to half the forward limit, none at the limit
-            limit *= min(max(2.0 * (1.0 - abs(cmd[0]) / p.lateral_walk_forward_limit), 0.0), 1.0)
-        cut = abs(cmd[1]) - limit
-        if cut > 0.0:
-            cmd[1] -= math.copysign(cut, cmd[1])
         world = self._heading[:2, :2] @ cmd[:2]
         out = np.array([world[0], world[1], wz])
         return dataclasses.replace(inp, cmd_vel=out), cut > p.transitions.walking_speed
@@ -1377,7 +1372,7 @@ class GaitStateMachine:
         turn = math.remainder(self._heading_yaw - _yaw(inp.left.rotation), math.tau)
         return Foot.LEFT if turn > 0.0 else Foot.RIGHT
 
-    def _turn_goal(self, inp: GaitInputs, foot: Foot) -> FloatArray:
+    def _turn_goal(self, foot: Foot) -> FloatArray:
         """Where `foot` goes on a turn step: its place in the reset stance turned to the
         heading about the support centre where the turn started (so the robot turns on the
         spot instead of walking round its stance foot)."""
