@@ -173,6 +173,7 @@ class RunResult:
         steps_taken: completed steps (recovery and walking; realigning steps apart).
         final_state: state name at the end.
         wall_time: [s].
+        turn_steps: of ``steps_taken``, the steps of turning on the spot.
     """
 
     scenario: Scenario
@@ -199,6 +200,7 @@ class RunResult:
     steps_taken: int
     final_state: str
     wall_time: float
+    turn_steps: int = 0
 
     @property
     def state_sequence(self) -> list[str]:
@@ -396,6 +398,7 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         steps_taken=controller.gait.steps_taken,
         final_state=rows["state"][-1],
         wall_time=_time.perf_counter() - t_wall,
+        turn_steps=controller.gait.turn_steps,
     )
 
 

@@ -327,6 +327,7 @@ def make_node() -> Any:
                 swing_foot=targets.swing_foot.label,
                 steps_taken=str(targets.steps_taken),
                 realign_steps=str(self.machine.realign_steps),
+                turn_steps=str(self.machine.turn_steps),
                 realign_timeouts=str(self.machine.realign_timeouts),
                 heading_rad=f"{self.machine.heading:.4f}",
                 **self.landing_values(),

@@ -159,7 +159,7 @@ def test_turning_on_the_spot_and_mirrored(sim):
     }
     for wz, r in runs.items():
         assert r.survived, f"turning on the spot at {wz} rad/s fell at {r.fell_at} s"
-        assert r.steps_taken >= 5
+        assert r.steps_taken >= 5 and r.turn_steps == r.steps_taken
         assert np.all(np.sign(wz) * r.foot_yaw[-1] > 1.0)
         assert np.linalg.norm(r.com[-1, :2] - r.com[0, :2]) < 0.03
     left, right = runs[0.3], runs[-0.3]

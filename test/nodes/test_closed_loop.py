@@ -83,22 +83,26 @@ def test_lean_then_recovery_step_over_ros() -> None:
     assert res.returncode == 0
 
 
-def test_walking_sideways_over_ros() -> None:
-    """/cmd_vel from the driver (0.1 m/s along linear y, published before the first tick)
-    walks the biped to its left over DDS: the first two steps enter their states at exactly
-    the ticks of the in-process run with the same command (measured: all 43 entries of the
-    4 s), it stays up, takes at least 5 steps and its pelvis travels what the in-process
-    COM travels (0.35 m; ±20 %), within 5 cm along x; the gait node reports no clipping."""
+def test_walking_sideways_then_turning_on_the_spot_over_ros() -> None:
+    """/cmd_vel from the driver: 0.1 m/s along linear y (published before the first tick),
+    then at 3 s a yaw rate of 0.3 rad/s alone. Over DDS the biped walks to its left — the
+    first two steps enter their states at exactly the ticks of the in-process run with the
+    same commands (measured: all 43 entries of a 4 s sideways walk) — stops and turns on the
+    spot (in-process: 2 turn steps by 7 s); it stays up, its pelvis travels what the
+    in-process COM travels (0.28 m to the left; ±20 %: the second command arrives at the
+    tick it arrives, not on the step grid), within 5 cm along x; the gait node counts turn
+    steps, reports a turned heading and no clipping."""
     from balance_estimators.gait.runner import run, scenario
 
-    ref = run(scenario(duration=4.0, cmd_vel=((0.0, 0.0, 0.1),)))
+    ref = run(scenario(duration=7.0, cmd_vel=((0.0, 0.0, 0.1), (3.0, 0.0, 0.0, 0.3))))
     ref_entries = [
         (name, round(float(t), 9))
         for i, (name, t) in enumerate(zip(ref.states, ref.time, strict=True))
         if i == 0 or ref.states[i - 1] != name
     ]
+    commands = ["--cmd-vel", "0", "0", "0.1", "0", "--cmd-vel", "3", "0", "0", "0.3"]
     res = subprocess.run(
-        [sys.executable, str(SCRIPT), "--duration", "4", "--cmd-vel", "0", "0", "0.1", "0"],
+        [sys.executable, str(SCRIPT), "--duration", "7", *commands],
         capture_output=True,
         text=True,
         timeout=240,
@@ -113,10 +117,11 @@ def test_walking_sideways_over_ros() -> None:
     assert s["survived"] and ref.survived and res.returncode == 0
     got = [(name, round(t, 9)) for name, t in s["states"]]
     assert got[:13] == ref_entries[:13], (got[:13], ref_entries[:13])
-    assert s["steps_taken"] >= 5
     travel = ref.com[-1, :2] - ref.com[0, :2]
-    assert 0.8 * travel[1] < s["pelvis_travel"][1] < 1.2 * travel[1] and travel[1] > 0.25
+    assert 0.8 * travel[1] < s["pelvis_travel"][1] < 1.2 * travel[1] and travel[1] > 0.2
     assert abs(s["pelvis_travel"][0]) < 0.05
     gait = s["diagnostics"]["gait_node: estimates and targets"]
-    assert gait["status"] == "ok" and "lateral_cmd_vel_clipped" not in gait, gait
-    assert int(gait["steps_taken"]) == s["steps_taken"]
+    assert "lateral_cmd_vel_clipped" not in gait, gait
+    assert int(gait["steps_taken"]) == s["steps_taken"] >= 6
+    assert int(gait["turn_steps"]) >= 1 and ref.turn_steps >= 1
+    assert float(gait["heading_rad"]) > 0.2

@@ -165,7 +165,7 @@ def test_no_estimate_holds_stand_and_warns(ros) -> None:  # type: ignore[no-unty
     assert wait_for(lambda: len(got["diag"]) > 0, spin, 5)
     values = diag_values(got["diag"][-1])
     assert values["status"] == "ok" and values["realign_steps"] == "0"
-    assert values["realign_timeouts"] == "0"
+    assert values["realign_timeouts"] == "0" and values["turn_steps"] == "0"
 
 
 def test_landing_errors_on_diagnostics_are_the_last_and_the_median() -> None:
