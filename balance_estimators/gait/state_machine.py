@@ -945,8 +945,15 @@ class GaitStateMachine:
             lateral_goal: FloatArray | None = None
             if self.state is GaitState.PUSH and stance_centre is not None:
                 if self._stance_foot_ahead(inp, S):
-                    # Staggered stance: the COP goes into the stance foot along v_cmd too.
+                    # Staggered stance: the COP goes into the stance foot along v_cmd too
+                    # (walking straight sideways, not along the heading: S̄ following the
+                    # feet's x walked the robot 0.16 m forward in 20 s; now ≤ 1 cm).
+                    along = np.array([self._heading[0, 0], self._heading[1, 0], 0.0])
+                    held = float(np.dot(self._desired, along))
                     self._desired = stance_centre.copy()
+                    forward = float(np.dot(along[:2], np.asarray(inp.cmd_vel[:2], dtype=float)))
+                    if abs(forward) <= p.transitions.walking_speed:
+                        self._desired += along * (held - float(np.dot(self._desired, along)))
                 else:
                     lateral_goal = stance_centre
             elif stance_centre is not None:

@@ -128,8 +128,8 @@ def test_walking_run_covers_the_commanded_distance(sim, speed):
 def test_walking_sideways_covers_the_commanded_distance_and_mirrors(sim):
     """cmd_vel 0.1 m/s sideways (heading frame y) from 0.5 s, 6 s: the robot walks to the
     side without falling, the lead foot first and then the feet alternating; the COM
-    covers the commanded distance (ramped: v·T − v²/(2a) = 0.5 m; measured 0.54) within
-    ±25 % and stays within 5 cm along the heading (measured 2.5 cm), and −0.1 m/s gives
+    covers the commanded distance (ramped: v·T − v²/(2a) = 0.5 m; measured 0.52) within
+    ±25 % and stays within 2 cm along the heading (measured 0.3 cm), and −0.1 m/s gives
     the mirrored walk (the biped is left-right symmetric; measured 1e-12)."""
     runs = {vy: run(scenario(duration=6.0, cmd_vel=((0.5, 0.0, vy),)), sim) for vy in (0.1, -0.1)}
     a = GaitParameters().max_walk_acceleration
@@ -142,7 +142,7 @@ def test_walking_sideways_covers_the_commanded_distance_and_mirrors(sim):
         assert all(x != y for x, y in itertools.pairwise(labels)), labels
         moved = r.com[-1, :2] - r.com[0, :2]
         assert 0.75 * commanded < np.sign(vy) * moved[1] < 1.25 * commanded
-        assert abs(moved[0]) < 0.05
+        assert abs(moved[0]) < 0.02
     left, right = runs[0.1], runs[-0.1]
     assert right.steps_taken == left.steps_taken
     np.testing.assert_allclose(right.com[-1, :2], left.com[-1, :2] * [1.0, -1.0], atol=1e-3)
