@@ -329,7 +329,7 @@ def run(
             "states": states,
             "steps_taken": steps_taken[0],
             "pelvis_height": {"start": z0, "min": min(heights), "end": heights[-1]},
-            "pelvis_travel": [odom_xy[-1][k] - odom_xy[max(i0, 0)][k] for k in (0, 1)],
+            "pelvis_travel": [odom_xy[-1][k] - odom_xy[i0][k] for k in (0, 1)],
             "survived": min(heights) > 0.7 * z0,
             "final_state": states[-1][0] if states else None,
             "pushes": applied,
