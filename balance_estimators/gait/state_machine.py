@@ -212,7 +212,11 @@ class GaitParameters:
             steps (then the time of the last two); measured 0.7 s.
         walk_lateral_max_lag: the commanded lateral position, which adds the COM's lag
             behind it to the lead foot's stride, stays this close to the COM [m]. With
-            0.08 the first strides of a diagonal walk went 0.3 m wide and the robot fell.
+            0.08 the first strides of a diagonal walk went 0.3 m wide and the robot fell
+            (before the stride used the ramped speed); with 0.05 diagonals came closer to
+            their lateral command ((0.1, 0.1) m/s: 0.087 instead of 0.075 m/s; 18 of 18 20 s
+            walks) but a forward walk started 3 s after a sideways stop fell in 2 of 4 cases
+            (0.03: 0 of 4), and with 0.08 (0.18, 0.06) fell at 14.9 s.
         max_turn_rate: cmd_vel's yaw rate is clipped to this [rad/s] (0 = no turning). While
             walking, the walking heading (the frame of cmd_vel) turns at that rate and each
             swing foot lands with it, so the walk turns a step at a time. A yaw rate without
