@@ -466,6 +466,11 @@ class GaitParameters:
             "realign_timeout",
             "realign_max_com_speed",
             "max_turn_rate",
+            "max_lateral_walk_speed",
+            "lateral_walk_forward_limit",
+            "walk_lateral_max_lag",
+            "turn_step_angle",
+            "turn_tolerance",
         ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
@@ -476,6 +481,7 @@ class GaitParameters:
             "min_swing_duration",
             "swing_speed",
             "realign_swing_speed",
+            "walk_lateral_stride_time",
         ):
             if not getattr(self, name) > 0.0:
                 raise ConfigError(f"{name} must be > 0; got {getattr(self, name)}")

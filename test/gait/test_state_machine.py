@@ -388,6 +388,24 @@ def test_the_walking_heading_turns_at_the_commanded_yaw_rate(wz):
     assert abs(sm.heading) > abs(rate) * n * DT
 
 
+@pytest.mark.parametrize(
+    ("name", "value", "says"),
+    [
+        ("max_lateral_walk_speed", -0.1, "finite and ≥ 0"),
+        ("lateral_walk_forward_limit", float("nan"), "finite and ≥ 0"),
+        ("walk_lateral_max_lag", -0.01, "finite and ≥ 0"),
+        ("turn_step_angle", -0.3, "finite and ≥ 0"),
+        ("turn_tolerance", float("inf"), "finite and ≥ 0"),
+        ("walk_lateral_stride_time", 0.0, "> 0"),
+    ],
+)
+def test_sideways_and_turning_parameters_are_checked(name, value, says):
+    """The sideways-walking and turning parameters are checked like the others: a clear
+    ConfigError naming the parameter, what it must be and what it got."""
+    with pytest.raises(ConfigError, match=f"{name} must be {says}"):
+        GaitParameters(**{name: value})
+
+
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_a_yaw_rate_alone_turns_on_the_spot_by_turn_steps(sign):
     """Standing with only a yaw rate: the heading turns, but at most turn_step_angle ahead of
