@@ -21,6 +21,7 @@ gait_node:
     walk_lateral_stride_time: 0.7  # s, sideways stride period before two steps (then measured)
     walk_lateral_max_lag: 0.03  # m, sideways: commanded lateral position kept this close to the COM (0.08: first strides 0.3 m wide, fell)
     max_turn_rate: 0.3          # rad/s, cmd_vel angular z clipped to this; walking, the heading turns and each swing foot lands with it (0 = no turning)
+    turn_forward_limit: 0.35    # m/s, the turn rate limit is full up to half this forward speed, none at it (0 = no taper; fast turning walks fell)
     turn_step_angle: 0.3        # rad, turning on the spot: the heading at most this far ahead of the feet; turn steps follow (0 = no turning on the spot; 0.5 fell)
     turn_tolerance: 0.05        # rad, a foot this close to the heading needs no turn step
     com_height: 0.0             # m, 0 = height measured at start

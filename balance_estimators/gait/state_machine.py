@@ -221,6 +221,11 @@ class GaitParameters:
             walking, the walking heading (the frame of cmd_vel) turns at that rate and each
             swing foot lands with it, so the walk turns a step at a time. A yaw rate without
             a walking speed turns on the spot (``turn_step_angle``).
+        turn_forward_limit: the yaw rate limit shrinks with the forward command: the full
+            ``max_turn_rate`` up to half this forward speed, linearly to none at it [m/s] (0 =
+            no taper). Turning while walking fast fell (20 s walks from 0.5 s: at 0.3 rad/s
+            0.22, 0.25 and 0.3 m/s fell, 0.1–0.2 walked; at 0.25 rad/s 0.3 and 0.35 fell; at
+            0.2 rad/s 0.3 and 0.35; at 0.15 and 0.1 rad/s 0.35 fell, 0.3 walked).
         turn_step_angle: turning on the spot (session 14): the heading turns at the yaw rate
             but at most this far ahead of the feet's mean yaw [rad] (0 = no turning on the
             spot), and while a foot is more than ``turn_tolerance`` off it the robot, at rest
@@ -395,6 +400,7 @@ class GaitParameters:
     walk_start_lead: float = 0.07
     max_lateral_walk_speed: float = 0.15
     max_turn_rate: float = 0.3
+    turn_forward_limit: float = 0.35
     turn_step_angle: float = 0.3
     turn_tolerance: float = 0.05
     lateral_walk_forward_limit: float = 0.2
@@ -466,6 +472,7 @@ class GaitParameters:
             "realign_timeout",
             "realign_max_com_speed",
             "max_turn_rate",
+            "turn_forward_limit",
             "max_lateral_walk_speed",
             "lateral_walk_forward_limit",
             "walk_lateral_max_lag",
@@ -560,6 +567,13 @@ def landing_distances(errors: Sequence[FloatArray] | FloatArray) -> FloatArray:
 def _inside_both_soles(inp: GaitInputs, point: FloatArray) -> float:
     """Signed distance [m] of `point` inside the hull of both soles (contact or not)."""
     return tr.signed_distance_inside(point, np.vstack([inp.left.corners, inp.right.corners]))
+
+
+def _taper(speed: float, limit: float) -> float:
+    """1 up to half `limit`, then linearly down to 0 at `limit` (always 1 for limit 0)."""
+    if limit <= 0.0:
+        return 1.0
+    return min(max(2.0 * (1.0 - speed / limit), 0.0), 1.0)
 
 
 def _clip_norm(v: FloatArray, limit: float) -> FloatArray:
@@ -1270,11 +1284,9 @@ class GaitStateMachine:
         cmd = np.zeros(3)
         given = np.asarray(inp.cmd_vel, dtype=float).ravel()[:3]
         cmd[: given.size] = given
-        wz = float(np.clip(cmd[2], -p.max_turn_rate, p.max_turn_rate))
-        limit = p.max_lateral_walk_speed
-        if p.lateral_walk_forward_limit > 0.0:
-            # the full lateral speed up to half the forward limit, none at the limit
-            limit *= min(max(2.0 * (1.0 - abs(cmd[0]) / p.lateral_walk_forward_limit), 0.0), 1.0)
+        turn = p.max_turn_rate * _taper(abs(cmd[0]), p.turn_forward_limit)
+        wz = float(np.clip(cmd[2], -turn, turn))
+        limit = p.max_lateral_walk_speed * _taper(abs(cmd[0]), p.lateral_walk_forward_limit)
         cut = abs(cmd[1]) - limit
         if cut > 0.0:
             cmd[1] -= math.copysign(cut, cmd[1])

@@ -12,7 +12,8 @@ velocity in the walking heading frame, m/s — the feet's mean heading at reset,
 frame for a robot that starts facing +x, until it turns; linear y walks sideways, clipped to
 ``max_lateral_walk_speed``, less at forward speeds above half ``lateral_walk_forward_limit``,
 and what is cut off counted (``lateral_cmd_vel_clipped``); angular z = yaw rate of that
-heading, clipped to ``max_turn_rate``: while walking the walk turns a step at a time, without
+heading, clipped to ``max_turn_rate`` (less when walking fast, ``turn_forward_limit``): while
+walking the walk turns a step at a time, without
 a walking speed the robot turns on the spot by turn steps, ``turn_step_angle``).
 
 Parameters: every ``GaitParameters`` field (flat, transition thresholds by their own names;

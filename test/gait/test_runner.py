@@ -170,14 +170,18 @@ def test_turning_on_the_spot_and_mirrored(sim):
 
 def test_walking_turns_at_the_commanded_yaw_rate_and_mirrors(sim):
     """cmd_vel 0.2 m/s forward with ±0.3 rad/s yaw rate from 0.5 s, 6 s: the robot walks a
-    curve without falling; the feet end turned by the integrated yaw rate (the last step
-    landed with the heading of its swing, less than a step ago), the COM has moved to the
-    side it turned to, and the mirrored command gives the mirrored walk (the biped is
-    left-right symmetric)."""
+    curve without falling; the feet end turned by the integrated yaw rate — clipped to
+    max_turn_rate tapered at 0.2 m/s forward (turn_forward_limit 0.35: 0.257 rad/s) — (the
+    last step landed with the heading of its swing, less than a step ago), the COM has moved
+    to the side it turned to, and the mirrored command gives the mirrored walk (the biped
+    is left-right symmetric)."""
     runs = {
         wz: run(scenario(duration=6.0, cmd_vel=((0.5, 0.2, 0.0, wz),)), sim) for wz in (0.3, -0.3)
     }
-    turned = 0.3 * (6.0 - 0.5)
+    p = GaitParameters()
+    rate = p.max_turn_rate * min(1.0, 2.0 * (1.0 - 0.2 / p.turn_forward_limit))
+    assert rate == pytest.approx(0.2571, abs=1e-4)
+    turned = rate * (6.0 - 0.5)
     for wz, r in runs.items():
         assert r.survived, f"turning at {wz} rad/s fell at {r.fell_at} s"
         assert r.steps_taken >= 10

@@ -406,6 +406,24 @@ def test_sideways_and_turning_parameters_are_checked(name, value, says):
         GaitParameters(**{name: value})
 
 
+@pytest.mark.parametrize(
+    ("speed", "rate"), [(0.1, 0.3), (0.175, 0.3), (0.3, 0.3 * 2 / 7), (0.4, 0.0)]
+)
+def test_the_turn_rate_limit_tapers_with_the_forward_command(speed, rate):
+    """Walking, the heading turns at max_turn_rate up to half turn_forward_limit (0.35 m/s),
+    linearly less above, not at all from the limit on (fast turning walks fell)."""
+    sm = machine(walk_reference="sfpe")
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    centre = [0.02, 0.0, 0.0]
+    cmd = (speed, 0.0, 0.5)  # asked for more than max_turn_rate
+    sm.update(gait_inputs(0.0, left, right, centre, cmd=cmd))  # Stand → Lean
+    n = 50
+    for k in range(1, 1 + n):
+        out = sm.update(gait_inputs(k * DT, left, right, centre, cmd=cmd))
+    assert out.state_name == "Lean"
+    assert sm.heading == pytest.approx(rate * n * DT, abs=1e-12)
+
+
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_a_yaw_rate_alone_turns_on_the_spot_by_turn_steps(sign):
     """Standing with only a yaw rate: the heading turns, but at most turn_step_angle ahead of
