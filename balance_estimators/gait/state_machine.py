@@ -932,7 +932,7 @@ class GaitStateMachine:
             if self.foot is not swing_for_tp or realigning != (self._realign_target is not None):
                 raw_tp, tp = self._tracking_point(inp, S, self.foot)
             if self._realign_target is not None:
-                status = "realigning"
+                status = "turning" if self._turn_step else "realigning"
         self._continuous_retarget(inp, tin, tp, t)
 
         # --------------------------------------------- desired reference S̄ and eq. (L)

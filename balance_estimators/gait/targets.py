@@ -50,8 +50,9 @@ class GaitTargets:
         tracking_point: where the swing foot is sent [m] (offset from S, clamped to reach).
         desired_reference: S̄, the desired reference point of the leaning controller [m].
         estimate_ok: False while the estimate is missing for longer than the timeout.
-        status: "ok", "estimate timeout", "stepping disabled" or "realigning" (a voluntary
-            step back to the reset stance under way) — a human-readable diagnostic.
+        status: "ok", "estimate timeout", "stepping disabled", "lateral cmd_vel clipped",
+            "realigning" (a voluntary step back to the reset stance under way) or "turning"
+            (a turn step on the spot under way) — a human-readable diagnostic.
         steps_taken: number of completed steps (Drop → Settle) since reset.
     """
 

@@ -455,6 +455,7 @@ def test_a_yaw_rate_alone_turns_on_the_spot_by_turn_steps(sign):
             first_push = k if first_push is None else first_push
             heading_at_push = sm.heading  # the turn step's goal is fixed here
         if targets.state is GaitState.DROP and prev != "Drop":
+            assert targets.status == "turning"
             swings.append((targets.swing_foot, heading_at_push, targets.tracking_point.copy()))
             spline = sm._plans[targets.swing_foot].spline  # put down with the heading's yaw
             assert spline is not None
