@@ -8,8 +8,12 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import pytest
+
+if TYPE_CHECKING:
+    from balance_estimators.gait.runner import RunResult
 
 pytest.importorskip("rclpy")
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
@@ -20,6 +24,30 @@ SCRIPT = ROOT / "scripts" / "ros_closed_loop.py"
 def _entries(states: list[tuple[str, float]]) -> list[tuple[str, float]]:
     """State entries after the initial Stand, times to the ns."""
     return [(name, round(t, 9)) for name, t in states[1:]]
+
+
+def _in_process_entries(result: RunResult) -> list[tuple[str, float]]:
+    """Every state entry of an in-process run (the initial Stand included), times to the ns."""
+    return [
+        (name, round(float(t), 9))
+        for i, (name, t) in enumerate(zip(result.states, result.time, strict=True))
+        if i == 0 or result.states[i - 1] != name
+    ]
+
+
+def _run_loop(*args: str) -> tuple[dict[str, Any], int]:
+    """Run the four-process loop with `args`; its JSON summary and exit code, after checking
+    that a summary came and every node exited 0."""
+    res = subprocess.run(
+        [sys.executable, str(SCRIPT), *args], capture_output=True, text=True, timeout=240, cwd=ROOT
+    )
+    lines = [x for x in res.stdout.splitlines() if x.startswith("{")]
+    assert lines, f"no summary (rc={res.returncode}):\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}"
+    s: dict[str, Any] = json.loads(lines[-1])
+    assert s["exit_codes"] == dict.fromkeys(
+        ("estimator_node", "gait_node", "tracking_node", "sim_bridge"), 0
+    )
+    return s, res.returncode
 
 
 def _recovery_step(entries: list[tuple[str, float]]) -> list[tuple[str, float]]:
@@ -46,24 +74,9 @@ def test_lean_then_recovery_step_over_ros() -> None:
     ref = run(
         scenario(pushes=[Push(1.0, (40.0, 0.0, 0.0)), Push(2.5, (110.0, 0.0, 0.0))], duration=4.5)
     )
-    ref_states = [(s, float(t)) for s, t in zip(ref.states, ref.time, strict=True)]
-    ref_entries = _entries(
-        [x for i, x in enumerate(ref_states) if i == 0 or ref_states[i - 1][0] != x[0]]
-    )
+    ref_entries = _in_process_entries(ref)[1:]
     pushes = ["--push", "1.0", "40", "0", "--push", "2.5", "110", "0"]
-    res = subprocess.run(
-        [sys.executable, str(SCRIPT), "--duration", "4.5", *pushes],
-        capture_output=True,
-        text=True,
-        timeout=240,
-        cwd=ROOT,
-    )
-    lines = [x for x in res.stdout.splitlines() if x.startswith("{")]
-    assert lines, f"no summary (rc={res.returncode}):\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}"
-    s = json.loads(lines[-1])
-    assert s["exit_codes"] == dict.fromkeys(
-        ("estimator_node", "gait_node", "tracking_node", "sim_bridge"), 0
-    )
+    s, returncode = _run_loop("--duration", "4.5", *pushes)
     assert not s["tracebacks"]
     assert s["stalls"] == 0, "lockstep: once started, every state was answered"
     assert s["sim_time"] >= 4.5 and s["commands"] >= 890  # one command per 5 ms tick
@@ -80,7 +93,7 @@ def test_lean_then_recovery_step_over_ros() -> None:
     assert got_entries == _recovery_step(ref_entries), (s["states"], ref_entries)
     assert s["steps_taken"] >= 1 and ref.steps_taken >= 1
     assert s["survived"] and ref.survived
-    assert res.returncode == 0
+    assert returncode == 0
 
 
 def test_walking_sideways_then_turning_on_the_spot_over_ros() -> None:
@@ -95,26 +108,10 @@ def test_walking_sideways_then_turning_on_the_spot_over_ros() -> None:
     from balance_estimators.gait.runner import run, scenario
 
     ref = run(scenario(duration=7.0, cmd_vel=((0.0, 0.0, 0.1), (3.0, 0.0, 0.0, 0.3))))
-    ref_entries = [
-        (name, round(float(t), 9))
-        for i, (name, t) in enumerate(zip(ref.states, ref.time, strict=True))
-        if i == 0 or ref.states[i - 1] != name
-    ]
+    ref_entries = _in_process_entries(ref)
     commands = ["--cmd-vel", "0", "0", "0.1", "0", "--cmd-vel", "3", "0", "0", "0.3"]
-    res = subprocess.run(
-        [sys.executable, str(SCRIPT), "--duration", "7", *commands],
-        capture_output=True,
-        text=True,
-        timeout=240,
-        cwd=ROOT,
-    )
-    lines = [x for x in res.stdout.splitlines() if x.startswith("{")]
-    assert lines, f"no summary (rc={res.returncode}):\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}"
-    s = json.loads(lines[-1])
-    assert s["exit_codes"] == dict.fromkeys(
-        ("estimator_node", "gait_node", "tracking_node", "sim_bridge"), 0
-    )
-    assert s["survived"] and ref.survived and res.returncode == 0
+    s, returncode = _run_loop("--duration", "7", *commands)
+    assert s["survived"] and ref.survived and returncode == 0
     got = [(name, round(t, 9)) for name, t in s["states"]]
     assert got[:13] == ref_entries[:13], (got[:13], ref_entries[:13])
     travel = ref.com[-1, :2] - ref.com[0, :2]
