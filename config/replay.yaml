@@ -8,7 +8,7 @@ bag_replay:
     clock_rate: 100.0              # Hz of generated /clock messages
     loop: false                    # start again at the end
     topics: ["*"]                  # replayed topics; ["*"] = every topic of the bag
-    delay: 0.0                     # s between creating the publishers and the first message
+    delay: 0.0                     # s before the first message, from the subscriber match (else from start)
     wait_for_subscribers: false    # hold playback until every replayed topic but /clock has a subscriber
     exit_at_end: true              # shut down (exit 0) after the last message is acknowledged
     qos_depth: 1000                # keep-last depth of the reliable publishers

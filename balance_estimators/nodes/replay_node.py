@@ -17,9 +17,13 @@ Topics: ``topics`` selects (``["*"]`` = every topic of the bag); remapping is RO
 ``--ros-args -r /joint_states:=/replayed/joint_states`` (what ``ros2 bag play --remap``
 passes to its player node).
 
-Start and end: playback starts after ``delay`` s and, with ``wait_for_subscribers``, once
-every replayed topic except /clock has a subscriber (volatile publishers lose what they
-send before discovery has matched a reader). At the end the node plays again (``loop``),
+Start and end: with ``wait_for_subscribers``, playback waits until every replayed topic
+except /clock has a subscriber (volatile publishers lose what they send before discovery has
+matched a reader), then ``delay`` s more. The delay counts from that match, so it is time
+a subscriber gets after it joined, whenever that is (matching a new reader took 0.01–2.6 s
+here): each side processes the other's discovery announcement on its own, so the writer may
+see the reader before the reader has matched the writer, and a reliable writer resends
+what the reader dropped meanwhile in one late burst. At the end the node plays again (``loop``),
 or waits until every reliable reader has acknowledged and shuts down with exit code 0
 (``exit_at_end``), or idles. With no ``bag`` it comes up and idles.
 """
@@ -79,7 +83,8 @@ PARAMS = [
     ParamSpec("topics", "replayed topics; ['*'] = every topic of the bag", read_only=True),
     ParamSpec(
         "delay",
-        "s to wait after creating the publishers before playing",
+        "s to wait before playing, counted from when the subscribers matched "
+        "(wait_for_subscribers) or else from creating the publishers",
         min=0.0,
         max=3600.0,
         read_only=True,
@@ -221,9 +226,9 @@ def make_node() -> Any:
             """Playback thread: wait, play (again when looping), then end as configured."""
             log = self.get_logger()
             try:
-                self.stopping.wait(self.p["delay"])
                 if self.p["wait_for_subscribers"]:
                     self._wait_for_subscribers()
+                self.stopping.wait(self.p["delay"])
                 while not self._should_stop():
                     stats = self.replay.play(self.publish, should_stop=self._should_stop)
                     log.info(

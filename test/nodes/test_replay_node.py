@@ -38,7 +38,7 @@ ESTIMATOR = ROOT / "balance_estimators" / "nodes" / "estimator_node.py"
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 T0_NS = 3_000_000_000
 PERIOD_NS = 5_000_000  # 200 Hz
-N = 200  # 1 s
+N = 400  # 2 s
 CLASSES = {
     "/joint_states": JointState,
     "/base_odom": Odometry,
@@ -48,7 +48,7 @@ CLASSES = {
 
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """1 s of /joint_states and /base_odom at 200 Hz and /balance/estimate at 10 Hz (no /clock)."""
+    """2 s of /joint_states and /base_odom at 200 Hz and /balance/estimate at 10 Hz (no /clock)."""
     from rclpy.serialization import serialize_message
 
     path = tmp_path_factory.mktemp("replay") / "synthetic"
@@ -135,17 +135,22 @@ CLOCK_PERIOD_S = 0.01  # the replay's generated /clock (clock_rate 100 Hz), bag 
 
 
 def _pace(t_bag: np.ndarray, t_recv: np.ndarray) -> float:
-    """Theil–Sen slope of reception time over bag time (s/s): the median over every pair of
-    messages at least half the bag apart. Each message's own delay cancels out of the
-    median as long as delays do not grow through the run."""
-    i, j = np.triu_indices(len(t_bag), k=1)
-    far = t_bag[j] - t_bag[i] >= t_bag[-1] / 2
-    return float(np.median((t_recv[j] - t_recv[i])[far] / (t_bag[j] - t_bag[i])[far]))
+    """Repeated-median (Siegel) slope of reception time over bag time (s/s): for each message
+    the median slope to every message at least a quarter of the bag away, then the median of
+    those. A stretch of messages held up and then delivered in one burst, up to a quarter of
+    the bag long and anywhere in it, moves it by 0.1 % (simulated). A Theil–Sen median over
+    pairs half the bag apart, used before, is mostly pairs with an early message: a burst
+    of the first fifth of the bag moved it 9 %, of the first quarter 18 % (the one CI
+    failure read 17 %)."""
+    apart = t_bag[None, :] - t_bag[:, None]
+    far = np.abs(apart) >= t_bag[-1] / 4
+    slopes = (t_recv[None, :] - t_recv[:, None]) / np.where(far, apart, 1.0)
+    return float(np.median(np.nanmedian(np.where(far, slopes, np.nan), axis=1)))
 
 
 @pytest.mark.parametrize("rate", [1.0, 2.0])
 def test_every_message_in_order_with_original_timing(ros: Any, bag: Path, rate: float) -> None:
-    """All 410 messages arrive byte-identical and in stamp order; they are paced by the
+    """All 820 messages arrive byte-identical and in stamp order; they are paced by the
     bag: reception time over bag time has slope 1/rate within 5 %, and the typical message
     (median) is within one /clock period (10 ms of bag time = 10 ms / rate) of its place in
     that schedule; /clock (generated, 100 Hz) runs from the first stamp through the last,
@@ -158,8 +163,8 @@ def test_every_message_in_order_with_original_timing(ros: Any, bag: Path, rate: 
     and a late message does not delay the later ones. So the test asserts what a replay
     controls, with statistics that a minority of late messages cannot move:
 
-    - the pace, a median of pairwise slopes over at least half the bag (0.5 s / rate):
-      independent delays cancel in it; 5 % is 25 ms of drift at rate 2, 50 ms at rate 1,
+    - the pace, a repeated median of pairwise slopes (:func:`_pace`): independent delays
+      cancel in it; 5 % is 50 ms of drift at rate 2, 100 ms at rate 1,
       while a rate factor applied wrongly (1 ↔ 2) is 100 % off and publishing as fast as
       possible is ~100 % off;
     - the median deviation from the schedule (after removing the constant delivery latency,
@@ -170,39 +175,49 @@ def test_every_message_in_order_with_original_timing(ros: Any, bag: Path, rate: 
       quiet 0.2–1 ms, at load ≈ 6 once 2.1 ms (bound 10 ms at rate 1, 5 ms at rate 2).
 
     No bound on the worst message: its lateness is how busy the machine is, not a property
-    of the replay."""
+    of the replay.
+
+    ``delay:=0.5`` (counted from the subscriber match) lets this test's readers finish their
+    side of discovery before the first message. Once, on a loaded CI machine, the 1 s bag
+    used before arrived paced at rate 1.17 under the old statistic (what a burst of its first
+    quarter second does to it; not reproduced in 20 runs at full CPU load since); the node's
+    own line (how late its latest publish was) goes with every failure here, to tell a late
+    publisher from a late delivery."""
     node, spin = ros
     inbox = Inbox(node, {**CLASSES, "/clock": Clock})
     try:
-        with peer_process(REPLAY, *_replay(bag, f"rate:={rate}"), ready=" up") as proc:
-            _play_to_end(spin, proc)
+        with peer_process(REPLAY, *_replay(bag, f"rate:={rate}", "delay:=0.5"), ready=" up") as p:
+            out = _play_to_end(spin, p)
         want = _bag_items(bag, set(CLASSES))
         for topic in CLASSES:  # every message, unchanged, in order on its topic
             assert [raw for _, raw in inbox.of(topic)] == [r for t, _, r in want if t == topic]
         # Across topics (separate readers): reception times follow the bag stamps.
         stamp_of = {(t, raw): s for t, s, raw in want}
         got = sorted((t_recv, stamp_of[(t, raw)]) for t, t_recv, raw in inbox.items if t in CLASSES)
-        assert all(np.diff([s for _, s in got]) >= 0), "messages left in stamp order"
+        assert all(np.diff([s for _, s in got]) >= 0), f"messages left in stamp order\n{out}"
         t_recv = (np.array([t for t, _ in got]) - got[0][0]) * 1e-9
         t_bag = (np.array([s for _, s in got]) - got[0][1]) * 1e-9
         pace = _pace(t_bag, t_recv)
-        assert abs(pace * rate - 1.0) <= 0.05, f"paced at rate {1 / pace:.3f}, asked {rate}"
         lag = t_recv - t_bag / rate
         deviation = np.abs(lag - np.median(lag))  # a constant latency is no timing error
-        assert np.median(deviation) <= CLOCK_PERIOD_S / rate, np.sort(deviation)[-20:]
+        worst = f"worst deviations (s) {np.sort(deviation)[-10:]}\n{out}"
+        assert abs(pace * rate - 1.0) <= 0.05, (
+            f"paced at rate {1 / pace:.3f}, asked {rate}; {worst}"
+        )
+        assert np.median(deviation) <= CLOCK_PERIOD_S / rate, worst
         from rclpy.serialization import deserialize_message
 
         clock = [deserialize_message(raw, Clock).clock for _, raw in inbox.of("/clock")]
         ns = np.array([c.sec * 1_000_000_000 + c.nanosec for c in clock])
         assert ns[0] == T0_NS and ns[-1] >= T0_NS + (N - 1) * PERIOD_NS - 10_000_000
-        assert np.all(np.diff(ns) > 0) and len(ns) == 100
+        assert np.all(np.diff(ns) > 0) and len(ns) == N // 2  # 100 Hz of a 200 Hz bag
     finally:
         inbox.close()
 
 
 def test_topic_filter_start_offset_and_remap(ros: Any, bag: Path) -> None:
-    """topics:=[/joint_states], start_offset:=0.5, clock:=never and the ROS remap
-    /joint_states:=/replayed/joint_states: exactly the joint states stamped from 0.5 s on
+    """topics:=[/joint_states], start_offset:=1.0, clock:=never and the ROS remap
+    /joint_states:=/replayed/joint_states: exactly the joint states stamped from 1 s on
     arrive, on /replayed/joint_states only; no /base_odom, no /clock."""
     node, spin = ros
     inbox = Inbox(
@@ -216,7 +231,7 @@ def test_topic_filter_start_offset_and_remap(ros: Any, bag: Path) -> None:
     )
     params = (
         "topics:=[/joint_states]",
-        "start_offset:=0.5",
+        "start_offset:=1.0",
         "clock:=never",
         "rate:=4.0",
         "/joint_states:=/replayed/joint_states",
@@ -224,12 +239,30 @@ def test_topic_filter_start_offset_and_remap(ros: Any, bag: Path) -> None:
     try:
         with peer_process(REPLAY, *_replay(bag, *params), ready=" up") as proc:
             _play_to_end(spin, proc)
-        want = [raw for _, s, raw in _bag_items(bag, {"/joint_states"}) if s >= T0_NS + 5 * 10**8]
+        want = [raw for _, s, raw in _bag_items(bag, {"/joint_states"}) if s >= T0_NS + 10**9]
         assert len(want) == N // 2
         assert [raw for _, raw in inbox.of("/replayed/joint_states")] == want
         assert {t for t, _, _ in inbox.items} == {"/replayed/joint_states"}
     finally:
         inbox.close()
+
+
+def test_delay_counts_from_the_subscriber_match(ros: Any, bag: Path) -> None:
+    """wait_for_subscribers:=true with delay:=1.0, and this test subscribes only 1.5 s after
+    the replay is up: nothing arrives within 1 s of subscribing (a delay counted from the
+    start would have passed already), and then the whole bag does."""
+    node, spin = ros
+    with peer_process(
+        REPLAY, *_replay(bag, "delay:=1.0", "rate:=8.0", "topics:=[/joint_states]"), ready=" up"
+    ) as proc:
+        wait_for(lambda: False, spin, 1.5)
+        inbox = Inbox(node, {"/joint_states": JointState})
+        try:
+            assert not wait_for(lambda: bool(inbox.items), spin, 0.95), "played before the delay"
+            _play_to_end(spin, proc)
+            assert len(inbox.of("/joint_states")) == N
+        finally:
+            inbox.close()
 
 
 def test_loop_plays_again_until_ctrl_c(ros: Any, bag: Path) -> None:
