@@ -42,6 +42,7 @@ gait_node:
     drop_duration: 0.08         # s
     swing_speed: 1.5            # m/s
     min_swing_duration: 0.1     # s
+    walk_min_swing_time: 0.06   # s, walking: least time in Swing before AtFPE drops the foot (a push in the swing can still move it)
     walk_lift_advance: 0.03     # m
     push_timeout: 0.05          # s
     lift_timeout: 0.3           # s

@@ -322,6 +322,18 @@ class GaitParameters:
         lift_duration, drop_duration: spline durations [s].
         swing_speed: horizontal swing speed used to size the Swing spline [m/s].
         min_swing_duration: shortest Swing spline [s].
+        walk_min_swing_time: walking, Swing → Drop (AtFPE) only after this long in Swing [s]
+            (the swing timeout and a touchdown end it earlier). A slow walking step is short:
+            at 0.1 m/s the swing foot was within at_fpe_distance of its point 25 ms into the
+            swing and landed 60 ms later where the walk wanted it, before a push that came
+            with the swing had moved S (10.5 N·s from the right in a left swing: the foot
+            landed at y 0.045 with S going to 0.1 and the robot fell); kept in the air, the
+            swing follows the moving point (`_continuous_retarget`). 0.06 s: mid-swing grids
+            (first step / steady A / steady B, ICP + SFPE walker) 57 + 55 / 60 + 57 / 59 + 55
+            → 57 + 54 / 62 + 62 / 61 + 60, 343 → 356 of 384; the 10.5 N·s target grids
+            (first step, steady left swing, steady right swing; 8 directions; both walkers)
+            29 → 37 of 48 (0.08 s: 35; 0.1 s: the SFPE walker fell in normal walking at
+            0.1 m/s); 20 s walks at 0.27–0.355 m/s 18 / 18, 10 s sweeps 57 / 57.
         walk_lift_advance: in Lift while walking, the foot moves this far along v_cmd [m].
         push_timeout, lift_timeout, swing_timeout, drop_timeout, settle_timeout: [s].
         settle_duration: minimum time in Settle [s]; while walking also the least time in
@@ -424,6 +436,7 @@ class GaitParameters:
     drop_duration: float = 0.08
     swing_speed: float = 1.5
     min_swing_duration: float = 0.1
+    walk_min_swing_time: float = 0.06
     walk_lift_advance: float = 0.03
     push_timeout: float = 0.05
     lift_timeout: float = 0.3
@@ -478,6 +491,7 @@ class GaitParameters:
             "walk_lateral_max_lag",
             "turn_step_angle",
             "turn_tolerance",
+            "walk_min_swing_time",
         ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
@@ -1223,7 +1237,9 @@ class GaitStateMachine:
                 self._land(inp, F, t)
             elif wrong:
                 self._drop(F, t, inp.foot(F).centre)
-            elif at or elapsed >= p.swing_timeout:
+            elif (at and (elapsed >= p.walk_min_swing_time or not tr.walking(tin))) or (
+                elapsed >= p.swing_timeout
+            ):
                 self._drop(F, t, tp)
             return
         if state is GaitState.DROP:

@@ -20,6 +20,7 @@ from balance_estimators.gait.state_machine import (
     ReferenceSample,
 )
 from balance_estimators.gait.targets import GaitState
+from balance_estimators.gait.transitions import TransitionParameters
 
 GEOM = FootGeometry(SOLE_LOCAL)
 DT = 0.005
@@ -715,6 +716,37 @@ def test_drop_returns_to_swing_when_pushed_away():
         t += DT
     i = seen.index("Drop")
     assert seen[i + 1] == "Swing"
+
+
+@pytest.mark.parametrize("walking", [True, False])
+def test_walking_swing_drops_only_after_walk_min_swing_time(walking):
+    """With at_fpe_distance 0.5 m AtFPE holds from the first Swing tick: a recovery step
+    (standing, pushed) drops at once, a walking step only walk_min_swing_time (0.06 s) after
+    entering Swing, so that a push in a short walking swing can still move the foot."""
+    sm = machine(transitions=TransitionParameters(at_fpe_distance=0.5, pushed_away_distance=0.6))
+    wait = sm.params.walk_min_swing_time
+    assert wait == pytest.approx(0.06)
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    cmd, name = ((0.1, 0.0, 0.0), "icp") if walking else ((0.0, 0.0, 0.0), "sfpe")
+    ref = np.array([0.1 if walking else 0.22, 0.0, 0.0])
+    t, targets, entered = 0.0, None, {}
+    while t < 2.0 and GaitState.DROP not in entered:
+        cop = None
+        if targets is not None and targets.state is GaitState.PUSH:
+            cop = (right if targets.stance_foot is Foot.RIGHT else left).centre
+        targets = sm.update(
+            gait_inputs(t, left, right, ref, step=not walking, cop=cop, cmd=cmd, name=name)
+        )
+        entered.setdefault(targets.state, t)
+        left = foot_from_pose(targets.left_foot.position, targets.left_foot.rotation)
+        right = foot_from_pose(targets.right_foot.position, targets.right_foot.rotation)
+        t += DT
+    assert GaitState.SWING in entered and GaitState.DROP in entered
+    in_swing = entered[GaitState.DROP] - entered[GaitState.SWING]
+    if walking:
+        assert wait <= in_swing + 1e-9 < wait + DT
+    else:
+        assert in_swing == pytest.approx(DT)
 
 
 def test_config_file_loads_into_parameters():
