@@ -238,6 +238,33 @@ def test_walking_starts_from_the_staggered_stance_a_recovery_step_leaves(sim, tr
     assert walked and r.steps_taken >= 8
 
 
+@pytest.mark.parametrize("min_swing", [0.06, 0.0])
+def test_walking_survives_10_5_Ns_from_the_side_in_a_left_swing(sim, min_swing):
+    """The issue's mid-swing target in one cell: walking at 0.1 m/s, 105 N × 0.1 s (10.5 N·s,
+    Δv = 0.35 m/s) to the left in the first left swing after 3 s. With walk_min_swing_time
+    (default 0.06 s) the swing stays in the air while the push moves S, the left foot lands
+    outwards (> 9 cm; the walk puts it at 5 cm) and the robot walks on. Without it (0) the
+    foot dropped 25 ms into the swing, landed at the walking width before the push had moved
+    S, and the robot fell (measured 2026-12-24: landed at y 0.045 m, fell at 3.9 s)."""
+    r = run(
+        scenario(
+            duration=5.5,
+            pushes=[Push(3.0, (0.0, 105.0, 0.0), 0.1, during="swing", swing_foot="left")],
+            cmd_vel=((0.3, 0.1, 0.0),),
+            gait={"walk_min_swing_time": min_swing},
+        ),
+        sim,
+    )
+    ((t_push, _, _),) = r.pushes
+    _, foot, where = next((t, f, w) for t, f, w in r.footsteps if t > t_push)
+    assert foot == "left"
+    if min_swing == 0.0:
+        assert where[1] < 0.06 and not r.survived
+        return
+    assert r.survived, f"fell at {r.fell_at} s after {r.steps_taken} steps"
+    assert where[1] > 0.09
+
+
 @pytest.mark.parametrize("direction", [90.0, 270.0])
 def test_sideways_push_of_15_Ns_is_caught_by_a_side_step_of_the_loaded_foot(sim, direction):
     """150 N × 0.1 s from the side (15 N·s, Δv = 0.5 m/s, the issue's standing target; leaning
