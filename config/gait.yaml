@@ -36,6 +36,8 @@ gait_node:
     walk_keep_heading: true     # walking: swing feet land with the heading of reset, not the stance foot's (yaw slip tripped the SFPE walker)
     recover_offset: 0.06        # m, tracking point in front of S when recovering/stopping (0.03 → 0.06: forward push survived 8 → 14 N·s)
     max_step_length: 0.32       # m
+    walk_stagger_length: 0.19   # m, walking: a step this far ahead of/behind the stance foot (soles 0.18 m) may land nearer its line
+    walk_staggered_step_width: 0.04  # m, ... this close to the stance foot's centre line (instead of min_step_width)
     lift_height: 0.03           # m (0.05: walking at 0.15 m/s fell after 4 s, 0.03: 11 steps)
     lift_duration: 0.08         # s
     lift_min_clearance: 0.005   # m, after lift_duration a foot off the ground this high may swing (stretched rear leg)

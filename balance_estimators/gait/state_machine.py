@@ -311,6 +311,22 @@ class GaitParameters:
             64, ICP walker 55 / 53 → 56 / 54; 20 s walks at 0.27–0.355 m/s still 18 / 18).
         recover_offset: tracking point in front of S when recovering/stopping [m].
         max_step_length: largest horizontal stance-to-swing-target distance [m].
+        walk_stagger_length, walk_staggered_step_width: walking, a swing target at least
+            walk_stagger_length ahead of or behind the stance foot's centre (along that foot;
+            the soles are 0.18 m long) needs only walk_staggered_step_width to the swing side
+            of it instead of the transitions' min_step_width [m]. A push towards the stance
+            side in a swing (315° in the first left swing of a walk: S 2 cm inside the right
+            foot when the left one dropped) put the swing foot at the walking width, 12 cm
+            from the stance foot and 10 cm beside S; the stance foot, 22 cm behind, then
+            needed 0.46 s to step out and S was 13 cm past it. Ahead of the stance foot the
+            swing foot can land under S and catch it (the soles cannot touch; the 0.35 rad
+            hip adduction reaches it). 0.19 m / 0.04 m: mid-swing grids (first step / steady
+            A / steady B, ICP + SFPE walker) 57 + 54 / 62 + 62 / 61 + 60 → 59 + 54 / 62 + 62 /
+            61 + 61, 356 → 359 of 384; the 10.5 N·s target cells 37 → 40 of 48 (0.21 m: 38;
+            only while S is over the stance sole's width: 38). It also narrows the first step
+            after a push from behind (the left foot 1.6 cm nearer the right one): the SFPE
+            walker's first step fell at 4 N·s from behind (54 of 64 either way; largest before
+            the first fall 12/4/4/12/12/10/6/6 → 3/4/4/12/12/10/8/6 N·s, 0° to 315°).
         lift_height: swing sole clearance target [m].
         lift_min_clearance: Lift also ends (→ Swing) once the lift spline has run its
             ``lift_duration`` with the foot off the ground and its lowest corner at least
@@ -430,6 +446,8 @@ class GaitParameters:
     walk_keep_heading: bool = True
     recover_offset: float = 0.06
     max_step_length: float = 0.32
+    walk_stagger_length: float = 0.19
+    walk_staggered_step_width: float = 0.04
     lift_height: float = 0.03
     lift_min_clearance: float = 0.005
     lift_duration: float = 0.08
@@ -492,6 +510,8 @@ class GaitParameters:
             "turn_step_angle",
             "turn_tolerance",
             "walk_min_swing_time",
+            "walk_stagger_length",
+            "walk_staggered_step_width",
         ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
@@ -866,6 +886,10 @@ class GaitStateMachine:
         rel = R.T @ (raw - stance.centre)
         side = 1.0 if swing is Foot.LEFT else -1.0
         width = p.transitions.min_step_width
+        if walking and abs(rel[0]) >= p.walk_stagger_length:
+            # The soles are clear of each other along the stance foot: the swing foot may land
+            # nearer its line, ahead of it under a COM pushed towards the stance side.
+            width = min(width, p.walk_staggered_step_width)
         if walking and self._realign_target is None:
             width = max(width, self._sideways_width(inp, swing))
         rel[1] = side * max(side * rel[1], width)

@@ -265,6 +265,35 @@ def test_walking_survives_10_5_Ns_from_the_side_in_a_left_swing(sim, min_swing):
     assert where[1] > 0.09
 
 
+@pytest.mark.parametrize("stagger", [0.19, 1.0])
+def test_walking_survives_10_5_Ns_towards_the_stance_side_in_the_first_swing(sim, stagger):
+    """Another mid-swing target cell: walking at 0.1 m/s, 10.5 N·s forwards and to the right
+    (315°) in the first left swing, towards the right (stance) foot. The left foot, already
+    ahead of the right sole, lands near the right foot's line under S
+    (walk_stagger_length 0.19 m) and the walk goes on. Kept at the walking width
+    (walk_stagger_length 1 m: never) it landed 12 cm left of the right foot, the right foot
+    (22 cm behind) took 0.46 s to step out and the robot fell (measured 2026-12-24)."""
+    c = 105.0 / np.sqrt(2.0)
+    r = run(
+        scenario(
+            duration=3.5,
+            pushes=[Push(1.0, (c, -c, 0.0), 0.1, during="swing", swing_foot="left")],
+            cmd_vel=((0.3, 0.1, 0.0),),
+            gait={"walk_stagger_length": stagger},
+        ),
+        sim,
+    )
+    ((t_push, _, _),) = r.pushes
+    _, foot, where = next((t, f, w) for t, f, w in r.footsteps if t > t_push)
+    assert foot == "left"
+    width = where[1] - r.right_foot[0, 1]
+    if stagger == 1.0:
+        assert width > 0.11 and not r.survived
+        return
+    assert r.survived, f"fell at {r.fell_at} s after {r.steps_taken} steps"
+    assert width < 0.08
+
+
 @pytest.mark.parametrize("direction", [90.0, 270.0])
 def test_sideways_push_of_15_Ns_is_caught_by_a_side_step_of_the_loaded_foot(sim, direction):
     """150 N × 0.1 s from the side (15 N·s, Δv = 0.5 m/s, the issue's standing target; leaning

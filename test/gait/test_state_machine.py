@@ -605,6 +605,32 @@ def test_walking_step_grows_the_lateral_offset_by_the_lip_lookahead(lookahead):
     assert out.tracking_point[1] == pytest.approx(s_point[1] + d * grow, abs=1e-9)
 
 
+@pytest.mark.parametrize("ahead", [0.27, 0.12])
+def test_walking_step_well_ahead_of_the_stance_foot_may_land_near_its_line(ahead):
+    """Walking, S 2 cm inside the left (stance) foot's line: a right-foot target that far
+    ahead of the left sole (≥ walk_stagger_length along it, the soles cannot touch) lands
+    walk_staggered_step_width beside the left foot's line, under S; beside the left sole it
+    keeps min_step_width (the walking width)."""
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    sm = machine(
+        filter_time_constant=0.0, walk_filter_time_constant=0.0, walk_lateral_lookahead=0.0
+    )
+    p = sm.params
+    s_point = np.array([left.centre[0] + ahead, left.centre[1] - 0.02, 0.0])
+    out = None
+    for k in range(20):
+        out = sm.update(gait_inputs(k * DT, left, right, s_point, cmd=(0.2, 0.0, 0.0), name="icp"))
+        if out.state is GaitState.PUSH:
+            break
+    assert out is not None and out.state is GaitState.PUSH and out.swing_foot is Foot.RIGHT
+    along = float(out.tracking_point[0] - left.centre[0])
+    assert along == pytest.approx(ahead - p.walk_offset, abs=1e-9)
+    staggered = along >= p.walk_stagger_length
+    assert staggered == (ahead > 0.2)
+    width = p.walk_staggered_step_width if staggered else p.transitions.min_step_width
+    assert left.centre[1] - out.tracking_point[1] == pytest.approx(width, abs=1e-9)
+
+
 @pytest.mark.parametrize("keep", [True, False])
 def test_walking_swing_foot_keeps_the_reset_heading_not_the_stance_foot_yaw(keep):
     """Walking, the left (stance) foot turned 0.1 rad out and the right one 0.1 rad the other
