@@ -213,15 +213,20 @@ def test_walking_starts_from_the_staggered_stance_a_recovery_step_leaves(sim, tr
     (ramped) distance; without it (0) the rear foot lifts with the COM 17 cm behind the
     front foot and the robot falls back (the bug this parameter fixes) or, when it catches
     itself, does not walk the distance (measured 2026-12-14: 12 N·s, 0.40 m of 0.70;
-    13 and 15 N·s fell at 3.4 s)."""
+    13 and 15 N·s fell at 3.4 s). The case without it runs without staggered steps too
+    (``walk_stagger_length`` 1 m): with them the rear foot, lifted early, lands narrow in
+    front under the COM, and this walk covered 0.81 m (measured 2026-12-24; 0.49 m without)."""
     speed, t_walk, t_end = 0.2, 2.5, 7.0
+    gait: dict[str, float] = {"walk_transfer_distance": transfer, "realign_distance": 0.0}
+    if transfer == 0.0:
+        gait["walk_stagger_length"] = 1.0
     r = run(
         scenario(
             duration=t_end,
             pushes=[Push(0.3, (120.0, 0.0, 0.0))],
             cmd_vel=((t_walk, speed, 0.0),),
             # (no realigning step: the test walks from the staggered stance itself)
-            gait={"walk_transfer_distance": transfer, "realign_distance": 0.0},
+            gait=gait,
         ),
         sim,
     )
