@@ -888,7 +888,7 @@ class GaitStateMachine:
         width = p.transitions.min_step_width
         if walking and abs(rel[0]) >= p.walk_stagger_length:
             # The soles are clear of each other along the stance foot: the swing foot may land
-            # nearer its line, ahead of it under a COM pushed towards the stance side.
+            # nearer its line (ahead of or behind it), under a COM pushed towards the stance side.
             width = min(width, p.walk_staggered_step_width)
         if walking and self._realign_target is None:
             width = max(width, self._sideways_width(inp, swing))

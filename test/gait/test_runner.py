@@ -243,6 +243,12 @@ def test_walking_starts_from_the_staggered_stance_a_recovery_step_leaves(sim, tr
     assert walked and r.steps_taken >= 8
 
 
+def first_step_after_the_push(r):
+    """(foot, landing position) of the first footstep after a run's one push."""
+    ((t_push, _, _),) = r.pushes
+    return next((f, w) for t, f, w in r.footsteps if t > t_push)
+
+
 @pytest.mark.parametrize("min_swing", [0.06, 0.0])
 def test_walking_survives_10_5_Ns_from_the_side_in_a_left_swing(sim, min_swing):
     """The issue's mid-swing target in one cell: walking at 0.1 m/s, 105 N × 0.1 s (10.5 N·s,
@@ -260,8 +266,7 @@ def test_walking_survives_10_5_Ns_from_the_side_in_a_left_swing(sim, min_swing):
         ),
         sim,
     )
-    ((t_push, _, _),) = r.pushes
-    _, foot, where = next((t, f, w) for t, f, w in r.footsteps if t > t_push)
+    foot, where = first_step_after_the_push(r)
     assert foot == "left"
     if min_swing == 0.0:
         assert where[1] < 0.06 and not r.survived
@@ -288,8 +293,7 @@ def test_walking_survives_10_5_Ns_towards_the_stance_side_in_the_first_swing(sim
         ),
         sim,
     )
-    ((t_push, _, _),) = r.pushes
-    _, foot, where = next((t, f, w) for t, f, w in r.footsteps if t > t_push)
+    foot, where = first_step_after_the_push(r)
     assert foot == "left"
     width = where[1] - r.right_foot[0, 1]
     if stagger == 1.0:

@@ -583,6 +583,18 @@ def test_walking_push_with_s_behind_both_feet_is_no_transfer():
     assert ticks[-1][0] - pushing[0][0] == pytest.approx(p.push_timeout, abs=DT + 1e-9)
 
 
+def walk_into_a_right_foot_push(sm, left, right, s_point):
+    """Walking at 0.2 m/s with the ICP at `s_point`: tick until Push, which must be the right
+    foot's; the targets of that tick."""
+    out = None
+    for k in range(20):
+        out = sm.update(gait_inputs(k * DT, left, right, s_point, cmd=(0.2, 0.0, 0.0), name="icp"))
+        if out.state is GaitState.PUSH:
+            break
+    assert out is not None and out.state is GaitState.PUSH and out.swing_foot is Foot.RIGHT
+    return out
+
+
 @pytest.mark.parametrize("lookahead", [0.0, 0.05])
 def test_walking_step_grows_the_lateral_offset_by_the_lip_lookahead(lookahead):
     """Walking, S 17 cm right of the left (stance) foot: in Push the right foot's tracking
@@ -593,12 +605,7 @@ def test_walking_step_grows_the_lateral_offset_by_the_lip_lookahead(lookahead):
         filter_time_constant=0.0, walk_filter_time_constant=0.0, walk_lateral_lookahead=lookahead
     )
     s_point = np.array([0.2, -0.10, 0.0])
-    out = None
-    for k in range(20):
-        out = sm.update(gait_inputs(k * DT, left, right, s_point, cmd=(0.2, 0.0, 0.0), name="icp"))
-        if out.state is GaitState.PUSH:
-            break
-    assert out is not None and out.state is GaitState.PUSH and out.swing_foot is Foot.RIGHT
+    out = walk_into_a_right_foot_push(sm, left, right, s_point)
     d = s_point[1] - left.centre[1]
     grow = np.expm1(lookahead / np.sqrt(0.42 / 9.81))
     assert out.tracking_point[0] == pytest.approx(0.2 - sm.params.walk_offset, abs=1e-9)
@@ -617,12 +624,7 @@ def test_walking_step_well_ahead_of_the_stance_foot_may_land_near_its_line(ahead
     )
     p = sm.params
     s_point = np.array([left.centre[0] + ahead, left.centre[1] - 0.02, 0.0])
-    out = None
-    for k in range(20):
-        out = sm.update(gait_inputs(k * DT, left, right, s_point, cmd=(0.2, 0.0, 0.0), name="icp"))
-        if out.state is GaitState.PUSH:
-            break
-    assert out is not None and out.state is GaitState.PUSH and out.swing_foot is Foot.RIGHT
+    out = walk_into_a_right_foot_push(sm, left, right, s_point)
     along = float(out.tracking_point[0] - left.centre[0])
     assert along == pytest.approx(ahead - p.walk_offset, abs=1e-9)
     staggered = along >= p.walk_stagger_length
