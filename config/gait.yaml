@@ -43,6 +43,7 @@ gait_node:
     lift_min_clearance: 0.005   # m, after lift_duration a foot off the ground this high may swing (stretched rear leg)
     drop_duration: 0.08         # s
     swing_speed: 1.5            # m/s
+    walk_inward_swing_speed: 1.0  # m/s, walking: a swing towards the stance foot's side moves across the heading at most this fast on average (0 = no bound; 10.5 N·s mid-swing cells 40 -> 43/48)
     min_swing_duration: 0.1     # s
     walk_min_swing_time: 0.06   # s, walking: least time in Swing before AtFPE drops the foot (a push in the swing can still move it)
     walk_lift_advance: 0.03     # m

@@ -337,6 +337,13 @@ class GaitParameters:
             9.5 → 9.9 s with the ICP; 0.01 m: 8.7 s).
         lift_duration, drop_duration: spline durations [s].
         swing_speed: horizontal swing speed used to size the Swing spline [m/s].
+        walk_inward_swing_speed: walking, the Swing spline also lasts at least the foot's
+            move towards the stance foot's side (across the heading) over this [m/s] (0 = no
+            such bound). The leg is 8.2 kg of the biped's 30: swung inwards at 1.5 m/s (a
+            quintic peaks at 1.9×) its reaction threw the body outwards; after a push from the
+            left in a right swing the right foot stepped 20 cm inwards to its place beside S in
+            0.13 s, S ran 17 cm to the right in 0.2 s, past the foot, and the lateral sway grew
+            until the robot fell. At 1.0 m/s it walks on.
         min_swing_duration: shortest Swing spline [s].
         walk_min_swing_time: walking, Swing → Drop (AtFPE) only after this long in Swing [s]
             (the swing timeout and a touchdown end it earlier). A slow walking step is short:
@@ -453,6 +460,7 @@ class GaitParameters:
     lift_duration: float = 0.08
     drop_duration: float = 0.08
     swing_speed: float = 1.5
+    walk_inward_swing_speed: float = 1.0
     min_swing_duration: float = 0.1
     walk_min_swing_time: float = 0.06
     walk_lift_advance: float = 0.03
@@ -512,6 +520,7 @@ class GaitParameters:
             "walk_min_swing_time",
             "walk_stagger_length",
             "walk_staggered_step_width",
+            "walk_inward_swing_speed",
         ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
@@ -923,7 +932,12 @@ class GaitStateMachine:
         d = float(np.hypot(*(goal[:2] - start[:2])))
         p = self.params
         speed = p.realign_swing_speed if self._realign_target is not None else p.swing_speed
-        return max(p.min_swing_duration, d / speed)
+        duration = max(p.min_swing_duration, d / speed)
+        if self._walking and p.walk_inward_swing_speed > 0.0:
+            side = 1.0 if foot is Foot.LEFT else -1.0
+            inward = -side * float(np.dot(goal[:2] - start[:2], self._heading_left()[:2]))
+            duration = max(duration, inward / p.walk_inward_swing_speed)
+        return duration
 
     # ------------------------------------------------------------------ main
     def update(self, inp: GaitInputs) -> GaitTargets:

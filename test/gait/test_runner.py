@@ -303,6 +303,39 @@ def test_walking_survives_10_5_Ns_towards_the_stance_side_in_the_first_swing(sim
     assert width < 0.08
 
 
+def inward_foot_speed(r, foot):
+    """Largest speed [m/s] of a foot towards the other foot's side (across the heading x)."""
+    y = (r.left_foot if foot == "left" else r.right_foot)[:, 1]
+    v = np.diff(y) / np.diff(r.time)
+    return float(np.max(-v if foot == "left" else v))
+
+
+@pytest.mark.parametrize("inward_speed", [1.0, 0.0])
+def test_walking_survives_10_5_Ns_from_the_right_in_a_right_swing(sim, inward_speed):
+    """A mid-swing target cell: walking at 0.1 m/s, 10.5 N·s to the left in the first right
+    swing after 3 s, towards the left (stance) foot. The right foot lands, the left one
+    catches the push outwards, and the right foot then steps 20 cm inwards to its place
+    beside S. With walk_inward_swing_speed 1.0 m/s that swing lasts 0.2 s (the foot at most
+    1.95 m/s inwards) and the walk goes on. Unbounded (0) it took 0.13 s (3.0 m/s), the leg's
+    reaction (8.2 of 30 kg) threw S to the right, past the landed foot, and the robot fell
+    (measured 2026-12-24: fell at 4.9 s)."""
+    r = run(
+        scenario(
+            duration=6.0,
+            pushes=[Push(3.0, (0.0, 105.0, 0.0), 0.1, during="swing", swing_foot="right")],
+            cmd_vel=((0.3, 0.1, 0.0),),
+            gait={"walk_inward_swing_speed": inward_speed},
+        ),
+        sim,
+    )
+    fastest = inward_foot_speed(r, "right")
+    if inward_speed == 0.0:
+        assert fastest > 2.5 and not r.survived
+        return
+    assert r.survived, f"fell at {r.fell_at} s after {r.steps_taken} steps"
+    assert fastest < 2.2
+
+
 @pytest.mark.parametrize("direction", [90.0, 270.0])
 def test_sideways_push_of_15_Ns_is_caught_by_a_side_step_of_the_loaded_foot(sim, direction):
     """150 N × 0.1 s from the side (15 N·s, Δv = 0.5 m/s, the issue's standing target; leaning

@@ -633,6 +633,29 @@ def test_walking_step_well_ahead_of_the_stance_foot_may_land_near_its_line(ahead
     assert left.centre[1] - out.tracking_point[1] == pytest.approx(width, abs=1e-9)
 
 
+@pytest.mark.parametrize("inward_speed", [1.0, 0.0])
+def test_walking_inward_swing_lasts_its_lateral_move_over_the_inward_swing_speed(inward_speed):
+    """Walking, a right-foot swing 0.2 m towards the left (stance) foot lasts at least
+    0.2 m / walk_inward_swing_speed; the same move outwards, or any move with the bound off
+    (0), lasts distance / swing_speed."""
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    sm = machine(
+        filter_time_constant=0.0,
+        walk_filter_time_constant=0.0,
+        walk_inward_swing_speed=inward_speed,
+    )
+    walk_into_a_right_foot_push(sm, left, right, np.array([0.2, -0.10, 0.0]))
+    p = sm.params
+    move = 0.2
+    inwards = sm._swing_duration(Foot.RIGHT, 0.1, right.centre + np.array([0.0, move, 0.0]))
+    outwards = sm._swing_duration(Foot.RIGHT, 0.1, right.centre - np.array([0.0, move, 0.0]))
+    assert outwards == pytest.approx(move / p.swing_speed, abs=1e-3)
+    if inward_speed == 0.0:
+        assert inwards == pytest.approx(outwards, abs=1e-9)
+    else:
+        assert inwards == pytest.approx(move / inward_speed, abs=1e-3)
+
+
 @pytest.mark.parametrize("keep", [True, False])
 def test_walking_swing_foot_keeps_the_reset_heading_not_the_stance_foot_yaw(keep):
     """Walking, the left (stance) foot turned 0.1 rad out and the right one 0.1 rad the other
