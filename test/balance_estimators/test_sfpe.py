@@ -201,6 +201,25 @@ def test_energy_exactly_at_threshold() -> None:
     np.testing.assert_allclose(r.point, r.anchor)
 
 
+@pytest.mark.parametrize("v", [0.005, 0.01])
+def test_just_past_the_threshold_the_step_grows_as_the_fourth_root_of_the_excess(v: float) -> None:
+    """A point mass straight over the sole's front edge with a small forward speed v: it falls
+    over the edge, gaining m g l (1 − cos α) before the impact at θ− = α, and the impact
+    (ζ = cos 2α) must take that back. For small α eq. (4.14) reduces to
+    (1 − 4α²)(ε + m g l α²/2) = m g l α²/2, i.e. α⁴ = ε / (2 m g l), ε = E0 − m g l = ½ m v²:
+    Ŝ lies 2 l sin α ∝ √v beyond the edge (3–4 cm at a few mm/s), where the ICP is v·b
+    (1–2 mm). This is why the SFPE asks for a long step whenever it asks for one at all."""
+    h = 0.41
+    s = point_mass_state(M_KG, [0.1, 0.0, h], [v, 0.0, 0.0], np.diag([1e-9] * 3))
+    r = sfpe(s, FOOT, FlatGround())
+    assert r.status == Status.OK and r.step_needed and r.valid
+    eps = r.energy - r.threshold
+    assert eps == pytest.approx(0.5 * M_KG * v * v, rel=1e-6)
+    assert r.alpha == pytest.approx((eps / (2.0 * M_KG * G_ACC * h)) ** 0.25, rel=1e-2)
+    assert r.point[0] - 0.1 == pytest.approx(2.0 * h * math.sin(r.alpha), rel=1e-6)
+    assert r.point[0] - 0.1 > 10.0 * v * math.sqrt(h / G_ACC)  # ten times the ICP's offset
+
+
 def test_no_root_is_reported_with_a_best_effort_point() -> None:
     """More energy than α_max absorbs → NO_ROOT, invalid, point at α = α_max, finite."""
     r = sfpe(_state([0.0, 0.0, 0.6], [8.0, 0.0, 0.0]), FOOT, FlatGround(), alpha_max=0.5)
