@@ -249,6 +249,20 @@ def first_step_after_the_push(r):
     return next((f, w) for t, f, w in r.footsteps if t > t_push)
 
 
+def walk_pushed_mid_swing(sim, after, force, foot, duration, gait):
+    """Walking at 0.1 m/s (from 0.3 s), pushed 0.1 s with `force` [N] at the first Swing of
+    `foot` after `after` seconds; the run, `duration` long, with GaitParameters `gait`."""
+    return run(
+        scenario(
+            duration=duration,
+            pushes=[Push(after, force, 0.1, during="swing", swing_foot=foot)],
+            cmd_vel=((0.3, 0.1, 0.0),),
+            gait=gait,
+        ),
+        sim,
+    )
+
+
 @pytest.mark.parametrize("min_swing", [0.06, 0.0])
 def test_walking_survives_10_5_Ns_from_the_side_in_a_left_swing(sim, min_swing):
     """The issue's mid-swing target in one cell: walking at 0.1 m/s, 105 N × 0.1 s (10.5 N·s,
@@ -257,14 +271,8 @@ def test_walking_survives_10_5_Ns_from_the_side_in_a_left_swing(sim, min_swing):
     outwards (> 9 cm; the walk puts it at 5 cm) and the robot walks on. Without it (0) the
     foot dropped 25 ms into the swing, landed at the walking width before the push had moved
     S, and the robot fell (measured 2026-12-24: landed at y 0.045 m, fell at 3.9 s)."""
-    r = run(
-        scenario(
-            duration=5.5,
-            pushes=[Push(3.0, (0.0, 105.0, 0.0), 0.1, during="swing", swing_foot="left")],
-            cmd_vel=((0.3, 0.1, 0.0),),
-            gait={"walk_min_swing_time": min_swing},
-        ),
-        sim,
+    r = walk_pushed_mid_swing(
+        sim, 3.0, (0.0, 105.0, 0.0), "left", 5.5, {"walk_min_swing_time": min_swing}
     )
     foot, where = first_step_after_the_push(r)
     assert foot == "left"
@@ -284,15 +292,7 @@ def test_walking_survives_10_5_Ns_towards_the_stance_side_in_the_first_swing(sim
     (walk_stagger_length 1 m: never) it landed 12 cm left of the right foot, the right foot
     (22 cm behind) took 0.46 s to step out and the robot fell (measured 2026-12-24)."""
     c = 105.0 / np.sqrt(2.0)
-    r = run(
-        scenario(
-            duration=3.5,
-            pushes=[Push(1.0, (c, -c, 0.0), 0.1, during="swing", swing_foot="left")],
-            cmd_vel=((0.3, 0.1, 0.0),),
-            gait={"walk_stagger_length": stagger},
-        ),
-        sim,
-    )
+    r = walk_pushed_mid_swing(sim, 1.0, (c, -c, 0.0), "left", 3.5, {"walk_stagger_length": stagger})
     foot, where = first_step_after_the_push(r)
     assert foot == "left"
     width = where[1] - r.right_foot[0, 1]
@@ -319,14 +319,8 @@ def test_walking_survives_10_5_Ns_from_the_right_in_a_right_swing(sim, inward_sp
     1.95 m/s inwards) and the walk goes on. Unbounded (0) it took 0.13 s (3.0 m/s), the leg's
     reaction (8.2 of 30 kg) threw S to the right, past the landed foot, and the robot fell
     (measured 2026-12-24: fell at 4.9 s)."""
-    r = run(
-        scenario(
-            duration=6.0,
-            pushes=[Push(3.0, (0.0, 105.0, 0.0), 0.1, during="swing", swing_foot="right")],
-            cmd_vel=((0.3, 0.1, 0.0),),
-            gait={"walk_inward_swing_speed": inward_speed},
-        ),
-        sim,
+    r = walk_pushed_mid_swing(
+        sim, 3.0, (0.0, 105.0, 0.0), "right", 6.0, {"walk_inward_swing_speed": inward_speed}
     )
     fastest = inward_foot_speed(r, "right")
     if inward_speed == 0.0:
