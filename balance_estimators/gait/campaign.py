@@ -9,8 +9,10 @@ left) with increasing impulse J, applied
   first step of the walk from standing, which falls out of a 1.5 s lean; later times push
   during steady walking) while walking at ``walk_speed`` (commanded from t = 0.3 s);
   ``walk_swing_foot`` ("left" / "right") pushes at the first Swing of that foot instead, so
-  that a grid pushes in one phase of the gait whatever the push time; ``walk_lateral_speed``
-  adds a sideways command (cmd_vel linear y: with ``walk_speed`` 0, walking to the left),
+  that a grid pushes in one phase of the gait whatever the push time; ``walk_push_delay``
+  starts the push that long after the Swing entry (0.06 s at 0.1 m/s: in Drop, the foot
+  about to land); ``walk_lateral_speed`` adds a sideways command (cmd_vel linear y: with
+  ``walk_speed`` 0, walking to the left),
 
 for each stepping reference (``sfpe``, ``fpe3d``, ``icp``) and for leaning only (``lean``,
 stepping disabled). One task = one (condition, reference, direction) series, run with
@@ -77,6 +79,7 @@ class CampaignTask:
     qp: tuple[tuple[str, Any], ...] = ()
     walk_swing_foot: str = "any"
     walk_lateral_speed: float = 0.0
+    walk_push_delay: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -126,6 +129,7 @@ def tasks_for(
     walk_push_after: float = 1.0,
     walk_swing_foot: str = "any",
     walk_lateral_speed: float = 0.0,
+    walk_push_delay: float = 0.0,
 ) -> list[CampaignTask]:
     """The grid of series (impulses sorted increasing)."""
     js = tuple(sorted(float(j) for j in impulses))
@@ -144,6 +148,7 @@ def tasks_for(
             qp=tuple(sorted((qp or {}).items())),
             walk_swing_foot=walk_swing_foot,
             walk_lateral_speed=walk_lateral_speed,
+            walk_push_delay=walk_push_delay,
         )
         for c in conditions
         for r in references
@@ -183,6 +188,7 @@ def run_series(task: CampaignTask) -> SeriesResult:
                     PUSH_DURATION,
                     during="swing",
                     swing_foot=task.walk_swing_foot,
+                    delay=task.walk_push_delay,
                 )
             ]
             cmd = ((0.3, task.walk_speed, task.walk_lateral_speed),)
@@ -350,6 +356,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="walking: push at the first Swing of this foot after --walk-push-after "
         "(any: whichever swings first)",
     )
+    ap.add_argument(
+        "--walk-push-delay",
+        type=float,
+        default=0.0,
+        help="walking: the push starts this long after that Swing entry [s] (0: at the "
+        "entry, the middle of the foot's flight; 0.06 at 0.1 m/s: in Drop)",
+    )
     ap.add_argument("--executor", choices=("process", "thread", "dask"), default="process")
     ap.add_argument("--scheduler", type=str, default=None, help="Dask scheduler address")
     ap.add_argument("--workers", type=int, default=max(1, (os.cpu_count() or 2) - 1))
@@ -382,6 +395,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         ap.error(
             f"unknown references/conditions {bad}; known {list(REFERENCES)} / {list(CONDITIONS)}"
         )
+    if not (math.isfinite(args.walk_push_delay) and args.walk_push_delay >= 0.0):
+        ap.error(f"--walk-push-delay must be a time ≥ 0 s; got {args.walk_push_delay}")
     impulses = [float(x) for x in args.impulses.split(",") if x]
     tasks = tasks_for(
         impulses,
@@ -397,6 +412,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.walk_push_after,
         args.walk_swing_foot,
         args.walk_lateral_speed,
+        args.walk_push_delay,
     )
     mass = load_robot(resolve_model("biped")).mass
     results: list[SeriesResult] = []

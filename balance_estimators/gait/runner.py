@@ -17,6 +17,7 @@ body other than the feet touches the ground.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,6 +58,11 @@ class Push:
             "any" = whichever swings first): pushing toward the stance side and toward the
             swing side are different tests, and the first swing after ``time`` alternates
             between the feet as ``time`` or the gait changes.
+        delay: with ``during="swing"``, the push starts this long after the Swing entry [s]
+            (≥ 0; 0 = at the entry). Walking at 0.1 m/s Lift, Swing and Drop last about
+            0.055, 0.06 and 0.06 s, so a 0.1 s push at the entry spans the middle of the
+            foot's flight and one 0.06 s later falls in Drop (the thesis's failure mode of
+            section 3.3.1: pushed away from the point while the foot drops).
     """
 
     time: float
@@ -66,10 +72,15 @@ class Push:
     point: tuple[float, float, float] = (0.0, 0.0, 0.0)
     during: str = "time"
     swing_foot: str = "any"
+    delay: float = 0.0
 
     def __post_init__(self) -> None:
         if self.during not in ("time", "swing"):
             raise ValueError(f'push "during" must be "time" or "swing"; got "{self.during}"')
+        if not (math.isfinite(self.delay) and self.delay >= 0.0):
+            raise ValueError(f"push delay must be a finite time ≥ 0 s; got {self.delay!r}")
+        if self.delay > 0.0 and self.during != "swing":
+            raise ValueError('push delay is for during="swing" (a timed push sets its time)')
         if self.swing_foot not in SWING_FEET:
             raise ValueError(
                 f"push swing_foot must be one of {list(SWING_FEET)}; got {self.swing_foot!r}"
@@ -340,8 +351,10 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         if tg.state is GaitState.SWING and last_state != GaitState.SWING.value:
             swinging = tg.swing_foot.label
             for p in [p for p in swing_pushes if t >= p.time and p.swing_foot in ("any", swinging)]:
-                sim.apply_push(p.body, p.force, p.point, p.duration)
-                applied.append((t, np.asarray(p.force, dtype=float), p.duration))
+                start = t + p.delay if p.delay > 0.0 else None
+                rec = sim.apply_push(p.body, p.force, p.point, p.duration, start_time=start)
+                at = t if start is None else rec.start_time
+                applied.append((at, np.asarray(p.force, dtype=float), p.duration))
                 swing_pushes.remove(p)
         last_state = tg.state.value
         if com0 is None:

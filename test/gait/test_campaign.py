@@ -129,6 +129,32 @@ def test_walking_series_can_push_during_a_chosen_foot_s_swing():
     assert worst is not None and 0.0 <= worst < 0.05
 
 
+def test_walking_push_delay_moves_the_push_later_in_the_same_swing():
+    """``walk_push_delay`` starts the push that long after the Swing entry: 0.06 s later
+    than the undelayed push (within one 5 ms tick), in the same foot's flight (the foot
+    still in the air: Swing has ended, it drops)."""
+    from balance_estimators.gait.campaign import run_series
+
+    base = CampaignTask("walking", "icp", 180.0, (1.0,), duration=1.0, walk_speed=0.1,
+                        walk_push_after=2.0, walk_swing_foot="left")  # fmt: skip
+    now = run_series(base)
+    later = run_series(dataclasses.replace(base, walk_push_delay=0.06))
+    (t0,), (t1,) = now.pushed_at, later.pushed_at
+    assert t0 is not None and t1 is not None
+    assert t1 - t0 == pytest.approx(0.06, abs=0.005)
+    assert now.pushed_swing_foot == later.pushed_swing_foot == ("left",)
+    assert now.survived == later.survived == (True,)
+
+
+@pytest.mark.parametrize("delay", ["-0.01", "nan"])
+def test_main_refuses_a_negative_push_delay(tmp_path, capsys, delay):
+    """--walk-push-delay below 0 (or NaN) is refused before anything runs."""
+    with pytest.raises(SystemExit):
+        main(["--out", str(tmp_path), "--conditions", "walking", "--walk-push-delay", delay])
+    assert "--walk-push-delay must be a time" in capsys.readouterr().err
+    assert not (tmp_path / "campaign.json").exists()
+
+
 def test_walking_series_can_walk_sideways():
     """``walk_lateral_speed`` reaches the tasks and the run's cmd_vel: walking to the left at
     0.1 m/s (``walk_speed`` 0), a 3 N·s push from the right in the first swing after 2 s is

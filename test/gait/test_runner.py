@@ -24,10 +24,17 @@ def sim():
 
 @pytest.mark.parametrize(
     ("kwargs", "message"),
-    [({"during": "stance"}, '"time" or "swing"'), ({"swing_foot": "both"}, "'any', 'left'")],
+    [
+        ({"during": "stance"}, '"time" or "swing"'),
+        ({"swing_foot": "both"}, "'any', 'left'"),
+        ({"delay": -0.01}, "delay must be a finite time ≥ 0"),
+        ({"delay": float("inf")}, "delay must be a finite time ≥ 0"),
+        ({"during": "time", "delay": 0.05}, 'delay is for during="swing"'),
+    ],
 )
 def test_a_push_with_an_unknown_phase_or_foot_is_refused_with_the_choices(kwargs, message):
-    """Push(during=…, swing_foot=…) outside the known values is a ValueError naming them."""
+    """Push(during=…, swing_foot=…, delay=…) outside the known values is a ValueError
+    naming them."""
     with pytest.raises(ValueError, match=message):
         Push(1.0, (10.0, 0.0, 0.0), **{"during": "swing", **kwargs})
 
