@@ -335,6 +335,17 @@ class GaitParameters:
             timeout while the COM sank; swinging forward brings the foot under the hip, where
             it rises (walking sweeps, 3 shifted speed grids: 8.3 → 8.7 s with the SFPE,
             9.5 → 9.9 s with the ICP; 0.01 m: 8.7 s).
+        walk_lifted_shortcut: while walking, a foot that is already off the ground (lowest
+            corner ≥ lift_min_clearance up) when its Push starts goes straight to Swing, and
+            Settle ends without waiting for settle_duration when a foot is off the ground and
+            a step is needed. In steady walking the stretched rear leg comes off the ground in
+            Settle, about 0.15 s before Lift would raise it; pushed late in a swing, the foot
+            that had to catch the push next waited through Settle, Lean, Push and Lift while
+            the COM ran on. The 10.5 N·s target cells pushed 0.03 / 0.06 s after the Swing
+            entry 33 / 33 → 40 / 36 of 48 (at the entry 43 → 43); mid-swing grids (first
+            step / steady A / steady B) ICP walker 60 + 61 + 61 → 62 + 63 + 64, SFPE walker
+            55 + 62 + 61 → 57 + 58 + 58 (the Push part alone: 351 of 384); 20 s walks
+            18 / 18, 10 s sweeps 57 / 57, turning walks 14 / 14, sideways grids 64 / 64.
         lift_duration, drop_duration: spline durations [s].
         swing_speed: horizontal swing speed used to size the Swing spline [m/s].
         walk_inward_swing_speed: walking, the Swing spline also lasts at least the foot's
@@ -457,6 +468,7 @@ class GaitParameters:
     walk_staggered_step_width: float = 0.04
     lift_height: float = 0.03
     lift_min_clearance: float = 0.005
+    walk_lifted_shortcut: bool = True
     lift_duration: float = 0.08
     drop_duration: float = 0.08
     swing_speed: float = 1.5
@@ -1238,6 +1250,15 @@ class GaitStateMachine:
             if chosen is not F:  # the filtered reference settled on the other side
                 self._enter(GaitState.PUSH, chosen, t)
                 return
+            if (
+                p.walk_lifted_shortcut
+                and tr.walking(tin)
+                and tr.clear_of_ground(F, tin, p.lift_min_clearance)
+            ):
+                # Walking, F already off the ground (the stretched rear leg comes off in
+                # Settle, about 0.15 s before Lift would raise it): Lift has nothing to do.
+                self._swing(F, t, tp)
+                return
             if transferring:
                 done = elapsed >= p.walk_transfer_timeout
             else:
@@ -1264,8 +1285,7 @@ class GaitStateMachine:
                     elapsed >= p.lift_duration and tr.clear_of_ground(F, tin, p.lift_min_clearance)
                 )
             ):
-                self._plan_swing(F, t, tp, p.lift_height, self._swing_duration(F, t, tp))
-                self._enter(GaitState.SWING, F, t)
+                self._swing(F, t, tp)
             return
         if state is GaitState.SWING:
             at = tr.at_fpe(F, dataclasses.replace(tin, tracking_point=tp))
@@ -1288,8 +1308,7 @@ class GaitStateMachine:
                 and not wrong
                 and tr.pushed_away(F, dataclasses.replace(tin, tracking_point=tp))
             ):
-                self._plan_swing(F, t, tp, p.lift_height, self._swing_duration(F, t, tp))
-                self._enter(GaitState.SWING, F, t)
+                self._swing(F, t, tp)
             elif elapsed >= p.drop_timeout:
                 self._land(inp, F, t)
             return
@@ -1301,7 +1320,13 @@ class GaitStateMachine:
             # the COM runs on over the front foot (QP walking sweep over 3 shifted speed
             # grids: 3.9 → 4.4 s mean time to fall).
             lifted = tr.walking(tin) and not (inp.left.in_contact and inp.right.in_contact)
-            settled = elapsed >= p.settle_duration and (
+            # (walk_lifted_shortcut: with a step needed as well, without settle_duration)
+            least = (
+                0.0
+                if p.walk_lifted_shortcut and p.stepping_enabled and lifted and tr.step_needed(tin)
+                else p.settle_duration
+            )
+            settled = elapsed >= least and (
                 tr.full_contact(tin) or (p.stepping_enabled and (tr.step_needed(tin) or lifted))
             )
             if settled or elapsed >= p.settle_timeout:
@@ -1311,6 +1336,11 @@ class GaitStateMachine:
                     self._enter(GaitState.LEAN, Foot.NONE, t)
                 else:
                     self._enter(GaitState.STAND, Foot.NONE, t)
+
+    def _swing(self, F: Foot, t: float, tp: FloatArray) -> None:
+        """→ Swing: F flies to the tracking point `tp`."""
+        self._plan_swing(F, t, tp, self.params.lift_height, self._swing_duration(F, t, tp))
+        self._enter(GaitState.SWING, F, t)
 
     def _lift(self, inp: GaitInputs, tin: tr.TransitionInputs, F: Foot, t: float) -> None:
         """Push → Lift: raise F (walking, also a little along v_cmd)."""

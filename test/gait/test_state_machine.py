@@ -939,3 +939,98 @@ def test_realign_attempts_must_be_a_non_negative_integer():
     for bad in (-1, 1.5, True):
         with pytest.raises(ConfigError, match="realign_attempts"):
             GaitParameters(realign_attempts=bad)
+
+
+@pytest.mark.parametrize(
+    ("shortcut", "raised", "walking", "next_state"),
+    [
+        (True, 0.006, True, GaitState.SWING),  # already off the ground: no Lift
+        (True, 0.004, True, GaitState.LIFT),  # below lift_min_clearance (5 mm)
+        (False, 0.006, True, GaitState.LIFT),  # the shortcut off
+        (True, 0.006, False, GaitState.LIFT),  # standing: a recovery step always lifts
+    ],
+)
+def test_a_walking_push_with_the_foot_already_up_swings_at_once(
+    shortcut, raised, walking, next_state
+):
+    """walk_lifted_shortcut: walking, the rear (right) foot of a staggered stance is already
+    `raised` off the ground when its Push starts (the stretched rear leg after a long step):
+    Push → Swing on the next tick, towards the tracking point, instead of Push → Lift."""
+    left = make_foot(0.35, 0.07)
+    right = make_foot(0.0, -0.07, 0.05 + raised, in_contact=False)
+    sm = machine(
+        filter_time_constant=0.0, walk_filter_time_constant=0.0, walk_lifted_shortcut=shortcut
+    )
+    cmd, name = ((0.2, 0.0, 0.0), "icp") if walking else ((0.0, 0.0, 0.0), "sfpe")
+    s_point = np.array([0.55, 0.0, 0.0])  # ahead of the front (left) sole: a step is needed
+    states = []
+    for k in range(60):
+        out = sm.update(
+            gait_inputs(
+                k * DT, left, right, s_point, step=True, cop=left.centre, cmd=cmd, name=name
+            )
+        )
+        states.append(out.state)
+        if out.state in (GaitState.LIFT, GaitState.SWING):
+            break
+    assert GaitState.PUSH in states and out.swing_foot is Foot.RIGHT
+    assert out.state is next_state
+    if next_state is GaitState.SWING:
+        assert states.index(GaitState.SWING) == states.index(GaitState.PUSH) + 1
+        spline = sm._plans[Foot.RIGHT].spline  # flying ahead of the stance foot, 3 cm up
+        assert spline is not None
+        end = spline.sample(spline.end_time).position
+        assert end[0] > left.position[0] + 0.05
+        assert max(spline.sample(t).position[2] for t in np.linspace(k * DT, spline.end_time)) > (
+            right.position[2] + 0.02
+        )
+
+
+@pytest.mark.parametrize(
+    ("shortcut", "step_needed", "quick"),
+    [(True, True, True), (True, False, False), (False, True, False)],
+)
+def test_walking_settle_ends_at_once_when_a_foot_is_up_and_a_step_is_needed(
+    shortcut, step_needed, quick
+):
+    """walk_lifted_shortcut: after a walking step lands, the rear foot comes off the ground
+    (1 cm) in Settle. With S beyond the front sole (a step is needed) Settle ends on its
+    first tick instead of after settle_duration; with S over the front sole, or the shortcut
+    off, it lasts settle_duration as before."""
+    sm = machine(
+        filter_time_constant=0.0, walk_filter_time_constant=0.0, walk_lifted_shortcut=shortcut
+    )
+    p = sm.params
+    cmd = (0.2, 0.0, 0.0)
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    s_point = np.array([0.2, 0.0, 0.0])
+    t, targets, t_settle = 0.0, None, None
+    while t < 2.0:
+        cop = None
+        if targets is not None and targets.state is GaitState.PUSH:
+            cop = (right if targets.stance_foot is Foot.RIGHT else left).centre
+        targets = sm.update(gait_inputs(t, left, right, s_point, cop=cop, cmd=cmd, name="icp"))
+        if targets.state is GaitState.SETTLE and t_settle is None:
+            t_settle = t
+            front = Foot.LEFT if left.centre[0] > right.centre[0] else Foot.RIGHT
+            rear = left if front is Foot.RIGHT else right
+            x, y, z = rear.position
+            lifted = make_foot(x, y, z + 0.01, in_contact=False)
+            if front is Foot.LEFT:
+                right = lifted
+            else:
+                left = lifted
+            stance = left if front is Foot.LEFT else right
+            s_point = stance.centre + np.array([0.15 if step_needed else 0.0, 0.0, 0.0])
+        elif t_settle is not None and targets.state is not GaitState.SETTLE:
+            break
+        if t_settle is None:
+            left = foot_from_pose(targets.left_foot.position, targets.left_foot.rotation)
+            right = foot_from_pose(targets.right_foot.position, targets.right_foot.rotation)
+        t += DT
+    assert t_settle is not None and targets.state is GaitState.LEAN
+    in_settle = t - t_settle
+    if quick:
+        assert in_settle == pytest.approx(DT)
+    else:
+        assert p.settle_duration <= in_settle + 1e-9 < p.settle_duration + 2 * DT
