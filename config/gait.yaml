@@ -41,6 +41,7 @@ gait_node:
     lift_height: 0.03           # m (0.05: walking at 0.15 m/s fell after 4 s, 0.03: 11 steps)
     lift_duration: 0.08         # s
     lift_min_clearance: 0.005   # m, after lift_duration a foot off the ground this high may swing (stretched rear leg)
+    walk_keep_push_foot: true   # walking after the first step: Push keeps its foot (TakeStep's re-choice chattered after pushes)
     walk_lifted_shortcut: true  # walking: a pushing foot already lift_min_clearance up swings at once; Settle ends at once when a foot is up and a step is needed
     drop_duration: 0.08         # s
     swing_speed: 1.5            # m/s

@@ -346,6 +346,13 @@ class GaitParameters:
             step / steady A / steady B) ICP walker 60 + 61 + 61 → 62 + 63 + 64, SFPE walker
             55 + 62 + 61 → 57 + 58 + 58 (the Push part alone: 351 of 384); 20 s walks
             18 / 18, 10 s sweeps 57 / 57, turning walks 14 / 14, sideways grids 64 / 64.
+        walk_keep_push_foot: while walking after the first step, Push keeps the foot it
+            started with instead of re-choosing it with TakeStep on every tick (Lift and Swing
+            still put a wrong foot down). After a push the stepping foot's contact flickers
+            and S lies between the feet; TakeStep's choice then flipped the Push foot four
+            times in 30 ms (10.5 N·s from the front in a steady left swing, ICP walker: fell)
+            and each flip restarted Push. The 10.5 N·s target cells 43 → 44 of 48 (pushed
+            0.06 s late 36 → 37); mid-swing grids 362 → 363 of 384.
         lift_duration, drop_duration: spline durations [s].
         swing_speed: horizontal swing speed used to size the Swing spline [m/s].
         walk_inward_swing_speed: walking, the Swing spline also lasts at least the foot's
@@ -469,6 +476,7 @@ class GaitParameters:
     lift_height: float = 0.03
     lift_min_clearance: float = 0.005
     walk_lifted_shortcut: bool = True
+    walk_keep_push_foot: bool = True
     lift_duration: float = 0.08
     drop_duration: float = 0.08
     swing_speed: float = 1.5
@@ -1244,8 +1252,13 @@ class GaitStateMachine:
             transferring = self._stance_foot_ahead(inp, tin.reference_point)
             # (the rear foot of a staggered stance keeps the step while S moves forward: with
             # S midway between the feet TakeStep's choice would swap it for the front foot)
-            # (nor, walking sideways, the foot the alternation chose)
-            keep = transferring or (tr.walking(tin) and self._lateral_speed(inp) != 0.0)
+            # (nor, walking sideways, the foot the alternation chose; nor, walking after the
+            # first step, at all: walk_keep_push_foot)
+            keep = (
+                transferring
+                or (tr.walking(tin) and self._lateral_speed(inp) != 0.0)
+                or (p.walk_keep_push_foot and tr.walking(tin) and self.steps_taken > 0)
+            )
             chosen = F if keep else tr.choose_swing_foot(tin)
             if chosen is not F:  # the filtered reference settled on the other side
                 self._enter(GaitState.PUSH, chosen, t)

@@ -256,6 +256,11 @@ def first_step_after_the_push(r):
     return next((f, w) for t, f, w in r.footsteps if t > t_push)
 
 
+# The counterfactuals below were measured before session 19's walking rules, with which
+# some of those cells survive without the rule under test; they turn them off.
+SESSION_19_RULES_OFF = {"walk_lifted_shortcut": False, "walk_keep_push_foot": False}
+
+
 def walk_pushed_mid_swing(sim, after, force, foot, duration, gait):
     """Walking at 0.1 m/s (from 0.3 s), pushed 0.1 s with `force` [N] at the first Swing of
     `foot` after `after` seconds; the run, `duration` long, with GaitParameters `gait`."""
@@ -279,10 +284,10 @@ def test_walking_survives_10_5_Ns_from_the_side_in_a_left_swing(sim, min_swing):
     foot dropped 25 ms into the swing, landed at the walking width before the push had moved
     S, and the robot fell (measured 2026-12-24: landed at y 0.045 m, fell at 3.9 s). Since
     walk_lifted_shortcut the right foot catches that with a quick second step (survived), so
-    the counterfactual turns the shortcut off too."""
+    the counterfactual turns session 19's rules off."""
     gait: dict[str, float | bool] = {"walk_min_swing_time": min_swing}
     if min_swing == 0.0:
-        gait["walk_lifted_shortcut"] = False
+        gait.update(SESSION_19_RULES_OFF)
     r = walk_pushed_mid_swing(sim, 3.0, (0.0, 105.0, 0.0), "left", 5.5, gait)
     foot, where = first_step_after_the_push(r)
     assert foot == "left"
@@ -302,11 +307,11 @@ def test_walking_survives_10_5_Ns_towards_the_stance_side_in_the_first_swing(sim
     (walk_stagger_length 1 m: never) it landed 12 cm left of the right foot, the right foot
     (22 cm behind) took 0.46 s to step out and the robot fell (measured 2026-12-24, before
     walk_lifted_shortcut; with it the robot survives that landing too, 12.1 cm wide, so the
-    counterfactual turns it off)."""
+    counterfactual turns session 19's rules off)."""
     c = 105.0 / np.sqrt(2.0)
     gait: dict[str, float | bool] = {"walk_stagger_length": stagger}
     if stagger == 1.0:
-        gait["walk_lifted_shortcut"] = False
+        gait.update(SESSION_19_RULES_OFF)
     r = walk_pushed_mid_swing(sim, 1.0, (c, -c, 0.0), "left", 3.5, gait)
     foot, where = first_step_after_the_push(r)
     assert foot == "left"
@@ -333,11 +338,12 @@ def test_walking_survives_10_5_Ns_from_the_right_in_a_right_swing(sim, inward_sp
     beside S. With walk_inward_swing_speed 1.0 m/s that swing lasts 0.2 s (the foot at most
     1.95 m/s inwards) and the walk goes on. Unbounded (0) it took 0.13 s (3.0 m/s), the leg's
     reaction (8.2 of 30 kg) threw S to the right, past the landed foot, and the robot fell
-    (measured 2026-12-24: fell at 4.9 s; measured without walk_lifted_shortcut, with which
-    the steps after the push go otherwise and no fast inward swing comes)."""
+    (measured 2026-12-24: fell at 4.9 s, before session 19's rules; with walk_lifted_shortcut
+    the steps after the push go otherwise, and with walk_keep_push_foot the robot survives
+    even the fast inward swing)."""
     gait: dict[str, float | bool] = {"walk_inward_swing_speed": inward_speed}
     if inward_speed == 0.0:
-        gait["walk_lifted_shortcut"] = False
+        gait.update(SESSION_19_RULES_OFF)
     r = walk_pushed_mid_swing(sim, 3.0, (0.0, 105.0, 0.0), "right", 6.0, gait)
     fastest = inward_foot_speed(r, "right")
     if inward_speed == 0.0:

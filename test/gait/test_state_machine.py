@@ -1034,3 +1034,29 @@ def test_walking_settle_ends_at_once_when_a_foot_is_up_and_a_step_is_needed(
         assert in_settle == pytest.approx(DT)
     else:
         assert p.settle_duration <= in_settle + 1e-9 < p.settle_duration + 2 * DT
+
+
+@pytest.mark.parametrize("keep", [True, False])
+def test_a_walking_push_keeps_its_foot_after_the_first_step(keep):
+    """walk_keep_push_foot: walking after a step, the rear (right) foot's Push starts with S
+    (0.05, -0.04) m nearer the right foot, where TakeStep would pick the left one. With the
+    parameter the right foot pushes and lifts; without it the Push switches to the left
+    foot on its first tick."""
+    left, right = make_foot(0.1, 0.07), make_foot(0.0, -0.07)
+    sm = machine(filter_time_constant=0.0, walk_filter_time_constant=0.0, walk_keep_push_foot=keep)
+    cmd, s_point = (0.2, 0.0, 0.0), np.array([0.05, -0.04, 0.0])
+    sm.update(gait_inputs(0.0, left, right, s_point, cmd=cmd, name="icp"))
+    sm.steps_taken = 1  # (as after a step)
+    pushes = []
+    for k in range(1, 60):
+        out = sm.update(gait_inputs(k * DT, left, right, s_point, cmd=cmd, name="icp"))
+        if out.state is GaitState.PUSH:
+            pushes.append(out.swing_foot)
+        elif pushes:
+            break
+    assert out.state is GaitState.LIFT
+    assert pushes[0] is Foot.RIGHT  # the rear foot along v_cmd
+    if keep:
+        assert set(pushes) == {Foot.RIGHT} and out.swing_foot is Foot.RIGHT
+    else:
+        assert pushes[1] is Foot.LEFT and out.swing_foot is Foot.LEFT
