@@ -42,7 +42,8 @@ gait_node:
     lift_duration: 0.08         # s
     lift_min_clearance: 0.005   # m, after lift_duration a foot off the ground this high may swing (stretched rear leg)
     walk_keep_push_foot: true   # walking after the first step: Push keeps its foot (TakeStep's re-choice chattered after pushes)
-    walk_lifted_shortcut: true  # walking: a pushing foot already lift_min_clearance up swings at once; Settle ends at once when a foot is up and a step is needed
+    walk_lifted_shortcut: true  # walking: a pushing foot already lift_min_clearance up swings at once
+    walk_quick_settle: true     # walking: Settle ends as soon as a step is needed (no settle_duration)
     drop_duration: 0.08         # s
     swing_speed: 1.5            # m/s
     walk_inward_swing_speed: 1.0  # m/s, walking: a swing towards the stance foot's side moves across the heading at most this fast on average (0 = no bound; 10.5 N·s mid-swing cells 40 -> 43/48)

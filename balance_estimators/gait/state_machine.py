@@ -336,16 +336,26 @@ class GaitParameters:
             it rises (walking sweeps, 3 shifted speed grids: 8.3 → 8.7 s with the SFPE,
             9.5 → 9.9 s with the ICP; 0.01 m: 8.7 s).
         walk_lifted_shortcut: while walking, a foot that is already off the ground (lowest
-            corner ≥ lift_min_clearance up) when its Push starts goes straight to Swing, and
-            Settle ends without waiting for settle_duration when a foot is off the ground and
-            a step is needed. In steady walking the stretched rear leg comes off the ground in
-            Settle, about 0.15 s before Lift would raise it; pushed late in a swing, the foot
-            that had to catch the push next waited through Settle, Lean, Push and Lift while
-            the COM ran on. The 10.5 N·s target cells pushed 0.03 / 0.06 s after the Swing
-            entry 33 / 33 → 40 / 36 of 48 (at the entry 43 → 43); mid-swing grids (first
-            step / steady A / steady B) ICP walker 60 + 61 + 61 → 62 + 63 + 64, SFPE walker
-            55 + 62 + 61 → 57 + 58 + 58 (the Push part alone: 351 of 384); 20 s walks
-            18 / 18, 10 s sweeps 57 / 57, turning walks 14 / 14, sideways grids 64 / 64.
+            corner ≥ lift_min_clearance up) when its Push starts goes straight to Swing. In
+            steady walking the stretched rear leg comes off the ground in Settle, about 0.15 s
+            before Lift would raise it; pushed late in a swing, the foot that had to catch the
+            push next waited through Settle, Lean, Push and Lift while the COM ran on.
+            Together with a Settle that ended at once when a foot was up and a step was
+            needed (now part of walk_quick_settle): the 10.5 N·s target cells pushed 0.03 /
+            0.06 s after the Swing entry 33 / 33 → 40 / 36 of 48 (at the entry 43 → 43);
+            mid-swing grids (first step / steady A / steady B) ICP walker 60 + 61 + 61 →
+            62 + 63 + 64, SFPE walker 55 + 62 + 61 → 57 + 58 + 58 (the Push part alone: 351
+            of 384); 20 s walks 18 / 18, 10 s sweeps 57 / 57, turning walks 14 / 14,
+            sideways grids 64 / 64.
+        walk_quick_settle: while walking, Settle ends as soon as a step is needed, without
+            waiting for settle_duration. Pushed mid-swing, the swing foot lands with S already
+            outside the new support (first walking step, 10.5 N·s at 45°: the catch clamped at
+            max_step_length, the sole loaded on its front-outer corner) and the next catch
+            waited 0.07 s more in Settle (the right foot stepped in under the COM, then the
+            left one stepped out 0.07 s later and the robot fell; now 5 ms later, and it
+            walks on). The 10.5 N·s target cells 44 → 46 of 48 (ICP walker 24 of 24; pushed
+            0.03 / 0.06 s late 39 / 37 → 38 / 38); mid-swing grids 363 → 363; 20 s walks
+            18 / 18, 10 s sweeps 57 / 57, turning walks 14 / 14.
         walk_keep_push_foot: while walking after the first step, Push keeps the foot it
             started with instead of re-choosing it with TakeStep on every tick (Lift and Swing
             still put a wrong foot down). After a push the stepping foot's contact flickers
@@ -476,6 +486,7 @@ class GaitParameters:
     lift_height: float = 0.03
     lift_min_clearance: float = 0.005
     walk_lifted_shortcut: bool = True
+    walk_quick_settle: bool = True
     walk_keep_push_foot: bool = True
     lift_duration: float = 0.08
     drop_duration: float = 0.08
@@ -1333,12 +1344,8 @@ class GaitStateMachine:
             # the COM runs on over the front foot (QP walking sweep over 3 shifted speed
             # grids: 3.9 → 4.4 s mean time to fall).
             lifted = tr.walking(tin) and not (inp.left.in_contact and inp.right.in_contact)
-            # (walk_lifted_shortcut: with a step needed as well, without settle_duration)
-            least = (
-                0.0
-                if p.walk_lifted_shortcut and p.stepping_enabled and lifted and tr.step_needed(tin)
-                else p.settle_duration
-            )
+            quick = p.walk_quick_settle and p.stepping_enabled and tr.walking(tin)
+            least = 0.0 if quick and tr.step_needed(tin) else p.settle_duration
             settled = elapsed >= least and (
                 tr.full_contact(tin) or (p.stepping_enabled and (tr.step_needed(tin) or lifted))
             )

@@ -258,7 +258,11 @@ def first_step_after_the_push(r):
 
 # The counterfactuals below were measured before session 19's walking rules, with which
 # some of those cells survive without the rule under test; they turn them off.
-SESSION_19_RULES_OFF = {"walk_lifted_shortcut": False, "walk_keep_push_foot": False}
+SESSION_19_RULES_OFF = {
+    "walk_lifted_shortcut": False,
+    "walk_keep_push_foot": False,
+    "walk_quick_settle": False,
+}
 
 
 def walk_pushed_mid_swing(sim, after, force, foot, duration, gait):

@@ -987,19 +987,21 @@ def test_a_walking_push_with_the_foot_already_up_swings_at_once(
 
 
 @pytest.mark.parametrize(
-    ("shortcut", "step_needed", "quick"),
-    [(True, True, True), (True, False, False), (False, True, False)],
+    ("rule", "step_needed", "rear_up", "quick"),
+    [
+        (True, True, True, True),
+        (True, True, False, True),
+        (True, False, True, False),
+        (False, True, True, False),
+        (False, True, False, False),
+    ],
 )
-def test_walking_settle_ends_at_once_when_a_foot_is_up_and_a_step_is_needed(
-    shortcut, step_needed, quick
-):
-    """walk_lifted_shortcut: after a walking step lands, the rear foot comes off the ground
-    (1 cm) in Settle. With S beyond the front sole (a step is needed) Settle ends on its
-    first tick instead of after settle_duration; with S over the front sole, or the shortcut
-    off, it lasts settle_duration as before."""
-    sm = machine(
-        filter_time_constant=0.0, walk_filter_time_constant=0.0, walk_lifted_shortcut=shortcut
-    )
+def test_walking_settle_ends_at_once_when_a_step_is_needed(rule, step_needed, rear_up, quick):
+    """walk_quick_settle: after a walking step lands, with S beyond the front sole (a step is
+    needed) Settle ends on its first tick instead of after settle_duration, whether the rear
+    foot has come off the ground (1 cm) or not; with S over the front sole, or the rule off,
+    it lasts settle_duration as before."""
+    sm = machine(filter_time_constant=0.0, walk_filter_time_constant=0.0, walk_quick_settle=rule)
     p = sm.params
     cmd = (0.2, 0.0, 0.0)
     left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
@@ -1015,7 +1017,7 @@ def test_walking_settle_ends_at_once_when_a_foot_is_up_and_a_step_is_needed(
             front = Foot.LEFT if left.centre[0] > right.centre[0] else Foot.RIGHT
             rear = left if front is Foot.RIGHT else right
             x, y, z = rear.position
-            lifted = make_foot(x, y, z + 0.01, in_contact=False)
+            lifted = make_foot(x, y, z + 0.01, in_contact=False) if rear_up else rear
             if front is Foot.LEFT:
                 right = lifted
             else:
