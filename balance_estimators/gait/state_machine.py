@@ -1344,10 +1344,11 @@ class GaitStateMachine:
             # the COM runs on over the front foot (QP walking sweep over 3 shifted speed
             # grids: 3.9 → 4.4 s mean time to fall).
             lifted = tr.walking(tin) and not (inp.left.in_contact and inp.right.in_contact)
+            need = tr.step_needed(tin)
             quick = p.walk_quick_settle and p.stepping_enabled and tr.walking(tin)
-            least = 0.0 if quick and tr.step_needed(tin) else p.settle_duration
+            least = 0.0 if quick and need else p.settle_duration
             settled = elapsed >= least and (
-                tr.full_contact(tin) or (p.stepping_enabled and (tr.step_needed(tin) or lifted))
+                tr.full_contact(tin) or (p.stepping_enabled and (need or lifted))
             )
             if settled or elapsed >= p.settle_timeout:
                 for f in (Foot.LEFT, Foot.RIGHT):

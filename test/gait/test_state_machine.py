@@ -48,6 +48,13 @@ def gait_inputs(t, left, right, ref, *, step=False, cop=None, cmd=(0.0, 0.0, 0.0
     )
 
 
+def push_cop(targets, left, right, default=None):
+    """The COP of the scripted worlds: in the stance foot during Push, else `default`."""
+    if targets is not None and targets.state is GaitState.PUSH:
+        return (right if targets.stance_foot is Foot.RIGHT else left).centre
+    return default
+
+
 def run_scripted_push(
     sm: GaitStateMachine, ref_after: np.ndarray, t_end: float = 3.0, on_tick=None
 ):
@@ -65,10 +72,7 @@ def run_scripted_push(
         ref = np.array([0.02, 0.0, 0.0]) if t < 0.1 else ref_after
         if landed:
             ref = 0.5 * (left.centre + right.centre)
-        cop = 0.5 * (left.centre + right.centre)
-        if targets is not None and targets.state is GaitState.PUSH:
-            stance = right if targets.stance_foot is Foot.RIGHT else left
-            cop = stance.centre
+        cop = push_cop(targets, left, right, 0.5 * (left.centre + right.centre))
         targets = sm.update(
             gait_inputs(t, left, right, ref, step=(t >= 0.1 and not landed), cop=cop)
         )
@@ -372,9 +376,7 @@ def test_the_walking_heading_turns_at_the_commanded_yaw_rate(wz):
     # the COP into the stance foot in Push): the swing foot is sent with the turned heading
     targets = out
     for k in range(k0 + 1 + n, k0 + 1 + n + 400):
-        cop = 0.5 * (left.centre + right.centre)
-        if targets.state is GaitState.PUSH:
-            cop = (right if targets.stance_foot is Foot.RIGHT else left).centre
+        cop = push_cop(targets, left, right, 0.5 * (left.centre + right.centre))
         targets = sm.update(
             gait_inputs(k * DT, left, right, [0.25, 0.0, 0.0], cop=cop, cmd=(0.1, 0.0, wz))
         )
@@ -724,9 +726,7 @@ def test_lift_ends_after_its_spline_once_the_foot_is_off_the_ground(raised, swin
     ref = np.array([0.22, 0.0, 0.0])
     t, targets, t_lift = 0.0, None, None
     while t < 1.0:
-        cop = None
-        if targets is not None and targets.state is GaitState.PUSH:
-            cop = (right if targets.stance_foot is Foot.RIGHT else left).centre
+        cop = push_cop(targets, left, right)
         targets = sm.update(gait_inputs(t, left, right, ref, step=True, cop=cop))
         if targets.state is GaitState.LIFT and t_lift is None:
             t_lift = t
@@ -782,9 +782,7 @@ def test_walking_swing_drops_only_after_walk_min_swing_time(walking):
     ref = np.array([0.1 if walking else 0.22, 0.0, 0.0])
     t, targets, entered = 0.0, None, {}
     while t < 2.0 and GaitState.DROP not in entered:
-        cop = None
-        if targets is not None and targets.state is GaitState.PUSH:
-            cop = (right if targets.stance_foot is Foot.RIGHT else left).centre
+        cop = push_cop(targets, left, right)
         targets = sm.update(
             gait_inputs(t, left, right, ref, step=not walking, cop=cop, cmd=cmd, name=name)
         )
@@ -1008,9 +1006,7 @@ def test_walking_settle_ends_at_once_when_a_step_is_needed(rule, step_needed, re
     s_point = np.array([0.2, 0.0, 0.0])
     t, targets, t_settle = 0.0, None, None
     while t < 2.0:
-        cop = None
-        if targets is not None and targets.state is GaitState.PUSH:
-            cop = (right if targets.stance_foot is Foot.RIGHT else left).centre
+        cop = push_cop(targets, left, right)
         targets = sm.update(gait_inputs(t, left, right, s_point, cop=cop, cmd=cmd, name="icp"))
         if targets.state is GaitState.SETTLE and t_settle is None:
             t_settle = t
