@@ -44,7 +44,8 @@ Failure-mode handling (section 3.3.1): (1) deterministic ties (the tie-breaker a
 after each step); (2) pushed in Lift/Swing: the swing spline is re-planned whenever the
 tracking point moves by ``retarget_distance``, a point across the stance foot puts the raised
 foot down (``wrong_foot``), and a swing foot that touches the ground lands (Settle) so a new
-round starts; (3) Drop → Swing when the tracking point moved ``pushed_away_distance`` away.
+round starts; (3) Drop → Swing when the tracking point moved ``pushed_away_distance`` away
+(walking, optionally also once per step when it moved ``walk_pushed_out_distance`` outward).
 Additions: Push times out after ``push_timeout`` (the COP need not reach the stance foot
 when the robot is already falling), Settle ends early when a new step is needed.
 
@@ -363,6 +364,24 @@ class GaitParameters:
             times in 30 ms (10.5 N·s from the front in a steady left swing, ICP walker: fell)
             and each flip restarted Push. The 10.5 N·s target cells 43 → 44 of 48 (pushed
             0.06 s late 36 → 37); mid-swing grids 362 → 363 of 384.
+        walk_pushed_out_distance: while walking, Drop → Swing (failure mode 3) also when the
+            tracking point has moved more than this far outward from the Drop target, across
+            the heading (away from the stance foot), at most once per step [m] (0 = off, the
+            default). A push that comes as a walking foot drops moves the point sideways by
+            less than ``pushed_away_distance`` before touchdown: 10.5 N·s from the right
+            0.03 s into a steady right swing (ICP walker), the foot landed at y −0.083 with
+            the point at −0.148, S ran past the sole's outer edge and the robot fell; with
+            the rule it lands at −0.154 and walks on. With 0.03 m the 10.5 N·s target cells
+            pushed from the Swing entry / 0.03 / 0.06 s later 46 / 38 / 38 → 45 / 40 / 42 of
+            48 (ICP walker 24 / 20 / 17 → 24 / 21 / 21, SFPE walker 22 / 18 / 21 →
+            21 / 19 / 21), but the three mid-swing grids 363 → 357 of 384 (ICP walker
+            188 → 187, SFPE walker 175 → 170): a 6 N·s push from the left in the first
+            swing re-swung the foot to the ICP 27 cm from the stance foot, and the walk fell
+            over that wide stance one step later (without the rule it lands 12 cm from it and
+            walks on). So it is off by default.
+            Measured from the foot instead of the Drop target (4 cm) it re-swung unpushed
+            SFPE-walker steps (the point drifts sideways while the swing leg moves): 45 /
+            40 / 37 of 48, grids 360.
         lift_duration, drop_duration: spline durations [s].
         swing_speed: horizontal swing speed used to size the Swing spline [m/s].
         walk_inward_swing_speed: walking, the Swing spline also lasts at least the foot's
@@ -488,6 +507,7 @@ class GaitParameters:
     walk_lifted_shortcut: bool = True
     walk_quick_settle: bool = True
     walk_keep_push_foot: bool = True
+    walk_pushed_out_distance: float = 0.0
     lift_duration: float = 0.08
     drop_duration: float = 0.08
     swing_speed: float = 1.5
@@ -552,6 +572,7 @@ class GaitParameters:
             "walk_stagger_length",
             "walk_staggered_step_width",
             "walk_inward_swing_speed",
+            "walk_pushed_out_distance",
         ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
@@ -708,6 +729,7 @@ class GaitStateMachine:
         self._turning = False  # turning on the spot: turn steps until the feet face the heading
         self._turn_centre = np.zeros(3)  # the support centre when the turn started
         self._turn_step = False  # the step under way is a turn step
+        self._pushed_out = False  # this walking step was re-swung from Drop (pushed out)
         self._realign_target: FloatArray | None = None
         self._realign_hold: FloatArray | None = None
         self._rest_since: float | None = None
@@ -837,6 +859,7 @@ class GaitStateMachine:
         self._turn_step = False
         self._realign_target = None
         self._rest_since = None
+        self._pushed_out = False
         self.steps_taken = 0
         self.footsteps = []
         self.landing_errors = []
@@ -1137,6 +1160,7 @@ class GaitStateMachine:
         self._planned_target = None
         self._realign_target = None
         self._turn_step = False
+        self._pushed_out = False
         self._enter(GaitState.STAND, Foot.NONE, t)
 
     def _continuous_retarget(
@@ -1332,6 +1356,9 @@ class GaitStateMachine:
                 and not wrong
                 and tr.pushed_away(F, dataclasses.replace(tin, tracking_point=tp))
             ):
+                self._swing(F, t, tp)
+            elif stepping and not wrong and self._walk_pushed_out(inp, tin, F, tp):
+                self._pushed_out = True
                 self._swing(F, t, tp)
             elif elapsed >= p.drop_timeout:
                 self._land(inp, F, t)
@@ -1547,6 +1574,21 @@ class GaitStateMachine:
             not tr.walking(tin) and not tr.step_needed(tin) and inside >= self.params.abort_margin
         )
 
+    def _walk_pushed_out(
+        self, inp: GaitInputs, tin: tr.TransitionInputs, F: Foot, tp: FloatArray
+    ) -> bool:
+        """Walking Drop: the tracking point moved ``walk_pushed_out_distance`` outward (across
+        the heading, away from the stance foot) from the Drop target, and F was not re-swung
+        this step yet."""
+        d = self.params.walk_pushed_out_distance
+        target = self._planned_target
+        if d <= 0.0 or self._pushed_out or target is None or not tr.walking(tin):
+            return False
+        if inp.foot(F).in_contact:
+            return False
+        side = 1.0 if F is Foot.LEFT else -1.0
+        return side * float(np.dot((tp - target)[:2], self._heading_left()[:2])) > d
+
     def _drop(self, F: Foot, t: float, target: FloatArray) -> None:
         self._plan_swing(F, t, target, -self.params.press_depth, self.params.drop_duration)
         self._enter(GaitState.DROP, F, t)
@@ -1569,6 +1611,7 @@ class GaitStateMachine:
             self.landing_errors.append(np.asarray(error, dtype=float).copy())
         self._tie_breaker = F.other
         self._planned_target = None
+        self._pushed_out = False
         # Both feet are held flat exactly at the ground: a target below it (press depth) is
         # unreachable for a loaded sole and its error would wind the joint reference up.
         for f in (Foot.LEFT, Foot.RIGHT):

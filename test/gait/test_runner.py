@@ -256,12 +256,13 @@ def first_step_after_the_push(r):
     return next((f, w) for t, f, w in r.footsteps if t > t_push)
 
 
-# The counterfactuals below were measured before session 19's walking rules, with which
-# some of those cells survive without the rule under test; they turn them off.
-SESSION_19_RULES_OFF = {
+# The counterfactuals below were measured before the walking rules of sessions 19-20, with
+# which some of those cells survive without the rule under test; they turn them off.
+LATER_WALKING_RULES_OFF = {
     "walk_lifted_shortcut": False,
     "walk_keep_push_foot": False,
     "walk_quick_settle": False,
+    "walk_pushed_out_distance": 0.0,
 }
 
 
@@ -291,7 +292,7 @@ def test_walking_survives_10_5_Ns_from_the_side_in_a_left_swing(sim, min_swing):
     the counterfactual turns session 19's rules off."""
     gait: dict[str, float | bool] = {"walk_min_swing_time": min_swing}
     if min_swing == 0.0:
-        gait.update(SESSION_19_RULES_OFF)
+        gait.update(LATER_WALKING_RULES_OFF)
     r = walk_pushed_mid_swing(sim, 3.0, (0.0, 105.0, 0.0), "left", 5.5, gait)
     foot, where = first_step_after_the_push(r)
     assert foot == "left"
@@ -315,7 +316,7 @@ def test_walking_survives_10_5_Ns_towards_the_stance_side_in_the_first_swing(sim
     c = 105.0 / np.sqrt(2.0)
     gait: dict[str, float | bool] = {"walk_stagger_length": stagger}
     if stagger == 1.0:
-        gait.update(SESSION_19_RULES_OFF)
+        gait.update(LATER_WALKING_RULES_OFF)
     r = walk_pushed_mid_swing(sim, 1.0, (c, -c, 0.0), "left", 3.5, gait)
     foot, where = first_step_after_the_push(r)
     assert foot == "left"
@@ -347,7 +348,7 @@ def test_walking_survives_10_5_Ns_from_the_right_in_a_right_swing(sim, inward_sp
     even the fast inward swing)."""
     gait: dict[str, float | bool] = {"walk_inward_swing_speed": inward_speed}
     if inward_speed == 0.0:
-        gait.update(SESSION_19_RULES_OFF)
+        gait.update(LATER_WALKING_RULES_OFF)
     r = walk_pushed_mid_swing(sim, 3.0, (0.0, 105.0, 0.0), "right", 6.0, gait)
     fastest = inward_foot_speed(r, "right")
     if inward_speed == 0.0:

@@ -940,6 +940,49 @@ def test_realign_attempts_must_be_a_non_negative_integer():
 
 
 @pytest.mark.parametrize(
+    ("distance", "shift", "reswings"),
+    [
+        (0.03, "out", True),  # pushed outward as the foot drops: back to Swing, once
+        (0.03, "in", False),  # inward (towards the stance foot): it lands
+        (0.03, "ahead", False),  # along the heading (the SFPE's swing-leg jumps): it lands
+        (0.0, "out", False),  # the rule off
+    ],
+)
+def test_a_walking_foot_pushed_outward_as_it_drops_swings_again_once(distance, shift, reswings):
+    """walk_pushed_out_distance: walking, S jumps 8 cm (less than pushed_away_distance,
+    0.15 m) on the first Drop tick and again on the next Drop tick. Outward across the
+    heading, more than 3 cm from the Drop target, it is failure mode 3: Drop → Swing
+    towards the new point, at most once per step (the second jump lands it); inward or along
+    the heading, or with the rule off, the foot lands where it was sent."""
+    sm = machine(
+        filter_time_constant=0.0,
+        walk_filter_time_constant=0.0,
+        walk_pushed_out_distance=distance,
+    )
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    ref = np.array([0.1, 0.0, 0.0])
+    t, targets, seen, jumps = 0.0, None, [], 0
+    while t < 2.0 and "Settle" not in seen:
+        cop = push_cop(targets, left, right)
+        targets = sm.update(
+            gait_inputs(t, left, right, ref, cop=cop, cmd=(0.1, 0.0, 0.0), name="icp")
+        )
+        if targets.state is GaitState.DROP and (not seen or seen[-1] != "Drop") and jumps < 2:
+            side = 1.0 if targets.swing_foot is Foot.LEFT else -1.0
+            move = {"out": (0.0, side), "in": (0.0, -side), "ahead": (1.0, 0.0)}[shift]
+            ref = ref + 0.08 * np.array([*move, 0.0])
+            jumps += 1
+        if not seen or seen[-1] != targets.state_name:
+            seen.append(targets.state_name)
+        left = foot_from_pose(targets.left_foot.position, targets.left_foot.rotation)
+        right = foot_from_pose(targets.right_foot.position, targets.right_foot.rotation)
+        t += DT
+    after = seen[seen.index("Drop") :]
+    assert after == (["Drop", "Swing", "Drop", "Settle"] if reswings else ["Drop", "Settle"])
+    assert jumps == (2 if reswings else 1)
+
+
+@pytest.mark.parametrize(
     ("shortcut", "raised", "walking", "next_state"),
     [
         (True, 0.006, True, GaitState.SWING),  # already off the ground: no Lift
