@@ -988,8 +988,7 @@ class GaitStateMachine:
         speed = p.realign_swing_speed if self._realign_target is not None else p.swing_speed
         duration = max(p.min_swing_duration, d / speed)
         if self._walking and p.walk_inward_swing_speed > 0.0:
-            side = 1.0 if foot is Foot.LEFT else -1.0
-            inward = -side * float(np.dot(goal[:2] - start[:2], self._heading_left()[:2]))
+            inward = -self._outward(foot, goal - start)
             duration = max(duration, inward / p.walk_inward_swing_speed)
         return duration
 
@@ -1446,6 +1445,11 @@ class GaitStateMachine:
         """Horizontal unit vector to the left of the walking heading."""
         return np.array([self._heading[0, 1], self._heading[1, 1], 0.0])
 
+    def _outward(self, foot: Foot, move: FloatArray) -> float:
+        """The part of horizontal `move` across the heading towards `foot`'s side [m]."""
+        side = 1.0 if foot is Foot.LEFT else -1.0
+        return side * float(np.dot(move[:2], self._heading_left()[:2]))
+
     def _lateral_speed(self, inp: GaitInputs) -> float:
         """The commanded (world) velocity across the walking heading [m/s], 0 within
         ``walking_speed``: nonzero = walking sideways (or diagonally)."""
@@ -1584,10 +1588,7 @@ class GaitStateMachine:
         target = self._planned_target
         if d <= 0.0 or self._pushed_out or target is None or not tr.walking(tin):
             return False
-        if inp.foot(F).in_contact:
-            return False
-        side = 1.0 if F is Foot.LEFT else -1.0
-        return side * float(np.dot((tp - target)[:2], self._heading_left()[:2])) > d
+        return not inp.foot(F).in_contact and self._outward(F, tp - target) > d
 
     def _drop(self, F: Foot, t: float, target: FloatArray) -> None:
         self._plan_swing(F, t, target, -self.params.press_depth, self.params.drop_duration)
