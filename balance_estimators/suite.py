@@ -22,7 +22,7 @@ import types
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numba
 import numpy as np
@@ -50,18 +50,22 @@ from balance_estimators.support_polygon import (
 
 __all__ = [
     "ESTIMATORS",
+    "SWING_LEG_MODELS",
     "BalanceEstimateResult",
     "BalanceEstimator",
     "BalancePoint",
     "BatchEstimate",
     "EstimatorConfig",
     "FootConfig",
+    "SwingLegModel",
     "config_from_params",
     "estimator_from_yaml",
 ]
 
 FloatArray = NDArray[np.float64]
 ESTIMATORS = ("icp", "dcm", "fpe", "fpe3d", "gfpe", "sfpe")
+SwingLegModel = Literal["moving", "locked"]
+SWING_LEG_MODELS: tuple[SwingLegModel, ...] = ("moving", "locked")
 
 
 class BalancePoint(NamedTuple):
@@ -96,6 +100,12 @@ class EstimatorConfig:
         alpha_max: bound of the SFPE/GFPE half leg separation α, rad.
         final_theta, final_omega: SFPE desired final state θ*, ω* (rad, rad/s).
         angular_momentum: SFPE momentum model, "thesis" or "measured".
+        swing_leg: the momentum the balance points see in single support: "moving" (the
+            thesis: the whole robot's h_G) or "locked": h_G − A_G[:, s] v_s, the robot's
+            centroidal momentum with the lifted leg's joints s (those that carry the lifted
+            foot but not the stance foot) held still, i.e. the swing leg carried rigidly by
+            the body, the single body the estimators model. The reported COM velocity and
+            angular momentum stay the whole robot's. Double support and flight: no change.
         ground: the ground model.
         left_foot, right_foot: foot bodies and soles.
         contact_min_normal_force: normal force (N) above which a foot counts as in contact
@@ -112,6 +122,7 @@ class EstimatorConfig:
     final_theta: float = 0.0
     final_omega: float = 0.0
     angular_momentum: AngularMomentumModel = "thesis"
+    swing_leg: SwingLegModel = "moving"
     ground: GroundModel = field(default_factory=FlatGround)
     left_foot: FootConfig = FootConfig("left_foot")
     right_foot: FootConfig = FootConfig("right_foot")
@@ -143,6 +154,10 @@ class EstimatorConfig:
         if self.angular_momentum not in ("thesis", "measured"):
             raise ConfigError(
                 f'angular_momentum must be "thesis" or "measured"; got "{self.angular_momentum}"'
+            )
+        if self.swing_leg not in SWING_LEG_MODELS:
+            raise ConfigError(
+                f'swing_leg must be one of {list(SWING_LEG_MODELS)}; got "{self.swing_leg}"'
             )
         n = self.fpe_plane_normal
         if math.hypot(n[0], n[1]) <= 0.0:
@@ -414,6 +429,13 @@ class BalanceEstimator:
             local = sole @ np.asarray(pl.rotation).T + np.asarray(pl.translation)
             feet.append((int(frame.parentJoint), np.ascontiguousarray(local)))
         (self._jl, self._sole_l), (self._jr, self._sole_r) = feet
+        chain_l, chain_r = (set(robot.model.supports[j]) for j in (self._jl, self._jr))
+        # velocity indices of each leg: the joints that carry its foot but not the other one
+        self._leg_v = (
+            _velocity_indices(robot.model, chain_l - chain_r),
+            _velocity_indices(robot.model, chain_r - chain_l),
+        )
+        self._lock = cfg.swing_leg == "locked"
         self._enabled = np.array([name in cfg.enabled for name in ESTIMATORS])
         n = cfg.fpe_plane_normal
         self._fpe_n = np.array([n[0], n[1]], dtype=float)
@@ -432,6 +454,15 @@ class BalanceEstimator:
         s = self.robot.neutral()
         self.estimate(s.q, s.v, (True, True))
         self.estimate_batch(s.q[None, :], s.v[None, :])
+
+    def _seen_momentum(self, hg: FloatArray, v: FloatArray, left: bool, right: bool) -> FloatArray:
+        """The h_G the balance points see (``config.swing_leg``): in single support with
+        "locked", h_G − A_G[:, s] v_s for the lifted leg's velocity indices s (``self.data``
+        holds this state's ``ccrba``); else `hg` itself."""
+        if not self._lock or left == right:
+            return hg
+        s = self._leg_v[1] if left else self._leg_v[0]
+        return np.asarray(hg - self.data.Ag[:, s] @ v[s], dtype=float)
 
     def contacts_from_forces(self, left_fz: float, right_fz: float) -> tuple[bool, bool]:
         """Contact flags from the feet's normal forces (N) and ``contact_min_normal_force``."""
@@ -480,11 +511,14 @@ class BalanceEstimator:
         pts = np.empty((6, 6))
         extra = np.empty(_N_EXTRA)
         left, right = bool(contacts[0]), bool(contacts[1])
+        seen = self._seen_momentum(hg, va, left, right)
         poly = _state_core(
-            mass, com, hg, ig.inertia, data.oMi[self._jl].homogeneous,
+            mass, com, seen, ig.inertia, data.oMi[self._jl].homogeneous,
             data.oMi[self._jr].homogeneous, left, right, cop_a, cop is not None, qa[3:7],
             *self._args, pts, extra,
         )  # fmt: skip
+        if seen is not hg:
+            _report_whole_robot(extra, mass, hg, ig.inertia)
         return _result(pts, extra, com, hg[3:6].copy(), poly, stance_of(left, right), t0)
 
     def _invalid(self, t0: float) -> BalanceEstimateResult:
@@ -536,6 +570,8 @@ class BalanceEstimator:
         ok = np.isfinite(Q).all(axis=1) & np.isfinite(V).all(axis=1) & np.isfinite(P).all(axis=1)
         com = np.zeros((N, 3))
         hg = np.zeros((N, 6))
+        seen = np.zeros((N, 6))
+        locked: list[int] = []
         inertia = np.tile(np.eye(3), (N, 1, 1))
         m_l = np.tile(np.eye(4), (N, 1, 1))
         m_r = np.tile(np.eye(4), (N, 1, 1))
@@ -545,6 +581,9 @@ class BalanceEstimator:
             pin.ccrba(model, data, Q[i], V[i])
             com[i] = data.com[0]
             hg[i] = data.hg.vector
+            seen[i] = self._seen_momentum(hg[i], V[i], bool(C[i, 0]), bool(C[i, 1]))
+            if self._lock and C[i, 0] != C[i, 1]:
+                locked.append(i)
             inertia[i] = data.Ig.inertia
             m_l[i] = oMi[self._jl].homogeneous
             m_r[i] = oMi[self._jr].homogeneous
@@ -552,7 +591,7 @@ class BalanceEstimator:
         extra = np.empty((N, _N_EXTRA))
         quats = np.ascontiguousarray(Q[:, 3:7])
         args = (
-            mass, com, hg, inertia, m_l, m_r, np.ascontiguousarray(C), P, cops is not None,
+            mass, com, seen, inertia, m_l, m_r, np.ascontiguousarray(C), P, cops is not None,
             quats, *self._args, pts, extra,
         )  # fmt: skip
         threads = max(1, min(int(workers), os.cpu_count() or 1))
@@ -565,6 +604,8 @@ class BalanceEstimator:
                 _batch_core_parallel(*args)
             finally:
                 numba.set_num_threads(previous)
+        for i in locked:
+            _report_whole_robot(extra[i], mass, hg[i], inertia[i])
         status = pts[:, :, 5].astype(np.uint8)
         status[~ok] = int(Status.INVALID_INPUT)
         valid = (pts[:, :, 3] != 0.0) & ok[:, None]
@@ -581,6 +622,26 @@ class BalanceEstimator:
 
 
 _NO_COP = np.zeros(3)
+
+
+def _velocity_indices(model: pin.Model, joints: set[int]) -> NDArray[np.int64]:
+    """The velocity indices (into v) of the given joint ids, ascending."""
+    idx = [
+        model.joints[j].idx_v + k
+        for j in sorted(joints)
+        if j > 0
+        for k in range(model.joints[j].nv)
+    ]
+    return np.array(idx, dtype=np.int64)
+
+
+def _report_whole_robot(
+    extra: FloatArray, mass: float, hg: FloatArray, inertia: FloatArray
+) -> None:
+    """Write the whole robot's v_C and ω_C into ``extra`` (the kernel saw a locked-leg h_G)."""
+    vcom, _, omega_c = centroidal_core(mass, hg, inertia)
+    extra[0:3] = vcom
+    extra[3:6] = omega_c
 
 
 def _result(
@@ -651,6 +712,7 @@ def config_from_params(params: Mapping[str, Any]) -> EstimatorConfig:
             final_theta=float(_get(params, "sfpe.final_theta", 0.0)),
             final_omega=float(_get(params, "sfpe.final_omega", 0.0)),
             angular_momentum=str(_get(params, "sfpe.angular_momentum", "thesis")),  # type: ignore[arg-type]
+            swing_leg=str(_get(params, "momentum.swing_leg", "moving")),  # type: ignore[arg-type]
             ground=ground_from_config(ground_cfg),
             left_foot=FootConfig(
                 str(_get(params, "feet.left.body", "left_foot")),

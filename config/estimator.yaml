@@ -51,6 +51,17 @@ estimator_node:
       # keeps T^gamma <= 1/2 m v^2 and is continuous (test_sfpe.py); for a body that does
       # rotate rigidly with the pendulum both forms agree.
       angular_momentum: "measured"
+    momentum:
+      # single support: "moving" (the thesis: the whole robot's centroidal momentum h_G) or
+      # "locked" (h_G - A_G[:, s] v_s: the lifted leg's joints s held still, i.e. the swing leg
+      # carried rigidly by the body, the one body the estimators model). The published COM
+      # velocity stays the whole robot's either way. Measured on the biped (README "The swing
+      # leg locked"): walking, "locked" removes the SFPE's 10 cm jump at lift-off (the first
+      # step lands 0.4 cm off instead of 6 cm) and the mid-swing push grids go 363 -> 374 of
+      # 384; standing, the SFPE-stepping grid goes 156 -> 150 of 176 (the ICP's 136 -> 150),
+      # so the SFPE no longer survives what the others do in every direction. Default
+      # "moving"; "locked" for a walking robot.
+      swing_leg: "moving"
     # node only (balance_estimators/nodes/estimator_node.py)
     input:
       # largest |stamp(/joint_states) - stamp(/base_odom or /foot_contacts)| accepted, s

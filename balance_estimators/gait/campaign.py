@@ -80,6 +80,7 @@ class CampaignTask:
     walk_swing_foot: str = "any"
     walk_lateral_speed: float = 0.0
     walk_push_delay: float = 0.0
+    swing_leg: str = "moving"
 
 
 @dataclass(frozen=True)
@@ -130,6 +131,7 @@ def tasks_for(
     walk_swing_foot: str = "any",
     walk_lateral_speed: float = 0.0,
     walk_push_delay: float = 0.0,
+    swing_leg: str = "moving",
 ) -> list[CampaignTask]:
     """The grid of series (impulses sorted increasing)."""
     js = tuple(sorted(float(j) for j in impulses))
@@ -149,6 +151,7 @@ def tasks_for(
             walk_swing_foot=walk_swing_foot,
             walk_lateral_speed=walk_lateral_speed,
             walk_push_delay=walk_push_delay,
+            swing_leg=swing_leg,
         )
         for c in conditions
         for r in references
@@ -202,6 +205,7 @@ def run_series(task: CampaignTask) -> SeriesResult:
                 stepping=stepping,
                 model=task.model,
                 controller=task.controller,
+                swing_leg=task.swing_leg,
                 # Walking, the gait steps onto walk_reference; the series compares
                 # references, so the walking one follows the tested one.
                 gait={"walk_reference": reference, **dict(task.gait)},
@@ -379,6 +383,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="whole-body tracking: ik (IK + static feed-forward on the PD servos) or qp "
         "(momentum QP joint torques with contact forces)",
     )
+    ap.add_argument(
+        "--swing-leg",
+        choices=("moving", "locked"),
+        default="moving",
+        help="single support, the balance points see the whole robot's momentum (moving, the "
+        "thesis) or the robot with its lifted leg held still (locked; config/estimator.yaml "
+        "momentum.swing_leg)",
+    )
     ap.add_argument("--gait", type=json.loads, default={}, help="GaitParameters overrides as JSON")
     ap.add_argument("--qp", type=json.loads, default={}, help="QpParameters overrides as JSON")
     args = ap.parse_args(argv)
@@ -413,6 +425,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.walk_swing_foot,
         args.walk_lateral_speed,
         args.walk_push_delay,
+        args.swing_leg,
     )
     mass = load_robot(resolve_model("biped")).mass
     results: list[SeriesResult] = []

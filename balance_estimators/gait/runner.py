@@ -117,6 +117,11 @@ class Scenario:
             (ρ → 0): measured on the biped, ½ I^γ_C γ² reached +24 J of fictitious energy
             (E0 − m g l0 from +0.5 to +25 J within 0.15 s), so Ŝ collapsed onto Â0 (α = α_lo)
             and jumped 0.2–0.3 m between ticks. The measured k_A is continuous.
+        swing_leg: the momentum the balance points see in single support ("moving", the
+            thesis, or "locked", see `EstimatorConfig.swing_leg`). Locked, the SFPE walker's
+            first step lands 0.4 cm off instead of 6 cm (the SFPE no longer jumps 10 cm ahead
+            as the swing leg accelerates) and the three mid-swing grids go 363 → 374 of 384,
+            but standing the SFPE grid goes 156 → 150 of 176, so "moving" is the default.
         controller: "ik" (IK + static feed-forward) or "qp" (momentum QP torques).
         qp: QpParameters overrides (dt follows the control period).
     """
@@ -134,6 +139,7 @@ class Scenario:
     fall_height_ratio: float = 0.7
     stop_on_fall: bool = True
     angular_momentum: str = "measured"
+    swing_leg: str = "moving"
     controller: str = "qp"
     qp: tuple[tuple[str, Any], ...] = ()
 
@@ -272,7 +278,10 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
     feet = ("left_foot", "right_foot")
     suite = BalanceEstimator(
         robot,
-        EstimatorConfig(angular_momentum=scenario.angular_momentum),  # type: ignore[arg-type]
+        EstimatorConfig(
+            angular_momentum=scenario.angular_momentum,  # type: ignore[arg-type]
+            swing_leg=scenario.swing_leg,  # type: ignore[arg-type]
+        ),
     )
     gait_values = dict(scenario.gait)
     gait_values.setdefault("reference", scenario.reference)

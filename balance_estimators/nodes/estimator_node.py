@@ -103,6 +103,12 @@ PARAMS = [
         choices=("thesis", "measured"),
     ),
     ParamSpec(
+        "momentum.swing_leg",
+        "single support: balance points from the whole robot's momentum (moving, the thesis) "
+        "or with the lifted leg's joints held still (locked)",
+        choices=("moving", "locked"),
+    ),
+    ParamSpec(
         "input.max_skew",
         "largest |stamp(joint_states) - stamp(odometry or contacts)| accepted, s",
         min=0.0,

@@ -250,3 +250,100 @@ def test_config_file_builds_the_suite() -> None:
     suite = estimator_from_yaml(ROOT / "config" / "estimator.yaml")
     assert suite.config.enabled == frozenset(ESTIMATORS)
     assert suite.robot.model.nv == 20
+
+
+def _is_leg_joint(name: str, leg: str) -> bool:
+    """A joint of the bundled robots' `leg` ("left"/"right"): hip, knee or ankle."""
+    return name.startswith(f"{leg}_") and any(k in name for k in ("hip", "knee", "ankle"))
+
+
+def _leg_velocity_state(
+    robot: Robot, leg: str, seed: int, body: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """The standing keyframe, random joint velocities of one leg (rad/s) and, with `body`
+    > 0, random velocities of the rest (free flyer and other joints) of that scale."""
+    q, v = _standing_states(robot, 1, seed, scale=max(body, 1e-9))[0]
+    v = v if body > 0.0 else np.zeros(robot.model.nv)
+    rng = np.random.default_rng(seed + 1)
+    for j in robot.joints:
+        if _is_leg_joint(j.name, leg):
+            v[j.idx_v] = rng.normal(scale=2.0)
+    return q, v
+
+
+def _without_leg(robot: Robot, v: np.ndarray, leg: str) -> np.ndarray:
+    out = v.copy()
+    for j in robot.joints:
+        if _is_leg_joint(j.name, leg):
+            out[j.idx_v] = 0.0
+    return out
+
+
+@pytest.mark.parametrize("name", ["biped", "humanoid"])
+def test_a_locked_swing_leg_is_carried_by_the_body(name: str) -> None:
+    """swing_leg "locked": the lifted leg's joint velocities change no point (the points
+    are those of the robot with that leg held still), while the reported COM velocity and
+    angular momentum stay the whole robot's (those of the "moving" suite, which sees the
+    leg and whose points do move)."""
+    from balance_estimators.robot import load_robot
+
+    robot = load_robot(ROOT / "sim_bridge" / "models" / f"{name}.xml")
+    locked = BalanceEstimator(robot, EstimatorConfig(swing_leg="locked"))
+    moving = BalanceEstimator(robot, EstimatorConfig(swing_leg="moving"))
+    for leg, contacts in (("left", (False, True)), ("right", (True, False))):
+        for seed in (7, 11):
+            q, v = _leg_velocity_state(robot, leg, seed, body=0.3)
+            held = moving.estimate(q, _without_leg(robot, v, leg), contacts)
+            seen = locked.estimate(q, v, contacts)
+            whole = moving.estimate(q, v, contacts)
+            np.testing.assert_allclose(_points(seen), _points(held), atol=1e-9)
+            assert _statuses(seen) == _statuses(held)
+            assert np.abs(_points(whole) - _points(held)).max() > 0.01  # the leg's motion
+            np.testing.assert_allclose(seen.com_velocity, whole.com_velocity, atol=1e-12)
+            np.testing.assert_allclose(seen.angular_momentum, whole.angular_momentum, atol=1e-12)
+            np.testing.assert_allclose(
+                seen.average_angular_velocity, whole.average_angular_velocity, atol=1e-12
+            )
+
+
+def test_a_locked_swing_leg_changes_nothing_else(biped: Robot) -> None:
+    """ "locked" equals "moving" in double support, in flight, and for the stance leg's own
+    joint velocities (only the lifted leg is locked)."""
+    locked = BalanceEstimator(biped, EstimatorConfig(swing_leg="locked"))
+    moving = BalanceEstimator(biped, EstimatorConfig(swing_leg="moving"))
+    cases = [(s, c) for s in _standing_states(biped, 3, 8) for c in ((True, True), (False, False))]
+    q, v = _leg_velocity_state(biped, "left", 9, body=0.3)
+    cases += [((q, _without_leg(biped, v, "right")), (True, False))]  # the left leg stands
+    for (q, v), contacts in cases:
+        np.testing.assert_array_equal(
+            _points(locked.estimate(q, v, contacts)), _points(moving.estimate(q, v, contacts))
+        )
+
+
+def test_locked_batch_equals_per_state(biped: Robot) -> None:
+    """estimate_batch with swing_leg "locked" returns, row by row, what estimate returns,
+    including the whole robot's COM velocity."""
+    suite = BalanceEstimator(biped, EstimatorConfig(swing_leg="locked"))
+    states = _standing_states(biped, 8, 10)
+    Q = np.array([s[0] for s in states])
+    V = np.array([s[1] for s in states])
+    C = np.array([[True, True], [True, False], [False, True], [False, False]] * 2)
+    b = suite.estimate_batch(Q, V, C, workers=1)
+    for i, (q, v) in enumerate(states):
+        r = suite.estimate(q, v, tuple(C[i]))
+        np.testing.assert_allclose(b.points[i], _points(r), atol=1e-12)
+        np.testing.assert_allclose(b.com_velocity[i], r.com_velocity, atol=1e-12)
+        np.testing.assert_allclose(b.angular_momentum[i], r.angular_momentum, atol=1e-12)
+
+
+def test_swing_leg_parameter_is_read_and_checked() -> None:
+    """momentum.swing_leg comes from the parameters (config/estimator.yaml: "locked"); an
+    unknown value is a ConfigError that names the choices."""
+    from balance_estimators.errors import ConfigError
+    from balance_estimators.suite import config_from_params
+
+    assert estimator_from_yaml(ROOT / "config" / "estimator.yaml").config.swing_leg == "locked"
+    assert config_from_params({}).swing_leg == "moving"
+    assert config_from_params({"momentum.swing_leg": "locked"}).swing_leg == "locked"
+    with pytest.raises(ConfigError, match=r"moving.*locked"):
+        config_from_params({"momentum": {"swing_leg": "frozen"}})

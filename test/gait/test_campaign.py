@@ -101,6 +101,17 @@ def test_walking_push_time_is_a_task_field_and_moves_the_push():
     assert t_push is not None and 2.0 <= t_push < 3.0
 
 
+def test_swing_leg_is_a_task_field_and_a_command_line_choice(tmp_path, capsys):
+    """``--swing-leg`` reaches every task (default "moving", the thesis); an unknown value
+    is refused with the choices."""
+    assert {t.swing_leg for t in tasks_for([1.0], directions=2)} == {"moving"}
+    tasks = tasks_for([1.0], directions=2, references=["icp"], swing_leg="locked")
+    assert {t.swing_leg for t in tasks} == {"locked"}
+    with pytest.raises(SystemExit):
+        main(["--out", str(tmp_path), "--swing-leg", "frozen"])
+    assert "moving" in capsys.readouterr().err
+
+
 def test_walking_series_can_push_during_a_chosen_foot_s_swing():
     """``walk_swing_foot`` pushes at the first Swing of that foot after ``walk_push_after``,
     and every walking series records which foot was swinging: left and right pushes from

@@ -376,3 +376,19 @@ def test_sideways_push_of_15_Ns_is_caught_by_a_side_step_of_the_loaded_foot(sim,
     assert back == ("right" if side > 0 else "left")
     width = abs(r.left_foot[-1, 1] - r.right_foot[-1, 1])
     assert abs(width - abs(r.left_foot[0, 1] - r.right_foot[0, 1])) < 0.03
+
+
+def test_with_the_swing_leg_locked_the_sfpe_walker_s_first_step_lands_where_it_was_sent(sim):
+    """``swing_leg="locked"`` (EstimatorConfig): the SFPE walker's first step from rest. With
+    the whole robot's momentum the SFPE jumps ahead as the swing leg accelerates forward and
+    the foot, chasing it, lands long (measured 2026-12-24: 6.2 cm past its Drop target);
+    with the lifted leg held still in the estimate it lands 0.4 cm off."""
+    walk = {"duration": 2.2, "cmd_vel": ((0.3, 0.1, 0.0),), "reference": "sfpe"}
+    gait = {"walk_reference": "sfpe"}
+    first = {}
+    for leg in ("moving", "locked"):
+        r = run(scenario(**walk, gait=gait, swing_leg=leg), sim)
+        assert r.survived and r.steps_taken >= 1, leg
+        first[leg] = float(np.linalg.norm(r.landing_errors[0]))
+    assert first["locked"] < 0.015
+    assert first["moving"] > 0.04
