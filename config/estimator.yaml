@@ -58,9 +58,9 @@ estimator_node:
       # velocity stays the whole robot's either way. Measured on the biped (README "The swing
       # leg locked"): walking, "locked" removes the SFPE's 10 cm jump at lift-off (the first
       # step lands 0.4 cm off instead of 6 cm) and the mid-swing push grids go 363 -> 374 of
-      # 384; standing, the SFPE-stepping grid goes 156 -> 150 of 176 (the ICP's 136 -> 150),
-      # so the SFPE no longer survives what the others do in every direction. Default
-      # "moving"; "locked" for a walking robot.
+      # 384 (pushes at 0.1 m/s); but walking fast falls (20 s at 0.27-0.355 m/s: 3 of 18 walk
+      # it, 18 moving; 10 s sweeps 0.08-0.30 m/s: 50 of 57, falls from 0.26 m/s), and
+      # standing the SFPE-stepping grid goes 156 -> 150 of 176. Default "moving".
       swing_leg: "moving"
     # node only (balance_estimators/nodes/estimator_node.py)
     input:

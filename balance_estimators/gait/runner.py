@@ -121,7 +121,8 @@ class Scenario:
             thesis, or "locked", see `EstimatorConfig.swing_leg`). Locked, the SFPE walker's
             first step lands 0.4 cm off instead of 6 cm (the SFPE no longer jumps 10 cm ahead
             as the swing leg accelerates) and the three mid-swing grids go 363 → 374 of 384,
-            but standing the SFPE grid goes 156 → 150 of 176, so "moving" is the default.
+            but 20 s walks at 0.27–0.355 m/s fall (3 of 18 walk them) and standing the SFPE
+            grid goes 156 → 150 of 176, so "moving" is the default.
         controller: "ik" (IK + static feed-forward) or "qp" (momentum QP torques).
         qp: QpParameters overrides (dt follows the control period).
     """

@@ -337,12 +337,12 @@ def test_locked_batch_equals_per_state(biped: Robot) -> None:
 
 
 def test_swing_leg_parameter_is_read_and_checked() -> None:
-    """momentum.swing_leg comes from the parameters (config/estimator.yaml: "locked"); an
-    unknown value is a ConfigError that names the choices."""
+    """momentum.swing_leg comes from the parameters (config/estimator.yaml: "moving", the
+    thesis); an unknown value is a ConfigError that names the choices."""
     from balance_estimators.errors import ConfigError
     from balance_estimators.suite import config_from_params
 
-    assert estimator_from_yaml(ROOT / "config" / "estimator.yaml").config.swing_leg == "locked"
+    assert estimator_from_yaml(ROOT / "config" / "estimator.yaml").config.swing_leg == "moving"
     assert config_from_params({}).swing_leg == "moving"
     assert config_from_params({"momentum.swing_leg": "locked"}).swing_leg == "locked"
     with pytest.raises(ConfigError, match=r"moving.*locked"):
