@@ -580,9 +580,11 @@ class BalanceEstimator:
         for i in np.flatnonzero(ok).tolist():
             pin.ccrba(model, data, Q[i], V[i])
             com[i] = data.com[0]
-            hg[i] = data.hg.vector
-            seen[i] = self._seen_momentum(hg[i], V[i], bool(C[i, 0]), bool(C[i, 1]))
-            if self._lock and C[i, 0] != C[i, 1]:
+            h = data.hg.vector
+            hg[i] = seen[i] = h
+            h_seen = self._seen_momentum(h, V[i], bool(C[i, 0]), bool(C[i, 1]))
+            if h_seen is not h:  # the same test as in estimate()
+                seen[i] = h_seen
                 locked.append(i)
             inertia[i] = data.Ig.inertia
             m_l[i] = oMi[self._jl].homogeneous

@@ -180,18 +180,23 @@ def test_disabled_estimators_report_disabled(biped: Robot) -> None:
     assert r.icp.status != Status.DISABLED and r.sfpe.status != Status.DISABLED
 
 
-def test_batch_equals_per_state(biped_suite: BalanceEstimator) -> None:
-    """estimate_batch returns, row by row, what estimate returns."""
-    states = _standing_states(biped_suite.robot, 12, 4)
+@pytest.mark.parametrize("swing_leg", ["moving", "locked"])
+def test_batch_equals_per_state(biped: Robot, swing_leg: str) -> None:
+    """estimate_batch returns, row by row, what estimate returns, with either swing-leg
+    model (locked: including the whole robot's COM velocity and angular momentum)."""
+    suite = BalanceEstimator(biped, EstimatorConfig(swing_leg=swing_leg))  # type: ignore[arg-type]
+    states = _standing_states(biped, 12, 4)
     Q = np.array([s[0] for s in states])
     V = np.array([s[1] for s in states])
     C = np.array([[True, True], [True, False], [False, True], [False, False]] * 3)
-    b = biped_suite.estimate_batch(Q, V, C, workers=1)
+    b = suite.estimate_batch(Q, V, C, workers=1)
     for i, (q, v) in enumerate(states):
-        r = biped_suite.estimate(q, v, tuple(C[i]))
+        r = suite.estimate(q, v, tuple(C[i]))
         np.testing.assert_allclose(b.points[i], _points(r), atol=1e-12)
         assert list(b.status[i]) == [int(s) for s in _statuses(r)]
         assert b.sfpe_alpha[i] == pytest.approx(r.sfpe_alpha)
+        np.testing.assert_allclose(b.com_velocity[i], r.com_velocity, atol=1e-12)
+        np.testing.assert_allclose(b.angular_momentum[i], r.angular_momentum, atol=1e-12)
 
 
 def test_threaded_batch_equals_serial_batch(biped_suite: BalanceEstimator) -> None:
@@ -318,22 +323,6 @@ def test_a_locked_swing_leg_changes_nothing_else(biped: Robot) -> None:
         np.testing.assert_array_equal(
             _points(locked.estimate(q, v, contacts)), _points(moving.estimate(q, v, contacts))
         )
-
-
-def test_locked_batch_equals_per_state(biped: Robot) -> None:
-    """estimate_batch with swing_leg "locked" returns, row by row, what estimate returns,
-    including the whole robot's COM velocity."""
-    suite = BalanceEstimator(biped, EstimatorConfig(swing_leg="locked"))
-    states = _standing_states(biped, 8, 10)
-    Q = np.array([s[0] for s in states])
-    V = np.array([s[1] for s in states])
-    C = np.array([[True, True], [True, False], [False, True], [False, False]] * 2)
-    b = suite.estimate_batch(Q, V, C, workers=1)
-    for i, (q, v) in enumerate(states):
-        r = suite.estimate(q, v, tuple(C[i]))
-        np.testing.assert_allclose(b.points[i], _points(r), atol=1e-12)
-        np.testing.assert_allclose(b.com_velocity[i], r.com_velocity, atol=1e-12)
-        np.testing.assert_allclose(b.angular_momentum[i], r.angular_momentum, atol=1e-12)
 
 
 def test_swing_leg_parameter_is_read_and_checked() -> None:
