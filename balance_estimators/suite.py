@@ -64,8 +64,8 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 ESTIMATORS = ("icp", "dcm", "fpe", "fpe3d", "gfpe", "sfpe")
-SwingLegModel = Literal["moving", "locked"]
-SWING_LEG_MODELS: tuple[SwingLegModel, ...] = ("moving", "locked")
+SwingLegModel = Literal["moving", "locked", "lateral"]
+SWING_LEG_MODELS: tuple[SwingLegModel, ...] = ("moving", "locked", "lateral")
 
 
 class BalancePoint(NamedTuple):
@@ -104,8 +104,11 @@ class EstimatorConfig:
             thesis: the whole robot's h_G) or "locked": h_G − A_G[:, s] v_s, the robot's
             centroidal momentum with the lifted leg's joints s (those that carry the lifted
             foot but not the stance foot) held still, i.e. the swing leg carried rigidly by
-            the body, the single body the estimators model. The reported COM velocity and
-            angular momentum stay the whole robot's. Double support and flight: no change.
+            the body, the single body the estimators model; or "lateral": only the sideways
+            part of A_G[:, s] v_s is removed (its linear momentum across the stance foot's
+            horizontal heading and its angular momentum about that heading), the swing leg's
+            forward swing still counts. The reported COM velocity and angular momentum stay the whole
+            robot's. Double support and flight: no change.
         ground: the ground model.
         left_foot, right_foot: foot bodies and soles.
         contact_min_normal_force: normal force (N) above which a foot counts as in contact
@@ -412,6 +415,7 @@ class BalanceEstimator:
         self.data = robot.create_data()
         cfg = self.config
         feet: list[tuple[int, FloatArray]] = []
+        forward: list[FloatArray] = []
         for foot in (cfg.left_foot, cfg.right_foot):
             if not robot.model.existFrame(foot.body):
                 raise ConfigError(f'foot body "{foot.body}" is not in the model {robot.source}')
@@ -428,14 +432,17 @@ class BalanceEstimator:
             pl = frame.placement
             local = sole @ np.asarray(pl.rotation).T + np.asarray(pl.translation)
             feet.append((int(frame.parentJoint), np.ascontiguousarray(local)))
+            forward.append(np.array(pl.rotation[:, 0], dtype=float))  # foot x̂, joint frame
         (self._jl, self._sole_l), (self._jr, self._sole_r) = feet
+        self._foot_x = (forward[0], forward[1])
         chain_l, chain_r = (set(robot.model.supports[j]) for j in (self._jl, self._jr))
         # velocity indices of each leg: the joints that carry its foot but not the other one
         self._leg_v = (
             _velocity_indices(robot.model, chain_l - chain_r),
             _velocity_indices(robot.model, chain_r - chain_l),
         )
-        self._lock = cfg.swing_leg == "locked"
+        self._lock = cfg.swing_leg != "moving"
+        self._lateral = cfg.swing_leg == "lateral"
         self._enabled = np.array([name in cfg.enabled for name in ESTIMATORS])
         n = cfg.fpe_plane_normal
         self._fpe_n = np.array([n[0], n[1]], dtype=float)
@@ -458,11 +465,25 @@ class BalanceEstimator:
     def _seen_momentum(self, hg: FloatArray, v: FloatArray, left: bool, right: bool) -> FloatArray:
         """The h_G the balance points see (``config.swing_leg``): in single support with
         "locked", h_G − A_G[:, s] v_s for the lifted leg's velocity indices s (``self.data``
-        holds this state's ``ccrba``); else `hg` itself."""
+        holds this state's ``ccrba``); with "lateral" only the part of A_G[:, s] v_s across
+        the stance foot's horizontal heading x̂ (linear along ẑ × x̂, angular about x̂;
+        ``self.data.oMi`` holds the state's placements); else `hg` itself."""
         if not self._lock or left == right:
             return hg
         s = self._leg_v[1] if left else self._leg_v[0]
-        return np.asarray(hg - self.data.Ag[:, s] @ v[s], dtype=float)
+        leg = self.data.Ag[:, s] @ v[s]
+        if self._lateral:
+            # the stance foot's heading: steady through the swing (the pelvis yaw wobbles)
+            joint, foot_x = (self._jl, self._foot_x[0]) if left else (self._jr, self._foot_x[1])
+            heading = (self.data.oMi[joint].rotation @ foot_x)[0:2]
+            norm = math.hypot(heading[0], heading[1])
+            fwd = np.array([1.0, 0.0]) if norm < 1e-9 else heading / norm
+            side = np.array([-fwd[1], fwd[0]])
+            part = np.zeros(6)
+            part[0:2] = side * float(side @ leg[0:2])
+            part[3:5] = fwd * float(fwd @ leg[3:5])
+            leg = part
+        return np.asarray(hg - leg, dtype=float)
 
     def contacts_from_forces(self, left_fz: float, right_fz: float) -> tuple[bool, bool]:
         """Contact flags from the feet's normal forces (N) and ``contact_min_normal_force``."""

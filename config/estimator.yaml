@@ -54,7 +54,8 @@ estimator_node:
     momentum:
       # single support: "moving" (the thesis: the whole robot's centroidal momentum h_G) or
       # "locked" (h_G - A_G[:, s] v_s: the lifted leg's joints s held still, i.e. the swing leg
-      # carried rigidly by the body, the one body the estimators model). The published COM
+      # carried rigidly by the body, the one body the estimators model) or "lateral" (only the
+      # sideways part of A_G[:, s] v_s removed, see walking_swing_leg). The published COM
       # velocity stays the whole robot's either way. Measured on the biped (README "The swing
       # leg locked"): walking, "locked" removes the SFPE's 10 cm jump at lift-off (the first
       # step lands 0.4 cm off instead of 6 cm) and the mid-swing push grids go 363 -> 374 of
@@ -62,6 +63,15 @@ estimator_node:
       # it, 18 moving; 10 s sweeps 0.08-0.30 m/s: 50 of 57, falls from 0.26 m/s), and
       # standing the SFPE-stepping grid goes 156 -> 150 of 176. Default "moving".
       swing_leg: "moving"
+      # node: a second estimate on /balance/estimate_walking with this swing-leg model ("" =
+      # none), the points gait_node steps onto while walking is commanded. "lateral": only the
+      # lifted leg's sideways momentum is removed (its linear momentum across the stance
+      # foot's horizontal heading and its angular momentum about that heading); the forward
+      # swing still counts. Measured at 0.1 m/s (README "The swing leg locked sideways while
+      # walking"): 10.5 N-s pushed 0.03 / 0.06 s into the swing 38 / 38 -> 43 / 41 of 48,
+      # mid-swing grids 363 -> 371 of 384, 20 s walks at 0.27-0.355 m/s still 18 of 18;
+      # standing uses /balance/estimate, so the standing push grids are unchanged.
+      walking_swing_leg: "lateral"
     # node only (balance_estimators/nodes/estimator_node.py)
     input:
       # largest |stamp(/joint_states) - stamp(/base_odom or /foot_contacts)| accepted, s

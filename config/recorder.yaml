@@ -12,6 +12,7 @@ bag_recorder:
       - "/foot_contacts"
       - "/sim/push"
       - "/balance/estimate"
+      - "/balance/estimate_walking"  # the points gait_node steps onto while walking
       - "/balance/markers"
       - "/gait/targets"
     compression: true              # zstd chunk compression (MCAP storage option)

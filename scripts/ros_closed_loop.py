@@ -232,6 +232,7 @@ def run(
             "/base_odom": 4,  # + this driver
             "/foot_contacts": 3,
             "/balance/estimate": 1,
+            "/balance/estimate_walking": 1,  # gait (input.walking_estimate)
             "/gait/targets": 2,  # tracking + this driver
             "/joint_commands": 2,  # sim + this driver
         }

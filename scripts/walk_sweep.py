@@ -32,6 +32,8 @@ def walk(
     ik: dict[str, Any],
     controller: str = "qp",
     qp: dict[str, Any] | None = None,
+    swing_leg: str = "moving",
+    walking_swing_leg: str = "lateral",
 ) -> dict[str, Any]:
     """One walking run: speed [m/s] → fall time [s] or None, steps, distance [m]."""
     from balance_estimators.gait.runner import run, scenario
@@ -44,6 +46,8 @@ def walk(
             ik=ik,
             controller=controller,
             qp=qp,
+            swing_leg=swing_leg,
+            walking_swing_leg=walking_swing_leg,
         )
     )
     return {
@@ -55,6 +59,8 @@ def walk(
 
 
 def main(argv: list[str] | None = None) -> int:
+    from balance_estimators.suite import SWING_LEG_MODELS
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
         "--speeds", default="", help="comma-separated speeds [m/s] (default 19 from 0.08 to 0.30)"
@@ -65,6 +71,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ik", default="{}", help="IkParameters overrides as JSON")
     ap.add_argument("--controller", choices=("ik", "qp"), default="qp", help="whole-body tracking")
     ap.add_argument("--qp", default="{}", help="QpParameters overrides as JSON")
+    ap.add_argument(
+        "--swing-leg",
+        choices=SWING_LEG_MODELS,
+        default="moving",
+        help="the momentum the balance points see in single support (EstimatorConfig.swing_leg)",
+    )
+    ap.add_argument(
+        "--walking-swing-leg",
+        choices=("", *SWING_LEG_MODELS),
+        default="lateral",
+        help="the swing-leg model of the points the gait uses while walking ('' = --swing-leg)",
+    )
     a = ap.parse_args(argv)
     if a.speeds:
         speeds = [float(v) for v in a.speeds.split(",")]
@@ -82,6 +100,8 @@ def main(argv: list[str] | None = None) -> int:
                 [ik] * n,
                 [a.controller] * n,
                 [qp] * n,
+                [a.swing_leg] * n,
+                [a.walking_swing_leg] * n,
             )
         )
     times = []

@@ -72,6 +72,7 @@ DEFAULT_TOPIC_QOS: dict[str, Qos] = {
     "/clock": CLOCK_QOS,
     "/sim/push": RELIABLE_QOS,
     "/balance/estimate": RELIABLE_QOS,
+    "/balance/estimate_walking": RELIABLE_QOS,
     "/balance/markers": RELIABLE_QOS,
     "/gait/targets": RELIABLE_QOS,
 }

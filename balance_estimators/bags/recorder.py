@@ -25,6 +25,7 @@ TOPIC_TYPES: dict[str, str] = {
     "/base_odom": "nav_msgs/msg/Odometry",
     "/foot_contacts": "balance_msgs/msg/FootContacts",
     "/balance/estimate": "balance_msgs/msg/BalanceEstimate",
+    "/balance/estimate_walking": "balance_msgs/msg/BalanceEstimate",
     "/sim/push": "geometry_msgs/msg/WrenchStamped",
     "/gait/targets": "balance_msgs/msg/GaitTargets",
     "/balance/markers": "visualization_msgs/msg/MarkerArray",

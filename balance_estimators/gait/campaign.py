@@ -81,6 +81,7 @@ class CampaignTask:
     walk_lateral_speed: float = 0.0
     walk_push_delay: float = 0.0
     swing_leg: str = "moving"
+    walking_swing_leg: str = "lateral"
 
 
 @dataclass(frozen=True)
@@ -132,6 +133,7 @@ def tasks_for(
     walk_lateral_speed: float = 0.0,
     walk_push_delay: float = 0.0,
     swing_leg: str = "moving",
+    walking_swing_leg: str = "lateral",
 ) -> list[CampaignTask]:
     """The grid of series (impulses sorted increasing)."""
     js = tuple(sorted(float(j) for j in impulses))
@@ -152,6 +154,7 @@ def tasks_for(
             walk_lateral_speed=walk_lateral_speed,
             walk_push_delay=walk_push_delay,
             swing_leg=swing_leg,
+            walking_swing_leg=walking_swing_leg,
         )
         for c in conditions
         for r in references
@@ -206,6 +209,7 @@ def run_series(task: CampaignTask) -> SeriesResult:
                 model=task.model,
                 controller=task.controller,
                 swing_leg=task.swing_leg,
+                walking_swing_leg=task.walking_swing_leg,
                 # Walking, the gait steps onto walk_reference; the series compares
                 # references, so the walking one follows the tested one.
                 gait={"walk_reference": reference, **dict(task.gait)},
@@ -326,6 +330,8 @@ def make_executor(kind: str, workers: int, scheduler: str | None) -> Iterator[Ex
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Console entry point (``balance-campaign``): run the grid, write JSON + PNG."""
+    from balance_estimators.suite import SWING_LEG_MODELS
+
     ap = argparse.ArgumentParser(prog="balance-campaign", description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("campaign"), help="output directory")
     ap.add_argument(
@@ -385,11 +391,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     ap.add_argument(
         "--swing-leg",
-        choices=("moving", "locked"),
+        choices=SWING_LEG_MODELS,
         default="moving",
         help="single support, the balance points see the whole robot's momentum (moving, the "
-        "thesis) or the robot with its lifted leg held still (locked; config/estimator.yaml "
-        "momentum.swing_leg)",
+        "thesis), the robot with its lifted leg held still (locked) or only the leg's sideways "
+        "momentum removed (lateral; config/estimator.yaml momentum.swing_leg)",
+    )
+    ap.add_argument(
+        "--walking-swing-leg",
+        choices=("", *SWING_LEG_MODELS),
+        default="lateral",
+        help="the swing-leg model of the points the gait uses while walking is commanded "
+        "('' = the --swing-leg points throughout; config/estimator.yaml "
+        "momentum.walking_swing_leg)",
     )
     ap.add_argument("--gait", type=json.loads, default={}, help="GaitParameters overrides as JSON")
     ap.add_argument("--qp", type=json.loads, default={}, help="QpParameters overrides as JSON")
@@ -426,6 +440,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.walk_lateral_speed,
         args.walk_push_delay,
         args.swing_leg,
+        args.walking_swing_leg,
     )
     mass = load_robot(resolve_model("biped")).mass
     results: list[SeriesResult] = []

@@ -122,8 +122,10 @@ class BalanceController:
         cop: ArrayLike | None,
         estimates: Mapping[str, ReferenceSample],
         cmd_vel: ArrayLike = (0.0, 0.0, 0.0),
+        walking_estimates: Mapping[str, ReferenceSample] | None = None,
     ) -> ControlCommand:
-        """One control tick (see the module docstring); q, v in Pinocchio conventions."""
+        """One control tick (see the module docstring); q, v in Pinocchio conventions;
+        ``walking_estimates``: see `GaitInputs.walking_estimates`."""
         qa = np.asarray(q, dtype=float)
         va = np.asarray(v, dtype=float)
         left, right = self.measure_feet(qa, contacts)
@@ -138,6 +140,7 @@ class BalanceController:
             cop=None if cop is None else np.asarray(cop, dtype=float),
             estimates=estimates,
             cmd_vel=np.asarray(cmd_vel, dtype=float),
+            walking_estimates=walking_estimates,
         )
         targets = self.gait.update(inp)
         cmd = self.tracker.track(qa, targets, left, right, va)

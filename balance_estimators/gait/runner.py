@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -123,6 +123,12 @@ class Scenario:
             as the swing leg accelerates) and the three mid-swing grids go 363 → 374 of 384,
             but 20 s walks at 0.27–0.355 m/s fall (3 of 18 walk them) and standing the SFPE
             grid goes 156 → 150 of 176, so "moving" is the default.
+        walking_swing_leg: the swing-leg model of the points the gait uses while walking is
+            commanded (`GaitInputs.walking_estimates`; config/estimator.yaml
+            ``momentum.walking_swing_leg``); "" or ``swing_leg``: the same points throughout.
+            "lateral" (default: the lifted leg's sideways momentum removed): at 0.1 m/s
+            10.5 N·s pushed 0.03 / 0.06 s into the swing 38 / 38 → 43 / 41 of 48 and the
+            mid-swing grids 363 → 371 of 384, 20 s walks at 0.3 m/s unchanged.
         controller: "ik" (IK + static feed-forward) or "qp" (momentum QP torques).
         qp: QpParameters overrides (dt follows the control period).
     """
@@ -141,6 +147,7 @@ class Scenario:
     stop_on_fall: bool = True
     angular_momentum: str = "measured"
     swing_leg: str = "moving"
+    walking_swing_leg: str = "lateral"
     controller: str = "qp"
     qp: tuple[tuple[str, Any], ...] = ()
 
@@ -255,6 +262,18 @@ class RunResult:
         return float(np.linalg.norm(self.com[-1, :2] - self.com[0, :2]))
 
 
+def _samples(est: Any) -> dict[str, ReferenceSample]:
+    """The state machine's view of a `BalanceEstimateResult`: POINTS by name."""
+    return {
+        name: ReferenceSample(
+            np.asarray(getattr(est, name).point, dtype=float),
+            bool(getattr(est, name).valid),
+            bool(getattr(est, name).step_needed),
+        )
+        for name in POINTS
+    }
+
+
 def _geometry(path: Path, body: str) -> FootGeometry:
     return FootGeometry(np.asarray(sole_points_from_mjcf(path, body), dtype=float))
 
@@ -277,12 +296,15 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         sim.reset(scenario.keyframe)
     robot = load_robot(sim.path)
     feet = ("left_foot", "right_foot")
-    suite = BalanceEstimator(
-        robot,
-        EstimatorConfig(
-            angular_momentum=scenario.angular_momentum,  # type: ignore[arg-type]
-            swing_leg=scenario.swing_leg,  # type: ignore[arg-type]
-        ),
+    config = EstimatorConfig(
+        angular_momentum=scenario.angular_momentum,  # type: ignore[arg-type]
+        swing_leg=scenario.swing_leg,  # type: ignore[arg-type]
+    )
+    suite = BalanceEstimator(robot, config)
+    walk_suite = (
+        None
+        if scenario.walking_swing_leg in ("", scenario.swing_leg)
+        else BalanceEstimator(robot, replace(config, swing_leg=scenario.walking_swing_leg))  # type: ignore[arg-type]
     )
     gait_values = dict(scenario.gait)
     gait_values.setdefault("reference", scenario.reference)
@@ -346,16 +368,19 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
             Foot.RIGHT: FootContactSample(rf.in_contact, rf.normal_force, rf.cop),
         }
         cop = contacts.cop if bool(np.any(contacts.in_contact)) else None
-        est = suite.estimate(st.q, st.v, (lf.in_contact, rf.in_contact), cop)
-        estimates = {
-            name: ReferenceSample(
-                np.asarray(getattr(est, name).point, dtype=float),
-                bool(getattr(est, name).valid),
-                bool(getattr(est, name).step_needed),
+        feet_down = (lf.in_contact, rf.in_contact)
+        est = suite.estimate(st.q, st.v, feet_down, cop)
+        estimates = _samples(est)
+        walking_estimates = None
+        if walk_suite is not None:
+            # the swing-leg models differ in single support only
+            single = lf.in_contact != rf.in_contact
+            walking_estimates = (
+                _samples(walk_suite.estimate(st.q, st.v, feet_down, cop)) if single else estimates
             )
-            for name in POINTS
-        }
-        cmd = controller.step(t, st.q, st.v, samples, cop, estimates, scenario.command_at(t))
+        cmd = controller.step(
+            t, st.q, st.v, samples, cop, estimates, scenario.command_at(t), walking_estimates
+        )
         sim.set_command(cmd.positions, cmd.joint_names, cmd.velocities, cmd.efforts)
         tg = cmd.targets
         if tg.state is GaitState.SWING and last_state != GaitState.SWING.value:

@@ -137,6 +137,10 @@ class GaitInputs:
         cop: overall centre of pressure [m] or None.
         estimates: balance points by name ("sfpe", "fpe3d", "icp", …); a missing or invalid
             entry counts as no estimate this tick.
+        walking_estimates: the same points with the estimator's walking swing-leg model
+            (``/balance/estimate_walking``, config/estimator.yaml
+            ``momentum.walking_swing_leg``), used instead of ``estimates`` while walking is
+            commanded; None (the default): ``estimates`` serve throughout.
         cmd_vel: commanded walking velocity (vx, vy) [m/s] or (vx, vy, wz) [m/s, rad/s]: the
             COM velocity in the walking heading frame (the feet's mean heading at reset,
             turned by the yaw rate commanded since while walking; for a robot that starts
@@ -151,6 +155,7 @@ class GaitInputs:
     cop: FloatArray | None
     estimates: Mapping[str, ReferenceSample]
     cmd_vel: FloatArray = field(default_factory=lambda: np.zeros(3))
+    walking_estimates: Mapping[str, ReferenceSample] | None = None
 
     def foot(self, foot: Foot) -> FootState:
         """The measured state of `foot` (LEFT or RIGHT)."""
@@ -884,7 +889,11 @@ class GaitStateMachine:
     def _update_reference(self, inp: GaitInputs, dt: float) -> bool:
         """Low-pass filter the chosen reference; True while it is not timed out."""
         p = self.params
-        est = inp.estimates.get(self._active_reference(inp))
+        walking = self._walking_commanded(inp)
+        source = inp.estimates
+        if walking and inp.walking_estimates is not None:
+            source = inp.walking_estimates
+        est = source.get(self._active_reference(inp))
         if est is not None and est.valid and np.all(np.isfinite(est.point)):
             self._recent.append(np.asarray(est.point, dtype=float))
             if len(self._recent) > p.median_window:
@@ -895,7 +904,6 @@ class GaitStateMachine:
             if self._filtered is None:
                 self._filtered = x.copy()
             else:
-                walking = self._walking_commanded(inp)
                 tau = p.walk_filter_time_constant if walking else p.filter_time_constant
                 a = dt / (tau + dt) if tau > 0.0 else 1.0
                 self._filtered = self._filtered + a * (x - self._filtered)

@@ -3,7 +3,9 @@
 Subscribes ``/joint_states`` (sensor_msgs/JointState), ``/base_odom`` (nav_msgs/Odometry, twist
 in the child frame per REP 105) and ``/foot_contacts`` (balance_msgs/FootContacts). Each joint
 state triggers one estimate from the latest odometry and contacts, published as
-``balance_msgs/BalanceEstimate`` on ``/balance/estimate`` (same stamp as the joint state), one
+``balance_msgs/BalanceEstimate`` on ``/balance/estimate`` (same stamp as the joint state), the
+same on ``/balance/estimate_walking`` with the ``momentum.walking_swing_leg`` model (the points
+``gait_node`` steps onto while walking; they differ only in single support), one
 ``geometry_msgs/PointStamped`` per point on ``/balance/<name>``, ``visualization_msgs/MarkerArray``
 on ``/balance/markers`` (every ``publish.markers_every``-th estimate) and counters on
 ``/diagnostics``.
@@ -105,8 +107,15 @@ PARAMS = [
     ParamSpec(
         "momentum.swing_leg",
         "single support: balance points from the whole robot's momentum (moving, the thesis) "
-        "or with the lifted leg's joints held still (locked)",
-        choices=("moving", "locked"),
+        "or with the lifted leg's joints held still (locked) or its sideways momentum removed "
+        "(lateral)",
+        choices=("moving", "locked", "lateral"),
+    ),
+    ParamSpec(
+        "momentum.walking_swing_leg",
+        "swing-leg model of a second estimate on /balance/estimate_walking, which gait_node "
+        "steps onto while walking (empty: not published)",
+        choices=("", "moving", "locked", "lateral"),
     ),
     ParamSpec(
         "input.max_skew",
@@ -128,6 +137,8 @@ PARAMS = [
 
 def make_node() -> Any:
     """Build the node (rclpy imported here, after the set-up check)."""
+    from dataclasses import replace
+
     import numpy as np
     from balance_msgs.msg import BalanceEstimate, FootContacts
     from geometry_msgs.msg import PointStamped
@@ -163,8 +174,17 @@ def make_node() -> Any:
             p = declare_parameters(self, PARAMS, load_defaults(NODE_NAME, "estimator.yaml"))
             self.p = p
             robot = load_robot(resolve_model(p["robot_model"]), root_body=p["root_body"])
-            self.estimator = BalanceEstimator(robot, config_from_params(p))
+            config = config_from_params(p)
+            self.estimator = BalanceEstimator(robot, config)
             self.estimator.warm_up()  # compile / load the numba kernels before any input arrives
+            walking = str(p["momentum.walking_swing_leg"])
+            # the walking estimate: another model's points (the same in double support), or the
+            # same points again when the models agree
+            self.walk_estimator = (
+                BalanceEstimator(robot, replace(config, swing_leg=walking))  # type: ignore[arg-type]
+                if walking not in ("", config.swing_leg)
+                else None
+            )
             self.joint_maps = JointMapCache(robot)
             self.js_decoder = JointStateDecoder()
             self.encoder = BalanceEstimateEncoder()
@@ -172,6 +192,11 @@ def make_node() -> Any:
             # 1 s of 1 kHz input buffered: bursts (replay, start-up) are absorbed, not dropped
             qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
             self.pub = self.create_publisher(BalanceEstimate, "/balance/estimate", qos)
+            self.walk_pub = (
+                self.create_publisher(BalanceEstimate, "/balance/estimate_walking", qos)
+                if walking
+                else None
+            )
             self.point_pubs = (
                 {n: self.create_publisher(PointStamped, f"/balance/{n}", qos) for n in ESTIMATORS}
                 if p["publish.points"]
@@ -318,15 +343,22 @@ def make_node() -> Any:
                 return
             self.last_stamp = js.stamp
             contacts = self._contacts(contact_msg)
+            walk = None
             if contacts is None:
                 result = self.estimator.estimate(state.q, state.v, (False, False), None)
                 result = result._replace(**{n: _invalid(getattr(result, n)) for n in ESTIMATORS})
             else:
                 result = self.estimator.estimate(state.q, state.v, contacts[0], contacts[1])
+                (left, right), cop = contacts
+                if self.walk_estimator is not None and left != right:  # models differ: 1 foot
+                    walk = self.walk_estimator.estimate(state.q, state.v, (left, right), cop)
             self.diag.count("ok_estimates")
-            self.publish(result, js.stamp)
+            self.publish(result, js.stamp, result if walk is None else walk)
 
-        def publish(self, result: Any, stamp: int) -> None:
+        def publish(self, result: Any, stamp: int, walking: Any = None) -> None:
+            # the walking estimate first: gait_node pairs it with the main one by stamp
+            if self.walk_pub is not None and walking is not None:
+                self.walk_pub.publish(self.encoder.encode(walking, stamp))
             self.pub.publish(self.encoder.encode(result, stamp))
             for point in result.points if self.point_pubs else ():
                 pub = self.point_pubs[point.name]

@@ -7,7 +7,9 @@ A thin adapter around :class:`~balance_estimators.gait.state_machine.GaitStateMa
 balance_msgs/GaitTargets on ``/gait/targets`` with the same stamp. The node computes what
 ``BalanceController.step`` computes in-process: the measured soles by forward kinematics,
 the COM and its velocity from (q, v), the COP of the feet in contact, the balance points of
-the estimate and the latest ``/cmd_vel`` (geometry_msgs/Twist: linear x, y = desired COM
+the estimate (while walking is commanded, those of the ``/balance/estimate_walking`` with the
+same stamp when the estimator publishes one: its ``momentum.walking_swing_leg`` points,
+``input.walking_estimate``) and the latest ``/cmd_vel`` (geometry_msgs/Twist: linear x, y = desired COM
 velocity in the walking heading frame, m/s — the feet's mean heading at reset, so the world
 frame for a robot that starts facing +x, until it turns; linear y walks sideways, clipped to
 ``max_lateral_walk_speed``, less at forward speeds above half ``lateral_walk_forward_limit``,
@@ -94,6 +96,12 @@ NODE_PARAMS = [
         max=10.0,
         read_only=True,
     ),
+    ParamSpec(
+        "input.walking_estimate",
+        "pair each estimate with /balance/estimate_walking of the same stamp and use it while "
+        "walking (false: /balance/estimate throughout)",
+        read_only=True,
+    ),
 ]
 PARAMS = GAIT_PARAMS + NODE_PARAMS
 GAIT_KEYS = frozenset(s.name for s in GAIT_PARAMS)
@@ -159,7 +167,14 @@ def make_node() -> Any:
             )
             self.data = self.robot.model.createData()
             self.cmd_vel = np.zeros(3)
-            self.sync = StampSync(("joints", "odom", "contacts"), round(p["input.max_skew"] * 1e9))
+            # the walking estimate is best effort: while none has arrived it holds nothing
+            # back, and an estimate overtaken by the next one goes without it
+            self.walking = bool(p["input.walking_estimate"])
+            self.sync = StampSync(
+                ("joints", "odom", "contacts", *(("walking",) if self.walking else ())),
+                round(p["input.max_skew"] * 1e9),
+                best_effort=("walking",) if self.walking else (),
+            )
             self.last_tick = -1
             self.last_estimate: int | None = None  # stamp of the last estimate (or first state)
             self.diag = DiagnosticsCounter(self, "estimates and targets")
@@ -168,6 +183,10 @@ def make_node() -> Any:
             self.pub = self.create_publisher(GaitTargets, "/gait/targets", qos)
             subscribe_robot_state(self, self.sync, qos, self.drain, self.on_joint_stamp)
             self.create_subscription(BalanceEstimate, "/balance/estimate", self.on_estimate, qos)
+            if self.walking:
+                self.create_subscription(
+                    BalanceEstimate, "/balance/estimate_walking", self.on_walking_estimate, qos
+                )
             self.create_subscription(Twist, "/cmd_vel", self.on_cmd_vel, 10)
             self.add_on_set_parameters_callback(self.on_set_parameters)
             up = (
@@ -210,6 +229,10 @@ def make_node() -> Any:
                 self.diag.count("no_state", "no robot state matched an estimate in time: dropped")
             self.drain()
 
+        def on_walking_estimate(self, msg: Any) -> None:
+            self.sync.add("walking", stamp_ns(msg.header.stamp), msg)
+            self.drain()
+
         def on_cmd_vel(self, msg: Any) -> None:
             v = np.array([msg.linear.x, msg.linear.y, msg.angular.z], dtype=float)
             if not np.all(np.isfinite(v)):
@@ -220,6 +243,7 @@ def make_node() -> Any:
         # ------------------------------------------------------------ ticks
         def drain(self) -> None:
             for m in self.sync.ready():
+                walking = m.others.pop("walking", None)
                 if any(v is None for v in m.others.values()):
                     missing = [k for k, v in m.others.items() if v is None]
                     self.diag.count(
@@ -228,7 +252,16 @@ def make_node() -> Any:
                     )
                     continue
                 estimates = self._estimates(m.trigger)
-                self.tick(m.stamp, m.others, estimates)
+                walking_estimates = None
+                if walking is not None and stamp_ns(walking.header.stamp) == m.stamp:
+                    walking_estimates = self._estimates(walking) or None
+                elif self.walking and self.sync.newest("walking") is not None:
+                    self.diag.count(
+                        "no_walking_estimate",
+                        "no /balance/estimate_walking with the estimate's stamp: "
+                        "/balance/estimate serves while walking this tick",
+                    )
+                self.tick(m.stamp, m.others, estimates, walking_estimates)
             self._watchdog()
 
         def _estimates(self, msg: Any) -> dict[str, Any]:
@@ -281,7 +314,13 @@ def make_node() -> Any:
                 self.landing = (key, landing_error_values(errors))
             return self.landing[1]
 
-        def tick(self, stamp: int, msgs: dict[str, Any], estimates: dict[str, Any]) -> None:
+        def tick(
+            self,
+            stamp: int,
+            msgs: dict[str, Any],
+            estimates: dict[str, Any],
+            walking_estimates: dict[str, Any] | None = None,
+        ) -> None:
             """One state-machine update at ``stamp`` from the matched messages."""
             if stamp <= self.last_tick:
                 self.diag.count("out_of_order", "tick not newer than the previous one: dropped")
@@ -311,6 +350,7 @@ def make_node() -> Any:
                     cop=cop,
                     estimates=estimates,
                     cmd_vel=self.cmd_vel.copy(),
+                    walking_estimates=walking_estimates,
                 )
             )
             self.pub.publish(to_ros(GaitTargets, gait_targets_msg(targets, stamp)))

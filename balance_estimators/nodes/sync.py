@@ -44,6 +44,10 @@ class StampSync:
         max_skew: largest accepted |stamp(trigger) − stamp(other)| [ns].
         optional: topics that do not hold a trigger back while nothing has arrived on them
             (the match is then None), e.g. a topic some set-ups never publish.
+        best_effort: optional topics that, once they have published, hold back only the
+            newest pending trigger: one overtaken by a later trigger goes without them (match
+            None), so a publisher that stops (reconfigured, restarted) delays the answers by
+            one trigger instead of stalling them.
         depth: messages kept per topic; pending: trigger messages kept waiting.
     """
 
@@ -53,13 +57,15 @@ class StampSync:
         max_skew: int,
         *,
         optional: Iterable[str] = (),
+        best_effort: Iterable[str] = (),
         depth: int = 5000,
         pending: int = 1000,
     ) -> None:
         if max_skew < 0:
             raise ValueError(f"max_skew must be ≥ 0 ns; got {max_skew}")
         self.max_skew = int(max_skew)
-        self.optional = frozenset(optional)
+        self.best_effort = frozenset(best_effort)
+        self.optional = frozenset(optional) | self.best_effort
         unknown = self.optional - set(topics)
         if unknown:
             raise ValueError(f"optional topics {sorted(unknown)} are not in {list(topics)}")
@@ -107,6 +113,8 @@ class StampSync:
                 break
         newest = buf[-1][0] if buf else -1
         wait = newest < stamp and not (topic in self.optional and not buf)
+        if topic in self.best_effort and self.pending and self.pending[-1][0] > stamp:
+            wait = False  # overtaken: a later trigger is here, this one goes without
         return best, wait
 
     def prune(self, stamp: int) -> None:

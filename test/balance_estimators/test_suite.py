@@ -180,10 +180,10 @@ def test_disabled_estimators_report_disabled(biped: Robot) -> None:
     assert r.icp.status != Status.DISABLED and r.sfpe.status != Status.DISABLED
 
 
-@pytest.mark.parametrize("swing_leg", ["moving", "locked"])
+@pytest.mark.parametrize("swing_leg", ["moving", "locked", "lateral"])
 def test_batch_equals_per_state(biped: Robot, swing_leg: str) -> None:
-    """estimate_batch returns, row by row, what estimate returns, with either swing-leg
-    model (locked: including the whole robot's COM velocity and angular momentum)."""
+    """estimate_batch returns, row by row, what estimate returns, with every swing-leg
+    model (locked, lateral: including the whole robot's COM velocity and angular momentum)."""
     suite = BalanceEstimator(biped, EstimatorConfig(swing_leg=swing_leg))  # type: ignore[arg-type]
     states = _standing_states(biped, 12, 4)
     Q = np.array([s[0] for s in states])
@@ -311,10 +311,11 @@ def test_a_locked_swing_leg_is_carried_by_the_body(name: str) -> None:
             )
 
 
-def test_a_locked_swing_leg_changes_nothing_else(biped: Robot) -> None:
-    """ "locked" equals "moving" in double support, in flight, and for the stance leg's own
-    joint velocities (only the lifted leg is locked)."""
-    locked = BalanceEstimator(biped, EstimatorConfig(swing_leg="locked"))
+@pytest.mark.parametrize("model", ["locked", "lateral"])
+def test_a_locked_swing_leg_changes_nothing_else(biped: Robot, model: str) -> None:
+    """ "locked" and "lateral" equal "moving" in double support, in flight, and for the
+    stance leg's own joint velocities (only the lifted leg is locked)."""
+    locked = BalanceEstimator(biped, EstimatorConfig(swing_leg=model))  # type: ignore[arg-type]
     moving = BalanceEstimator(biped, EstimatorConfig(swing_leg="moving"))
     cases = [(s, c) for s in _standing_states(biped, 3, 8) for c in ((True, True), (False, False))]
     q, v = _leg_velocity_state(biped, "left", 9, body=0.3)
@@ -323,6 +324,52 @@ def test_a_locked_swing_leg_changes_nothing_else(biped: Robot) -> None:
         np.testing.assert_array_equal(
             _points(locked.estimate(q, v, contacts)), _points(moving.estimate(q, v, contacts))
         )
+
+
+def _yawed(q: np.ndarray, psi: float) -> np.ndarray:
+    """`q` turned by `psi` about the world z axis (root position and orientation)."""
+    Rz = pin.utils.rpyToMatrix(0.0, 0.0, psi)
+    out = q.copy()
+    out[0:3] = Rz @ q[0:3]
+    quat = pin.Quaternion(Rz) * pin.Quaternion(q[6], q[3], q[4], q[5])
+    out[3:7] = [quat.x, quat.y, quat.z, quat.w]
+    return out
+
+
+def test_a_laterally_locked_swing_leg_loses_only_its_sideways_momentum(biped: Robot) -> None:
+    """swing_leg "lateral": of the lifted leg's momentum A_G[:, s] v_s only the linear part
+    across the stance foot's horizontal heading x̂ is removed (and the angular part about x̂).
+    The ICP (eq. 2.9: r + ṙ/ω0, linear momentum only) shows it exactly: ICP_lateral −
+    ICP_moving is the sideways component of ICP_locked − ICP_moving, and nothing along x̂,
+    for any yaw of the robot (the stance foot turned 0.2 rad against the pelvis, so the
+    pelvis's heading would not do); and every "lateral" point moves rigidly with the yaw."""
+    moving = BalanceEstimator(biped, EstimatorConfig(swing_leg="moving"))
+    locked = BalanceEstimator(biped, EstimatorConfig(swing_leg="locked"))
+    lateral = BalanceEstimator(biped, EstimatorConfig(swing_leg="lateral"))
+    model, data = biped.model, biped.model.createData()
+    for leg, contacts in (("left", (False, True)), ("right", (True, False))):
+        stance = "right" if leg == "left" else "left"
+        q0, v = _leg_velocity_state(biped, leg, 5, body=0.3)
+        q0[model.joints[model.getJointId(f"{stance}_hip_yaw")].idx_q] = 0.2
+        ref = lateral.estimate(q0, v, contacts)
+        for psi in (0.0, 0.9, -2.4):
+            q = _yawed(q0, psi)
+            pin.framesForwardKinematics(model, data, q)
+            foot = data.oMf[model.getFrameId(f"{stance}_foot")].rotation[:2, 0]
+            pelvis = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()[:2, 0]
+            fwd = foot / np.linalg.norm(foot)
+            assert abs(fwd[0] * pelvis[1] - fwd[1] * pelvis[0]) > 0.1 * np.linalg.norm(pelvis)
+            side = np.array([-fwd[1], fwd[0]])
+            m, lk, lt = (s.estimate(q, v, contacts) for s in (moving, locked, lateral))
+            whole = lk.icp.point[:2] - m.icp.point[:2]
+            assert abs(side @ whole) > 0.005 and abs(fwd @ whole) > 0.005  # the leg moves both
+            np.testing.assert_allclose(
+                lt.icp.point[:2] - m.icp.point[:2], side * (side @ whole), atol=1e-9
+            )
+            Rz = pin.utils.rpyToMatrix(0.0, 0.0, psi)
+            np.testing.assert_allclose(_points(lt), _points(ref) @ Rz.T, atol=1e-9)
+            assert _statuses(lt) == _statuses(ref)
+            np.testing.assert_allclose(lt.com_velocity, m.com_velocity, atol=1e-12)
 
 
 def test_swing_leg_parameter_is_read_and_checked() -> None:
@@ -334,5 +381,6 @@ def test_swing_leg_parameter_is_read_and_checked() -> None:
     assert estimator_from_yaml(ROOT / "config" / "estimator.yaml").config.swing_leg == "moving"
     assert config_from_params({}).swing_leg == "moving"
     assert config_from_params({"momentum.swing_leg": "locked"}).swing_leg == "locked"
-    with pytest.raises(ConfigError, match=r"moving.*locked"):
+    assert config_from_params({"momentum.swing_leg": "lateral"}).swing_leg == "lateral"
+    with pytest.raises(ConfigError, match=r"moving.*locked.*lateral"):
         config_from_params({"momentum": {"swing_leg": "frozen"}})

@@ -101,14 +101,20 @@ def test_walking_push_time_is_a_task_field_and_moves_the_push():
     assert t_push is not None and 2.0 <= t_push < 3.0
 
 
-def test_swing_leg_is_a_task_field_and_a_command_line_choice(tmp_path, capsys):
-    """``--swing-leg`` reaches every task (default "moving", the thesis); an unknown value
-    is refused with the choices."""
-    assert {t.swing_leg for t in tasks_for([1.0], directions=2)} == {"moving"}
-    tasks = tasks_for([1.0], directions=2, references=["icp"], swing_leg="locked")
-    assert {t.swing_leg for t in tasks} == {"locked"}
+@pytest.mark.parametrize(
+    ("field", "default", "other"), [("swing_leg", "moving", "locked"), ("walking_swing_leg", "lateral", "")]
+)  # fmt: skip
+def test_swing_leg_models_are_task_fields_and_command_line_choices(
+    tmp_path, capsys, field, default, other
+):
+    """``--swing-leg`` (default "moving", the thesis) and ``--walking-swing-leg`` (the points
+    the gait walks on: default "lateral" as config/estimator.yaml, "" = swing_leg's) reach
+    every task; an unknown value is refused with the choices."""
+    assert {getattr(t, field) for t in tasks_for([1.0], directions=2)} == {default}
+    tasks = tasks_for([1.0], directions=2, references=["icp"], **{field: other})
+    assert {getattr(t, field) for t in tasks} == {other}
     with pytest.raises(SystemExit):
-        main(["--out", str(tmp_path), "--swing-leg", "frozen"])
+        main(["--out", str(tmp_path), "--" + field.replace("_", "-"), "frozen"])
     assert "moving" in capsys.readouterr().err
 
 

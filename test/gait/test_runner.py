@@ -266,15 +266,17 @@ LATER_WALKING_RULES_OFF = {
 }
 
 
-def walk_pushed_mid_swing(sim, after, force, foot, duration, gait):
+def walk_pushed_mid_swing(sim, after, force, foot, duration, gait, **kw):
     """Walking at 0.1 m/s (from 0.3 s), pushed 0.1 s with `force` [N] at the first Swing of
-    `foot` after `after` seconds; the run, `duration` long, with GaitParameters `gait`."""
+    `foot` after `after` seconds; the run, `duration` long, with GaitParameters `gait` and
+    further `Scenario` fields `kw`."""
     return run(
         scenario(
             duration=duration,
             pushes=[Push(after, force, 0.1, during="swing", swing_foot=foot)],
             cmd_vel=((0.3, 0.1, 0.0),),
             gait=gait,
+            **kw,
         ),
         sim,
     )
@@ -345,11 +347,16 @@ def test_walking_survives_10_5_Ns_from_the_right_in_a_right_swing(sim, inward_sp
     reaction (8.2 of 30 kg) threw S to the right, past the landed foot, and the robot fell
     (measured 2026-12-24: fell at 4.9 s, before session 19's rules; with walk_lifted_shortcut
     the steps after the push go otherwise, and with walk_keep_push_foot the robot survives
-    even the fast inward swing)."""
+    even the fast inward swing). The counterfactual also walks on the thesis's moving swing
+    leg throughout (``walking_swing_leg=""``): with the default walking points, whose swing
+    leg's sideways momentum is locked, the inward swing after this push peaks at 0.9 m/s and
+    the unbounded rule has nothing to bound."""
     gait: dict[str, float | bool] = {"walk_inward_swing_speed": inward_speed}
+    kw = {}
     if inward_speed == 0.0:
         gait.update(LATER_WALKING_RULES_OFF)
-    r = walk_pushed_mid_swing(sim, 3.0, (0.0, 105.0, 0.0), "right", 6.0, gait)
+        kw["walking_swing_leg"] = ""
+    r = walk_pushed_mid_swing(sim, 3.0, (0.0, 105.0, 0.0), "right", 6.0, gait, **kw)
     fastest = inward_foot_speed(r, "right")
     if inward_speed == 0.0:
         assert fastest > 2.5 and not r.survived
@@ -387,7 +394,7 @@ def test_with_the_swing_leg_locked_the_sfpe_walker_s_first_step_lands_where_it_w
     gait = {"walk_reference": "sfpe"}
     first = {}
     for leg in ("moving", "locked"):
-        r = run(scenario(**walk, gait=gait, swing_leg=leg), sim)
+        r = run(scenario(**walk, gait=gait, swing_leg=leg, walking_swing_leg=""), sim)
         assert r.survived and r.steps_taken >= 1, leg
         first[leg] = float(np.linalg.norm(r.landing_errors[0]))
     assert first["locked"] < 0.015

@@ -204,6 +204,27 @@ def test_reference_is_low_pass_filtered():
     assert out.reference_point[0] == pytest.approx(0.1 * (1 - np.exp(-1)), rel=0.05)
 
 
+def test_walking_estimates_serve_while_walking_only():
+    """``GaitInputs.walking_estimates`` (the estimator's walking swing-leg model) are the
+    reference while walking is commanded; standing, ``estimates`` serve; None: ``estimates``
+    throughout. No filter, so the reference point is the sample itself."""
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    main = {"icp": ReferenceSample(np.array([0.01, 0.0, 0.0]), True, False)}
+    walk = {"icp": ReferenceSample(np.array([0.05, 0.02, 0.0]), True, False)}
+
+    def ref(cmd, walking):
+        sm = machine(filter_time_constant=0.0, walk_filter_time_constant=0.0,
+                     reference="icp", walk_reference="icp")  # fmt: skip
+        inp = dataclasses.replace(
+            gait_inputs(0.0, left, right, None, cmd=cmd), estimates=main, walking_estimates=walking
+        )
+        return sm.update(inp).reference_point[:2]
+
+    np.testing.assert_allclose(ref((0.2, 0.0, 0.0), walk), [0.05, 0.02])
+    np.testing.assert_allclose(ref((0.0, 0.0, 0.0), walk), [0.01, 0.0])
+    np.testing.assert_allclose(ref((0.2, 0.0, 0.0), None), [0.01, 0.0])
+
+
 @pytest.mark.parametrize(("window", "passed"), [(1, True), (5, False)])
 def test_a_one_sample_spike_in_s_is_rejected_by_the_running_median(window, passed):
     """No low-pass: one sample 0.2 m off passes straight through with median_window 1 and

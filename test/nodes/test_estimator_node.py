@@ -35,8 +35,11 @@ def ros():  # type: ignore[no-untyped-def]
     with peer_process(NODE, ready=" up"):
         rclpy.init()
         node = rclpy.create_node("test_estimator_node")
-        got: dict[str, list] = {"estimate": [], "sfpe": [], "diag": []}
+        got: dict[str, list] = {"estimate": [], "walking": [], "sfpe": [], "diag": []}
         node.create_subscription(BalanceEstimate, "/balance/estimate", got["estimate"].append, QOS)
+        node.create_subscription(
+            BalanceEstimate, "/balance/estimate_walking", got["walking"].append, QOS
+        )
         node.create_subscription(PointStamped, "/balance/sfpe", got["sfpe"].append, QOS)
         node.create_subscription(DiagnosticArray, "/diagnostics", got["diag"].append, 10)
         pubs = {
@@ -97,6 +100,54 @@ def test_estimates_match_the_library(ros) -> None:  # type: ignore[no-untyped-de
         assert msg.sfpe_energy == pytest.approx(ref.sfpe_energy, abs=1e-9)
     assert steps > 0, "the push should make at least one estimator ask for a step"
     assert wait_for(lambda: len(got["sfpe"]) >= len(states), spin)
+
+
+def test_the_walking_estimate_has_the_walking_swing_leg_model(ros) -> None:  # type: ignore[no-untyped-def]
+    """/balance/estimate_walking carries, at the same stamps, the library's estimate with
+    momentum.walking_swing_leg (config/estimator.yaml: "lateral"): in single support its
+    points differ from /balance/estimate's, in double support they are the same."""
+    from dataclasses import replace
+
+    from balance_estimators.suite import BalanceEstimator
+
+    _, pubs, got, spin = ros
+    est = estimator_from_yaml(ROOT / "config" / "estimator.yaml")
+    walk = BalanceEstimator(est.robot, replace(est.config, swing_leg="lateral"))
+    states = _pushed_states(20)
+    base = 2_000_000_000  # between the first test's stamps and the next one's
+    got["estimate"].clear()
+    got["walking"].clear()
+    for i, (s, _, _) in enumerate(states):
+        stamp = base + i * 5_000_000
+        single = i % 2 == 0  # every other state: the left foot reported off the ground
+        pubs["odom"].publish(to_ros(Odometry, odometry_msg(s.base, stamp)))
+        fc = foot_contacts_msg(s.contacts, stamp)
+        fc["feet"][0]["in_contact"] = not single
+        pubs["fc"].publish(to_ros(FootContacts, fc))
+        time.sleep(0.002)
+        pubs["js"].publish(to_ros(JointState, joint_state_msg(s.joints, stamp)))
+        spin()
+    n = len(states)
+    assert wait_for(lambda: len(got["walking"]) >= n and len(got["estimate"]) >= n, spin)
+    differ = 0
+    for i, ((s, qpos, qvel), main, walking) in enumerate(
+        zip(states, got["estimate"], got["walking"], strict=True)
+    ):
+        assert walking.header.stamp == main.header.stamp
+        rs = mujoco_to_pinocchio(est.robot, qpos, qvel)
+        c = s.contacts
+        contacts = (False, bool(c.in_contact[1])) if i % 2 == 0 else tuple(c.in_contact)
+        cop = c.cops[1] if i % 2 == 0 else (c.cop if c.any_contact else None)
+        ref = walk.estimate(rs.q, rs.v, contacts=contacts, cop=cop)
+        for name in ESTIMATORS:
+            p, r, m = getattr(walking, name), getattr(ref, name), getattr(main, name)
+            assert np.allclose([p.point.x, p.point.y, p.point.z], r.point, atol=1e-9), (i, name)
+            assert (p.valid, p.step_needed, p.status) == (r.valid, r.step_needed, int(r.status))
+            gap = math.dist([p.point.x, p.point.y], [m.point.x, m.point.y])
+            if i % 2:
+                assert gap == 0.0, (i, name)  # double support: the same points
+            differ += gap > 1e-6
+    assert differ > 0, "the lifted leg's sideways momentum should move some point"
 
 
 def test_bad_input_is_dropped_counted_and_survived(ros) -> None:  # type: ignore[no-untyped-def]

@@ -44,6 +44,7 @@ def ros():  # type: ignore[no-untyped-def]
             "odom": node.create_publisher(Odometry, "/base_odom", QOS),
             "contacts": node.create_publisher(FootContacts, "/foot_contacts", QOS),
             "estimate": node.create_publisher(BalanceEstimate, "/balance/estimate", QOS),
+            "walking": node.create_publisher(BalanceEstimate, "/balance/estimate_walking", QOS),
             "cmd_vel": node.create_publisher(Twist, "/cmd_vel", 10),
         }
         spin = lambda: rclpy.spin_once(node, timeout_sec=0.01)  # noqa: E731
@@ -299,3 +300,55 @@ def test_parameters_are_checked_by_the_library_and_applied_live(ros) -> None:  #
     assert wait_for(lambda: len(got["targets"]) >= 2, spin, 10)
     assert got["targets"][-1].reference_estimator == "icp"
     assert set_params(reference="sfpe")[0].successful
+
+
+def test_while_walking_the_walking_estimate_is_stepped_onto(ros) -> None:  # type: ignore[no-untyped-def]
+    """/balance/estimate_walking with the estimate's stamp (input.walking_estimate): its
+    points are the reference while walking is commanded, /balance/estimate's while standing;
+    one whose stamp differs is not used and is counted."""
+    _, pubs, got, spin, ticks = ros
+    base = 400_000_000_000
+    tick = ticks[0]  # standing still
+
+    def send(k: int, walking_offset: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        stamp = base + k * TICK
+        walking = _estimate(tick.estimate, stamp + walking_offset)
+        for name in ("icp", "sfpe", "fpe3d"):
+            getattr(walking, name).point.x += 0.2
+        publish_state(pubs, tick.state, stamp)
+        pubs["walking"].publish(walking)
+        main = _estimate(tick.estimate, stamp)
+        pubs["estimate"].publish(main)
+        assert wait_for(lambda: bool(got["targets"]) and _stamp(got["targets"][-1]) == stamp,
+                        spin, 10)  # fmt: skip
+        msg = got["targets"][-1]
+        point = lambda e: _xyz(getattr(e, msg.reference_estimator).point)  # noqa: E731
+        return np.array(_xyz(msg.reference_point)), np.array([point(main), point(walking)])
+
+    got["targets"].clear()
+    for k in range(20):  # standing: /balance/estimate
+        ref, (main, walking) = send(k)
+    assert np.linalg.norm(ref[:2] - main[:2]) < 0.01, (ref, main)
+    forward = Twist()
+    forward.linear.x = 0.2
+    pubs["cmd_vel"].publish(forward)
+    time.sleep(0.3)
+    for k in range(20, 45):  # walking commanded: /balance/estimate_walking
+        ref, (main, walking) = send(k)
+    assert np.linalg.norm(ref[:2] - walking[:2]) < 0.01, (ref, walking)
+    got["diag"].clear()
+    for k in range(45, 70):  # the walking estimate 1 ms off the estimate's stamp: not used
+        ref, (main, walking) = send(k, walking_offset=1_000_000)
+    assert np.linalg.norm(ref[:2] - main[:2]) < 0.01, (ref, main)
+    pubs["cmd_vel"].publish(Twist())
+    time.sleep(0.3)
+
+    def counted() -> bool:
+        v = diag_values(got["diag"][-1]) if got["diag"] else {}
+        return int(v.get("no_walking_estimate", "0")) >= 25
+
+    assert wait_for(counted, spin, 5), diag_values(got["diag"][-1]) if got["diag"] else None
+
+
+def _stamp(msg) -> int:  # type: ignore[no-untyped-def]
+    return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec

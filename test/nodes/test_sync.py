@@ -74,6 +74,28 @@ def test_optional_topic_does_not_hold_triggers_until_it_publishes() -> None:
         StampSync(("a",), 0, optional=("b",))
 
 
+def test_a_best_effort_topic_holds_back_only_the_newest_trigger() -> None:
+    """A best-effort topic is optional and, once it has published, waited for only by the
+    newest pending trigger: a publisher that stops delays answers by one trigger, never
+    stalls them."""
+    sync = StampSync(("a", "be"), max_skew=0, best_effort=("be",))
+    sync.add("a", 10, "a10")
+    sync.trigger(10, "t10")
+    assert _ready(sync) == [(10, {"a": "a10", "be": None})]  # never published: optional
+    sync.add("be", 20, "b20")
+    sync.add("a", 20, "a20")
+    sync.trigger(20, "t20")
+    assert _ready(sync) == [(20, {"a": "a20", "be": "b20"})]
+    for t in (30, 40):  # "be" stops publishing
+        sync.add("a", t, f"a{t}")
+    sync.trigger(30, "t30")
+    assert _ready(sync) == []  # the newest trigger waits for it
+    sync.trigger(40, "t40")
+    assert _ready(sync) == [(30, {"a": "a30", "be": None})]  # overtaken: goes without
+    sync.add("be", 40, "b40")
+    assert _ready(sync) == [(40, {"a": "a40", "be": "b40"})]
+
+
 def test_buffers_forget_what_no_trigger_can_match() -> None:
     """After a trigger is answered, messages older than its stamp − max_skew are pruned."""
     sync = StampSync(("a",), max_skew=5)
