@@ -64,7 +64,7 @@ estimator_node:
       # standing the SFPE-stepping grid goes 156 -> 150 of 176. Default "moving".
       swing_leg: "moving"
       # node: a second estimate on /balance/estimate_walking with this swing-leg model ("" =
-      # none), the points gait_node steps onto while walking is commanded. "lateral": only the
+      # none), the points gait_node steps onto on straight walks. "lateral": only the
       # lifted leg's sideways momentum is removed (its linear momentum across the stance
       # foot's horizontal heading and its angular momentum about that heading); the forward
       # swing still counts. Measured at 0.1 m/s (README "The swing leg locked sideways while

@@ -102,6 +102,7 @@ gait_node:
     input:
       max_skew: 0.005           # s, largest |stamp(estimate) - stamp(robot state)| accepted
       # pair each /balance/estimate with the /balance/estimate_walking of the same stamp (the
-      # estimator's momentum.walking_swing_leg points) and step onto those while walking is
-      # commanded; false, or while none has arrived: /balance/estimate throughout
+      # estimator's momentum.walking_swing_leg points) and step onto those while a straight
+      # walk is commanded (sideways at most walking_speed); false, or while none has
+      # arrived: /balance/estimate throughout
       walking_estimate: true

@@ -123,8 +123,8 @@ class Scenario:
             as the swing leg accelerates) and the three mid-swing grids go 363 → 374 of 384,
             but 20 s walks at 0.27–0.355 m/s fall (3 of 18 walk them) and standing the SFPE
             grid goes 156 → 150 of 176, so "moving" is the default.
-        walking_swing_leg: the swing-leg model of the points the gait uses while walking is
-            commanded (`GaitInputs.walking_estimates`; config/estimator.yaml
+        walking_swing_leg: the swing-leg model of the points the gait uses while a straight
+            walk is commanded (`GaitInputs.walking_estimates`; config/estimator.yaml
             ``momentum.walking_swing_leg``); "" or ``swing_leg``: the same points throughout.
             "lateral" (default: the lifted leg's sideways momentum removed): at 0.1 m/s
             10.5 N·s pushed 0.03 / 0.06 s into the swing 38 / 38 → 43 / 41 of 48 and the

@@ -140,7 +140,10 @@ class GaitInputs:
         walking_estimates: the same points with the estimator's walking swing-leg model
             (``/balance/estimate_walking``, config/estimator.yaml
             ``momentum.walking_swing_leg``), used instead of ``estimates`` while walking is
-            commanded; None (the default): ``estimates`` serve throughout.
+            commanded straight, forward or backward (the sideways command |vy| at most
+            ``transitions.walking_speed``: walking sideways or diagonally, the lifted leg's
+            sideways swing is the walk's own); None (the default): ``estimates`` serve
+            throughout.
         cmd_vel: commanded walking velocity (vx, vy) [m/s] or (vx, vy, wz) [m/s, rad/s]: the
             COM velocity in the walking heading frame (the feet's mean heading at reset,
             turned by the yaw rate commanded since while walking; for a robot that starts
@@ -891,7 +894,10 @@ class GaitStateMachine:
         p = self.params
         walking = self._walking_commanded(inp)
         source = inp.estimates
-        if walking and inp.walking_estimates is not None:
+        # the walking points lock the swing leg's sideways momentum: for straight walks only
+        # (no sideways speed above walking_speed); walking sideways that swing is the walk's
+        straight = abs(float(inp.cmd_vel[1])) <= p.transitions.walking_speed
+        if walking and straight and inp.walking_estimates is not None:
             source = inp.walking_estimates
         est = source.get(self._active_reference(inp))
         if est is not None and est.valid and np.all(np.isfinite(est.point)):

@@ -7,7 +7,7 @@ A thin adapter around :class:`~balance_estimators.gait.state_machine.GaitStateMa
 balance_msgs/GaitTargets on ``/gait/targets`` with the same stamp. The node computes what
 ``BalanceController.step`` computes in-process: the measured soles by forward kinematics,
 the COM and its velocity from (q, v), the COP of the feet in contact, the balance points of
-the estimate (while walking is commanded, those of the ``/balance/estimate_walking`` with the
+the estimate (on a straight walk, those of the ``/balance/estimate_walking`` with the
 same stamp when the estimator publishes one: its ``momentum.walking_swing_leg`` points,
 ``input.walking_estimate``) and the latest ``/cmd_vel`` (geometry_msgs/Twist: linear x, y = desired COM
 velocity in the walking heading frame, m/s — the feet's mean heading at reset, so the world
@@ -98,8 +98,8 @@ NODE_PARAMS = [
     ),
     ParamSpec(
         "input.walking_estimate",
-        "pair each estimate with /balance/estimate_walking of the same stamp and use it while "
-        "walking (false: /balance/estimate throughout)",
+        "pair each estimate with /balance/estimate_walking of the same stamp and use it on "
+        "straight walks (false: /balance/estimate throughout)",
         read_only=True,
     ),
 ]

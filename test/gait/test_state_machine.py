@@ -206,8 +206,9 @@ def test_reference_is_low_pass_filtered():
 
 def test_walking_estimates_serve_while_walking_only():
     """``GaitInputs.walking_estimates`` (the estimator's walking swing-leg model) are the
-    reference while walking is commanded; standing, ``estimates`` serve; None: ``estimates``
-    throughout. No filter, so the reference point is the sample itself."""
+    reference while a straight walk is commanded (forward or backward, sideways at most
+    ``walking_speed``, 0.02 m/s); standing or walking sideways or diagonally, ``estimates``
+    serve; None: ``estimates`` throughout. No filter: the reference is the sample itself."""
     left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
     main = {"icp": ReferenceSample(np.array([0.01, 0.0, 0.0]), True, False)}
     walk = {"icp": ReferenceSample(np.array([0.05, 0.02, 0.0]), True, False)}
@@ -221,7 +222,10 @@ def test_walking_estimates_serve_while_walking_only():
         return sm.update(inp).reference_point[:2]
 
     np.testing.assert_allclose(ref((0.2, 0.0, 0.0), walk), [0.05, 0.02])
+    np.testing.assert_allclose(ref((-0.1, 0.015, 0.0), walk), [0.05, 0.02])  # backward
     np.testing.assert_allclose(ref((0.0, 0.0, 0.0), walk), [0.01, 0.0])
+    np.testing.assert_allclose(ref((0.0, 0.1, 0.0), walk), [0.01, 0.0])  # sideways
+    np.testing.assert_allclose(ref((0.15, -0.03, 0.0), walk), [0.01, 0.0])  # diagonal
     np.testing.assert_allclose(ref((0.2, 0.0, 0.0), None), [0.01, 0.0])
 
 
