@@ -105,9 +105,9 @@ class EstimatorConfig:
             centroidal momentum with the lifted leg's joints s (those that carry the lifted
             foot but not the stance foot) held still, i.e. the swing leg carried rigidly by
             the body, the single body the estimators model; or "lateral": only the sideways
-            part of A_G[:, s] v_s is removed (its linear momentum across the stance foot's
-            horizontal heading and its angular momentum about that heading), the swing leg's
-            forward swing still counts. The reported COM velocity and angular momentum stay the whole
+            linear momentum of A_G[:, s] v_s is removed (its part across the stance foot's
+            horizontal heading); the swing leg's forward swing and its angular momentum still
+            count. The reported COM velocity and angular momentum stay the whole
             robot's. Double support and flight: no change.
         ground: the ground model.
         left_foot, right_foot: foot bodies and soles.
@@ -465,9 +465,9 @@ class BalanceEstimator:
     def _seen_momentum(self, hg: FloatArray, v: FloatArray, left: bool, right: bool) -> FloatArray:
         """The h_G the balance points see (``config.swing_leg``): in single support with
         "locked", h_G − A_G[:, s] v_s for the lifted leg's velocity indices s (``self.data``
-        holds this state's ``ccrba``); with "lateral" only the part of A_G[:, s] v_s across
-        the stance foot's horizontal heading x̂ (linear along ẑ × x̂, angular about x̂;
-        ``self.data.oMi`` holds the state's placements); else `hg` itself."""
+        holds this state's ``ccrba``); with "lateral" only the linear momentum of A_G[:, s] v_s
+        across the stance foot's horizontal heading x̂ (along ẑ × x̂; ``self.data.oMi`` holds
+        the state's placements); else `hg` itself."""
         if not self._lock or left == right:
             return hg
         s = self._leg_v[1] if left else self._leg_v[0]
@@ -481,7 +481,6 @@ class BalanceEstimator:
             side = np.array([-fwd[1], fwd[0]])
             part = np.zeros(6)
             part[0:2] = side * float(side @ leg[0:2])
-            part[3:5] = fwd * float(fwd @ leg[3:5])
             leg = part
         return np.asarray(hg - leg, dtype=float)
 

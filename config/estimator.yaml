@@ -65,11 +65,11 @@ estimator_node:
       swing_leg: "moving"
       # node: a second estimate on /balance/estimate_walking with this swing-leg model ("" =
       # none), the points gait_node steps onto on straight walks. "lateral": only the
-      # lifted leg's sideways momentum is removed (its linear momentum across the stance
-      # foot's horizontal heading and its angular momentum about that heading); the forward
-      # swing still counts. Measured at 0.1 m/s (README "The swing leg locked sideways while
-      # walking"): 10.5 N-s pushed 0.03 / 0.06 s into the swing 38 / 38 -> 43 / 41 of 48,
-      # mid-swing grids 363 -> 371 of 384, 20 s walks at 0.27-0.355 m/s still 18 of 18;
+      # lifted leg's sideways linear momentum is removed (across the stance foot's horizontal
+      # heading); its forward swing and angular momentum still count. Measured at 0.1 m/s
+      # (README "The swing leg locked sideways while walking"): 10.5 N-s pushed 0.03 / 0.06 s
+      # into the swing 38 / 38 -> 43 / 43 of 48, mid-swing grids 363 -> 374 of 384, 20 s walks
+      # at 0.27-0.355 m/s still 18 of 18;
       # standing uses /balance/estimate, so the standing push grids are unchanged.
       walking_swing_leg: "lateral"
     # node only (balance_estimators/nodes/estimator_node.py)

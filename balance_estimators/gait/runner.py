@@ -126,9 +126,9 @@ class Scenario:
         walking_swing_leg: the swing-leg model of the points the gait uses while a straight
             walk is commanded (`GaitInputs.walking_estimates`; config/estimator.yaml
             ``momentum.walking_swing_leg``); "" or ``swing_leg``: the same points throughout.
-            "lateral" (default: the lifted leg's sideways momentum removed): at 0.1 m/s
-            10.5 N·s pushed 0.03 / 0.06 s into the swing 38 / 38 → 43 / 41 of 48 and the
-            mid-swing grids 363 → 371 of 384, 20 s walks at 0.3 m/s unchanged.
+            "lateral" (default: the lifted leg's sideways linear momentum removed): at
+            0.1 m/s 10.5 N·s pushed 0.03 / 0.06 s into the swing 38 / 38 → 43 / 43 of 48 and
+            the mid-swing grids 363 → 374 of 384, 20 s walks at 0.3 m/s unchanged.
         controller: "ik" (IK + static feed-forward) or "qp" (momentum QP torques).
         qp: QpParameters overrides (dt follows the control period).
     """

@@ -338,8 +338,8 @@ def _yawed(q: np.ndarray, psi: float) -> np.ndarray:
 
 def test_a_laterally_locked_swing_leg_loses_only_its_sideways_momentum(biped: Robot) -> None:
     """swing_leg "lateral": of the lifted leg's momentum A_G[:, s] v_s only the linear part
-    across the stance foot's horizontal heading x̂ is removed (and the angular part about x̂).
-    The ICP (eq. 2.9: r + ṙ/ω0, linear momentum only) shows it exactly: ICP_lateral −
+    across the stance foot's horizontal heading x̂ is removed (the seen h_G keeps its vertical
+    and angular parts and its component along x̂ exactly). The ICP (eq. 2.9: r + ṙ/ω0, linear momentum only) shows it exactly: ICP_lateral −
     ICP_moving is the sideways component of ICP_locked − ICP_moving, and nothing along x̂,
     for any yaw of the robot (the stance foot turned 0.2 rad against the pelvis, so the
     pelvis's heading would not do); and every "lateral" point moves rigidly with the yaw."""
@@ -361,6 +361,10 @@ def test_a_laterally_locked_swing_leg_loses_only_its_sideways_momentum(biped: Ro
             assert abs(fwd[0] * pelvis[1] - fwd[1] * pelvis[0]) > 0.1 * np.linalg.norm(pelvis)
             side = np.array([-fwd[1], fwd[0]])
             m, lk, lt = (s.estimate(q, v, contacts) for s in (moving, locked, lateral))
+            hg = lateral.data.hg.vector.copy()  # this state's ccrba
+            removed = hg - lateral._seen_momentum(hg, v, *contacts)
+            assert np.all(removed[2:] == 0.0) and abs(fwd @ removed[:2]) < 1e-12
+            assert abs(side @ removed[:2]) > 0.1  # kg·m/s: the leg's sideways swing
             whole = lk.icp.point[:2] - m.icp.point[:2]
             assert abs(side @ whole) > 0.005 and abs(fwd @ whole) > 0.005  # the leg moves both
             np.testing.assert_allclose(
