@@ -20,7 +20,7 @@ import os
 import time
 import types
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
@@ -454,6 +454,29 @@ class BalanceEstimator:
             cfg.final_theta, cfg.final_omega, cfg.angular_momentum == "measured",
             self._ground.planes, self._ground.polygons, self._ground.counts,
         )  # fmt: skip
+
+    def with_swing_leg(self, swing_leg: str) -> BalanceEstimator | None:
+        """A suite like this one but for the swing-leg model `swing_leg`
+        (``EstimatorConfig.swing_leg``), for a second estimate of the same states
+        (:meth:`reestimate`); None for "" or this suite's own model: the points are these."""
+        if swing_leg in ("", self.config.swing_leg):
+            return None
+        return BalanceEstimator(self.robot, replace(self.config, swing_leg=swing_leg))  # type: ignore[arg-type]
+
+    def reestimate(
+        self,
+        result: BalanceEstimateResult,
+        q: ArrayLike,
+        v: ArrayLike,
+        contacts: Sequence[bool],
+        cop: ArrayLike | None = None,
+    ) -> BalanceEstimateResult:
+        """This suite's estimate of the state that `result` is the estimate of, by a suite
+        that differs only in the swing-leg model (:meth:`with_swing_leg`): the models differ
+        in single support only, so elsewhere `result` itself, not computed again."""
+        if bool(contacts[0]) == bool(contacts[1]):
+            return result
+        return self.estimate(q, v, contacts, cop)
 
     def warm_up(self) -> None:
         """Compile (or load from the on-disk cache) the kernels by running one neutral state

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -296,16 +296,14 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         sim.reset(scenario.keyframe)
     robot = load_robot(sim.path)
     feet = ("left_foot", "right_foot")
-    config = EstimatorConfig(
-        angular_momentum=scenario.angular_momentum,  # type: ignore[arg-type]
-        swing_leg=scenario.swing_leg,  # type: ignore[arg-type]
+    suite = BalanceEstimator(
+        robot,
+        EstimatorConfig(
+            angular_momentum=scenario.angular_momentum,  # type: ignore[arg-type]
+            swing_leg=scenario.swing_leg,  # type: ignore[arg-type]
+        ),
     )
-    suite = BalanceEstimator(robot, config)
-    walk_suite = (
-        None
-        if scenario.walking_swing_leg in ("", scenario.swing_leg)
-        else BalanceEstimator(robot, replace(config, swing_leg=scenario.walking_swing_leg))  # type: ignore[arg-type]
-    )
+    walk_suite = suite.with_swing_leg(scenario.walking_swing_leg)
     gait_values = dict(scenario.gait)
     gait_values.setdefault("reference", scenario.reference)
     gait_values.setdefault("stepping_enabled", scenario.stepping)
@@ -373,11 +371,8 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         estimates = _samples(est)
         walking_estimates = None
         if walk_suite is not None:
-            # the swing-leg models differ in single support only
-            single = lf.in_contact != rf.in_contact
-            walking_estimates = (
-                _samples(walk_suite.estimate(st.q, st.v, feet_down, cop)) if single else estimates
-            )
+            walk = walk_suite.reestimate(est, st.q, st.v, feet_down, cop)
+            walking_estimates = estimates if walk is est else _samples(walk)
         cmd = controller.step(
             t, st.q, st.v, samples, cop, estimates, scenario.command_at(t), walking_estimates
         )

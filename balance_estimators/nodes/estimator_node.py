@@ -137,8 +137,6 @@ PARAMS = [
 
 def make_node() -> Any:
     """Build the node (rclpy imported here, after the set-up check)."""
-    from dataclasses import replace
-
     import numpy as np
     from balance_msgs.msg import BalanceEstimate, FootContacts
     from geometry_msgs.msg import PointStamped
@@ -174,17 +172,12 @@ def make_node() -> Any:
             p = declare_parameters(self, PARAMS, load_defaults(NODE_NAME, "estimator.yaml"))
             self.p = p
             robot = load_robot(resolve_model(p["robot_model"]), root_body=p["root_body"])
-            config = config_from_params(p)
-            self.estimator = BalanceEstimator(robot, config)
+            self.estimator = BalanceEstimator(robot, config_from_params(p))
             self.estimator.warm_up()  # compile / load the numba kernels before any input arrives
             walking = str(p["momentum.walking_swing_leg"])
             # the walking estimate: another model's points (the same in double support), or the
-            # same points again when the models agree
-            self.walk_estimator = (
-                BalanceEstimator(robot, replace(config, swing_leg=walking))  # type: ignore[arg-type]
-                if walking not in ("", config.swing_leg)
-                else None
-            )
+            # same points again when the models agree (None)
+            self.walk_estimator = self.estimator.with_swing_leg(walking)
             self.joint_maps = JointMapCache(robot)
             self.js_decoder = JointStateDecoder()
             self.encoder = BalanceEstimateEncoder()
@@ -343,23 +336,26 @@ def make_node() -> Any:
                 return
             self.last_stamp = js.stamp
             contacts = self._contacts(contact_msg)
-            walk = None
+            walk = None  # the walking estimate, when it is not `result`
             if contacts is None:
                 result = self.estimator.estimate(state.q, state.v, (False, False), None)
                 result = result._replace(**{n: _invalid(getattr(result, n)) for n in ESTIMATORS})
             else:
                 result = self.estimator.estimate(state.q, state.v, contacts[0], contacts[1])
-                (left, right), cop = contacts
-                if self.walk_estimator is not None and left != right:  # models differ: 1 foot
-                    walk = self.walk_estimator.estimate(state.q, state.v, (left, right), cop)
+                if self.walk_estimator is not None:
+                    walk = self.walk_estimator.reestimate(result, state.q, state.v, *contacts)
             self.diag.count("ok_estimates")
-            self.publish(result, js.stamp, result if walk is None else walk)
+            self.publish(result, js.stamp, walk)
 
         def publish(self, result: Any, stamp: int, walking: Any = None) -> None:
+            """`result` on /balance/estimate (and its points, markers); the walking estimate,
+            `walking` or else `result` itself, on /balance/estimate_walking."""
+            data = self.encoder.encode(result, stamp)
             # the walking estimate first: gait_node pairs it with the main one by stamp
-            if self.walk_pub is not None and walking is not None:
-                self.walk_pub.publish(self.encoder.encode(walking, stamp))
-            self.pub.publish(self.encoder.encode(result, stamp))
+            if self.walk_pub is not None:
+                same = walking is None or walking is result
+                self.walk_pub.publish(data if same else self.encoder.encode(walking, stamp))
+            self.pub.publish(data)
             for point in result.points if self.point_pubs else ():
                 pub = self.point_pubs[point.name]
                 if pub.get_subscription_count():  # nobody listening: skip encoding and writing

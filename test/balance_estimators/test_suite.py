@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -388,3 +389,22 @@ def test_swing_leg_parameter_is_read_and_checked() -> None:
     assert config_from_params({"momentum.swing_leg": "lateral"}).swing_leg == "lateral"
     with pytest.raises(ConfigError, match=r"moving.*locked.*lateral"):
         config_from_params({"momentum": {"swing_leg": "frozen"}})
+
+
+def test_a_second_swing_leg_model_reestimates_single_support_only(biped: Robot) -> None:
+    """``with_swing_leg`` gives the suite of another model (None for "" or the same one) and
+    ``reestimate`` its estimate of the same state: the other model's points in single support,
+    the given result itself (not recomputed) in double support and flight."""
+    moving = BalanceEstimator(biped, EstimatorConfig(swing_leg="moving"))
+    assert moving.with_swing_leg("") is None and moving.with_swing_leg("moving") is None
+    lateral = moving.with_swing_leg("lateral")
+    assert lateral is not None and lateral.config.swing_leg == "lateral"
+    assert lateral.config == dataclasses.replace(moving.config, swing_leg="lateral")
+    q, v = _leg_velocity_state(biped, "left", 5, body=0.3)
+    for contacts in ((True, True), (False, False)):
+        result = moving.estimate(q, v, contacts)
+        assert lateral.reestimate(result, q, v, contacts) is result
+    result = moving.estimate(q, v, (False, True))
+    again = lateral.reestimate(result, q, v, (False, True))
+    np.testing.assert_array_equal(_points(again), _points(lateral.estimate(q, v, (False, True))))
+    assert np.abs(_points(again) - _points(result)).max() > 1e-3
