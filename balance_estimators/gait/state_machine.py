@@ -77,6 +77,7 @@ from balance_estimators.dcm import dcm_time_constant
 from balance_estimators.errors import ConfigError
 from balance_estimators.gait import transitions as tr
 from balance_estimators.gait.feet import Foot, FootState, mean_yaw
+from balance_estimators.gait.push_observer import PushObserver
 from balance_estimators.gait.spline import PoseSample, PoseSpline
 from balance_estimators.gait.targets import GaitState, GaitTargets
 
@@ -390,6 +391,24 @@ class GaitParameters:
             Measured from the foot instead of the Drop target (4 cm) it re-swung unpushed
             SFPE-walker steps (the point drifts sideways while the swing leg moves): 45 /
             40 / 37 of 48, grids 360.
+        walk_push_accel: walking, a push towards the swing foot's side is seen when the COM
+            acceleration the LIPM does not explain (`push_observer.PushObserver`, a_ext =
+            c̈ − (g/h)(c − p)) exceeds this across the heading, towards that side [m/s²]
+            (0 = off). While it does, the swing foot does not drop (AtFPE waits; the swing
+            follows the moving point) and a dropping foot swings again, once per step: the
+            thesis's failure mode 3 (section 3.3.1, "pushed away in the F Drop state ...
+            switch back to the F Swing state"), detected from the push itself rather than
+            from how far the point has moved, and the step timing adapted to it. A walking
+            step at 0.1 m/s is 0.17 s from lift-off to touchdown; pushed 10.5 N·s from the
+            right 0.03 or 0.06 s into the first (left) swing, the foot landed at the walking
+            width (y 0.047) before S had moved, S left that sole on its outer side and the
+            right foot could not step across it (fell); held up while pushed it lands at
+            y 0.22-0.23 and walks on. Unpushed single support stays below 1.5-1.7 m/s² (99th
+            percentile, walking 0.1 and 0.3 m/s), a 10.5 N·s / 0.1 s push on the 30 kg biped
+            reads 3-4.5 m/s²; an ICP-rate threshold instead (0.4 m/s outward) also held the
+            foot up while the robot fell sideways without a push and lost 13 of the 48 target
+            cells.
+        push_observer_time_constant: low-pass on that observer's COM acceleration [s].
         lift_duration, drop_duration: spline durations [s].
         swing_speed: horizontal swing speed used to size the Swing spline [m/s].
         walk_inward_swing_speed: walking, the Swing spline also lasts at least the foot's
@@ -516,6 +535,8 @@ class GaitParameters:
     walk_quick_settle: bool = True
     walk_keep_push_foot: bool = True
     walk_pushed_out_distance: float = 0.0
+    walk_push_accel: float = 2.5
+    push_observer_time_constant: float = 0.01
     lift_duration: float = 0.08
     drop_duration: float = 0.08
     swing_speed: float = 1.5
@@ -581,6 +602,8 @@ class GaitParameters:
             "walk_staggered_step_width",
             "walk_inward_swing_speed",
             "walk_pushed_out_distance",
+            "walk_push_accel",
+            "push_observer_time_constant",
         ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
@@ -738,6 +761,9 @@ class GaitStateMachine:
         self._turn_centre = np.zeros(3)  # the support centre when the turn started
         self._turn_step = False  # the step under way is a turn step
         self._pushed_out = False  # this walking step was re-swung from Drop (pushed out)
+        self._push_observer = PushObserver(
+            params.push_observer_time_constant, params.transitions.ground_height
+        )
         self._realign_target: FloatArray | None = None
         self._realign_hold: FloatArray | None = None
         self._rest_since: float | None = None
@@ -868,6 +894,7 @@ class GaitStateMachine:
         self._realign_target = None
         self._rest_since = None
         self._pushed_out = False
+        self._push_observer.reset()
         self.steps_taken = 0
         self.footsteps = []
         self.landing_errors = []
@@ -1013,6 +1040,7 @@ class GaitStateMachine:
             self.reset(inp)
         p = self.params
         t = inp.time
+        self._push_observer.update(t, inp.com, inp.com_velocity, inp.cop)
         dt = max(t - self._t_last, 0.0)
         self._t_last = t
         inp, clipped = self._command_in_world(inp, dt)
@@ -1356,9 +1384,11 @@ class GaitStateMachine:
                 self._land(inp, F, t)
             elif wrong:
                 self._drop(F, t, inp.foot(F).centre)
-            elif (at and (elapsed >= p.walk_min_swing_time or not tr.walking(tin))) or (
-                elapsed >= p.swing_timeout
-            ):
+            elif (
+                at
+                and (elapsed >= p.walk_min_swing_time or not tr.walking(tin))
+                and not self._pushed_outward(tin, F)
+            ) or elapsed >= p.swing_timeout:
                 self._drop(F, t, tp)
             return
         if state is GaitState.DROP:
@@ -1372,6 +1402,15 @@ class GaitStateMachine:
                 self._swing(F, t, tp)
             elif stepping and not wrong and self._walk_pushed_out(inp, tin, F, tp):
                 self._pushed_out = True
+                self._swing(F, t, tp)
+            elif (
+                stepping
+                and not wrong
+                and not self._pushed_out
+                and not inp.foot(F).in_contact
+                and self._pushed_outward(tin, F)
+            ):
+                self._pushed_out = True  # (once per step, as walk_pushed_out_distance)
                 self._swing(F, t, tp)
             elif elapsed >= p.drop_timeout:
                 self._land(inp, F, t)
@@ -1603,6 +1642,14 @@ class GaitStateMachine:
         if d <= 0.0 or self._pushed_out or target is None or not tr.walking(tin):
             return False
         return not inp.foot(F).in_contact and self._outward(F, tp - target) > d
+
+    def _pushed_outward(self, tin: tr.TransitionInputs, F: Foot) -> bool:
+        """Walking, the observed push (`PushObserver`) accelerates the COM towards F's side
+        across the heading by more than ``walk_push_accel``."""
+        limit = self.params.walk_push_accel
+        if limit <= 0.0 or not tr.walking(tin):
+            return False
+        return self._outward(F, self._push_observer.external) > limit
 
     def _drop(self, F: Foot, t: float, target: FloatArray) -> None:
         self._plan_swing(F, t, target, -self.params.press_depth, self.params.drop_duration)

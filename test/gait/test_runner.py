@@ -256,6 +256,19 @@ def first_step_after_the_push(r):
     return next((f, w) for t, f, w in r.footsteps if t > t_push)
 
 
+def assert_left_catch(r, caught: bool, outside: float) -> None:
+    """After a push to the left in a left swing, the left foot lands first: `caught`, more
+    than `outside` [m] out (the walk puts it at 0.05 m) and the robot walks on; else at the
+    walking width (< 0.06 m), and the robot falls."""
+    foot, where = first_step_after_the_push(r)
+    assert foot == "left"
+    if not caught:
+        assert where[1] < 0.06 and not r.survived
+        return
+    assert r.survived, f"fell at {r.fell_at} s after {r.steps_taken} steps"
+    assert where[1] > outside
+
+
 # The counterfactuals below were measured before the walking rules of sessions 19-20, with
 # which some of those cells survive without the rule under test; they turn them off.
 LATER_WALKING_RULES_OFF = {
@@ -263,17 +276,18 @@ LATER_WALKING_RULES_OFF = {
     "walk_keep_push_foot": False,
     "walk_quick_settle": False,
     "walk_pushed_out_distance": 0.0,
+    "walk_push_accel": 0.0,
 }
 
 
-def walk_pushed_mid_swing(sim, after, force, foot, duration, gait, **kw):
-    """Walking at 0.1 m/s (from 0.3 s), pushed 0.1 s with `force` [N] at the first Swing of
-    `foot` after `after` seconds; the run, `duration` long, with GaitParameters `gait` and
-    further `Scenario` fields `kw`."""
+def walk_pushed_mid_swing(sim, after, force, foot, duration, gait, delay=0.0, **kw):
+    """Walking at 0.1 m/s (from 0.3 s), pushed 0.1 s with `force` [N] `delay` seconds after
+    the first Swing entry of `foot` ("any": either) after `after` seconds; the run, `duration`
+    long, with GaitParameters `gait` and further `Scenario` fields `kw`."""
     return run(
         scenario(
             duration=duration,
-            pushes=[Push(after, force, 0.1, during="swing", swing_foot=foot)],
+            pushes=[Push(after, force, 0.1, during="swing", swing_foot=foot, delay=delay)],
             cmd_vel=((0.3, 0.1, 0.0),),
             gait=gait,
             **kw,
@@ -296,13 +310,7 @@ def test_walking_survives_10_5_Ns_from_the_side_in_a_left_swing(sim, min_swing):
     if min_swing == 0.0:
         gait.update(LATER_WALKING_RULES_OFF)
     r = walk_pushed_mid_swing(sim, 3.0, (0.0, 105.0, 0.0), "left", 5.5, gait)
-    foot, where = first_step_after_the_push(r)
-    assert foot == "left"
-    if min_swing == 0.0:
-        assert where[1] < 0.06 and not r.survived
-        return
-    assert r.survived, f"fell at {r.fell_at} s after {r.steps_taken} steps"
-    assert where[1] > 0.09
+    assert_left_catch(r, caught=min_swing > 0.0, outside=0.09)
 
 
 @pytest.mark.parametrize("stagger", [0.19, 1.0])
@@ -363,6 +371,21 @@ def test_walking_survives_10_5_Ns_from_the_right_in_a_right_swing(sim, inward_sp
         return
     assert r.survived, f"fell at {r.fell_at} s after {r.steps_taken} steps"
     assert fastest < 2.2
+
+
+@pytest.mark.parametrize("push_accel", [2.5, 0.0])
+def test_a_walking_push_late_in_the_swing_holds_the_foot_up_until_it_lands_outside(sim, push_accel):
+    """A target cell pushed late: walking at 0.1 m/s, 10.5 N·s to the left 0.06 s after the
+    first Swing entry of the walk (the left foot's; its swing lasts 0.12 s from there to
+    touchdown). With walk_push_accel (2.5 m/s²) the push observer sees the push, the foot
+    stays up until it is over and lands outside where it takes the COM (y 0.23 m, measured
+    2026-12-25) and the walk goes on. Without it the foot dropped as the push began, landed at
+    the walking width (y 0.047) with S on its way past that sole's outer edge, the right foot
+    could not step across, and the robot fell (at 2.5 s)."""
+    r = walk_pushed_mid_swing(
+        sim, 1.0, (0.0, 105.0, 0.0), "any", 4.0, {"walk_push_accel": push_accel}, delay=0.06
+    )
+    assert_left_catch(r, caught=push_accel > 0.0, outside=0.15)
 
 
 @pytest.mark.parametrize("direction", [90.0, 270.0])

@@ -55,6 +55,20 @@ def push_cop(targets, left, right, default=None):
     return default
 
 
+def scripted_feet(targets):
+    """The scripted world's soles after a tick: where the targets put them."""
+    return (
+        foot_from_pose(targets.left_foot.position, targets.left_foot.rotation),
+        foot_from_pose(targets.right_foot.position, targets.right_foot.rotation),
+    )
+
+
+def note_state(seen: list[str], targets) -> None:
+    """Append the targets' state to `seen` when it changed."""
+    if not seen or seen[-1] != targets.state_name:
+        seen.append(targets.state_name)
+
+
 def run_scripted_push(
     sm: GaitStateMachine, ref_after: np.ndarray, t_end: float = 3.0, on_tick=None
 ):
@@ -823,6 +837,79 @@ def test_walking_swing_drops_only_after_walk_min_swing_time(walking):
         assert in_swing == pytest.approx(DT)
 
 
+@pytest.mark.parametrize(
+    ("push", "outward", "drops_after"),
+    [
+        (3.5, True, 0.1),  # pushed outward 0.1 s (10.5 N·s on 30 kg): held up until it ends
+        (3.5, False, 0.06),  # pushed inwards: the walk's timing (walk_min_swing_time)
+        (2.0, True, 0.06),  # below walk_push_accel (2.5 m/s²): the walk's timing
+        (0.0, True, 0.06),
+    ],
+)
+def test_a_walking_swing_pushed_outward_drops_only_once_the_push_is_over(
+    push, outward, drops_after
+):
+    """walk_push_accel: AtFPE holds from the first Swing tick (at_fpe_distance 0.5 m); from
+    the Swing entry the COM velocity ramps at `push` m/s² across the heading for 0.1 s with
+    the COP under the COM (so the LIPM explains none of it). Pushed outward (towards the swing
+    foot) harder than walk_push_accel the foot drops only when the push is over."""
+    sm = machine(transitions=TransitionParameters(at_fpe_distance=0.5, pushed_away_distance=0.6))
+    assert sm.params.walk_push_accel == pytest.approx(2.5)
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    ref = np.array([0.1, 0.0, 0.0])
+    t, targets, entered, side = 0.0, None, {}, 0.0
+    while t < 2.0 and GaitState.DROP not in entered:
+        inp = gait_inputs(
+            t, left, right, ref, cop=push_cop(targets, left, right), cmd=(0.1, 0.0, 0.0), name="icp"
+        )
+        if GaitState.SWING in entered:
+            since = t - entered[GaitState.SWING]
+            vy = side * push * min(since, 0.1)
+            inp = dataclasses.replace(
+                inp, com_velocity=np.array([0.0, vy, 0.0]), cop=np.array([0.02, 0.0, 0.0])
+            )
+        targets = sm.update(inp)
+        if targets.state is GaitState.SWING and GaitState.SWING not in entered:
+            out = 1.0 if targets.swing_foot is Foot.LEFT else -1.0
+            side = out if outward else -out
+        entered.setdefault(targets.state, t)
+        left, right = scripted_feet(targets)
+        t += DT
+    in_swing = entered[GaitState.DROP] - entered[GaitState.SWING]
+    assert drops_after - 1e-9 <= in_swing < drops_after + 2 * DT
+
+
+@pytest.mark.parametrize("push_accel", [2.5, 0.0])
+def test_a_walking_foot_pushed_outward_as_it_drops_swings_again_once_seen_by_the_observer(
+    push_accel,
+):
+    """Pushed outward (4 m/s², COP under the COM) from the first Drop tick on: with
+    walk_push_accel the foot swings again, once per step (it then drops when the push is
+    over); with the rule off it lands where it was sent."""
+    sm = machine(walk_push_accel=push_accel)
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    ref = np.array([0.1, 0.0, 0.0])
+    t, targets, seen, t_drop, side = 0.0, None, [], None, 0.0
+    while t < 2.0 and "Settle" not in seen:
+        inp = gait_inputs(
+            t, left, right, ref, cop=push_cop(targets, left, right), cmd=(0.1, 0.0, 0.0), name="icp"
+        )
+        if t_drop is not None:
+            vy = side * 4.0 * min(t - t_drop, 0.1)
+            inp = dataclasses.replace(
+                inp, com_velocity=np.array([0.0, vy, 0.0]), cop=np.array([0.02, 0.0, 0.0])
+            )
+        targets = sm.update(inp)
+        if targets.state is GaitState.DROP and t_drop is None:
+            t_drop = t
+            side = 1.0 if targets.swing_foot is Foot.LEFT else -1.0
+        note_state(seen, targets)
+        left, right = scripted_feet(targets)
+        t += DT
+    after = seen[seen.index("Drop") :]
+    assert after == (["Drop", "Swing", "Drop", "Settle"] if push_accel else ["Drop", "Settle"])
+
+
 def test_config_file_loads_into_parameters():
     """config/gait.yaml (ROS 2 parameter file) maps onto GaitParameters."""
     p = GaitParameters.from_yaml(CONFIG)
@@ -997,10 +1084,8 @@ def test_a_walking_foot_pushed_outward_as_it_drops_swings_again_once(distance, s
             move = {"out": (0.0, side), "in": (0.0, -side), "ahead": (1.0, 0.0)}[shift]
             ref = ref + 0.08 * np.array([*move, 0.0])
             jumps += 1
-        if not seen or seen[-1] != targets.state_name:
-            seen.append(targets.state_name)
-        left = foot_from_pose(targets.left_foot.position, targets.left_foot.rotation)
-        right = foot_from_pose(targets.right_foot.position, targets.right_foot.rotation)
+        note_state(seen, targets)
+        left, right = scripted_feet(targets)
         t += DT
     after = seen[seen.index("Drop") :]
     assert after == (["Drop", "Swing", "Drop", "Settle"] if reswings else ["Drop", "Settle"])
