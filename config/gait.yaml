@@ -47,6 +47,7 @@ gait_node:
     walk_pushed_out_distance: 0.0  # m, walking: Drop -> Swing once per step when the tracking point moved this far outward from the Drop target (0 = off; 0.03: late 10.5 N·s cells 38/38 -> 40/42 of 48, grids 363 -> 357/384)
     walk_push_accel: 2.5        # m/s^2, walking: a COM acceleration the LIPM does not explain (a - g/h (c - p)) this large towards the swing foot's side = a push: the foot does not drop yet, a dropping one swings again once per step (0 = off; ICP walker's 10.5 N·s cells pushed 0 / 0.03 / 0.06 s into the swing 24/23/21 -> 24/24/23)
     push_observer_time_constant: 0.01  # s, low-pass on that observer's COM acceleration
+    walk_hover_landing: 0.02    # s, walking: a dropping foot still within hover_height of the ground this long after its Drop spline counts as landed (0 = off: waits for contact or drop_timeout; SFPE walker's 10.5 N·s cells from the Swing entry 20 -> 22/24)
     drop_duration: 0.08         # s
     swing_speed: 1.5            # m/s
     walk_inward_swing_speed: 1.0  # m/s, walking: a swing towards the stance foot's side moves across the heading at most this fast on average (0 = no bound; 10.5 N·s mid-swing cells 40 -> 43/48)
@@ -86,7 +87,7 @@ gait_node:
     crossing_margin: 0.02       # m
     ground_height: 0.0          # m
     step_margin: 0.01           # m, S this far outside the support polygon needs a step
-    hover_height: 0.01          # m, standing: a foot this close to the ground counts for that polygon (grid 120 -> 132/144)
+    hover_height: 0.01          # m, standing: a foot this close to the ground counts for that polygon (grid 120 -> 132/144); walking: see walk_hover_landing
     walk_bounce_height: 0.01    # m, walking: the foot that landed last, this close to the ground, bounced (not chosen again for being in the air)
 
 # ---- node only (balance_estimators/nodes/gait_node.py) ---------------------------------

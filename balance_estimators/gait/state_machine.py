@@ -409,6 +409,14 @@ class GaitParameters:
             foot up while the robot fell sideways without a push and lost 13 of the 48 target
             cells.
         push_observer_time_constant: low-pass on that observer's COM acceleration [s].
+        walk_hover_landing: walking, a dropping foot that is still within ``hover_height`` of
+            the ground this long after its Drop spline has run counts as landed [s] (0 = off:
+            it waits for ground contact or ``drop_timeout``). A foot put down where it is
+            (the wrong foot, failure mode 2) while the robot leans on the other one touches
+            the ground without loading it: traced, 10.5 N·s from 315° in a steady right
+            swing (SFPE walker), it hovered 2-3 mm up for the whole 0.4 s drop timeout,
+            twice, while the COM drifted out, and the robot fell. The SFPE walker's 10.5 N·s
+            cells pushed from the Swing entry 20 -> 22 of 24.
         lift_duration, drop_duration: spline durations [s].
         swing_speed: horizontal swing speed used to size the Swing spline [m/s].
         walk_inward_swing_speed: walking, the Swing spline also lasts at least the foot's
@@ -537,6 +545,7 @@ class GaitParameters:
     walk_pushed_out_distance: float = 0.0
     walk_push_accel: float = 2.5
     push_observer_time_constant: float = 0.01
+    walk_hover_landing: float = 0.02
     lift_duration: float = 0.08
     drop_duration: float = 0.08
     swing_speed: float = 1.5
@@ -604,6 +613,7 @@ class GaitParameters:
             "walk_pushed_out_distance",
             "walk_push_accel",
             "push_observer_time_constant",
+            "walk_hover_landing",
         ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
@@ -1392,7 +1402,7 @@ class GaitStateMachine:
                 self._drop(F, t, tp)
             return
         if state is GaitState.DROP:
-            if tr.ground_contact(F, tin):
+            if tr.ground_contact(F, tin) or self._hover_landed(inp, tin, F, elapsed):
                 self._land(inp, F, t)
             elif (
                 stepping
@@ -1642,6 +1652,18 @@ class GaitStateMachine:
         if d <= 0.0 or self._pushed_out or target is None or not tr.walking(tin):
             return False
         return not inp.foot(F).in_contact and self._outward(F, tp - target) > d
+
+    def _hover_landed(
+        self, inp: GaitInputs, tin: tr.TransitionInputs, F: Foot, elapsed: float
+    ) -> bool:
+        """Walking Drop: F has hovered within ``hover_height`` of the ground for
+        ``walk_hover_landing`` after its Drop spline (``drop_duration``)."""
+        p = self.params
+        wait = p.walk_hover_landing
+        if wait <= 0.0 or not tr.walking(tin) or elapsed < p.drop_duration + wait:
+            return False
+        ground = p.transitions.ground_height
+        return inp.foot(F).clearance(ground) <= p.transitions.hover_height
 
     def _pushed_outward(self, tin: tr.TransitionInputs, F: Foot) -> bool:
         """Walking, the observed push (`PushObserver`) accelerates the COM towards F's side

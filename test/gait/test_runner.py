@@ -7,6 +7,7 @@ an impulse J gives the COM Δv = J / m.
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -386,6 +387,28 @@ def test_a_walking_push_late_in_the_swing_holds_the_foot_up_until_it_lands_outsi
         sim, 1.0, (0.0, 105.0, 0.0), "any", 4.0, {"walk_push_accel": push_accel}, delay=0.06
     )
     assert_left_catch(r, caught=push_accel > 0.0, outside=0.15)
+
+
+@pytest.mark.parametrize("hover_landing", [0.02, 0.0])
+def test_a_walking_foot_put_down_beside_a_leaning_robot_lands_without_loading(sim, hover_landing):
+    """A target cell of the SFPE walker: 10.5 N·s from 315° (forward and to the right) in a
+    steady right swing after 3 s. After the catch the right foot, which cannot step across,
+    is put down where it is while the robot leans on the left foot: it touches the ground
+    without loading it. With walk_hover_landing (0.02 s) it counts as landed once its Drop
+    spline has run and the walk goes on. Without it (0) that Drop waited for the 0.4 s drop
+    timeout, twice, while the COM drifted out, and the robot fell (measured 2026-12-25: at
+    5.0 s)."""
+    J = 105.0 / math.sqrt(2.0)
+    r = walk_pushed_mid_swing(
+        sim,
+        3.0,
+        (J, -J, 0.0),
+        "right",
+        8.0,
+        {"walk_reference": "sfpe", "walk_hover_landing": hover_landing},
+        reference="sfpe",
+    )
+    assert r.survived == (hover_landing > 0.0), f"fell at {r.fell_at} s"
 
 
 @pytest.mark.parametrize("direction", [90.0, 270.0])

@@ -910,6 +910,39 @@ def test_a_walking_foot_pushed_outward_as_it_drops_swings_again_once_seen_by_the
     assert after == (["Drop", "Swing", "Drop", "Settle"] if push_accel else ["Drop", "Settle"])
 
 
+@pytest.mark.parametrize(
+    ("wait", "height", "lands_after"),
+    [
+        (0.02, 0.005, 0.10),  # hovering: landed drop_duration (0.08) + 0.02 s into Drop
+        (0.0, 0.005, 0.40),  # the rule off: drop_timeout
+        (0.02, 0.02, 0.40),  # 2 cm up is not hovering (hover_height 1 cm)
+    ],
+)
+def test_a_walking_foot_that_hovers_as_it_drops_counts_as_landed(wait, height, lands_after):
+    """walk_hover_landing: the dropping foot never loads the ground (the robot leans on the
+    other one) and stays `height` above it. Within hover_height it counts as landed once the
+    Drop spline has run and walk_hover_landing has passed; else only at drop_timeout."""
+    sm = machine(walk_hover_landing=wait)
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    ref = np.array([0.1, 0.0, 0.0])
+    t, targets, entered = 0.0, None, {}
+    while t < 3.0 and GaitState.SETTLE not in entered:
+        cop = push_cop(targets, left, right)
+        targets = sm.update(
+            gait_inputs(t, left, right, ref, cop=cop, cmd=(0.1, 0.0, 0.0), name="icp")
+        )
+        entered.setdefault(targets.state, t)
+        left, right = scripted_feet(targets)
+        if targets.state is GaitState.DROP:
+            swung = targets.swing_foot
+            pose = (targets.left_foot if swung is Foot.LEFT else targets.right_foot).position
+            hovering = make_foot(pose[0], pose[1], 0.05 + height, in_contact=False)
+            left, right = (hovering, right) if swung is Foot.LEFT else (left, hovering)
+        t += DT
+    in_drop = entered[GaitState.SETTLE] - entered[GaitState.DROP]
+    assert lands_after - 1e-9 <= in_drop < lands_after + 2 * DT
+
+
 def test_config_file_loads_into_parameters():
     """config/gait.yaml (ROS 2 parameter file) maps onto GaitParameters."""
     p = GaitParameters.from_yaml(CONFIG)
