@@ -45,8 +45,11 @@ after each step); (2) pushed in Lift/Swing: the swing spline is re-planned whene
 tracking point moves by ``retarget_distance``, a point across the stance foot puts the raised
 foot down (``wrong_foot``), and a swing foot that touches the ground lands (Settle) so a new
 round starts; (3) Drop → Swing when the tracking point moved ``pushed_away_distance`` away
-(walking, optionally also once per step when it moved ``walk_pushed_out_distance`` outward).
-Additions: Push times out after ``push_timeout`` (the COP need not reach the stance foot
+(walking, optionally also once per step when it moved ``walk_pushed_out_distance`` outward,
+and once per step when the push observer (`push_observer.PushObserver`) sees a push towards
+the swing foot's side above ``walk_push_accel``, which also keeps a walking swing from
+dropping while it lasts). Additions: a walking foot put down beside a leaning robot that
+hovers within ``hover_height`` counts as landed after ``walk_hover_landing``; Push times out after ``push_timeout`` (the COP need not reach the stance foot
 when the robot is already falling), Settle ends early when a new step is needed.
 
 Realigning (an addition): a recovery step leaves the feet staggered or wide. Standing at rest
