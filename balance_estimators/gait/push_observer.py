@@ -67,8 +67,9 @@ class PushObserver:
         self, time: float, com: ArrayLike, com_velocity: ArrayLike, cop: ArrayLike | None
     ) -> FloatArray:
         """Take one sample (time [s], COM [m], COM velocity [m/s], COP [m] or None) and
-        return a_ext. A sample not later than the previous one, a non-finite one, a COM
-        below the ground or a missing COP give zero without disturbing the filter."""
+        return a_ext. A sample not later than the previous one is ignored (the last a_ext is
+        returned again); a non-finite sample, a COM below the ground or a missing COP give
+        zero (the non-finite sample without touching the filter)."""
         v = np.asarray(com_velocity, dtype=float)
         c = np.asarray(com, dtype=float)
         if not (np.all(np.isfinite(v)) and np.all(np.isfinite(c)) and math.isfinite(time)):

@@ -86,11 +86,10 @@ class TransitionParameters:
             the biped unloads the far foot at once; stepping with that foot was then forced
             (it is the one in the air) although leaning would have caught the push — with the
             momentum QP, 45° pushes of 14 N·s fell with a step and survived without one.
-            Walking, a dropping foot this close counts as landed after
-            ``GaitParameters.walk_hover_landing``.
             Standing full grid (16 directions × 8–16 N·s): 120 → 132 of 144 survived with
             0.01 m (130 with 0.005); while walking it cost the sweep 6.4 → 4.8 s, so it is
-            off there.
+            off there for the polygon. Walking, it is used for one thing: a dropping foot
+            this close counts as landed after ``GaitParameters.walk_hover_landing``.
         walk_bounce_height: walking, a foot that landed last and is out of contact at most
             this high above the ground has bounced off; it is not chosen to step again just
             because it is the one in the air (TakeStep decides) [m] (0 = off). At 0.33–0.35
