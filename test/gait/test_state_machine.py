@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
 from pathlib import Path
 
 import numpy as np
@@ -876,7 +877,13 @@ def test_a_walking_swing_pushed_outward_drops_only_once_the_push_is_over(
         left, right = scripted_feet(targets)
         t += DT
     in_swing = entered[GaitState.DROP] - entered[GaitState.SWING]
-    assert drops_after - 1e-9 <= in_swing < drops_after + 2 * DT
+    if drops_after > sm.params.walk_min_swing_time:
+        # held: after the push the observer's low-pass (τ) decays by τ / (τ + DT) a tick;
+        # the foot drops on the first tick it reads below walk_push_accel
+        tau, limit = sm.params.push_observer_time_constant, sm.params.walk_push_accel
+        ticks = math.ceil(math.log(push / limit) / math.log((tau + DT) / tau))
+        drops_after += ticks * DT
+    assert in_swing == pytest.approx(drops_after, abs=1e-6)
 
 
 @pytest.mark.parametrize("push_accel", [2.5, 0.0])
