@@ -18,7 +18,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from balance_estimators.errors import StateError
 
-__all__ = ["CentroidalState", "centroidal_core", "centroidal_state", "point_mass_state"]
+__all__ = [
+    "CentroidalState",
+    "centroidal_core",
+    "centroidal_momentum_state",
+    "centroidal_state",
+    "point_mass_state",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -84,6 +90,24 @@ def centroidal_state(
     inertia = np.array(data.Ig.inertia, dtype=float)
     v_c, k_c, w_c = centroidal_core(mass, data.hg.vector, inertia)
     return CentroidalState(mass, np.array(data.com[0], dtype=float), v_c, k_c, inertia, w_c)
+
+
+def centroidal_momentum_state(
+    model: pin.Model, data: pin.Data, q: ArrayLike, v: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(C, v_C, k_C / m) from ``pin.computeCentroidalMomentum`` (as fast as
+    ``pin.centerOfMass``); k_C / m is the centroidal angular momentum per unit mass [m²/s].
+    No input checks (what the gait measures each tick: NaN in, NaN out); ``data`` is
+    overwritten."""
+    hg = pin.computeCentroidalMomentum(
+        model, data, np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+    )
+    mass = float(data.mass[0])
+    return (
+        np.array(data.com[0], dtype=float),
+        np.array(hg.linear, dtype=float) / mass,
+        np.array(hg.angular, dtype=float) / mass,
+    )
 
 
 @njit(cache=True)

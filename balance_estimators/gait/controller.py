@@ -16,9 +16,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from balance_estimators.centroidal import centroidal_momentum_state
 from balance_estimators.control.momentum_qp import QpParameters
 from balance_estimators.control.whole_body_ik import IkParameters, IkResult
 from balance_estimators.gait.feet import Foot, FootState
@@ -129,12 +129,12 @@ class BalanceController:
         qa = np.asarray(q, dtype=float)
         va = np.asarray(v, dtype=float)
         left, right = self.measure_feet(qa, contacts)
-        com = np.asarray(pin.centerOfMass(self.robot.model, self.data, qa, va), dtype=float).copy()
-        com_v = np.asarray(self.data.vcom[0], dtype=float).copy()
+        com, com_v, spin = centroidal_momentum_state(self.robot.model, self.data, qa, va)
         inp = GaitInputs(
             time=float(t),
             com=com,
             com_velocity=com_v,
+            specific_angular_momentum=spin,
             left=left,
             right=right,
             cop=None if cop is None else np.asarray(cop, dtype=float),

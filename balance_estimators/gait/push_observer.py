@@ -1,20 +1,30 @@
-"""The horizontal push on the robot, observed as the COM acceleration the LIPM does not explain.
+"""The horizontal push on the robot, observed as the COM acceleration the robot's own contact
+forces do not explain.
 
-The LIPM behind the ICP (thesis section 2.2, eq. 2.9: the COM at a fixed height h, moved by a
-horizontal force proportional to its distance from the COP p) gives the horizontal COM
-acceleration (g / h)(c − p). Whatever else accelerates the COM horizontally is an external
-force per unit mass:
+Centroidal dynamics with one contact wrench at the COP p (no moment about a horizontal axis
+there): m c̈ = f + f_ext − m g ẑ and k̇_G = (p − c) × f (+ the external force's moment about
+the COM). With f_z = m (c̈_z + g), h = c_z − ground height and k the centroidal angular
+momentum per unit mass (k_G / m, m²/s), the horizontal part of f follows from k̇_G's
+horizontal part, and whatever else accelerates the COM is an external force per unit mass:
 
-    a_ext = c̈_xy − (g / h)(c − p)_xy,   h = c_z − ground height,
+    a_ext = c̈_xy − (c̈_z + g)(c − p)_xy / h + (k̇ × ẑ)_xy / h,
 
-with c̈ the low-pass filtered difference of the measured COM velocity. The gait uses it to
-tell a push in a walking swing from the walk's own motion (`GaitParameters.walk_push_accel`):
-a push is a step change of a_ext for its duration, while the LIPM's own fall, however fast,
-is explained by c − p. The model has no flywheel, so the rate of change of the centroidal
-angular momentum (hip strategy) and the vertical acceleration show up in a_ext too; measured
-on the biped walking at 0.1 and 0.3 m/s without a push, its component across the heading in
-single support stays within 1.5-1.7 m/s² (99th percentile; 2.1 at most), against 3-4.5 m/s²
-during a 10.5 N·s, 0.1 s push on the 30 kg robot (3.5 m/s² applied).
+c̈ and k̇ the low-pass filtered differences of the measured COM velocity and k. Without the
+angular momentum it falls back to the LIPM behind the ICP (thesis section 2.2, eq. 2.9: fixed
+height, no flywheel), a_ext = c̈_xy − (g / h)(c − p)_xy, in which the hip strategy's angular
+momentum rate and the COM's vertical acceleration show up as pushes too.
+
+The gait uses it to tell a push in a walking swing from the walk's own motion
+(`GaitParameters.walk_push_accel`): a push is a step change of a_ext for its duration, while
+the robot's own fall, however fast, is explained by its contact force. A push above the COM
+(at height d over it) also turns the body: its moment enters k̇ and the reading is about
+(1 + d / h) f_ext / m (measured on the biped pushed at the torso centre: 1.45-1.55 × the
+applied force per mass). Measured on the biped walking at 0.1, 0.2 and 0.3 m/s without a
+push, in single support: the full form reads at most 0.4-0.75 m/s² across the heading
+towards the swing foot (1.4-1.6 m/s² in magnitude), the LIPM form 0.8-1.5 (5-6 in magnitude,
+mostly along the heading); a 10.5 N·s, 0.1 s push on the 30 kg robot (3.5 m/s² applied)
+reads 5.4 m/s² from the side (LIPM 4.0), and from 45° 3.6 across the heading (LIPM 2.3),
+within 0.02 s of its start (LIPM: 0.05 s).
 """
 
 from __future__ import annotations
@@ -56,6 +66,8 @@ class PushObserver:
         self._t: float | None = None
         self._v: FloatArray | None = None
         self._accel = np.zeros(3)
+        self._k: FloatArray | None = None
+        self._k_rate = np.zeros(3)
         self._external = np.zeros(3)
 
     @property
@@ -64,31 +76,50 @@ class PushObserver:
         return self._external.copy()
 
     def update(
-        self, time: float, com: ArrayLike, com_velocity: ArrayLike, cop: ArrayLike | None
+        self,
+        time: float,
+        com: ArrayLike,
+        com_velocity: ArrayLike,
+        cop: ArrayLike | None,
+        angular_momentum: ArrayLike | None = None,
     ) -> FloatArray:
-        """Take one sample (time [s], COM [m], COM velocity [m/s], COP [m] or None) and
-        return a_ext. A sample not later than the previous one is ignored (the last a_ext is
-        returned again); a non-finite sample, a COM below the ground or a missing COP give
-        zero (the non-finite sample without touching the filter)."""
+        """Take one sample (time [s], COM [m], COM velocity [m/s], COP [m] or None, the
+        centroidal angular momentum per unit mass k_G / m [m²/s] or None) and return a_ext.
+        A sample not later than the previous one is ignored (the last a_ext is returned
+        again); a non-finite sample, a COM below the ground or a missing COP give zero (the
+        non-finite sample without touching the filter). Without a (finite) angular momentum
+        the LIPM form of the module docstring is used, and the angular momentum's history
+        starts again with the next one."""
         v = np.asarray(com_velocity, dtype=float)
         c = np.asarray(com, dtype=float)
         if not (np.all(np.isfinite(v)) and np.all(np.isfinite(c)) and math.isfinite(time)):
             self._external = np.zeros(3)
             return self.external
+        k = None if angular_momentum is None else np.asarray(angular_momentum, dtype=float)
+        if k is not None and not np.all(np.isfinite(k)):
+            k = None
         if self._t is not None and self._v is not None and time > self._t:
             dt = time - self._t
-            a = (v - self._v) / dt
-            k = dt / (self.time_constant + dt)
-            self._accel = self._accel + k * (a - self._accel)
+            gain = dt / (self.time_constant + dt)
+            self._accel = self._accel + gain * ((v - self._v) / dt - self._accel)
+            if k is not None and self._k is not None:
+                self._k_rate = self._k_rate + gain * ((k - self._k) / dt - self._k_rate)
         elif self._t is not None and time <= self._t:
             return self.external  # a repeated or out-of-order sample: keep what we have
-        self._t, self._v = float(time), v.copy()
+        if k is None or self._k is None:
+            self._k_rate = np.zeros(3)  # no rate without two samples in a row
+        self._t, self._v, self._k = float(time), v.copy(), None if k is None else k.copy()
         h = float(c[2]) - self.ground_height
         p = None if cop is None else np.asarray(cop, dtype=float)
         if p is None or h <= 0.0 or not np.all(np.isfinite(p[:2])):
             self._external = np.zeros(3)
             return self.external
         ext = np.zeros(3)
-        ext[:2] = self._accel[:2] - (self.gravity / h) * (c[:2] - p[:2])
+        offset = c[:2] - p[:2]
+        if k is None:
+            ext[:2] = self._accel[:2] - (self.gravity / h) * offset
+        else:
+            spin = np.array([self._k_rate[1], -self._k_rate[0]])  # (k̇ × ẑ)_xy
+            ext[:2] = self._accel[:2] - ((self._accel[2] + self.gravity) * offset - spin) / h
         self._external = ext
         return self.external

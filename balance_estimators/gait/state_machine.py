@@ -153,6 +153,9 @@ class GaitInputs:
             COM velocity in the walking heading frame (the feet's mean heading at reset,
             turned by the yaw rate commanded since while walking; for a robot that starts
             facing +x it is the world frame until it turns) and the yaw rate of that heading.
+        specific_angular_momentum: the measured centroidal angular momentum per unit mass
+            k_G / m [m²/s] (world frame), for the push observer's full centroidal form
+            (`push_observer`); None: its LIPM form.
     """
 
     time: float
@@ -164,6 +167,7 @@ class GaitInputs:
     estimates: Mapping[str, ReferenceSample]
     cmd_vel: FloatArray = field(default_factory=lambda: np.zeros(3))
     walking_estimates: Mapping[str, ReferenceSample] | None = None
+    specific_angular_momentum: FloatArray | None = None
 
     def foot(self, foot: Foot) -> FootState:
         """The measured state of `foot` (LEFT or RIGHT)."""
@@ -396,8 +400,10 @@ class GaitParameters:
             SFPE-walker steps (the point drifts sideways while the swing leg moves): 45 /
             40 / 37 of 48, grids 360.
         walk_push_accel: walking, a push towards the swing foot's side is seen when the COM
-            acceleration the LIPM does not explain (`push_observer.PushObserver`, a_ext =
-            c̈ − (g/h)(c − p)) exceeds this across the heading, towards that side [m/s²]
+            acceleration the robot's contact force does not explain
+            (`push_observer.PushObserver`: a_ext = c̈ − ((c̈_z + g)(c − p) − k̇ × ẑ)/h with
+            the measured angular momentum per unit mass k, `GaitInputs`; without it the LIPM
+            form c̈ − (g/h)(c − p)) exceeds this across the heading, towards that side [m/s²]
             (0 = off). While it does, the swing foot does not drop (AtFPE waits; the swing
             follows the moving point) and a dropping foot swings again, once per step: the
             thesis's failure mode 3 (section 3.3.1, "pushed away in the F Drop state ...
@@ -407,11 +413,14 @@ class GaitParameters:
             right 0.03 or 0.06 s into the first (left) swing, the foot landed at the walking
             width (y 0.047) before S had moved, S left that sole on its outer side and the
             right foot could not step across it (fell); held up while pushed it lands at
-            y 0.22-0.23 and walks on. Unpushed single support stays below 1.5-1.7 m/s² (99th
-            percentile, walking 0.1 and 0.3 m/s), a 10.5 N·s / 0.1 s push on the 30 kg biped
-            reads 3-4.5 m/s²; an ICP-rate threshold instead (0.4 m/s outward) also held the
-            foot up while the robot fell sideways without a push and lost 13 of the 48 target
-            cells.
+            y 0.22-0.23 and walks on. Unpushed walking single support reads at most 0.4-0.75
+            m/s² towards the swing foot's side (0.1-0.3 m/s; the LIPM form 0.8-1.5); a push at
+            the torso reads about 1.5 × its force per mass (its moment turns the body):
+            10.5 N·s from the side 5.4, from 45° 3.6 across the heading (the LIPM form 4.0
+            and 2.3: with it the 45° push 0.06 s into the first swing went unseen and fell),
+            6 N·s from the side 3.1. An ICP-rate threshold instead (0.4 m/s outward) also held
+            the foot up while the robot fell sideways without a push and lost 13 of the 48
+            target cells.
         push_observer_time_constant: low-pass on that observer's COM acceleration [s].
         walk_hover_landing: walking, a dropping foot that is still within ``hover_height`` of
             the ground this long after its Drop spline has run counts as landed [s] (0 = off:
@@ -1054,7 +1063,9 @@ class GaitStateMachine:
             self.reset(inp)
         p = self.params
         t = inp.time
-        self._push_observer.update(t, inp.com, inp.com_velocity, inp.cop)
+        self._push_observer.update(
+            t, inp.com, inp.com_velocity, inp.cop, inp.specific_angular_momentum
+        )
         dt = max(t - self._t_last, 0.0)
         self._t_last = t
         inp, clipped = self._command_in_world(inp, dt)

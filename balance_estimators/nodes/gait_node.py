@@ -127,7 +127,6 @@ def gait_parameters(values: dict[str, Any]) -> GaitParameters:
 def make_node() -> Any:
     """Build the node (rclpy imported here, after the set-up check)."""
     import numpy as np
-    import pinocchio as pin
     from balance_msgs.msg import BalanceEstimate, GaitTargets
     from geometry_msgs.msg import Twist
     from rcl_interfaces.msg import SetParametersResult
@@ -136,6 +135,7 @@ def make_node() -> Any:
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     from balance_estimators.bags.convert import gait_targets_msg
+    from balance_estimators.centroidal import centroidal_momentum_state
     from balance_estimators.errors import ConfigError, StateError
     from balance_estimators.gait.state_machine import FootGeometry, GaitInputs, GaitStateMachine
     from balance_estimators.gait.tracking import WholeBodyTracker
@@ -338,13 +338,13 @@ def make_node() -> Any:
             self.last_tick = stamp
             left, right = self.kinematics.measure_feet(state.q, contacts)
             model, data = self.robot.model, self.data
-            com = np.asarray(pin.centerOfMass(model, data, state.q, state.v), dtype=float).copy()
-            com_v = np.asarray(data.vcom[0], dtype=float).copy()
+            com, com_v, spin = centroidal_momentum_state(model, data, state.q, state.v)
             targets = self.machine.update(
                 GaitInputs(
                     time=stamp * 1e-9,
                     com=com,
                     com_velocity=com_v,
+                    specific_angular_momentum=spin,
                     left=left,
                     right=right,
                     cop=cop,

@@ -9,7 +9,11 @@ import numpy as np
 import pytest
 from estimator_states import random_mujoco_state
 
-from balance_estimators.centroidal import centroidal_state, point_mass_state
+from balance_estimators.centroidal import (
+    centroidal_momentum_state,
+    centroidal_state,
+    point_mass_state,
+)
 from balance_estimators.robot import load_robot, mujoco_to_pinocchio
 
 
@@ -34,11 +38,20 @@ def _compare_with_mujoco(path: Path, n: int, seed: int) -> float:
             float(np.abs(c.angular_momentum - md.subtree_angmom[root]).max()),
         )
         np.testing.assert_allclose(c.inertia @ c.average_angular_velocity, c.angular_momentum)
+        # the gait's per-tick measurement (pin.computeCentroidalMomentum): the same, k per mass
+        com, com_v, spin = centroidal_momentum_state(robot.model, data, s.q, s.v)
+        worst = max(
+            worst,
+            float(np.abs(com - md.subtree_com[root]).max()),
+            float(np.abs(com_v - md.subtree_linvel[root]).max()),
+            float(np.abs(spin * c.mass - md.subtree_angmom[root]).max()),
+        )
     return worst
 
 
 def test_small_model_matches_mujoco(small_mjcf: Path) -> None:
-    """COM, COM velocity and k_C equal MuJoCo's subtree_com/linvel/angmom to 1e-9 (small model)."""
+    """COM, COM velocity and k_C (both centroidal_state and centroidal_momentum_state) equal
+    MuJoCo's subtree_com/linvel/angmom to 1e-9 (small model)."""
     assert _compare_with_mujoco(small_mjcf, 20, 0) < 1e-9
 
 

@@ -389,6 +389,24 @@ def test_a_walking_push_late_in_the_swing_holds_the_foot_up_until_it_lands_outsi
     assert_left_catch(r, caught=push_accel > 0.0, outside=0.15)
 
 
+@pytest.mark.parametrize("push_accel", [2.5, 0.0])
+def test_a_diagonal_walking_push_late_in_the_swing_is_seen_as_a_push(sim, push_accel):
+    """The ICP walker's last failing target cell: walking at 0.1 m/s, 10.5 N·s from 45°
+    (forwards and to the left) 0.06 s after the first Swing entry (the left foot's). Across
+    the heading that push is 105 N · sin 45° / 30 kg = 2.47 m/s²; the push observer with the
+    measured angular momentum reads about 3.6 (the push at the torso also turns the body) as
+    the foot drops, the foot swings again, lands outside (y 0.19 m, measured 2026-12-25) and
+    the walk goes on. Without the rule it lands at the walking width (y 0.046), the right
+    foot is put down beside it as the wrong foot, the left one cannot lift with the COM over
+    it, and the robot falls (at 2.45 s; the LIPM form of the observer read 2.3 and missed
+    the push the same way)."""
+    f = 105.0 * math.sqrt(0.5)
+    r = walk_pushed_mid_swing(
+        sim, 1.0, (f, f, 0.0), "any", 4.0, {"walk_push_accel": push_accel}, delay=0.06
+    )
+    assert_left_catch(r, caught=push_accel > 0.0, outside=0.15)
+
+
 @pytest.mark.parametrize("hover_landing", [0.02, 0.0])
 def test_a_walking_foot_put_down_beside_a_leaning_robot_lands_without_loading(sim, hover_landing):
     """A target cell of the SFPE walker: 10.5 N·s from 315° (forward and to the right) in a
