@@ -46,6 +46,7 @@ gait_node:
     walk_quick_settle: true     # walking: Settle ends as soon as a step is needed (no settle_duration)
     walk_pushed_out_distance: 0.0  # m, walking: Drop -> Swing once per step when the tracking point moved this far outward from the Drop target (0 = off; 0.03: late 10.5 N·s cells 38/38 -> 40/42 of 48, grids 363 -> 357/384)
     walk_push_accel: 2.5        # m/s^2, walking: a COM acceleration the contact force does not explain (centroidal: a - ((a_z + g)(c - p) - kdot x z)/h) this large towards the swing foot's side = a push: the foot does not drop yet, a dropping one swings again once per step (0 = off; unpushed walking reads <= 0.75, 10.5 N·s at the torso from 45° 3.6; ICP walker's 10.5 N·s cells pushed 0 / 0.03 / 0.06 s into the swing 24/23/21 -> 24/24/24)
+    walk_push_hold: 0.06        # s, walking: a foot swung again from Drop for an observed push stays up this long after the push reads below walk_push_accel (0 = only while it reads above; the SFPE moves out only after a sideways push; SFPE walker's 10.5 N·s cells pushed 0.06 s late 19 -> 21 of 24)
     push_observer_time_constant: 0.01  # s, low-pass on that observer's COM acceleration
     walk_hover_landing: 0.02    # s, walking: a dropping foot still within hover_height of the ground this long after its Drop spline counts as landed (0 = off: waits for contact or drop_timeout; SFPE walker's 10.5 N·s cells from the Swing entry 20 -> 22/24)
     drop_duration: 0.08         # s

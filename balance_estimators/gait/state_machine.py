@@ -48,7 +48,7 @@ round starts; (3) Drop → Swing when the tracking point moved ``pushed_away_dis
 (walking, optionally also once per step when it moved ``walk_pushed_out_distance`` outward,
 and once per step when the push observer (`push_observer.PushObserver`) sees a push towards
 the swing foot's side above ``walk_push_accel``, which also keeps a walking swing from
-dropping while it lasts). Additions: a walking foot put down beside a leaning robot that
+dropping while it lasts, and a re-swung one ``walk_push_hold`` longer). Additions: a walking foot put down beside a leaning robot that
 hovers within ``hover_height`` counts as landed after ``walk_hover_landing``; Push times out
 after ``push_timeout`` (the COP need not reach the stance foot when the robot is already
 falling), Settle ends early when a new step is needed.
@@ -421,6 +421,16 @@ class GaitParameters:
             6 N·s from the side 3.1. An ICP-rate threshold instead (0.4 m/s outward) also held
             the foot up while the robot fell sideways without a push and lost 13 of the 48
             target cells.
+        walk_push_hold: walking, a foot that swung again from Drop for an observed push
+            (once per step) stays up this long after the observer last read the push above
+            ``walk_push_accel`` [s] (0 = only while it reads it), following the moving
+            point. The SFPE stays near the COM's y through a sideways push in single support
+            and moves out only once the push is over: dropped at once, the SFPE walker's foot
+            landed at the walking width (10.5 N·s from 45° / 315° 0.06 s into a steady left /
+            right swing, fell). 0.06 s: the 48 target cells pushed 0.06 s late 43 -> 45 (SFPE
+            walker 19 -> 21, ICP walker 24 of 24 either way), from the entry and 0.03 s late
+            unchanged; holding every pushed swing this long, not only a re-swung one, cost
+            two cells from the entry.
         push_observer_time_constant: low-pass on that observer's COM acceleration [s].
         walk_hover_landing: walking, a dropping foot that is still within ``hover_height`` of
             the ground this long after its Drop spline has run counts as landed [s] (0 = off:
@@ -557,6 +567,7 @@ class GaitParameters:
     walk_keep_push_foot: bool = True
     walk_pushed_out_distance: float = 0.0
     walk_push_accel: float = 2.5
+    walk_push_hold: float = 0.06
     push_observer_time_constant: float = 0.01
     walk_hover_landing: float = 0.02
     lift_duration: float = 0.08
@@ -625,6 +636,7 @@ class GaitParameters:
             "walk_inward_swing_speed",
             "walk_pushed_out_distance",
             "walk_push_accel",
+            "walk_push_hold",
             "push_observer_time_constant",
             "walk_hover_landing",
         ):
@@ -783,6 +795,7 @@ class GaitStateMachine:
         self._turning = False  # turning on the spot: turn steps until the feet face the heading
         self._turn_centre = np.zeros(3)  # the support centre when the turn started
         self._turn_step = False  # the step under way is a turn step
+        self._push_seen: dict[Foot, float] = {}
         self._pushed_out = False  # this walking step was re-swung from Drop (pushed out)
         self._push_observer = PushObserver(
             params.push_observer_time_constant, params.transitions.ground_height
@@ -918,6 +931,7 @@ class GaitStateMachine:
         self._rest_since = None
         self._pushed_out = False
         self._push_observer.reset()
+        self._push_seen = {}
         self.steps_taken = 0
         self.footsteps = []
         self.landing_errors = []
@@ -1066,6 +1080,10 @@ class GaitStateMachine:
         self._push_observer.update(
             t, inp.com, inp.com_velocity, inp.cop, inp.specific_angular_momentum
         )
+        if p.walk_push_accel > 0.0:
+            for G in (Foot.LEFT, Foot.RIGHT):
+                if self._outward(G, self._push_observer.external) > p.walk_push_accel:
+                    self._push_seen[G] = t
         dt = max(t - self._t_last, 0.0)
         self._t_last = t
         inp, clipped = self._command_in_world(inp, dt)
@@ -1682,11 +1700,13 @@ class GaitStateMachine:
 
     def _pushed_outward(self, tin: tr.TransitionInputs, F: Foot) -> bool:
         """Walking, the observed push (`PushObserver`) accelerates the COM towards F's side
-        across the heading by more than ``walk_push_accel``."""
+        across the heading by more than ``walk_push_accel`` (after a re-swing from Drop: did
+        so within the last ``walk_push_hold``)."""
         limit = self.params.walk_push_accel
         if limit <= 0.0 or not tr.walking(tin):
             return False
-        return self._outward(F, self._push_observer.external) > limit
+        hold = self.params.walk_push_hold if self._pushed_out else 0.0
+        return self._t_last - self._push_seen.get(F, -1e9) <= hold + 1e-9
 
     def _drop(self, F: Foot, t: float, target: FloatArray) -> None:
         self._plan_swing(F, t, target, -self.params.press_depth, self.params.drop_duration)

@@ -407,6 +407,28 @@ def test_a_diagonal_walking_push_late_in_the_swing_is_seen_as_a_push(sim, push_a
     assert_left_catch(r, caught=push_accel > 0.0, outside=0.15)
 
 
+@pytest.mark.parametrize("hold", [0.06, 0.0])
+def test_the_sfpe_walkers_foot_swung_again_for_a_push_waits_for_the_sfpe_to_move_out(sim, hold):
+    """A target cell of the SFPE walker: 10.5 N·s from 45° 0.06 s into a steady left swing
+    after 3 s. The observer sees the push as the foot drops and it swings again; the SFPE
+    stays near the COM's y while the push lasts. With walk_push_hold (0.06 s) the foot stays
+    up after the push, follows the SFPE out and lands outside (y 0.23 m, measured
+    2026-12-25); dropped as the push ended (0) it landed at the walking width (y 0.04) and
+    the robot fell (at 4.9 s)."""
+    f = 105.0 * math.sqrt(0.5)
+    r = walk_pushed_mid_swing(
+        sim,
+        3.0,
+        (f, f, 0.0),
+        "left",
+        5.5,
+        {"walk_reference": "sfpe", "walk_push_hold": hold},
+        delay=0.06,
+        reference="sfpe",
+    )
+    assert_left_catch(r, caught=hold > 0.0, outside=0.15)
+
+
 @pytest.mark.parametrize("hover_landing", [0.02, 0.0])
 def test_a_walking_foot_put_down_beside_a_leaning_robot_lands_without_loading(sim, hover_landing):
     """A target cell of the SFPE walker: 10.5 N·s from 315° (forward and to the right) in a

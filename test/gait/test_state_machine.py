@@ -917,6 +917,38 @@ def test_a_walking_foot_pushed_outward_as_it_drops_swings_again_once_seen_by_the
     assert after == (["Drop", "Swing", "Drop", "Settle"] if push_accel else ["Drop", "Settle"])
 
 
+@pytest.mark.parametrize("hold", [0.06, 0.0])
+def test_a_foot_swung_again_for_a_push_stays_up_walk_push_hold_after_it(hold):
+    """Pushed outward (4 m/s², COP under the COM) for 0.1 s from the first Drop tick: the
+    foot swings again (once per step) and drops walk_push_hold after the last tick on which
+    the observer read the push above walk_push_accel (the next tick with 0)."""
+    sm = machine(walk_push_hold=hold)
+    limit = sm.params.walk_push_accel
+    left, right = make_foot(0.0, 0.07), make_foot(0.0, -0.07)
+    ref = np.array([0.1, 0.0, 0.0])
+    t, targets, side, last_seen, drops, previous = 0.0, None, 0.0, None, [], None
+    while t < 2.0 and len(drops) < 2:
+        inp = gait_inputs(
+            t, left, right, ref, cop=push_cop(targets, left, right), cmd=(0.1, 0.0, 0.0), name="icp"
+        )
+        if drops:
+            vy = side * 4.0 * min(t - drops[0], 0.1)
+            inp = dataclasses.replace(
+                inp, com_velocity=np.array([0.0, vy, 0.0]), cop=np.array([0.02, 0.0, 0.0])
+            )
+        targets = sm.update(inp)
+        if targets.state is GaitState.DROP and previous is not GaitState.DROP:
+            drops.append(t)  # entered Drop
+            side = 1.0 if targets.swing_foot is Foot.LEFT else -1.0
+        previous = targets.state
+        if drops and side * sm._push_observer.external[1] > limit:
+            last_seen = t
+        left, right = scripted_feet(targets)
+        t += DT
+    assert len(drops) == 2 and last_seen is not None  # swung again, then dropped again
+    assert drops[1] - last_seen == pytest.approx(hold + DT, abs=1e-6)
+
+
 @pytest.mark.parametrize(
     ("wait", "height", "lands_after"),
     [
