@@ -48,10 +48,11 @@ round starts; (3) Drop → Swing when the tracking point moved ``pushed_away_dis
 (walking, optionally also once per step when it moved ``walk_pushed_out_distance`` outward,
 and once per step when the push observer (`push_observer.PushObserver`) sees a push towards
 the swing foot's side above ``walk_push_accel``, which also keeps a walking swing from
-dropping while it lasts, and a re-swung one ``walk_push_hold`` longer). Additions: a walking foot put down beside a leaning robot that
-hovers within ``hover_height`` counts as landed after ``walk_hover_landing``; Push times out
-after ``push_timeout`` (the COP need not reach the stance foot when the robot is already
-falling), Settle ends early when a new step is needed.
+dropping while it lasts, and a re-swung one ``walk_push_hold`` longer). Additions: a walking
+foot put down beside a leaning robot that hovers within ``hover_height`` counts as landed
+after ``walk_hover_landing``; Push times out after ``push_timeout`` (the COP need not reach
+the stance foot when the robot is already falling), Settle ends early when a new step is
+needed.
 
 Realigning (an addition): a recovery step leaves the feet staggered or wide. Standing at rest
 for ``realign_delay`` with one foot more than ``realign_distance`` off the stance measured at
