@@ -251,8 +251,9 @@ def run_node(
     ``executor`` (optional) builds the rclpy executor to spin instead, e.g.
     ``lambda: MultiThreadedExecutor(num_threads=4)`` for a node whose action runs long
     callbacks; it is called after ``rclpy.init``. Ctrl-C (SIGINT) and external shutdown end
-    the spin without a stack trace and return 0. A configuration error is printed as one
-    line and returns 2.
+    the spin without a stack trace and return 0, also when the KeyboardInterrupt lands in a
+    finalizer (see `_quiet_interrupts`). A configuration error is printed as one line and
+    returns 2.
     """
     require_ros(exe)
     import rclpy
@@ -261,6 +262,8 @@ def run_node(
     rclpy.init(args=list(args) if args is not None else sys.argv)
     node = None
     spinner = None
+    previous_hook = sys.unraisablehook
+    sys.unraisablehook = _quiet_interrupts(previous_hook)
     try:
         # The executor first: a node logs "up" when built, and Ctrl-C right after that must
         # not meet an executor under construction (its __del__ then prints a traceback).
@@ -278,6 +281,15 @@ def run_node(
     except ConfigError as exc:
         print(f"{exe}: configuration error: {exc}", file=sys.stderr)
         return 2
+    except Exception:
+        # Ctrl-C whose KeyboardInterrupt Python swallowed in a finalizer: rclpy's handler had
+        # already shut the context down, so the spin went on and failed on it ("failed to
+        # initialize wait set: the given context is not valid", sim_bridge under load in a
+        # fresh-clone CI, 2026-12-25). That is the shutdown; an error raised while the
+        # context is still up is a real one.
+        if rclpy.ok():
+            raise
+        time.sleep(SIGINT_SETTLE)
     finally:
         # Shut the executor down before the context: otherwise its __del__ (at exit) destroys
         # a signal guard condition the context shutdown already invalidated and prints
@@ -289,7 +301,25 @@ def run_node(
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        sys.unraisablehook = previous_hook
     return 0
+
+
+def _quiet_interrupts(
+    previous: Callable[[Any], object],
+) -> Callable[[Any], None]:
+    """A ``sys.unraisablehook`` for `run_node`'s spin: a KeyboardInterrupt raised inside a
+    finalizer (Ctrl-C landing in a ``__del__``, e.g. rclpy's ``Future.__del__``) cannot reach
+    the spin loop, and Python would print it as "Exception ignored ... Traceback"; rclpy's
+    signal handler has shut the context down by then, which ends the spin. Other unraisable
+    exceptions go to `previous`."""
+
+    def hook(unraisable: Any) -> None:
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):
+            return
+        previous(unraisable)
+
+    return hook
 
 
 class EventsSpinner:

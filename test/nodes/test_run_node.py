@@ -1,0 +1,105 @@
+"""run_node's shutdown paths, in process with a real rclpy context and node.
+
+A Ctrl-C whose KeyboardInterrupt lands in a finalizer (``Future.__del__`` during a spin) is
+swallowed by Python and only printed; rclpy's signal handler has already shut the context
+down, so the spin goes on and fails on it. Seen once in a fresh-clone CI under load
+(sim_bridge: "failed to initialize wait set: the given context is not valid", exit 1). The
+fake executors below replay that sequence deterministically.
+"""
+
+from __future__ import annotations
+
+import gc
+
+import pytest
+
+from balance_estimators.nodes.common import run_node
+
+rclpy = pytest.importorskip("rclpy")
+
+
+class _InterruptedInFinalizer:
+    """An object whose finalizer raises KeyboardInterrupt, as a SIGINT landing there does."""
+
+    def __del__(self) -> None:
+        raise KeyboardInterrupt
+
+
+class _Spinner:
+    """A stand-in executor: ``spin`` runs `body` (the part of a spin under test)."""
+
+    def __init__(self, body) -> None:  # type: ignore[no-untyped-def]
+        self.body = body
+        self.nodes: list[object] = []
+        self.shut_down = False
+
+    def add_node(self, node: object) -> None:
+        self.nodes.append(node)
+
+    def spin(self) -> None:
+        self.body()
+
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        self.shut_down = True
+        return True
+
+
+def _node():  # type: ignore[no-untyped-def]
+    from rclpy.node import Node
+
+    return Node("run_node_probe")
+
+
+def test_ctrl_c_swallowed_in_a_finalizer_then_a_failing_spin_exits_0_quietly(capfd) -> None:
+    """The KeyboardInterrupt raised in a __del__ is not printed, and the spin's error on the
+    context the signal shut down ends the node with 0 and no traceback."""
+
+    def body() -> None:
+        _InterruptedInFinalizer()  # dropped at once: its __del__ raises
+        gc.collect()
+        rclpy.shutdown()  # what rclpy's SIGINT handler does
+        raise RuntimeError("failed to initialize wait set: the given context is not valid")
+
+    spinner = _Spinner(body)
+    assert run_node("probe", _node, args=[], executor=lambda: spinner) == 0
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "Exception ignored" not in err, err
+    assert spinner.shut_down and not rclpy.ok()
+
+
+def test_a_spin_error_while_the_context_is_up_is_raised() -> None:
+    """Not a shutdown: the error propagates (and the context is still shut down after)."""
+
+    def body() -> None:
+        raise RuntimeError("a real failure")
+
+    with pytest.raises(RuntimeError, match="a real failure"):
+        run_node("probe", _node, args=[], executor=lambda: _Spinner(body))
+    assert not rclpy.ok()
+
+
+def test_other_unraisable_exceptions_still_reach_the_previous_hook(monkeypatch) -> None:
+    """Only KeyboardInterrupt is kept quiet during the spin: a finalizer's other error goes to
+    the hook that was installed before (here a recorder), which is back in place after."""
+    import sys
+
+    seen: list[BaseException | None] = []
+
+    def recorder(unraisable) -> None:  # type: ignore[no-untyped-def]
+        seen.append(unraisable.exc_value)
+
+    monkeypatch.setattr(sys, "unraisablehook", recorder)
+
+    class _Broken:
+        def __del__(self) -> None:
+            raise ValueError("finalizer bug")
+
+    def body() -> None:
+        _InterruptedInFinalizer()
+        _Broken()
+        gc.collect()
+        rclpy.shutdown()
+
+    assert run_node("probe", _node, args=[], executor=lambda: _Spinner(body)) == 0
+    assert [type(e) for e in seen] == [ValueError]
+    assert sys.unraisablehook is recorder
