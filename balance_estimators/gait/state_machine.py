@@ -1078,12 +1078,12 @@ class GaitStateMachine:
             self.reset(inp)
         p = self.params
         t = inp.time
-        self._push_observer.update(
+        external = self._push_observer.update(
             t, inp.com, inp.com_velocity, inp.cop, inp.specific_angular_momentum
         )
         if p.walk_push_accel > 0.0:
             for G in (Foot.LEFT, Foot.RIGHT):
-                if self._outward(G, self._push_observer.external) > p.walk_push_accel:
+                if self._outward(G, external) > p.walk_push_accel:
                     self._push_seen[G] = t
         dt = max(t - self._t_last, 0.0)
         self._t_last = t
