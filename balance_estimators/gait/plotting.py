@@ -22,9 +22,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 if TYPE_CHECKING:
-    from balance_estimators.gait.runner import RunResult
+    from balance_estimators.gait.runner import RunResult, Scenario
 
-__all__ = ["plot_run"]
+__all__ = ["plot_run", "reference_label"]
 
 _POINT_STYLE = {
     "reference": ("tab:green", "-", 1.6),
@@ -35,6 +35,21 @@ _POINT_STYLE = {
 _FOOT_COLOR = {"left": "tab:purple", "right": "tab:brown"}
 
 
+def reference_label(scenario: Scenario) -> str:
+    """Legend label of the filtered stepping reference of a run of `scenario`: the reference,
+    and the walking one when the run walks on a different point (``walk_reference``)."""
+    from balance_estimators.gait.state_machine import GaitParameters
+
+    values = dict(scenario.gait)
+    values.setdefault("reference", scenario.reference)
+    params = GaitParameters.from_mapping(values)
+    label = f"reference (filtered {params.reference.upper()}"
+    walks = any(any(c != 0.0 for c in entry[1:]) for entry in scenario.cmd_vel)
+    if walks and params.walk_reference not in ("same", params.reference):
+        label += f"; walking {params.walk_reference.upper()}"
+    return label + ")"
+
+
 def plot_run(result: RunResult, path: Path, title: str = "") -> Path:
     """Write the figure of `result` to `path` (PNG) and return the path."""
     fig = plt.figure(figsize=(13, 6.5))
@@ -43,12 +58,13 @@ def plot_run(result: RunResult, path: Path, title: str = "") -> Path:
     ax_x = fig.add_subplot(grid[0, 1])
     ax_y = fig.add_subplot(grid[1, 1], sharex=ax_x)
     t = result.time
+    reference = reference_label(result.scenario)
     top.plot(result.com[:, 0], result.com[:, 1], "k-", lw=1.4, label="COM")
     for name, (color, style, lw) in _POINT_STYLE.items():
         p = result.points.get(name)
         if p is None or len(p) == 0:
             continue
-        label = "reference (filtered SFPE)" if name == "reference" else name.upper()
+        label = reference if name == "reference" else name.upper()
         top.plot(p[:, 0], p[:, 1], color=color, ls=style, lw=lw, label=label)
         for ax, k in ((ax_x, 0), (ax_y, 1)):
             ax.plot(t, p[:, k], color=color, ls=style, lw=lw)
