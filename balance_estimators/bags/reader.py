@@ -305,6 +305,8 @@ class BagReader:
         position = 0
 
         def add_channel(record: Channel) -> None:
+            if record.id in channels:  # known from the summary (ids are unique per file)
+                return
             schema = schemas.get(record.schema_id)
             msgtype = schema.name if schema is not None else ""
             where = f"{file} topic {record.topic!r}"
@@ -343,29 +345,32 @@ class BagReader:
                             if record.indexes
                             else None
                         )
-                        if fast is not None:
-                            batch = fast
-                        pos = len(data) if fast is not None else 0
-                        end = len(data)
-                        while pos < end:
-                            opcode, length = _RECORD_HEADER.unpack_from(data, pos)
-                            body = pos + 9
-                            pos = body + length
-                            if pos > end:
-                                msg = f"record of {length} bytes overruns its chunk"
-                                raise BagFormatError(msg)
-                            if opcode == Opcode.MESSAGE:
-                                channel = channels.get(_UINT16.unpack_from(data, body)[0])
-                                if channel is None:
-                                    unknown += 1
-                                elif channel[2] is not None:
-                                    stamp = _UINT64.unpack_from(data, body + 6)[0]
-                                    batch.append((channel, stamp, data[body + 22 : pos]))
-                            elif opcode == Opcode.SCHEMA:
-                                schema = Schema.read(ReadDataStream(BytesIO(data[body:pos])))
-                                schemas[schema.id] = schema
-                            elif opcode == Opcode.CHANNEL:
-                                add_channel(Channel.read(ReadDataStream(BytesIO(data[body:pos]))))
+                        # the fast path still parses the chunk's schema and channel
+                        # records (a topic added mid-recording whose first message lands
+                        # in a later chunk), the slow one walks every record
+                        batch, gaps = fast if fast is not None else ([], [(0, len(data))])
+                        for pos, end in gaps:
+                            while pos < end:
+                                opcode, length = _RECORD_HEADER.unpack_from(data, pos)
+                                body = pos + 9
+                                pos = body + length
+                                if pos > end:
+                                    msg = f"record of {length} bytes overruns its chunk"
+                                    raise BagFormatError(msg)
+                                if opcode == Opcode.MESSAGE:
+                                    channel = channels.get(_UINT16.unpack_from(data, body)[0])
+                                    if channel is None:
+                                        unknown += 1
+                                    elif channel[2] is not None:
+                                        stamp = _UINT64.unpack_from(data, body + 6)[0]
+                                        batch.append((channel, stamp, data[body + 22 : pos]))
+                                elif opcode == Opcode.SCHEMA:
+                                    record_data = ReadDataStream(BytesIO(data[body:pos]))
+                                    schema = Schema.read(record_data)
+                                    schemas[schema.id] = schema
+                                elif opcode == Opcode.CHANNEL:
+                                    record_data = ReadDataStream(BytesIO(data[body:pos]))
+                                    add_channel(Channel.read(record_data))
                     elif isinstance(record, Message):  # unchunked file
                         channel = channels.get(record.channel_id)
                         if channel is None:
@@ -535,17 +540,21 @@ def _indexed_messages(
     indexes: list[bytes],
     channels: dict[int, tuple[str, str, Typestore | None]],
     ordered: bool = True,
-) -> list[Any] | None:
-    """A chunk's wanted messages located through its message indexes, vectorized.
+) -> tuple[list[Any], list[tuple[int, int]]] | None:
+    """A chunk's wanted messages located through its message indexes, vectorized, and the
+    byte ranges of the chunk no indexed message covers (its schema and channel records,
+    which the caller parses; usually none).
 
     ``ordered``: keep file order across channels (per-channel order is always kept).
     Returns None when the indexes cannot be trusted (an unknown channel, an offset that is
-    not a message record of that channel, a length past the chunk): the caller then walks
-    the chunk record by record.
+    not a message record of that channel, a length past the chunk, overlapping records, a
+    message record no index lists, as when a truncated file lost some of a chunk's index
+    records): the caller then walks the chunk record by record.
     """
     arr = np.frombuffer(data, dtype=np.uint8)
     end = len(data)
     found: list[tuple[NDArray[np.int64], tuple[str, str, Typestore | None], Any, Any, Any]] = []
+    spans: list[tuple[NDArray[np.int64], NDArray[np.int64]]] = []
     for body in indexes:
         if len(body) < 6:
             return None
@@ -553,8 +562,6 @@ def _indexed_messages(
         channel = channels.get(channel_id)
         if channel is None:
             return None
-        if channel[2] is None:
-            continue
         entries = np.frombuffer(body, dtype="<u8", offset=6).reshape(-1, 2)
         offsets = entries[:, 1].astype(np.int64)
         if offsets.size == 0:
@@ -567,14 +574,20 @@ def _indexed_messages(
             return None
         if np.any(_gather(arr, offsets + 9, 2, "<u2") != channel_id):
             return None
+        spans.append((offsets, stops))
+        if channel[2] is None:
+            continue
         stamps = _gather(arr, offsets + 15, 8, "<u8")
         found.append((offsets, channel, stamps, offsets + 31, stops))
+    gaps = _uncovered(data, spans)
+    if gaps is None:
+        return None
     if len(found) == 1:
         offsets, channel, stamps, starts, stops = found[0]
         return [
             (channel, t, data[a:b])
             for t, a, b in zip(stamps.tolist(), starts.tolist(), stops.tolist(), strict=True)
-        ]
+        ], gaps
     rows = [
         (o, channel, t, data[a:b])
         for offsets, channel, stamps, starts, stops in found
@@ -584,7 +597,39 @@ def _indexed_messages(
     ]
     if ordered:
         rows.sort(key=lambda r: r[0])  # file order across channels
-    return [r[1:] for r in rows]
+    return [r[1:] for r in rows], gaps
+
+
+def _uncovered(
+    data: bytes, spans: list[tuple[NDArray[np.int64], NDArray[np.int64]]]
+) -> list[tuple[int, int]] | None:
+    """The byte ranges of a chunk's records outside the indexed message records `spans`
+    ((offsets, stops) per channel): [(start, stop), ...], or None when they overlap or a
+    range holds a message record (the indexes missed messages)."""
+    end = len(data)
+    if spans:
+        starts = np.concatenate([a for a, _ in spans])
+        stops = np.concatenate([b for _, b in spans])
+        order = np.argsort(starts, kind="stable")
+        starts, stops = starts[order], stops[order]
+        if np.any(starts[1:] < stops[:-1]):
+            return None
+        edges = np.concatenate(([0], stops)), np.concatenate((starts, [end]))
+        holes = np.flatnonzero(edges[1] > edges[0])
+        gaps = [(int(edges[0][i]), int(edges[1][i])) for i in holes]
+    else:
+        gaps = [(0, end)] if end else []
+    for pos, stop in gaps:
+        while pos < stop:
+            if pos + 9 > stop:
+                return None
+            opcode, length = _RECORD_HEADER.unpack_from(data, pos)
+            if opcode == Opcode.MESSAGE:
+                return None
+            pos += 9 + length
+        if pos != stop:
+            return None
+    return gaps
 
 
 def _chunk_data(chunk: Chunk, validate_crc: bool) -> bytes:

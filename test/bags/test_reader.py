@@ -14,6 +14,7 @@ from balance_estimators.bags.errors import BagError, BagFormatError, MissingTopi
 from balance_estimators.bags.reader import BagReader, read_all
 from balance_estimators.bags.recorder import BagRecorder
 from balance_estimators.bags.recording import load_recording
+from balance_estimators.bags.writer import BagWriter
 from balance_estimators.errors import BalanceError
 
 N = 4000
@@ -190,6 +191,63 @@ def test_damaged_message_index_falls_back_to_walking_the_chunk(tmp_path: Path) -
     mcap.write_bytes(bytes(data))
     damaged = [(m.topic, m.stamp_ns, m.msg) for m in BagReader(bag).messages(raw=True)]
     assert damaged == intact
+
+
+def _records(data: bytes) -> list[tuple[int, int]]:
+    """(opcode, start) of the data section's top-level records, up to DataEnd."""
+    out, pos = [], 8
+    while pos < len(data):
+        opcode, length = int(data[pos]), int.from_bytes(data[pos + 1 : pos + 9], "little")
+        out.append((opcode, pos))
+        if opcode == 0x0F:  # DataEnd
+            break
+        pos += 9 + length
+    return out
+
+
+def test_a_topic_added_mid_recording_survives_the_loss_of_the_summary(tmp_path: Path) -> None:
+    """The recorder adds a topic when it discovers its publisher; its channel record goes
+    into the chunk being written, its first message may come chunks later. A recorder killed
+    before the summary: the channel is read from its chunk, every message is kept."""
+    bag = tmp_path / "late"
+    with BagWriter(bag, chunk_size=4096) as rec:
+        for k in range(600):
+            if k == 100:
+                rec.add_topic("/sim/push", "geometry_msgs/msg/WrenchStamped")
+            rec.write("/clock", "rosgraph_msgs/msg/Clock", k * 1_000_000, {"clock": k})
+            if k in (300, 301):
+                wrench = {"wrench": {"force": {"x": 10.0}}}
+                rec.write("/sim/push", "geometry_msgs/msg/WrenchStamped", k * 1_000_000, wrench)
+    mcap = bag / "late_0.mcap"
+    data = mcap.read_bytes()
+    data_end = next(start for opcode, start in _records(data) if opcode == 0x0F)
+    mcap.write_bytes(data[:data_end])  # no DataEnd, no summary, no footer
+    reader = BagReader(bag)
+    topics = [m.topic for m in reader.messages(raw=True)]
+    assert topics.count("/clock") == 600 and topics.count("/sim/push") == 2
+    assert not any("never defined" in p for p in reader.problems)
+    assert any("truncated" in p for p in reader.problems)
+
+
+def test_a_file_cut_between_a_chunks_message_indexes_keeps_the_whole_chunk(
+    tmp_path: Path,
+) -> None:
+    """Cut after the first of a chunk's message index records: the chunk itself is whole
+    (CRC-checked), so all its messages are read, not only those of the indexed channel."""
+    bag = tmp_path / "cut"
+    with BagWriter(bag, chunk_size=2048) as writer:  # many chunks: the channels are known
+        for k in range(300):
+            writer.write("/clock", "rosgraph_msgs/msg/Clock", k, {"clock": k})
+            names = {"name": ["a"], "position": [1.0]}
+            writer.write("/joint_states", "sensor_msgs/msg/JointState", k, names)
+    mcap = bag / "cut_0.mcap"
+    data = mcap.read_bytes()
+    indexes = [start for opcode, start in _records(data) if opcode == 0x07]
+    mcap.write_bytes(data[: indexes[-1]])  # the last chunk keeps one of its two indexes
+    reader = BagReader(bag)
+    topics = [m.topic for m in reader.messages(raw=True)]
+    assert topics.count("/clock") == 300 and topics.count("/joint_states") == 300
+    assert any("truncated" in p for p in reader.problems)
 
 
 @settings(max_examples=30, deadline=None)
