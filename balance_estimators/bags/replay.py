@@ -69,8 +69,8 @@ class BagReplay:
         rate: playback speed factor (> 0; 2 = twice as fast).
         topics: only these topics (default: all).
         start_offset: skip the first seconds of the bag.
-        clock: ``"auto"`` (replay the bag's /clock, else generate), ``"always"`` (generate,
-            dropping the bag's), ``"never"``.
+        clock: ``"auto"`` (replay the bag's /clock, else generate: also when `topics`
+            leaves /clock out), ``"always"`` (generate, dropping the bag's), ``"never"``.
         clock_rate: rate of generated /clock messages, Hz (bag time).
         reorder_window: stamps may run back by up to this much in file order, s.
 
@@ -131,7 +131,8 @@ class BagReplay:
 
     def items(self) -> Iterator[ReplayItem]:
         """The messages to publish, in stamp order, with their due times (s from start)."""
-        has_clock = self._bag_has_clock()
+        # a topic filter without /clock replays none of the bag's: generate it then
+        has_clock = (self.topics is None or CLOCK_TOPIC in self.topics) and self._bag_has_clock()
         generate = self.clock == "always" or (self.clock == "auto" and not has_clock)
         first: int | None = None
         next_clock = 0

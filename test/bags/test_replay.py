@@ -107,6 +107,18 @@ def test_recorded_clock_is_replayed_not_duplicated(tmp_path: Path) -> None:
     assert stamps == sorted(stamps)
 
 
+def test_clock_is_generated_when_the_topic_filter_leaves_the_bags_out(tmp_path: Path) -> None:
+    """A bag with /clock replayed with topics=["/joint_states"] ("auto"): the bag's /clock
+    is not read, so /clock is generated (nodes on sim time would otherwise stall)."""
+    replay = BagReplay(
+        _bag(tmp_path / "clock", clock=True), topics=["/joint_states"], clock_rate=50.0
+    )
+    items = list(replay.items())
+    clocks = [i.stamp_ns for i in items if i.topic == "/clock"]
+    assert clocks == [1_000_000_000 + k * 20_000_000 for k in range(6)]
+    assert sum(i.topic == "/joint_states" for i in items) == 11
+
+
 def test_start_offset_skips_the_beginning(tmp_path: Path) -> None:
     """start_offset = 0.05 s drops the first five joint states; due times restart at 0."""
     items = [
