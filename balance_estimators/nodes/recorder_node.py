@@ -178,7 +178,11 @@ class _BagThread(threading.Thread):
     """Owns an open :class:`BagRecorder`: registers topics and writes, in arrival order.
 
     Callbacks only put items on an unbounded queue, so a slow chunk compression never
-    blocks the executor; :meth:`finish` writes what is queued and closes the bag.
+    blocks the executor; :meth:`finish` writes what is queued and closes the bag. A message
+    the bag refuses (:class:`BagError`) is skipped and its error kept; any other error (disk
+    full, I/O error) stops the recording: the file can no longer be trusted, so what is
+    already written is closed (metadata.yaml written) and later messages are counted in
+    ``dropped``, not queued (``failed`` says why).
     """
 
     def __init__(self, recorder: BagRecorder) -> None:
@@ -187,20 +191,40 @@ class _BagThread(threading.Thread):
         self.path = recorder.path
         self.queue: queue.SimpleQueue[tuple[Any, ...] | None] = queue.SimpleQueue()
         self.written: Counter[str] = Counter()
-        self.errors: list[str] = []
+        self.dropped = 0
+        self.failed: str | None = None
+        self._errors: list[str] = []
+        self._lock = threading.Lock()
 
     def add_topic(self, topic: str, msgtype: str, profiles: list[Qos]) -> None:
         """Register a topic with its offered QoS (before its first message)."""
         self.queue.put(("topic", topic, msgtype, profiles))
 
     def write(self, topic: str, msgtype: str, stamp_ns: int, cdr: bytes) -> None:
-        """Queue one serialized message."""
+        """Queue one serialized message (counted as dropped once the recording stopped)."""
+        if self.failed is not None:
+            self.dropped += 1
+            return
         self.queue.put(("msg", topic, msgtype, stamp_ns, cdr))
+
+    def take_errors(self) -> list[str]:
+        """The errors since the last call (at most 100 kept between calls)."""
+        with self._lock:
+            errors, self._errors = self._errors, []
+        return errors
+
+    def _error(self, text: str) -> None:
+        with self._lock:
+            if len(self._errors) < 100:
+                self._errors.append(text)
 
     def run(self) -> None:
         """Write queued items until :meth:`finish`; close the bag."""
         try:
             while (item := self.queue.get()) is not None:
+                if self.failed is not None:  # queued before the failure
+                    self.dropped += int(item[0] == "msg")
+                    continue
                 try:
                     if item[0] == "topic":
                         self.recorder.add_topic(item[1], item[2], item[3])
@@ -208,10 +232,16 @@ class _BagThread(threading.Thread):
                         self.recorder.write_raw(item[1], item[2], item[3], item[4])
                         self.written[item[1]] += 1
                 except BagError as exc:
-                    if len(self.errors) < 100:
-                        self.errors.append(str(exc))
+                    self._error(str(exc))
+                except Exception as exc:  # disk full, I/O error: stop, keep what is written
+                    self.failed = f"{type(exc).__name__}: {exc}"
+                    self.dropped += int(item[0] == "msg")
+                    self._error(f"recording stopped: {self.failed}")
         finally:
-            self.recorder.close()
+            try:
+                self.recorder.close()
+            except Exception as exc:
+                self._error(f"closing the bag failed: {type(exc).__name__}: {exc}")
 
     def finish(self, timeout: float = 60.0) -> None:
         """Write everything queued, close the bag and wait for the thread."""
@@ -270,9 +300,11 @@ def make_node() -> Any:
             """Subscribe every wanted topic that now has publishers."""
             if self.bag is not None:
                 self.diag.values["backlog"] = str(self.bag.queue.qsize())
-                errors, self.bag.errors = self.bag.errors, []
-                for err in errors:
+                for err in self.bag.take_errors():
                     self.diag.count("write_error", f"bag write failed: {err}")
+                if self.bag.failed is not None:
+                    self.diag.values["recording"] = f"stopped: {self.bag.failed}"
+                    self.diag.values["dropped_after_stop"] = str(self.bag.dropped)
             for topic in self.wanted:
                 if topic in self.subs:
                     continue
@@ -358,6 +390,13 @@ def make_node() -> Any:
                 self.get_logger().info(
                     f"bag closed: {self.bag.path} ({total} messages: {dict(self.bag.written)})"
                 )
+                for err in self.bag.take_errors():
+                    self.get_logger().error(f"bag write failed: {err}")
+                if self.bag.failed is not None:
+                    self.get_logger().error(
+                        f"the recording stopped early ({self.bag.failed}); "
+                        f"{self.bag.dropped} messages after it were not recorded"
+                    )
                 self.bag = None
             super().destroy_node()
 
