@@ -710,7 +710,9 @@ def write_outputs(
     *,
     plots: bool = True,
 ) -> list[Path]:
-    """Write ``analysis.csv``, ``analysis.json`` and (optionally) PNGs into ``out_dir``."""
+    """Write ``analysis.csv``, ``analysis.json`` and (optionally) PNGs into ``out_dir``: per
+    bag ``<name>_points.png`` and ``<name>_topdown.png``, ``<name>_2_…`` for the second bag
+    of the same name (bags in different directories)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     csv_path = out_dir / "analysis.csv"
@@ -730,9 +732,16 @@ def write_outputs(
     if plots:
         from balance_estimators.bags.plots import plot_analysis
 
+        used: set[str] = set()
         for analysis in analyses:
             if analysis.recording is not None and analysis.estimates is not None:
-                written += plot_analysis(analysis, out_dir)
+                name = analysis.path.name.removesuffix(".mcap")
+                stem, k = name, 1
+                while stem in used:
+                    k += 1
+                    stem = f"{name}_{k}"
+                used.add(stem)
+                written += plot_analysis(analysis, out_dir, stem)
     return written
 
 
@@ -787,6 +796,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         except BalanceError as err:
             failures.append((str(bag), str(err)))
             print(f"error: {err}", file=sys.stderr)
+            continue
+        except Exception as err:  # a bag this tool did not foresee: say so, go on with the rest
+            text = f"{bag}: cannot be analysed ({type(err).__name__}: {err})"
+            failures.append((str(bag), text))
+            print(f"error: {text}", file=sys.stderr)
             continue
         analyses.append(analysis)
         _say(format_table(analysis))

@@ -196,11 +196,13 @@ def _topdown_figure(analysis: BagAnalysis, path: Path) -> Path:
     return path
 
 
-def plot_analysis(analysis: BagAnalysis, out_dir: Path) -> list[Path]:
-    """Write both figures of one analysed bag into ``out_dir``; returns their paths."""
+def plot_analysis(analysis: BagAnalysis, out_dir: Path, stem: str | None = None) -> list[Path]:
+    """Write both figures of one analysed bag into ``out_dir`` as ``<stem>_points.png`` and
+    ``<stem>_topdown.png`` (`stem`: default the bag's name); returns their paths."""
     if analysis.recording is None or len(analysis.recording) == 0:
         return []
-    stem = analysis.path.name.removesuffix(".mcap")
+    if stem is None:
+        stem = analysis.path.name.removesuffix(".mcap")
     return [
         _points_figure(analysis, out_dir / f"{stem}_points.png"),
         _topdown_figure(analysis, out_dir / f"{stem}_topdown.png"),

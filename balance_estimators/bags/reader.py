@@ -66,8 +66,9 @@ class BagTopic:
     """The bag's definition of ``msgtype`` differs from this project's (decoded with the bag's)."""
 
 
-def resolve_bag_files(path: str | Path) -> tuple[list[Path], dict[str, Any] | None]:
-    """MCAP files of a bag and its ``metadata.yaml`` content (``None`` if absent).
+def resolve_bag_files(path: str | Path) -> tuple[list[Path], dict[str, Any] | None, list[str]]:
+    """MCAP files of a bag, its ``metadata.yaml`` content (``None`` if absent or unreadable)
+    and what was wrong with that file (a message each; the bag is read without it).
 
     ``path`` is a bag directory (files from ``metadata.yaml``'s ``relative_file_paths``,
     else every ``*.mcap`` in it) or a single ``.mcap`` file.
@@ -82,27 +83,43 @@ def resolve_bag_files(path: str | Path) -> tuple[list[Path], dict[str, Any] | No
         if magic != _MAGIC and path.suffix != ".mcap":
             msg = f"{str(path)!r} is not a bag (expected a bag directory or an .mcap file)"
             raise BagFormatError(msg)
-        return [path], None
+        return [path], None, []
     if not path.is_dir():
         msg = f"bag {str(path)!r} does not exist (expected a bag directory or an .mcap file)"
         raise BagFormatError(msg)
     meta: dict[str, Any] | None = None
     meta_path = path / "metadata.yaml"
     files: list[Path] = []
+    problems: list[str] = []
     if meta_path.is_file():
         try:
             loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when present
             loaded = yaml.load(meta_path.read_text(encoding="utf-8"), Loader=loader)
             meta = loaded["rosbag2_bagfile_information"]
-            files = [path / Path(name).name for name in meta["relative_file_paths"]]
-        except (yaml.YAMLError, KeyError, TypeError):
+            if not isinstance(meta, dict):
+                raise TypeError("rosbag2_bagfile_information is not a mapping")
+            files = [path / Path(str(name)).name for name in meta["relative_file_paths"]]
+        except (yaml.YAMLError, KeyError, TypeError, UnicodeDecodeError, OSError) as err:
             meta = None
+            detail = f"{type(err).__name__}: {err}".splitlines()[0]
+            problems.append(
+                f"{meta_path}: not a readable rosbag2 metadata file ({detail}); the bag is "
+                "read without it (no custom_data, e.g. robot_model)"
+            )
+        else:
+            custom = meta.get("custom_data")
+            if custom is not None and not isinstance(custom, dict):
+                problems.append(
+                    f"{meta_path}: custom_data is a {type(custom).__name__}, expected a "
+                    "mapping of strings; ignored"
+                )
+                meta = {k: v for k, v in meta.items() if k != "custom_data"}
     if not files:
         files = sorted(path.glob("*.mcap"))
     if not files:
         msg = f"bag directory {str(path)!r} holds no .mcap file"
         raise BagFormatError(msg)
-    return files, meta
+    return files, meta, problems
 
 
 class BagReader:
@@ -118,9 +135,9 @@ class BagReader:
 
     def __init__(self, path: str | Path, *, validate_crcs: bool = True) -> None:
         self.path = Path(path)
-        self.files, self.metadata = resolve_bag_files(self.path)
+        self.files, self.metadata, problems = resolve_bag_files(self.path)
         self.validate_crcs = validate_crcs
-        self.problems: list[str] = []
+        self.problems: list[str] = problems
         self._store = balance_typestore()
         self._private: Typestore | None = None
         self._counts: Counter[str] = Counter()

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from tqdm import tqdm
 
 from balance_estimators.bags.columnar import decode_columns
-from balance_estimators.bags.errors import BagError, MissingTopicError
+from balance_estimators.bags.errors import MissingTopicError
 from balance_estimators.bags.messages import deserialize
 from balance_estimators.bags.reader import BagReader
 from balance_estimators.bags.recorder import TOPIC_TYPES
@@ -134,17 +134,19 @@ def _by_name_fallback(
         for path in paths:
             if path.startswith("header."):
                 out[path] = _get(msg, path)
-        if field_prefix == "joint":
+        if field_prefix == "joint":  # a joint it lacks: NaN (the caller drops the state)
             order = {name: i for i, name in enumerate(msg.name)}
-            missing = [n for n in names if n not in order]
-            if missing:
-                msg_text = f"a joint state lacks joints {missing}"
-                raise BagError(msg_text)
-            idx = [order[n] for n in names]
+            idx = np.array([order.get(n, -1) for n in names], dtype=np.int64)
             for path in paths:
                 if not path.startswith("header."):
                     values = np.asarray(getattr(msg, path), dtype=float)
-                    out[path] = values[idx] if values.size else np.zeros(len(names))
+                    if not values.size:
+                        out[path] = np.zeros(len(names))
+                        continue
+                    have = (idx >= 0) & (idx < values.size)
+                    column = np.full(len(names), np.nan)
+                    column[have] = values[idx[have]]
+                    out[path] = column
             return out
         feet = {foot.name: foot for foot in msg.feet}
         for path in paths:
@@ -238,6 +240,13 @@ def load_recording(
     velocities = (
         np.asarray(js["velocity"], dtype=float) if "velocity" in js else np.zeros_like(positions)
     )
+    usable = np.isfinite(positions).all(axis=1) & np.isfinite(velocities).all(axis=1)
+    if not usable.all():
+        problems.append(
+            f"{reader.path}: {int((~usable).sum())} of {usable.size} joint states lack some of "
+            f"the first one's joints or hold non-finite values; skipped"
+        )
+        stamps, positions, velocities = stamps[usable], positions[usable], velocities[usable]
 
     # -- base odometry -------------------------------------------------------------------
     od_paths = [

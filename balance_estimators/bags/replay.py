@@ -160,8 +160,10 @@ class BagReplay:
         meta = self.reader.metadata
         if meta is not None:
             return any(
-                entry.get("topic_metadata", {}).get("name") == CLOCK_TOPIC
-                and int(entry.get("message_count", 0)) > 0
+                isinstance(entry, dict)
+                and isinstance(entry.get("topic_metadata"), dict)
+                and entry["topic_metadata"].get("name") == CLOCK_TOPIC
+                and int(entry.get("message_count", 0) or 0) > 0
                 for entry in meta.get("topics_with_message_count", []) or []
             )
         for file in self.reader.files:

@@ -261,6 +261,63 @@ def test_cli_writes_table_csv_json_and_plots(
         assert (tmp_path / png).stat().st_size > 10_000
 
 
+def test_two_bags_of_the_same_name_get_their_own_plots(tmp_path: Path) -> None:
+    """Bags called "run" in two directories: four PNGs, run_* and run_2_*, none overwritten."""
+    src = BAGS / "stand_push_forward_small"
+    first = _copy_without(src, tmp_path / "a" / "run", set())
+    second = _copy_without(src, tmp_path / "b" / "run", set())
+    out = tmp_path / "out"
+    assert main([str(first), str(second), "-o", str(out), "--no-progress"]) == 0
+    names = sorted(p.name for p in out.glob("*.png"))
+    assert names == ["run_2_points.png", "run_2_topdown.png", "run_points.png", "run_topdown.png"]
+
+
+def test_a_joint_state_lacking_joints_is_skipped_not_fatal(tmp_path: Path) -> None:
+    """One /joint_states message with a subset of the joints among 1500: the other states
+    are analysed, and the problems say one was skipped."""
+    src = BAGS / "stand_push_forward_small"
+    reader = BagReader(src)
+    dst = tmp_path / "one_partial"
+    with BagWriter(dst, custom_data=reader.custom_data) as writer:
+        added = False
+        for m in reader.messages(raw=True):
+            writer.write_raw(m.topic, m.msgtype, m.stamp_ns, m.msg)
+            if m.topic == "/joint_states" and not added and m.stamp_ns > 1_000_000_000:
+                partial = {"name": ["left_hip_yaw"], "position": [0.0]}
+                writer.write("/joint_states", m.msgtype, m.stamp_ns + 1, partial)
+                added = True
+    whole = analyze_bag(src, AnalysisOptions(plots=False))
+    analysis = analyze_bag(dst, AnalysisOptions(plots=False))
+    assert analysis.states == whole.states
+    assert any("1 of" in p and "joint states lack" in p for p in analysis.problems)
+    assert [round(p.push.direction_deg) for p in analysis.pushes] == [0]
+
+
+def test_cli_goes_on_after_a_bag_it_did_not_foresee(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """An unexpected error in one bag (here injected) is an error line naming the bag and
+    the exception; the next bag is analysed and the results are written."""
+    import balance_estimators.bags.analyze as analyze_module
+
+    real = analyze_module.analyze_bag
+
+    def flaky(bag: Path, opts: AnalysisOptions) -> Any:
+        if Path(bag).name == "broken":
+            raise RuntimeError("something unforeseen")
+        return real(bag, opts)
+
+    monkeypatch.setattr(analyze_module, "analyze_bag", flaky)
+    good = BAGS / "stand_push_forward_small"
+    out = tmp_path / "out"
+    assert main([str(tmp_path / "broken"), str(good), "-o", str(out), "--no-plots"]) == 0
+    err = capsys.readouterr().err
+    assert "broken: cannot be analysed (RuntimeError: something unforeseen)" in err
+    doc = json.loads((out / "analysis.json").read_text())
+    assert [b["bag"] for b in doc["bags"]] == [str(good)]
+    assert doc["unreadable"][0]["bag"] == str(tmp_path / "broken")
+
+
 def test_stepping_bag_has_step_needed_lead_times() -> None:
     """gait_push_forward_11Ns: the controller stepped and recovered; every estimator flagged
     step_needed after the push and before the lift-off, and predicted a step location."""

@@ -193,6 +193,33 @@ def test_damaged_message_index_falls_back_to_walking_the_chunk(tmp_path: Path) -
     assert damaged == intact
 
 
+def test_an_unreadable_metadata_file_is_a_problem_not_a_silent_loss(tmp_path: Path) -> None:
+    """metadata.yaml that does not parse: the messages are read from the .mcap file and the
+    problems say that the metadata (and its custom_data) was not used."""
+    bag = _clock_bag(tmp_path / "meta", 20)
+    meta = bag / "metadata.yaml"
+    meta.write_text(meta.read_text() + "\n  broken: [unclosed\n")
+    reader = BagReader(bag)
+    assert sum(1 for _ in reader.messages(raw=True)) == 40
+    assert reader.metadata is None and reader.custom_data == {}
+    assert any("metadata.yaml: not a readable rosbag2 metadata file" in p for p in reader.problems)
+
+
+def test_custom_data_that_is_not_a_mapping_is_ignored_and_named(tmp_path: Path) -> None:
+    bag = tmp_path / "custom"
+    with BagRecorder(bag, custom_data={"robot_model": "biped"}) as rec:
+        rec.write("/clock", "rosgraph_msgs/msg/Clock", 0, {"clock": 0})
+    meta = bag / "metadata.yaml"
+    text = meta.read_text()
+    assert "robot_model: biped" in text
+    meta.write_text(text.replace("robot_model: biped", "- robot_model=biped").replace(
+        "recorded_by: balance_estimation", "- recorded_by=balance_estimation"
+    ))  # fmt: skip
+    reader = BagReader(bag)
+    assert reader.custom_data == {} and reader.metadata is not None
+    assert any("custom_data is a list, expected a mapping" in p for p in reader.problems)
+
+
 def _records(data: bytes) -> list[tuple[int, int]]:
     """(opcode, start) of the data section's top-level records, up to DataEnd."""
     out, pos = [], 8
