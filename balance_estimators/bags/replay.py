@@ -29,9 +29,11 @@ from balance_estimators.bags.reader import BagReader
 from balance_estimators.bags.recorder import TOPIC_TYPES
 from balance_estimators.bags.typestore import balance_typestore
 
-__all__ = ["BagReplay", "ReplayItem", "ReplayStats"]
+__all__ = ["STOP_POLL", "BagReplay", "ReplayItem", "ReplayStats"]
 
 CLOCK_TOPIC = "/clock"
+STOP_POLL = 0.1
+"""Longest single sleep of :meth:`BagReplay.play` between two polls of ``should_stop``, s."""
 
 
 class ReplayItem(NamedTuple):
@@ -195,7 +197,8 @@ class BagReplay:
         Args:
             publish: called with (topic, msgtype, cdr bytes) for each message.
             now, sleep: the clock to pace against (monotonic seconds) and how to wait.
-            should_stop: polled before each message (e.g. ``not rclpy.ok()``).
+            should_stop: polled before each message and every ``STOP_POLL`` s of a wait
+                (e.g. ``not rclpy.ok()``).
 
         Returns:
             What was played; ``wall_time`` counts from the start of the schedule.
@@ -206,12 +209,19 @@ class BagReplay:
         count = 0
         late = 0.0
         first_stamp = last_stamp = None
+        stopped = False
         for item in itertools.chain(() if head is None else (head,), items):
-            if should_stop():
+            # waits in slices of at most STOP_POLL seconds: a long gap in a sparse bag (or a
+            # slow rate) does not hold a stop back
+            while not (stopped := should_stop()):
+                wait = start + item.due - now()
+                if wait <= 0.0:
+                    break
+                sleep(min(wait, STOP_POLL))
+                if wait <= STOP_POLL:
+                    break
+            if stopped:
                 break
-            wait = start + item.due - now()
-            if wait > 0.0:
-                sleep(wait)
             late = max(late, now() - (start + item.due))
             publish(item.topic, item.msgtype, item.cdr)
             count += 1

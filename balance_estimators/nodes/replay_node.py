@@ -240,6 +240,12 @@ def make_node() -> Any:
                         log.warning(problem)
                     if not self.get_parameter("loop").value:
                         break
+                    if stats.messages == 0 and not self._should_stop():
+                        log.warning(
+                            "nothing to replay (start_offset past the end of the bag, or no "
+                            "message on the selected topics): not looping"
+                        )
+                        break
                 if self._should_stop():
                     return
                 for pub in self.pubs.values():

@@ -9,7 +9,7 @@ import pytest
 
 from balance_estimators.bags.errors import BagError
 from balance_estimators.bags.recorder import BagRecorder
-from balance_estimators.bags.replay import BagReplay
+from balance_estimators.bags.replay import STOP_POLL, BagReplay
 from balance_estimators.bags.typestore import balance_typestore
 
 JS = "sensor_msgs/msg/JointState"
@@ -55,6 +55,22 @@ def test_messages_come_in_stamp_order_paced_by_rate(tmp_path: Path) -> None:
     assert [t for _, t in published] == pytest.approx([i * 0.005 for i in range(11)])
     assert stats.messages == 11 and stats.bag_span == pytest.approx(0.1)
     assert stats.max_lateness == pytest.approx(0.0, abs=1e-12)
+
+
+def test_a_stop_during_a_long_wait_is_seen_within_a_poll(tmp_path: Path) -> None:
+    """At rate 0.01 the second message is due 1 s after the first; a stop requested 0.25 s
+    into that wait ends the playback by 0.3 s, not at the message."""
+    clock = FakeClock()
+    published: list[float] = []
+    replay = BagReplay(_bag(tmp_path / "b", clock=False), rate=0.01, clock="never")
+    stats = replay.play(
+        lambda _topic, _type, _cdr: published.append(clock.now() - 100.0),
+        now=clock.now,
+        sleep=clock.sleep,
+        should_stop=lambda: clock.now() - 100.0 >= 0.25,
+    )
+    assert published == [0.0] and stats.messages == 1
+    assert 0.25 <= clock.now() - 100.0 <= 0.25 + STOP_POLL
 
 
 def test_schedule_starts_when_the_first_message_is_read(tmp_path: Path) -> None:

@@ -286,6 +286,22 @@ def test_loop_plays_again_until_ctrl_c(ros: Any, bag: Path) -> None:
         inbox.close()
 
 
+def test_a_loop_with_nothing_to_play_ends_instead_of_spinning(ros: Any, bag: Path) -> None:
+    """loop:=true with start_offset past the end of the bag: one empty pass, a warning that
+    says why, then the end of the bag as without loop (exit 0), not endless empty passes."""
+    node, spin = ros
+    inbox = Inbox(node, {"/joint_states": JointState})
+    try:
+        params = ("loop:=true", "start_offset:=1000.0", "topics:=[/joint_states]")
+        with peer_process(REPLAY, *_replay(bag, *params), ready=" up") as proc:
+            out = _play_to_end(spin, proc)
+        assert out.count("played 0 messages") == 1, out
+        assert "nothing to replay (start_offset past the end of the bag" in out
+        assert inbox.items == []
+    finally:
+        inbox.close()
+
+
 def test_missing_bag_is_a_configuration_error(tmp_path: Path) -> None:
     """bag:=<a path that is no bag> ends the node at once with exit code 2 and one line that
     names the bag, not a traceback."""
