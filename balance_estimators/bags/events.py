@@ -161,7 +161,7 @@ def pushes_from_momentum(
                 continue
             break
         run = slice(k, j + 1)
-        impulse = (f_ext[run] * dt[run, None]).sum(axis=0)
+        impulse = (f_ext[run] * np.nan_to_num(dt[run, None])).sum(axis=0)  # repeated stamps: 0
         if math.hypot(impulse[0], impulse[1]) >= min_impulse:
             peak = f_ext[run][int(np.argmax(np.linalg.norm(f_ext[run], axis=1)))]
             start = int(rec.stamps_ns[k])  # the force acted over [t_k, t_{k+1}]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -71,6 +72,36 @@ def test_momentum_balance_recovers_an_unexplained_force() -> None:
     assert push.source == "momentum"
     assert push.horizontal_impulse == pytest.approx(1.0, rel=1e-9)
     assert push.direction_deg == pytest.approx(0.0)
+    assert push.start_ns == 100 * MS and push.end_ns == 150 * MS
+
+
+def test_a_repeated_stamp_inside_a_push_does_not_lose_it() -> None:
+    """The same push with one state recorded twice (same stamp, same values) in the middle
+    of it: still found, with the same 1 N·s (a 0 s interval adds nothing; was NaN)."""
+    n, m = 400, 10.0
+    force = np.zeros((n, 2, 3))
+    force[:, :, 2] = m * 9.81 / 2
+    v = np.zeros((n, 3))
+    v[:, 0] = np.clip(np.arange(n) - 100, 0, 50) * (0.1 / 50)
+    rec = _recording(n, force=force)
+    k = 120  # state 120 again right after itself
+    rows = np.r_[np.arange(k + 1), k, np.arange(k + 1, n)]
+    rec = dataclasses.replace(
+        rec,
+        stamps_ns=rec.stamps_ns[rows],
+        base_position=rec.base_position[rows],
+        base_orientation=rec.base_orientation[rows],
+        base_linear_velocity=rec.base_linear_velocity[rows],
+        base_angular_velocity=rec.base_angular_velocity[rows],
+        joint_positions=rec.joint_positions[rows],
+        joint_velocities=rec.joint_velocities[rows],
+        in_contact=rec.in_contact[rows],
+        contact_force=rec.contact_force[rows],
+        contact_torque=rec.contact_torque[rows],
+        cop=rec.cop[rows],
+    )
+    (push,) = pushes_from_momentum(rec, m, v[rows])
+    assert push.horizontal_impulse == pytest.approx(1.0, rel=1e-9)
     assert push.start_ns == 100 * MS and push.end_ns == 150 * MS
 
 
