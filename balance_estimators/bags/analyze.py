@@ -488,6 +488,12 @@ def analyze_bag(path: str | Path, options: AnalysisOptions | None = None) -> Bag
     if len(rec) == 0:
         msg = f"bag {str(rec.path)!r}: no complete robot state (joint states + odometry + contacts)"
         raise BagError(msg)
+    if not rec.base_position[0, 2] > 0.0:
+        problems.append(
+            f"{rec.path}: the base starts at z = {rec.base_position[0, 2]:.3f} m; /base_odom is "
+            "expected in a world frame with the ground at z = 0 (as the sim bridge publishes "
+            "it), so the balance points and the fall detection are not meaningful here"
+        )
     batch, notes = estimate_recording(
         est,
         rec,

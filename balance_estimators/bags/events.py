@@ -204,9 +204,10 @@ def foot_events(rec: Recording, *, debounce: float = 0.02) -> list[FootEvent]:
 
 def detect_fall(rec: Recording, *, height_fraction: float = 0.6) -> int | None:
     """Index of the first state whose base height is below ``height_fraction`` of the first
-    state's (the pelvis has dropped: a fall), or None."""
+    state's (the pelvis has dropped: a fall), or None (also when the first height is not
+    above the ground, z ≤ 0: odometry whose origin is not on the ground cannot tell)."""
     z = rec.base_position[:, 2]
-    if z.size == 0:
+    if z.size == 0 or not z[0] > 0.0:
         return None
     below = np.flatnonzero(z < height_fraction * z[0])
     return int(below[0]) if below.size else None

@@ -501,3 +501,17 @@ def test_walking_without_a_push() -> None:
     for e, name in enumerate(ESTIMATORS):
         flagged = sum(bool(up[a:b, e].any()) for a, b in swings)
         assert flagged >= len(swings) / 2, (name, flagged, len(swings))
+
+
+def test_odometry_not_above_the_ground_is_named(monkeypatch: pytest.MonkeyPatch) -> None:
+    """/base_odom with its origin at the start pose (base z from 0): the analysis runs and
+    its problems say that the frame is not the one expected."""
+    import balance_estimators.bags.analyze as analyze_module
+
+    rec = load_recording(BAGS / "stand_push_forward_small")
+    shifted = rec.base_position - [0.0, 0.0, rec.base_position[0, 2]]
+    moved = dataclasses.replace(rec, base_position=shifted)
+    monkeypatch.setattr(analyze_module, "load_recording", lambda *_a, **_k: moved)
+    analysis = analyze_bag(BAGS / "stand_push_forward_small", NO_PLOTS)
+    assert any("the base starts at z = 0.000 m" in p for p in analysis.problems)
+    assert analysis.fall_ns is None

@@ -123,3 +123,9 @@ def test_fall_is_the_first_state_below_the_height_fraction() -> None:
     z = np.linspace(1.0, 0.2, 81)
     assert detect_fall(_recording(81, z=z), height_fraction=0.6) == 41
     assert detect_fall(_recording(10)) is None
+
+
+def test_no_fall_is_read_from_odometry_that_starts_at_the_ground() -> None:
+    """Odometry with its origin at the start pose (z from 0): a dip of 1 mm is no fall."""
+    z = np.r_[0.0, np.full(9, -0.001)]
+    assert detect_fall(_recording(10, z=z)) is None
