@@ -208,6 +208,15 @@ def log_up_when_spinning(node: Node, line: str, then: Callable[[], None] | None 
     timer = node.create_timer(0.0, fire, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
 
+def future_stamp_text(what: str, stamp: int, sync: Any) -> str:
+    """The warning for pending triggers `sync` (a StampSync) dropped as clock glitches, far
+    ahead of the `what` stamped `stamp` [ns] that came after them ("future_displaced")."""
+    return (
+        f"earlier {what}s stamped more than {sync.max_lead * 1e-9:g} s ahead of this one "
+        f"({stamp * 1e-9:.3f} s) and of the other inputs: dropped (a clock glitch?)"
+    )
+
+
 def subscribe_robot_state(
     node: Node,
     sync: Any,

@@ -31,7 +31,6 @@ from __future__ import annotations
 import gc
 import math
 import sys
-from collections import deque
 from typing import Any
 
 from balance_estimators.errors import StateError
@@ -39,6 +38,7 @@ from balance_estimators.nodes.common import (
     DiagnosticsCounter,
     ParamSpec,
     declare_parameters,
+    future_stamp_text,
     load_defaults,
     log_up_when_spinning,
     make_events_executor,
@@ -206,14 +206,12 @@ def make_node() -> Any:
             # future joint state can match them any more: the executor may drain the three
             # topics at different speeds, so a fixed short history would evict matches still
             # needed. Without input.require_contacts, contacts that never come hold nothing up.
-            self.pending: deque[JointStateData] = deque(maxlen=1000)
             self.sync = StampSync(
                 ("odom", "contacts"),
                 int(p["input.max_skew"] * 1e9),
                 optional=() if p["input.require_contacts"] else ("contacts",),
             )
             self.markers_every = int(p["publish.markers_every"])
-            self.last_stamp = -1
             self.count = 0
             # raw=True: the callbacks get the CDR bytes, decoded by balance_estimators.nodes.cdr
             self.create_subscription(
@@ -269,39 +267,32 @@ def make_node() -> Any:
             js = self._decode(raw, self.js_decoder.decode, JointState)
             if js is None:
                 return
-            stamp = js.stamp
-            if stamp <= self.last_stamp or (self.pending and stamp <= self.pending[-1].stamp):
+            problem = self.sync.trigger(js.stamp, js)
+            if problem == "out_of_order":
                 self.diag.count(
                     "out_of_order", "joint state not newer than the previous one: dropped"
                 )
                 return
-            if len(self.pending) == self.pending.maxlen:
+            if problem == "overflow":
                 self.diag.count(
                     "no_odometry", "no /base_odom matched a joint state in time: dropped"
                 )
-            self.pending.append(js)
+            elif problem == "future_displaced":
+                text = future_stamp_text("joint state", js.stamp, self.sync)
+                self.diag.count("future_stamp", text)
             self.drain()
 
         def drain(self) -> None:
             """Estimate every pending joint state whose odometry and contacts have arrived."""
-            while self.pending:
-                js = self.pending[0]
-                stamp = js.stamp
-                self.sync.prune(stamp)
-                odom, wait_odom = self.sync.match("odom", stamp)
-                if wait_odom:
-                    return
-                contacts, wait_contacts = self.sync.match("contacts", stamp)
-                if wait_contacts:
-                    return
-                self.pending.popleft()
+            for m in self.sync.ready():
+                odom = m.others["odom"]
                 if odom is None:
                     self.diag.count(
                         "no_odometry",
                         "no /base_odom within input.max_skew of a joint state: dropped",
                     )
                     continue
-                self.process(js, odom, contacts)
+                self.process(m.trigger, odom, m.others["contacts"])
 
         def _contacts(self, c: FootContactsData | None) -> tuple[tuple[bool, bool], Any] | None:
             """(left, right) in contact and the combined COP (or None); None if unusable."""
@@ -313,6 +304,24 @@ def make_node() -> Any:
                     return None
                 self.diag.count("assumed_contacts")
                 return (True, True), None
+            bad = [
+                f.name
+                for f in c.feet
+                if f.in_contact
+                and f.name in self.feet
+                and not (all(map(math.isfinite, f.wrench)) and all(map(math.isfinite, f.cop)))
+            ]
+            if bad:
+                self.diag.count(
+                    "bad_contacts",
+                    f"/foot_contacts: non-finite wrench or COP of {bad} in contact: "
+                    + (
+                        "estimate invalid"
+                        if self.p["input.require_contacts"]
+                        else "both feet assumed"
+                    ),
+                )
+                return None if self.p["input.require_contacts"] else ((True, True), None)
             flags = [False, False]
             fz_sum, cx, cy, cz = 0.0, 0.0, 0.0, 0.0
             for f in c.feet:
@@ -334,7 +343,6 @@ def make_node() -> Any:
             except StateError as exc:
                 self.diag.count("bad_joint_state", f"joint state dropped: {exc}")
                 return
-            self.last_stamp = js.stamp
             contacts = self._contacts(contact_msg)
             walk = None  # the walking estimate, when it is not `result`
             if contacts is None:

@@ -61,6 +61,7 @@ from balance_estimators.nodes.common import (
     DiagnosticsCounter,
     ParamSpec,
     declare_parameters,
+    future_stamp_text,
     log_up_when_spinning,
     make_events_executor,
     require_ros,
@@ -219,8 +220,12 @@ def make_node() -> Any:
             stamp = stamp_ns(msg.header.stamp)
             # Any estimate, even one refused below, shows the estimator is alive: the watchdog
             # stops, and the next estimate (stamped after the watchdog's last tick) is used.
-            self.last_estimate = max(self.last_estimate or stamp, stamp)
             problem = self.sync.trigger(stamp, msg)
+            if problem == "future_displaced":  # the dropped ones had set it far ahead
+                self.last_estimate = stamp
+                self.diag.count("future_stamp", future_stamp_text("estimate", stamp, self.sync))
+            else:
+                self.last_estimate = max(self.last_estimate or stamp, stamp)
             if problem == "out_of_order":
                 self.diag.count(
                     "out_of_order", "estimate not newer than the previous tick: dropped"

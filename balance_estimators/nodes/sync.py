@@ -8,6 +8,15 @@ at or after the trigger's stamp has arrived on that topic (before that a closer 
 come, so the trigger waits); a required topic with nothing within ``max_skew`` gives ``None``.
 Messages are kept until no pending or future trigger can match them any more.
 
+A stamp far in the future (a publisher's clock glitch) must not stall the pairing: another
+topic's message an hour ahead would make every match final at once (its newest stamp is past
+every trigger), a trigger an hour ahead would wait an hour and make every later, correct one
+"out of order". So a message that jumps more than ``max_lead`` past its own topic's previous
+stamp and past every other topic's newest is *suspect*: kept, but not taken as proof that
+nothing closer will come, until another topic's stamp comes near it (the streams really
+jumped, together; then it counts as any other). Pending triggers far ahead of the trigger
+that follows them and of every other topic are dropped for it (``"future_displaced"``).
+
 ``estimator_node``, ``gait_node`` and ``tracking_node`` use it. No rclpy here: stamps
 are integer nanoseconds, messages are opaque.
 """
@@ -19,7 +28,11 @@ from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["Matched", "StampSync", "stamp_ns"]
+__all__ = ["MAX_LEAD", "Matched", "StampSync", "stamp_ns"]
+
+MAX_LEAD = 2_000_000_000
+"""Default ``StampSync.max_lead`` [ns]: 2 s ahead of its stream and of all others is a glitch."""
+_TRIGGER = "\0trigger"  # the trigger topic's key among the offered stamps
 
 
 def stamp_ns(stamp: Any) -> int:
@@ -49,6 +62,9 @@ class StampSync:
             None), so a publisher that stops (reconfigured, restarted) delays the answers by
             one trigger instead of stalling them.
         depth: messages kept per topic; pending: trigger messages kept waiting.
+        max_lead: a stamp more than this ahead of its topic's previous one and of every other
+            topic's newest is suspect, a trigger this far ahead of the next one and of the
+            other topics displaced [ns] (module docstring).
     """
 
     def __init__(
@@ -60,10 +76,15 @@ class StampSync:
         best_effort: Iterable[str] = (),
         depth: int = 5000,
         pending: int = 1000,
+        max_lead: int = MAX_LEAD,
     ) -> None:
         if max_skew < 0:
             raise ValueError(f"max_skew must be ≥ 0 ns; got {max_skew}")
+        if max_lead <= max_skew:
+            raise ValueError(f"max_lead must be > max_skew ({max_skew} ns); got {max_lead}")
         self.max_skew = int(max_skew)
+        self.max_lead = int(max_lead)
+        self._offered: dict[str, int] = {}  # latest stamp per topic (and the trigger)
         self.best_effort = frozenset(best_effort)
         self.optional = frozenset(optional) | self.best_effort
         unknown = self.optional - set(topics)
@@ -72,9 +93,28 @@ class StampSync:
         self.buffers: dict[str, deque[tuple[int, Any]]] = {t: deque(maxlen=depth) for t in topics}
         self.pending: deque[tuple[int, Any]] = deque(maxlen=pending)
         self.last_trigger = -1
+        self.suspect: dict[str, set[int]] = {t: set() for t in topics}
+        """Per topic, the stamps of buffered messages suspected as clock glitches."""
+
+    def _offer(self, key: str, stamp: int) -> bool:
+        """Record `stamp` as the latest of `key` (a topic or the trigger); clear the other
+        topics' suspects it comes near; whether it is itself suspect (module docstring)."""
+        previous = self._offered.get(key)
+        self._offered[key] = stamp
+        for topic, suspects in self.suspect.items():
+            if topic != key and suspects:
+                suspects.difference_update([t for t in suspects if t <= stamp + self.max_lead])
+        others = [t for k, t in self._offered.items() if k != key]
+        if previous is not None and stamp <= previous + self.max_lead:
+            return False
+        if previous is None and not others:
+            return False
+        return not others or stamp > max(others) + self.max_lead
 
     def add(self, topic: str, stamp: int, msg: Any) -> None:
         """Buffer a message of one of the other topics (stamps may come in any order)."""
+        if self._offer(topic, stamp):
+            self.suspect[topic].add(stamp)
         buf = self.buffers[topic]
         if buf and stamp < buf[-1][0]:
             items = sorted([*buf, (stamp, msg)], key=lambda sm: sm[0])
@@ -87,11 +127,23 @@ class StampSync:
         """Queue a trigger message; returns why it was refused or displaced one, else None.
 
         ``"out_of_order"``: not newer than the previous trigger (refused);
+        ``"future_displaced"``: pending triggers far ahead of this one and of the other
+        topics (clock glitches, module docstring) were dropped, this one queued;
         ``"overflow"``: the oldest pending trigger was dropped to make room.
         """
+        self._offer(_TRIGGER, stamp)
         newest = self.pending[-1][0] if self.pending else self.last_trigger
         if stamp <= newest:
-            return "out_of_order"
+            others = [t for k, t in self._offered.items() if k != _TRIGGER]
+            horizon = max([stamp, *others]) + self.max_lead
+            if not self.pending or newest <= horizon:
+                return "out_of_order"
+            while self.pending and self.pending[-1][0] > horizon:
+                self.pending.pop()
+            if self.pending and stamp <= self.pending[-1][0]:
+                return "out_of_order"
+            self.pending.append((stamp, msg))
+            return "future_displaced"
         full = len(self.pending) == self.pending.maxlen
         self.pending.append((stamp, msg))
         return "overflow" if full else None
@@ -111,7 +163,12 @@ class StampSync:
                 best, best_dt = m, dt
             elif t > stamp:
                 break
-        newest = buf[-1][0] if buf else -1
+        newest = -1
+        suspects = self.suspect[topic]
+        for t, _ in reversed(buf):  # the newest stamp that is not a suspected glitch
+            if t not in suspects:
+                newest = t
+                break
         wait = newest < stamp and not (topic in self.optional and not buf)
         if topic in self.best_effort and self.pending and self.pending[-1][0] > stamp:
             wait = False  # overtaken: a later trigger is here, this one goes without
@@ -120,9 +177,9 @@ class StampSync:
     def prune(self, stamp: int) -> None:
         """Forget messages too old for a trigger at ``stamp`` and any later one."""
         horizon = stamp - self.max_skew
-        for buf in self.buffers.values():
+        for topic, buf in self.buffers.items():
             while len(buf) > 1 and buf[1][0] < horizon:
-                buf.popleft()
+                self.suspect[topic].discard(buf.popleft()[0])
 
     def ready(self) -> Iterator[Matched]:
         """Yield every pending trigger whose matches are final, oldest first."""

@@ -40,6 +40,7 @@ from balance_estimators.nodes.common import (
     DiagnosticsCounter,
     ParamSpec,
     declare_parameters,
+    future_stamp_text,
     log_up_when_spinning,
     make_events_executor,
     require_ros,
@@ -189,8 +190,11 @@ def make_node() -> Any:
             log_up_when_spinning(self, up)
 
         def on_targets(self, msg: Any) -> None:
-            problem = self.sync.trigger(stamp_ns(msg.header.stamp), msg)
-            if problem == "out_of_order":
+            stamp = stamp_ns(msg.header.stamp)
+            problem = self.sync.trigger(stamp, msg)
+            if problem == "future_displaced":
+                self.diag.count("future_stamp", future_stamp_text("targets", stamp, self.sync))
+            elif problem == "out_of_order":
                 self.diag.count("out_of_order", "targets not newer than the previous: dropped")
             elif problem == "overflow":
                 self.diag.count("no_state", "no robot state matched targets in time: dropped")

@@ -221,6 +221,51 @@ def test_unreadable_bytes_are_counted_and_survived(ros) -> None:  # type: ignore
     assert got["estimate"][0].icp.valid
 
 
+def test_a_joint_state_stamped_an_hour_ahead_stalls_nothing(ros) -> None:  # type: ignore[no-untyped-def]
+    """One joint state stamped an hour ahead, then normal triples: each of those gives an
+    estimate (the glitched one is dropped and counted as future_stamp); before, it waited
+    at the head of the queue and every later joint state was "out of order"."""
+    _, pubs, got, spin = ros
+    s = _pushed_states(1)[0][0]
+    t = 12_000_000_000
+    _publish(pubs, s, t)
+    assert wait_for(lambda: any(e.header.stamp.sec == 12 for e in got["estimate"]), spin)
+    got["estimate"].clear()
+    pubs["js"].publish(to_ros(JointState, joint_state_msg(s.joints, t + 3600 * 10**9)))
+    time.sleep(0.05)
+    for k in range(1, 6):
+        _publish(pubs, s, t + k * 5_000_000)
+    assert wait_for(lambda: len(got["estimate"]) >= 5, spin)
+    stamps = [e.header.stamp.sec * 10**9 + e.header.stamp.nanosec for e in got["estimate"]]
+    assert stamps == [t + k * 5_000_000 for k in range(1, 6)]
+    got["diag"].clear()
+    assert wait_for(
+        lambda: any(_counts(d).get("future_stamp", 0) >= 1 for d in got["diag"]), spin, 5
+    )
+
+
+def test_non_finite_contacts_are_counted_not_used(ros) -> None:  # type: ignore[no-untyped-def]
+    """A /foot_contacts with a NaN normal force of a foot in contact: counted bad_contacts,
+    and with input.require_contacts (the default) the estimate is invalid, not computed from
+    a garbled COP."""
+    _, pubs, got, spin = ros
+    s = _pushed_states(1)[0][0]
+    t = 14_000_000_000
+    fc = to_ros(FootContacts, foot_contacts_msg(s.contacts, t))
+    assert fc.feet[0].in_contact
+    fc.feet[0].wrench.force.z = math.nan
+    got["estimate"].clear()
+    pubs["odom"].publish(to_ros(Odometry, odometry_msg(s.base, t)))
+    pubs["fc"].publish(fc)
+    pubs["js"].publish(to_ros(JointState, joint_state_msg(s.joints, t)))
+    assert wait_for(lambda: len(got["estimate"]) >= 1, spin)
+    assert not any(getattr(got["estimate"][0], n).valid for n in ESTIMATORS)
+    got["diag"].clear()
+    assert wait_for(
+        lambda: any(_counts(d).get("bad_contacts", 0) >= 1 for d in got["diag"]), spin, 5
+    )
+
+
 def test_markers_reach_a_subscriber(ros) -> None:  # type: ignore[no-untyped-def]
     """With a /balance/markers subscriber, a MarkerArray arrives every publish.markers_every
     (50) estimates, with the six points, the support polygon and COM/COG/COP markers."""

@@ -104,3 +104,77 @@ def test_buffers_forget_what_no_trigger_can_match() -> None:
     sync.trigger(90, "t")
     assert _ready(sync) == [(90, {"a": 90})]
     assert [t for t, _ in sync.buffers["a"]] == [80, 90]
+
+
+
+S = 1_000_000_000
+HOUR = 3600 * S
+
+
+def _stream(sync: StampSync, t0: int, n: int, *, topics: tuple[str, ...] = ("a", "b")) -> list:
+    """n ticks 5 ms apart from t0: every other topic, then the trigger; what trigger() said."""
+    said = []
+    for i in range(n):
+        t = t0 + i * 5 * MS
+        for topic in topics:
+            sync.add(topic, t, f"{topic}{i}")
+        said.append(sync.trigger(t, f"t{i}"))
+    return said
+
+
+def test_a_trigger_stamped_an_hour_ahead_is_dropped_for_the_next_one() -> None:
+    """Without it the glitched trigger waited an hour and every later one was out of order."""
+    sync = StampSync(("a", "b"), max_skew=5 * MS)
+    assert _stream(sync, S, 10) == [None] * 10
+    assert [m for m, _ in _ready(sync)][-1] == S + 45 * MS
+    assert sync.trigger(S + HOUR, "glitch") is None  # queued; nothing to judge it by yet
+    said = _stream(sync, S + 50 * MS, 100)
+    assert said == ["future_displaced"] + [None] * 99
+    assert [m for m, _ in _ready(sync)] == [S + 50 * MS + i * 5 * MS for i in range(100)]
+
+
+def test_an_other_topics_message_an_hour_ahead_does_not_make_matches_final() -> None:
+    """Without the check, a's message an hour ahead made every later trigger final at once,
+    before its own "a" message came: matched to the previous tick's (stale) or None."""
+    sync = StampSync(("a", "b"), max_skew=2 * MS)
+    _stream(sync, S, 5)
+    _ready(sync)
+    sync.add("a", S + HOUR, "glitch")
+    assert sync.suspect["a"] == {S + HOUR}
+    t = S + 25 * MS
+    sync.add("b", t, "b5")
+    sync.trigger(t, "t5")
+    assert _ready(sync) == []  # waits for a's message at t, as it should
+    sync.add("a", t, "a5")
+    assert _ready(sync) == [(t, {"a": "a5", "b": "b5"})]
+
+
+def test_streams_that_really_jump_pair_on_at_once() -> None:
+    """Every topic jumps 10 s ahead together (a clock set forward, a test's new time base),
+    one message at a time: a's first message at the new time is suspect until b's comes
+    near it, and every tick at the new time is paired with its own messages."""
+    sync = StampSync(("a", "b"), max_skew=5 * MS)
+    _stream(sync, S, 5)
+    _ready(sync)
+    sync.add("a", 11 * S, "a0")
+    assert sync.suspect["a"] == {11 * S}
+    sync.add("b", 11 * S, "b0")
+    assert sync.suspect["a"] == set()
+    assert sync.trigger(11 * S, "t0") is None
+    assert _ready(sync) == [(11 * S, {"a": "a0", "b": "b0"})]
+
+
+def test_triggers_queued_alone_far_ahead_are_dropped_for_the_first_real_one() -> None:
+    """Start-up: a glitched trigger before any other topic published is queued; the next
+    trigger, an hour older, replaces it ("future_displaced") instead of being out of order."""
+    sync = StampSync(("a",), max_skew=5 * MS)
+    assert sync.trigger(S + HOUR, "glitch") is None
+    assert sync.trigger(S, "t0") == "future_displaced"
+    assert [m for _, m in sync.pending] == ["t0"]
+    sync.add("a", S, "a0")
+    assert _ready(sync) == [(S, {"a": "a0"})]
+
+
+def test_max_lead_must_exceed_the_skew() -> None:
+    with pytest.raises(ValueError, match="max_lead must be > max_skew"):
+        StampSync(("a",), max_skew=5 * MS, max_lead=5 * MS)
