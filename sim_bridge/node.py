@@ -11,6 +11,8 @@ A thin adapter (STYLE.md §1): messages in → ``Simulation`` calls → messages
 * ``publish_every``: sensor topics and ``/clock`` every N physics steps (1 = every step).
 * ``lockstep_steps_per_command``: in lockstep, physics steps taken per received
   ``/joint_commands`` message (0 = commands never advance time).
+* ``max_step_request``: the most steps one ``/sim/step`` request may ask for (read-only;
+  10 000 = 10 s of sim time at 1 kHz).
 * ``sensor_qos_depth``, ``loop_period``, ``status_period`` (read-only).
 
 Published (all stamps are simulation time, ``step_count · timestep`` to the ns):
@@ -33,7 +35,9 @@ Published (all stamps are simulation time, ``step_count · timestep`` to the ns)
   is the moment of F about the body frame origin, world frame, at the start:
   τ = (R_body p_body) × F (R as MuJoCo last computed it, ≤ 1 step old), so the application point is p = x_body + R_body p_body, and its
   component normal to F is F × τ / |F|² (the full body-frame point is in the ApplyPush
-  request / the push script). Reliable, depth 10.
+  request / the push script). A push that ``/sim/reset`` cuts short ends at the reset: its
+  end sample (zero wrench) is stamped at the sim time the reset left, and published before
+  the reset state. Reliable, depth 10.
 * ``/sim/status`` diagnostic_msgs/DiagnosticStatus every ``status_period`` wall seconds:
   ``message`` running/paused/lockstep; values ``sim_time`` (s, repr), ``step_count``,
   ``real_time_factor`` (sim s per wall s over the last period), ``mode``, ``paused``,
@@ -57,10 +61,14 @@ names, wrong lengths, NaN/inf: the message is dropped (previous command held), c
 Services: ``/sim/apply_push`` balance_msgs/ApplyPush (starts at the current step; rejected
 with the reason when the body is unknown, the force/point is not finite or absurd, or the
 duration is not in (0, 10] s); ``/sim/reset`` std_srvs/Trigger (to the ``keyframe``
-parameter; time 0; push script rescheduled); ``/sim/pause`` std_srvs/SetBool;
-``/sim/step`` balance_msgs/StepSim (N steps while paused or in lockstep, 0 = publish the
-current state again; the response carries step_count and sim_time; states are published
-as in running).
+parameter; time 0; API pushes forgotten, those acting end on /sim/push; push script
+rescheduled); ``/sim/pause`` std_srvs/SetBool; ``/sim/step`` balance_msgs/StepSim (N steps
+while paused or in lockstep, 0 = publish the current state again; the response carries
+step_count and sim_time; states are published as in running). A request for more than
+``max_step_request`` steps is refused (success false, nothing stepped; the message gives
+the maximum and the request): the steps run in the executor's only thread, so one request
+for 2³² − 1 steps would hold off every other input, pause and reset included, for days.
+The limit counts steps, not sim seconds, because the blocked wall time is per step.
 
 Modes. *realtime*: a steady-clock timer every ``loop_period`` steps the simulation up to
 ``real_time_factor`` × elapsed wall time (a backlog over 0.1 s sim time is dropped and
@@ -182,6 +190,13 @@ PARAMS = [
         "lockstep: physics steps per received /joint_commands message (0 = none)",
         0,
         1_000_000,
+    ),
+    ParamSpec(
+        "max_step_request",
+        "most physics steps one /sim/step request may take (larger requests are refused)",
+        1,
+        10_000_000,
+        read_only=True,
     ),
     ParamSpec(
         "sensor_qos_depth",
@@ -516,6 +531,7 @@ class SimBridgeNode(Node):
         self._rtf = float(v["real_time_factor"])
         self._every = int(v["publish_every"])
         self._per_command = int(v["lockstep_steps_per_command"])
+        self._max_step = int(v["max_step_request"])
         self._period = float(v["loop_period"])
         self._paused = False
         self._steps_total = 0  # steps since start (not reset), for the measured RTF
@@ -655,24 +671,39 @@ class SimBridgeNode(Node):
         self._publish_push_events()
 
     def _publish_push_events(self) -> None:
+        """Publish the queued /sim/push samples due by the current step."""
         k = self.sim.step_count
         ev = self._push_events
         while ev and ev[0][0] <= k:
             step, is_end, i = ev.pop(0)
-            self._published.add((i, is_end))
-            rec = self.sim.pushes[i]
-            msg = WrenchStamped()
-            _stamp(msg.header.stamp, step * self._dt_ns)
-            msg.header.frame_id = rec.body
-            if not is_end:
-                b = self.sim.model.body(rec.body).id
-                R = self.sim.data.xmat[b].reshape(3, 3)
-                F = np.asarray(rec.force)
-                tau = np.cross(R @ np.asarray(rec.point), F)
-                w = msg.wrench
-                w.force.x, w.force.y, w.force.z = (float(c) for c in F)
-                w.torque.x, w.torque.y, w.torque.z = (float(c) for c in tau)
-            self._pub_push.publish(msg)
+            self._publish_push_sample(i, is_end, step)
+
+    def _publish_push_sample(self, i: int, is_end: bool, step: int) -> None:
+        """Publish the start (wrench) or end (zero) /sim/push sample of push ``i``, stamped
+        ``step · timestep``, and remember it as published."""
+        self._published.add((i, is_end))
+        rec = self.sim.pushes[i]
+        msg = WrenchStamped()
+        _stamp(msg.header.stamp, step * self._dt_ns)
+        msg.header.frame_id = rec.body
+        if not is_end:
+            b = self.sim.model.body(rec.body).id
+            R = self.sim.data.xmat[b].reshape(3, 3)
+            F = np.asarray(rec.force)
+            tau = np.cross(R @ np.asarray(rec.point), F)
+            w = msg.wrench
+            w.force.x, w.force.y, w.force.z = (float(c) for c in F)
+            w.torque.x, w.torque.y, w.torque.z = (float(c) for c in tau)
+        self._pub_push.publish(msg)
+
+    def _end_pushes_now(self) -> None:
+        """Publish the end sample of every push whose start sample is out and whose end is
+        not (those acting now), stamped at the current step: a reset cuts them short here,
+        and /sim/push promises two samples per push."""
+        k = self.sim.step_count
+        for i in range(len(self.sim.pushes)):
+            if (i, False) in self._published and (i, True) not in self._published:
+                self._publish_push_sample(i, True, k)
 
     @_quiet_at_shutdown
     def _publish_status(self) -> None:
@@ -783,6 +814,7 @@ class SimBridgeNode(Node):
     @_quiet_at_shutdown
     def _on_reset(self, req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
         key = self._values["keyframe"]
+        self._end_pushes_now()  # stamped before time returns to 0
         try:
             self.sim.reset(key)
         except SimError as exc:  # pragma: no cover - the keyframe parameter is validated
@@ -812,6 +844,13 @@ class SimBridgeNode(Node):
         if not (self._paused or self._mode is Pacing.LOCKSTEP):
             res.success = False
             res.message = "the simulation is running; pause it (/sim/pause) or use lockstep pacing"
+        elif req.steps > self._max_step:
+            res.success = False
+            res.message = (
+                f"/sim/step takes at most {self._max_step} steps per request "
+                f"({self._max_step * self.sim.timestep:g} s of sim time, parameter "
+                f"max_step_request); asked for {req.steps}: send several requests"
+            )
         elif req.steps == 0:
             self._publish_state()
             res.success, res.message = True, "published the current state again"

@@ -535,6 +535,44 @@ class TestLockstep:
         assert not any(js.velocity)
         assert lockstep.wait(lambda: any(ns(m.clock) == 0 for m in lockstep.got["/clock"]))
 
+    def test_reset_mid_push_ends_the_push_on_sim_push(self, lockstep: Probe) -> None:
+        """/sim/reset while a push acts publishes its end sample (zero wrench, stamped at the
+        reset time, frame_id the body) before resetting: exactly two /sim/push samples, and
+        none later (the reset forgot the push)."""
+        lockstep.reset()
+        lockstep.step(10)
+        push = ApplyPush.Request(body="torso", duration=5.0)
+        push.force.x = 20.0
+        assert lockstep.call("/sim/apply_push", push).accepted
+        lockstep.step(40)
+        assert lockstep.call("/sim/reset", Trigger.Request()).success
+        assert lockstep.wait(lambda: len(lockstep.got["/sim/push"]) >= 2), "no end sample"
+        lockstep.step(30)
+        msgs = lockstep.got["/sim/push"]
+        assert len(msgs) == 2, [(ns(m.header.stamp), m.wrench.force.x) for m in msgs]
+        start, end = msgs
+        assert ns(start.header.stamp) == 10 * DT_NS and start.wrench.force.x == 20.0
+        assert ns(end.header.stamp) == 50 * DT_NS and end.header.frame_id == "torso"
+        f, t = end.wrench.force, end.wrench.torque
+        assert [f.x, f.y, f.z, t.x, t.y, t.z] == [0.0] * 6
+
+    def test_step_requests_above_the_maximum_are_refused(self, lockstep: Probe) -> None:
+        """/sim/step for more than max_step_request steps (the YAML default), or for
+        2³² − 1, is refused: not successful, the message gives the maximum and the request,
+        nothing is stepped or published; a request within the limit still steps."""
+        from balance_estimators.nodes.common import load_defaults
+
+        limit = int(load_defaults("sim_bridge", "sim_bridge.yaml")["max_step_request"])
+        lockstep.reset()
+        lockstep.step(3)
+        for n in (limit + 1, 2**32 - 1):
+            res = lockstep.call("/sim/step", StepSim.Request(steps=n))
+            assert not res.success, res.message
+            assert f"at most {limit} steps" in res.message and f"asked for {n}" in res.message
+            assert res.step_count == 3 and res.sim_time == pytest.approx(3e-3, abs=1e-12)
+        assert lockstep.step(7).step_count == 10
+        assert lockstep.stamps("/joint_states") == [k * DT_NS for k in range(1, 11)]
+
     def test_keyframe_and_pacing_parameters_are_checked(self, lockstep: Probe) -> None:
         """Run-time parameter changes are cross-checked: an unknown keyframe or pacing is
         refused with the reason; keyframe "staggered" is accepted and /sim/reset then
