@@ -152,25 +152,36 @@ def declare_parameters(
 
 
 class DiagnosticsCounter:
-    """Counts dropped/invalid inputs by reason and publishes them on /diagnostics at a fixed rate."""
+    """Counts dropped/invalid inputs by reason and publishes them on /diagnostics at a fixed
+    rate of wall time (a steady clock: under ``use_sim_time`` the counters still go out while
+    the simulation is paused or stalled, when they matter most)."""
+
+    LOG_EVERY = 5.0
+    """Seconds of wall time between two warnings of the same reason."""
 
     def __init__(self, node: Node, name: str, period: float = 1.0) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.clock import Clock, ClockType
 
         self._node = node
         self._name = name
         self.counts: Counter[str] = Counter()
         self.values: dict[str, str] = {}
+        self._logged: dict[str, float] = {}  # reason -> monotonic time of its last warning
         self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self._timer = node.create_timer(period, self.publish)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = node.create_timer(period, self.publish, clock=steady)
 
     def count(self, reason: str, message: str | None = None) -> None:
-        """Count one event; log it throttled (at most once per 5 s per reason)."""
+        """Count one event; log it throttled: at most once per ``LOG_EVERY`` s per reason
+        (rclpy's own throttle is per call site, so one reason silenced all the others)."""
         self.counts[reason] += 1
         if message:
-            self._node.get_logger().warning(
-                f"{message} (seen {self.counts[reason]} times)", throttle_duration_sec=5.0
-            )
+            now = time.monotonic()
+            last = self._logged.get(reason)
+            if last is None or now - last >= self.LOG_EVERY:
+                self._logged[reason] = now
+                self._node.get_logger().warning(f"{message} (seen {self.counts[reason]} times)")
 
     def publish(self) -> None:
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
