@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import math
+from dataclasses import fields
+from typing import Any
+
 __all__ = [
     "BalanceError",
     "ConfigError",
@@ -9,6 +13,7 @@ __all__ = [
     "ModelError",
     "SimError",
     "StateError",
+    "require_finite_fields",
 ]
 
 
@@ -34,3 +39,12 @@ class GainError(BalanceError):
 
 class SimError(BalanceError):
     """The simulation was asked to do something it cannot (unknown body, bad push)."""
+
+
+def require_finite_fields(params: Any) -> None:
+    """Raise ConfigError naming the first float field of the dataclass instance `params`
+    that is NaN or infinite (a parameter set at run time is not checked by a YAML loader)."""
+    for f in fields(params):
+        value = getattr(params, f.name)
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(f"{type(params).__name__}.{f.name} must be finite; got {value}")

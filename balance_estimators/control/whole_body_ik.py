@@ -71,7 +71,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from balance_estimators.errors import ConfigError
+from balance_estimators.errors import ConfigError, require_finite_fields
 from balance_estimators.robot import Robot
 
 __all__ = [
@@ -159,6 +159,7 @@ class IkParameters:
         for name in ("damping", "foot_gain", "com_gain", "pelvis_gain", "posture_gain"):
             if not getattr(self, name) >= 0.0:
                 raise ConfigError(f"{name} must be ≥ 0; got {getattr(self, name)}")
+        require_finite_fields(self)  # every other float field
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any]) -> IkParameters:

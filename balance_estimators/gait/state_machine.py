@@ -79,7 +79,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from balance_estimators.dcm import dcm_time_constant
-from balance_estimators.errors import ConfigError
+from balance_estimators.errors import ConfigError, require_finite_fields
 from balance_estimators.gait import transitions as tr
 from balance_estimators.gait.feet import Foot, FootState, mean_yaw
 from balance_estimators.gait.push_observer import PushObserver
@@ -664,6 +664,7 @@ class GaitParameters:
                 "pushed_away_distance must exceed at_fpe_distance (else Drop and Swing chatter); "
                 f"got {p.pushed_away_distance} ≤ {p.at_fpe_distance}"
             )
+        require_finite_fields(self)  # every other float field
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any]) -> GaitParameters:

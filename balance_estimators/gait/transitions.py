@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_estimators.errors import require_finite_fields
 from balance_estimators.gait.feet import Foot, FootState, signed_distance_inside
 
 __all__ = [
@@ -112,6 +113,9 @@ class TransitionParameters:
     step_margin: float = 0.01
     hover_height: float = 0.01
     walk_bounce_height: float = 0.01
+
+    def __post_init__(self) -> None:
+        require_finite_fields(self)
 
 
 @dataclass(frozen=True)

@@ -49,6 +49,9 @@ from balance_estimators.nodes.common import (
 NODE_NAME = "estimator_node"
 EXE = "estimator_node"
 SOLE = "sole corners in the foot body frame, flat [x, y, z, ...] m; [] = from the model's sole geometry"
+# Every parameter is read at start-up (the estimator, its kernels and the synchronizer are
+# built from them), so all are read-only: a change at run time would be reported successful
+# and do nothing. Restart the node to change one.
 PARAMS = [
     ParamSpec(
         "robot_model",
@@ -56,8 +59,12 @@ PARAMS = [
         read_only=True,
     ),
     ParamSpec("root_body", "floating-base body of the model", read_only=True),
-    ParamSpec("enabled_estimators", "balance points to compute (others are published DISABLED)"),
-    ParamSpec("gravity", "gravitational acceleration g, m/s^2", min=0.1, max=100.0),
+    ParamSpec(
+        "enabled_estimators",
+        "balance points to compute (others are published DISABLED)",
+        read_only=True,
+    ),
+    ParamSpec("gravity", "gravitational acceleration g, m/s^2", min=0.1, max=100.0, read_only=True),
     ParamSpec("feet.left.body", "left sole body name", read_only=True),
     ParamSpec("feet.left.sole", SOLE, read_only=True),
     ParamSpec("feet.right.body", "right sole body name", read_only=True),
@@ -67,6 +74,7 @@ PARAMS = [
         "a foot is in contact above this normal force, N",
         min=0.0,
         max=1e4,
+        read_only=True,
     ),
     ParamSpec(
         "dcm.time_constant",
@@ -74,35 +82,51 @@ PARAMS = [
         min=0.0,
         max=10.0,
     ),
-    ParamSpec("ground.type", "ground model", choices=("flat", "inclined", "regions")),
-    ParamSpec("ground.height", "flat ground height, m", min=-100.0, max=100.0),
-    ParamSpec("ground.point", "a point of the inclined plane, m"),
-    ParamSpec("ground.normal", "normal of the inclined plane (unit, z > 0)"),
-    ParamSpec("fpe.plane_normal", "horizontal normal of the planar FPE's vertical plane"),
-    ParamSpec("fpe.plane_frame", "frame of fpe.plane_normal", choices=("world", "base")),
-    ParamSpec("fpe.phi_max", "bound of the FPE leg angle phi, rad (eq. 2.10)", min=0.01, max=1.55),
+    ParamSpec(
+        "ground.type", "ground model", choices=("flat", "inclined", "regions"), read_only=True
+    ),
+    ParamSpec("ground.height", "flat ground height, m", min=-100.0, max=100.0, read_only=True),
+    ParamSpec("ground.point", "a point of the inclined plane, m", read_only=True),
+    ParamSpec("ground.normal", "normal of the inclined plane (unit, z > 0)", read_only=True),
+    ParamSpec(
+        "fpe.plane_normal", "horizontal normal of the planar FPE's vertical plane", read_only=True
+    ),
+    ParamSpec(
+        "fpe.plane_frame", "frame of fpe.plane_normal", choices=("world", "base"), read_only=True
+    ),
+    ParamSpec(
+        "fpe.phi_max",
+        "bound of the FPE leg angle phi, rad (eq. 2.10)",
+        min=0.01,
+        max=1.55,
+        read_only=True,
+    ),
     ParamSpec(
         "sfpe.alpha_max",
         "bound of the SFPE half leg separation alpha, rad (eq. 4.14)",
         min=0.01,
         max=1.55,
+        read_only=True,
     ),
     ParamSpec(
         "sfpe.final_theta",
         "SFPE desired final leg angle theta*, rad (walking: != 0)",
         min=-1.5,
         max=1.5,
+        read_only=True,
     ),
     ParamSpec(
         "sfpe.final_omega",
         "SFPE desired final angular rate omega*, rad/s (walking: != 0)",
         min=-20.0,
         max=20.0,
+        read_only=True,
     ),
     ParamSpec(
         "sfpe.angular_momentum",
         "SFPE momenta: thesis rigid-body form or measured about A0",
         choices=("thesis", "measured"),
+        read_only=True,
     ),
     ParamSpec(
         "momentum.swing_leg",
@@ -110,28 +134,44 @@ PARAMS = [
         "or with the lifted leg's joints held still (locked) or its sideways momentum removed "
         "(lateral)",
         choices=("moving", "locked", "lateral"),
+        read_only=True,
     ),
     ParamSpec(
         "momentum.walking_swing_leg",
         "swing-leg model of a second estimate on /balance/estimate_walking, which gait_node "
         "steps onto while walking (empty: not published)",
         choices=("", "moving", "locked", "lateral"),
+        read_only=True,
     ),
     ParamSpec(
         "input.max_skew",
         "largest |stamp(joint_states) - stamp(odometry or contacts)| accepted, s",
         min=0.0,
         max=10.0,
+        read_only=True,
     ),
     ParamSpec(
         "input.require_contacts",
         "without /foot_contacts: true = estimate invalid, false = assume both feet down",
+        read_only=True,
     ),
     ParamSpec(
-        "publish.points", "publish each point as geometry_msgs/PointStamped on /balance/<name>"
+        "publish.points",
+        "publish each point as geometry_msgs/PointStamped on /balance/<name>",
+        read_only=True,
     ),
-    ParamSpec("publish.markers", "publish visualization_msgs/MarkerArray on /balance/markers"),
-    ParamSpec("publish.markers_every", "publish markers every N estimates", min=1, max=100000),
+    ParamSpec(
+        "publish.markers",
+        "publish visualization_msgs/MarkerArray on /balance/markers",
+        read_only=True,
+    ),
+    ParamSpec(
+        "publish.markers_every",
+        "publish markers every N estimates",
+        min=1,
+        max=100000,
+        read_only=True,
+    ),
 ]
 
 

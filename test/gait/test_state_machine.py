@@ -5,12 +5,14 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 from gait.gait_factories import SOLE_LOCAL, foot_from_pose, make_foot
 
+from balance_estimators.control.whole_body_ik import IkParameters
 from balance_estimators.errors import ConfigError
 from balance_estimators.gait.feet import Foot, mean_yaw
 from balance_estimators.gait.state_machine import (
@@ -447,6 +449,27 @@ def test_sideways_and_turning_parameters_are_checked(name, value, says):
     ConfigError naming the parameter, what it must be and what it got."""
     with pytest.raises(ConfigError, match=f"{name} must be {says}"):
         GaitParameters(**{name: value})
+
+
+@pytest.mark.parametrize(
+    ("make", "name"),
+    [
+        (lambda v: GaitParameters(max_step_length=v), "GaitParameters.max_step_length"),
+        (lambda v: GaitParameters(lift_height=v), "GaitParameters.lift_height"),
+        (
+            lambda v: GaitParameters(transitions=TransitionParameters(ground_height=v)),
+            "TransitionParameters.ground_height",
+        ),
+        (lambda v: IkParameters(max_joint_velocity=v), "IkParameters.max_joint_velocity"),
+        (lambda v: IkParameters(limit_margin=v), "IkParameters.limit_margin"),
+    ],
+)
+@pytest.mark.parametrize("value", [math.nan, math.inf])
+def test_every_float_parameter_must_be_finite(make, name, value):  # type: ignore[no-untyped-def]
+    """Float fields without a range check of their own (41 of GaitParameters' were: a NaN
+    ground_height set on gait_node at run time published NaN targets) are refused."""
+    with pytest.raises(ConfigError, match=f"{re.escape(name)} must be finite; got {value}"):
+        make(value)
 
 
 @pytest.mark.parametrize(
