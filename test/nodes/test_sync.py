@@ -106,7 +106,6 @@ def test_buffers_forget_what_no_trigger_can_match() -> None:
     assert [t for t, _ in sync.buffers["a"]] == [80, 90]
 
 
-
 S = 1_000_000_000
 HOUR = 3600 * S
 
