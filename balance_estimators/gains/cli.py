@@ -9,7 +9,9 @@ Examples::
     balance-gains plot diagram --family ip2 --parameters 0.1,1,1,1 --out ip2.png
     balance-gains plot ellipses --family biped5_3d --out ellipses.png
 
-Errors in the input are reported as one line on stderr (exit status 2), never a traceback.
+Errors in the input (any :class:`~balance_estimators.errors.BalanceError`: a bad family,
+design, bound, seed, pose or model file) are reported as one line on stderr with exit
+status 2, an unwritable ``--out`` (``OSError``) likewise with status 1 -- never a traceback.
 """
 
 from __future__ import annotations
@@ -270,6 +272,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line(exc: BaseException) -> str:
+    """An error message on one line (parser messages may span several)."""
+    return "; ".join(line.strip() for line in str(exc).splitlines() if line.strip())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Console-script entry point of ``balance-gains``."""
     parser = build_parser()
@@ -279,8 +286,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return handlers[args.command](args)
     except BalanceError as exc:
-        print(f"balance-gains: error: {exc}", file=sys.stderr)
+        print(f"balance-gains: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        print(f"balance-gains: error: {_one_line(exc)}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("balance-gains: interrupted", file=sys.stderr)
         return 130

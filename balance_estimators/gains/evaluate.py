@@ -69,8 +69,11 @@ def _weights(weights: WeightsLike) -> GainWeights:
 class GainObjective:
     """The global objective ``J(x)`` of one family, key-pose set, gain, norm and weights.
 
-    Calling it with a parameter vector returns ``J(x)`` (to be maximized, eq. 5.19);
-    ``inf`` when a key pose is singular (``|c| = 0`` for Gω).
+    Calling it with a parameter vector returns ``J(x)`` (to be maximized, eq. 5.19): the
+    aggregate of the pose objectives, in which a singular pose (``|c| = 0`` for Gω) counts
+    as ``inf``. With ``mean`` one singular pose makes ``J(x)`` ``inf``; ``min`` is ``inf``
+    only when every pose is singular and ``median`` when a middle value is (the min is the
+    worst-case gain, which an unbounded gain at one pose does not lower).
     """
 
     family: Family
@@ -137,7 +140,9 @@ class EvaluateResult:
         gain: gain label, e.g. ``"Go:xy"``.
         norm: ``"1"``, ``"2"`` or ``"inf"``.
         aggregate: ``"mean"``, ``"min"`` or ``"median"``.
-        objective: the global objective J(x) (eq. 5.20); ``inf`` if any pose is singular.
+        objective: the global objective J(x) (eq. 5.20), the aggregate of ``per_pose``
+            with singular poses counted as ``inf``: ``inf`` for ``mean`` if any pose is
+            singular, for ``min`` only if all are, for ``median`` if a middle value is.
         per_pose: (N,) pose objectives J_W(q, x) (eq. 5.30).
         gains: (N, n_G, na) gain matrices G_a (eq. 5.18).
         singular: (N,) True where the gain is undefined (``|c| = 0`` for Gω).
@@ -181,6 +186,10 @@ def evaluate(
         norm: induced norm ``1``, ``2`` or ``inf`` (eqs. 5.26–5.30).
         weights: ``GainWeights(output=W_G, input=W_a)`` or ``(W_G, W_a)`` (eq. 5.30).
         aggregate: ``mean`` (5.20), ``min`` or ``median``.
+
+    Raises:
+        GainError: naming the field on malformed input, and the parameter when the design
+            is outside its physical range (``Family.limits``, e.g. a negative mass).
     """
     obj = make_objective(family, poses, gain, norm, weights, aggregate)
     x = obj.family.repair(obj.family.check_parameters(parameters))

@@ -7,7 +7,8 @@ the angular gains, total length -- section 5.3):
 * ``ip2``  2-link planar IP, x = [m1/m, c1/l1, l1, l2] (m = 1, m2 = m − m1, c2/l2 = 1),
   bounds ε = 0.1 (section 6.1.1), poses (q1, q2) in Table 6.1;
 * ``ip3``  3-link planar IP, x = [m1/m, c1/l1, l1, m2/m, c2/l2, l2, l3] (c3/l3 = 1,
-  m3 = m − m1 − m2 ≥ ε enforced by projection), poses (q1, q2, q3) in Table 6.1;
+  m3 = m − m1 − m2 ≥ ε enforced by projection, inside the optimizer's box), poses
+  (q1, q2, q3) in Table 6.1;
 * ``biped3`` 3-link planar biped with identical legs, x = [m1/m, c1/l1, l1, l2]
   (m2 = m − 2 m1, c2/l2 = 1, c1 measured from the foot, c1/l1 ≤ 1 − ε); poses
   (q1, q2, q3): stance leg from vertical, body angle from vertical, swing hip angle
@@ -21,6 +22,10 @@ the angular gains, total length -- section 5.3):
   trajectories (6.3) as section 6.2.2 prescribes;
 * ``biped5_3d`` 3D 5-link biped, Table 6.7, m = 50 kg, l = 1 m, hip width 0.2·l; poses
   [qpx, qpy, qbx, qby, qlx, qly, qk] relative to the vertical, ranges (6.5).
+
+Every family also has the physical range of each parameter (``Family.limits``: masses and
+lengths positive, COMs on their links, radii of gyration ≥ 0); designs and optimizer
+bounds outside it raise :class:`~balance_estimators.errors.GainError` naming the parameter.
 
 Planar families live in the thesis's x–y plane (y up, joints about z); the 3D biped is
 z-up with the walking direction +y and the swing leg on the −x side: rotations about x are
@@ -40,6 +45,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from math import inf
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -59,6 +65,7 @@ __all__ = [
     "Biped5Planar",
     "Biped5Spatial",
     "Family",
+    "Limit",
     "LinkSpec",
     "get_family",
 ]
@@ -84,7 +91,9 @@ class LinkSpec:
     inertia: FloatArray
 
 
-def _tree(links: list[LinkSpec], n_passive: int, planar: bool) -> KinematicTree:
+def _tree(
+    links: list[LinkSpec], n_passive: int, planar: bool, spherical_contact: bool = False
+) -> KinematicTree:
     return KinematicTree(
         parent=tuple(lk.parent for lk in links),
         axis=np.array([lk.axis for lk in links], dtype=np.float64),
@@ -95,6 +104,7 @@ def _tree(links: list[LinkSpec], n_passive: int, planar: bool) -> KinematicTree:
         n_passive=n_passive,
         planar=planar,
         joint_names=tuple(lk.name for lk in links),
+        spherical_contact=spherical_contact,
     )
 
 
@@ -106,12 +116,51 @@ def _rod(mass: float, r: float, planar: bool) -> FloatArray:
 _POINT = np.zeros((3, 3))
 
 
+@dataclass(frozen=True)
+class Limit:
+    """The physically meaningful range of one design parameter.
+
+    ``lower < x < upper``, with ``≤`` on a side marked closed; ``reason`` says what the
+    range keeps physical (e.g. "m2 = m − m1 > 0"). Section 6.1 defines the ratios as
+    ``0 < mi/m < 1``, ``0 < li`` and ``0 < ci/li ≤ 1``.
+    """
+
+    lower: float = -inf
+    upper: float = inf
+    lower_closed: bool = False
+    upper_closed: bool = False
+    reason: str = ""
+
+    def contains(self, value: float) -> bool:
+        """True when ``value`` is inside the range."""
+        above = value >= self.lower if self.lower_closed else value > self.lower
+        below = value <= self.upper if self.upper_closed else value < self.upper
+        return bool(above and below)
+
+    def describe(self, name: str) -> str:
+        """The range as text, e.g. ``0 < m1/m < 1``."""
+        low = f"{self.lower:g} {'≤' if self.lower_closed else '<'} "
+        high = f" {'≤' if self.upper_closed else '<'} {self.upper:g}"
+        if self.upper == inf:  # one-sided: "l1 > 0"
+            return f"{name} {'≥' if self.lower_closed else '>'} {self.lower:g}"
+        return f"{low if self.lower > -inf else ''}{name}{high}"
+
+
+_LENGTH = Limit(0.0, reason="a link length must be positive")
+_COM_ON_LINK = Limit(0.0, 1.0, upper_closed=True,
+                     reason="the COM on its link, away from the joint (section 6.1)")  # fmt: skip
+_COM_INSIDE = Limit(0.0, 1.0, reason="the COM strictly inside its link: a COM on a joint with "
+                    "no rotational inertia makes the joint-space inertia singular")  # fmt: skip
+_RADIUS = Limit(0.0, lower_closed=True, reason="a radius of gyration cannot be negative")
+
+
 class Family(ABC):
     """A parameterized mechanism family (section 5.4).
 
     Attributes (class level): ``name``, ``planar``, ``parameter_names``, ``lower``/``upper``
-    (default parameter bounds), ``nominal`` (a feasible design), ``pose_names``,
-    ``pose_lower``/``pose_upper`` (key-pose ranges, rad), ``actuated_names``.
+    (default parameter bounds), ``nominal`` (a feasible design), ``limits`` (the physical
+    range of each parameter; empty: unchecked), ``pose_names``, ``pose_lower``/``pose_upper``
+    (key-pose ranges, rad), ``actuated_names``.
     """
 
     name: str = ""
@@ -121,6 +170,7 @@ class Family(ABC):
     lower: FloatArray = np.zeros(0)
     upper: FloatArray = np.zeros(0)
     nominal: FloatArray = np.zeros(0)
+    limits: tuple[Limit, ...] = ()
     pose_names: tuple[str, ...] = ()
     pose_lower: FloatArray = np.zeros(0)
     pose_upper: FloatArray = np.zeros(0)
@@ -142,7 +192,13 @@ class Family(ABC):
         return len(self.actuated_names)
 
     def check_parameters(self, x: ArrayLike | None) -> FloatArray:
-        """Validate a parameter vector (None or empty: the nominal design)."""
+        """Validate a parameter vector (None or empty: the nominal design).
+
+        Raises:
+            GainError: naming ``parameters`` on a wrong size or non-finite values, and the
+                parameter when it is outside its physical range (:attr:`limits`, e.g. a
+                mass ratio giving a negative mass).
+        """
         if x is None or np.asarray(x).size == 0:
             return self.nominal.copy()
         X = np.asarray(x, dtype=np.float64).ravel()
@@ -153,10 +209,39 @@ class Family(ABC):
             )
         if not np.all(np.isfinite(X)):
             raise GainError("parameters: expected finite values")
+        self._check_limits(X, "parameters: ")
         return X
 
-    def repair(self, x: FloatArray) -> FloatArray:
-        """Project ``x`` onto the family's feasible set (identity for box-only families)."""
+    def check_box(self, lower: FloatArray, upper: FloatArray) -> None:
+        """Check that a parameter box (``lower ≤ upper``, finite) is physical and contains a
+        feasible design: both ends of every interval inside :attr:`limits` (the limits are
+        intervals, so the whole box is), and the family's coupled constraints satisfiable.
+
+        Raises:
+            GainError: naming ``bounds`` and the parameter (and constraint).
+        """
+        self._check_limits(lower, "bounds: min of ")
+        self._check_limits(upper, "bounds: max of ")
+
+    def _check_limits(self, x: FloatArray, prefix: str) -> None:
+        for name, limit, value in zip(self.parameter_names, self.limits, x, strict=False):
+            if not limit.contains(float(value)):
+                reason = f" ({limit.reason})" if limit.reason else ""
+                raise GainError(
+                    f"{prefix}{name} = {float(value):g} is outside its physical range; "
+                    f"expected {limit.describe(name)}{reason}"
+                )
+
+    def repair(
+        self, x: FloatArray, lower: FloatArray | None = None, upper: FloatArray | None = None
+    ) -> FloatArray:
+        """Project ``x`` onto the family's feasible set within the box ``[lower, upper]``
+        (None: the default bounds, widened to contain ``x``); the identity for box-only
+        families. A parameter with equal bounds is never moved.
+
+        Raises:
+            GainError: when no point of the box is feasible.
+        """
         return x
 
     @abstractmethod
@@ -207,6 +292,10 @@ class IP2(Family):
     lower = np.array([EPS, EPS, EPS, EPS])
     upper = np.array([1 - EPS, 1.0, 1.0, 1.0])
     nominal = np.array([0.5, 1.0, 0.5, 0.5])
+    limits = (
+        Limit(0.0, 1.0, reason="m1 and m2 = m − m1 must be positive masses"),
+        _COM_ON_LINK, _LENGTH, _LENGTH,
+    )  # fmt: skip
     pose_names = ("q1", "q2")
     pose_lower = np.array([-np.pi / 4, -np.pi / 2])
     pose_upper = np.array([np.pi / 4, np.pi / 2])
@@ -231,6 +320,41 @@ class IP2(Family):
         return {"m1/m": m1, "c1/l1": c1, "l1": l1, "m2/m": 1 - m1, "c2/l2": 1.0, "l2": l2}
 
 
+_IP3_MASS_CAP = 1.0 - EPS  # m1 + m2 ≤ 1 − ε: the third mass m3 ≥ ε (section 6.1.3)
+_IP3_MASS = Limit(0.0, 1.0, reason="a positive mass; m3 = m − m1 − m2 > 0 is checked too")
+
+
+def _check_ip3_masses(lower: FloatArray) -> None:
+    """Raise unless a box with these minima has a design with m3 = m − m1 − m2 ≥ ε."""
+    if lower[0] + lower[3] > _IP3_MASS_CAP:
+        raise GainError(
+            f"bounds: no design in the box satisfies m3/m = 1 − m1/m − m2/m ≥ ε = {EPS:g}: "
+            f"min m1/m + min m2/m = {lower[0] + lower[3]:g} > {_IP3_MASS_CAP:g}"
+        )
+
+
+def _project_capped_sum(y: FloatArray, lo: FloatArray, hi: FloatArray, cap: float) -> FloatArray:
+    """Euclidean projection of ``y`` onto ``{lo ≤ z ≤ hi, Σ z ≤ cap}`` (``Σ lo ≤ cap``).
+
+    The projection is ``z(λ) = clip(y − λ, lo, hi)`` with the smallest ``λ ≥ 0`` giving
+    ``Σ z(λ) ≤ cap``; ``Σ z(λ)`` is piecewise linear and non-increasing in ``λ``, so ``λ``
+    is found exactly between its breakpoints (coordinates that reach a bound are on it).
+    """
+
+    def total(lam: float) -> float:
+        return float(np.sum(np.clip(y - lam, lo, hi)))
+
+    points = np.unique(np.concatenate([[0.0], np.maximum(y - hi, 0.0), np.maximum(y - lo, 0.0)]))
+    prev = 0.0
+    for lam in points:
+        if total(lam) <= cap:
+            s0, s1 = total(prev), total(lam)
+            t = prev if s0 == s1 else prev + (s0 - cap) / (s0 - s1) * (lam - prev)
+            return np.asarray(np.clip(y - t, lo, hi))
+        prev = lam
+    return np.asarray(lo.copy())  # pragma: no cover - Σ lo ≤ cap makes the last point feasible
+
+
 class IP3(Family):
     """3-link planar inverted pendulum, section 6.1.3 (point masses)."""
 
@@ -240,22 +364,50 @@ class IP3(Family):
     lower = np.full(7, EPS)
     upper = np.array([1 - 2 * EPS, 1.0, 1.0, 1 - 2 * EPS, 1.0, 1.0, 1.0])
     nominal = np.array([1 / 3, 1.0, 0.3, 1 / 3, 1.0, 0.3, 0.3])
+    limits = (
+        _IP3_MASS, _COM_ON_LINK, _LENGTH, _IP3_MASS,
+        _COM_ON_LINK, _LENGTH, _LENGTH,
+    )  # fmt: skip
     pose_names = ("q1", "q2", "q3")
     pose_lower = np.array([-np.pi / 4, -np.pi / 2, -np.pi / 2])
     pose_upper = np.array([np.pi / 4, np.pi / 2, np.pi / 2])
     actuated_names = ("q2", "q3")
 
-    def repair(self, x: FloatArray) -> FloatArray:
-        """Euclidean projection of (m1, m2) onto ``m1 + m2 ≤ 1 − ε``, ``m_i ≥ ε``."""
+    def check_parameters(self, x: ArrayLike | None) -> FloatArray:
+        """Validate a parameter vector; also m3/m = 1 − m1/m − m2/m > 0 (a design with
+        0 < m3 < ε is then projected by :meth:`repair`)."""
+        X = super().check_parameters(x)
+        m3 = 1.0 - X[0] - X[3]
+        if m3 <= 0.0:
+            raise GainError(
+                f"parameters: m1/m = {X[0]:g} and m2/m = {X[3]:g} leave m3/m = 1 − m1/m − m2/m "
+                f"= {m3:g}; expected m1/m + m2/m < 1 (a positive third mass)"
+            )
+        return X
+
+    def check_box(self, lower: FloatArray, upper: FloatArray) -> None:
+        super().check_box(lower, upper)
+        _check_ip3_masses(lower)
+
+    def repair(
+        self, x: FloatArray, lower: FloatArray | None = None, upper: FloatArray | None = None
+    ) -> FloatArray:
+        """Euclidean projection of (m1, m2) onto ``m1 + m2 ≤ 1 − ε`` (m3 ≥ ε) within the box
+        ``[lower, upper]`` (None: the default bounds widened to contain ``x``, i.e. ``m_i ≥
+        min(ε, m_i)``); the other parameters are unchanged.
+
+        Raises:
+            GainError: naming m1/m, m2/m when the box has no point with m1 + m2 ≤ 1 − ε.
+        """
         x = np.array(x, dtype=np.float64)
-        excess = x[0] + x[3] - (1 - EPS)
-        if excess > 0:
-            m1, m2 = x[0] - excess / 2, x[3] - excess / 2
-            if m1 < EPS:
-                m1, m2 = EPS, 1 - 2 * EPS
-            elif m2 < EPS:
-                m1, m2 = 1 - 2 * EPS, EPS
-            x[0], x[3] = m1, m2
+        lo = np.minimum(self.lower, x) if lower is None else np.asarray(lower, dtype=np.float64)
+        hi = np.maximum(self.upper, x) if upper is None else np.asarray(upper, dtype=np.float64)
+        idx = [0, 3]
+        _check_ip3_masses(lo)
+        m = np.clip(x[idx], lo[idx], hi[idx])
+        if m[0] + m[1] > _IP3_MASS_CAP + 1e-12:
+            m = _project_capped_sum(x[idx], lo[idx], hi[idx], _IP3_MASS_CAP)
+        x[idx] = m
         return x
 
     def tree(self, x: FloatArray) -> KinematicTree:
@@ -294,6 +446,12 @@ class Biped3(Family):
     lower = np.full(4, EPS)
     upper = np.array([(1 - EPS) / 2, 1 - EPS, 1.0, 1.0])
     nominal = np.array([0.25, 0.5, 0.5, 0.5])
+    limits = (
+        Limit(0.0, 0.5, reason="legs m1 and body m2 = m − 2 m1 must be positive masses"),
+        Limit(0.0, 1.0, reason="the leg COM strictly inside the leg: at the hip (c1/l1 = 1) "
+              "the swing leg has no inertia about its hip"),
+        _LENGTH, _LENGTH,
+    )  # fmt: skip
     pose_names = ("q1", "q2", "q3")
     pose_lower = np.array([-np.pi / 4, -np.pi / 2, -np.pi / 2])
     pose_upper = np.array([np.pi / 4, np.pi / 2, np.pi / 2])
@@ -325,6 +483,18 @@ _FIVE_LINK_NAMES = (
 )  # fmt: skip
 _FIVE_LINK_LOWER = np.array([1 / 2, 1 / 4, 1 / 4, 1 / 3, 1 / 4, 1 / 4, 1 / 4, 0, 0, 0])
 _FIVE_LINK_UPPER = np.array([3 / 4, 1 / 2, 3 / 4, 2 / 3, 3 / 4, 3 / 4, 3 / 4, 2 / 3, 2 / 3, 2 / 3])
+_FIVE_LINK_LIMITS = (
+    Limit(0.0, 1.0, reason="body mb and leg ml = (m − mb)/2 must be positive masses"),
+    Limit(0.0, 1.0, reason="body lb and leg ll = l − lb must be positive lengths"),
+    Limit(0.0, 1.0, reason="thigh mt and shank ms = ml − mt must be positive masses"),
+    Limit(0.0, 1.0, reason="thigh lt and shank ls = ll − lt must be positive lengths"),
+    _COM_INSIDE,
+    _COM_INSIDE,
+    _COM_INSIDE,
+    _RADIUS,
+    _RADIUS,
+    _RADIUS,
+)
 
 
 @dataclass(frozen=True)
@@ -375,6 +545,7 @@ class Biped5Planar(Family):
     lower = _FIVE_LINK_LOWER
     upper = _FIVE_LINK_UPPER
     nominal = 0.5 * (_FIVE_LINK_LOWER + _FIVE_LINK_UPPER)
+    limits = _FIVE_LINK_LIMITS
     pose_names = ("qp", "qb", "ql", "qk")
     pose_lower = np.array([-np.pi / 6, -np.pi / 4, -np.pi / 3, 0.0])
     pose_upper = np.array([np.pi / 6, np.pi / 4, np.pi / 3, np.pi / 3])
@@ -427,7 +598,10 @@ class Biped5Spatial(Family):
     """3D 5-link biped of section 6.3 (Table 6.7, Fig. 6.4), m = 50 kg, l = 1 m, lh = 0.2 l.
 
     Passive spherical contact, stance knee, universal stance hip (pitch, roll), body with
-    the hip offset, universal swing hip (roll, pitch), swing knee.
+    the hip offset, universal swing hip (roll, pitch), swing knee. The contact's pose is
+    written as x-y-z rotations (qpx, qpy, 0), but its velocity coordinates are the
+    stance shank's angular velocity (``KinematicTree.spherical_contact``), so the gains
+    stay exact at and near the Euler singularity qpy = ±π/2.
     """
 
     name = "biped5_3d"
@@ -440,6 +614,7 @@ class Biped5Spatial(Family):
     lower = _FIVE_LINK_LOWER
     upper = _FIVE_LINK_UPPER
     nominal = 0.5 * (_FIVE_LINK_LOWER + _FIVE_LINK_UPPER)
+    limits = _FIVE_LINK_LIMITS
     pose_names = ("qpx", "qpy", "qbx", "qby", "qlx", "qly", "qk")
     pose_lower = np.array([-np.pi / 6, -np.pi / 18, -np.pi / 12, -np.pi / 18, -np.pi / 3,
                            -np.pi / 9, 0.0])  # fmt: skip
@@ -474,6 +649,7 @@ class Biped5Spatial(Family):
             ],
             3,
             False,
+            spherical_contact=True,
         )  # fmt: skip
 
     def joint_angles(self, poses: FloatArray) -> FloatArray:

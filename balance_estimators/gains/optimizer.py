@@ -20,6 +20,7 @@ ranked worst rather than best.
 from __future__ import annotations
 
 import multiprocessing
+import operator
 import os
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
@@ -41,6 +42,8 @@ __all__ = [
     "OptimizeResult",
     "SerialExecutor",
     "check_bounds",
+    "check_seed",
+    "cma_seed",
     "optimize",
 ]
 
@@ -117,8 +120,12 @@ def _default_executor() -> Executor:
 def check_bounds(family: Family, bounds: ArrayLike | None) -> tuple[FloatArray, FloatArray]:
     """Validate bounds: (n, 2) pairs, or (lower, upper); None or empty: the family's defaults.
 
+    The box must be physical and hold a feasible design (:meth:`Family.check_box`: e.g. no
+    bound that makes a mass or a length ≤ 0; for ``ip3`` min m1/m + min m2/m ≤ 1 − ε).
+
     Raises:
-        GainError: naming ``bounds`` (and the parameter) on shape errors or min > max.
+        GainError: naming ``bounds`` (and the parameter) on shape errors, min > max, a bound
+            outside the parameter's physical range or a box without a feasible design.
     """
     if bounds is None or np.asarray(bounds, dtype=np.float64).size == 0:
         return family.lower.copy(), family.upper.copy()
@@ -140,7 +147,34 @@ def check_bounds(family: Family, bounds: ArrayLike | None) -> tuple[FloatArray, 
             f"bounds: min > max for parameter {family.parameter_names[i]} "
             f"({B[i, 0]:g} > {B[i, 1]:g})"
         )
-    return B[:, 0].copy(), B[:, 1].copy()
+    lower, upper = B[:, 0].copy(), B[:, 1].copy()
+    family.check_box(lower, upper)
+    return lower, upper
+
+
+def check_seed(seed: int) -> int:
+    """Validate a random seed: a non-negative integer (any size; ``numpy.random`` seeds).
+
+    Raises:
+        GainError: naming ``seed`` when it is negative or not an integer.
+    """
+    try:
+        value = operator.index(seed)
+    except TypeError:
+        raise GainError(f"seed: expected a non-negative integer, got {seed!r}") from None
+    if value < 0:
+        raise GainError(f"seed: expected a non-negative integer, got {value}")
+    return int(value)
+
+
+#: CMA-ES seeds numpy's legacy generator, which takes 1 … 2³² − 1 here (0 means "random").
+_CMA_SEEDS = 2**32 - 1
+
+
+def cma_seed(seed: int) -> int:
+    """The seed handed to ``cma``: ``seed mod (2³² − 1) + 1`` -- deterministic, in cma's
+    range, and ``seed + 1`` for every seed below 2³² − 1 (so seeds 0 and 2³² − 1 coincide)."""
+    return int(seed) % _CMA_SEEDS + 1
 
 
 class _Objective(Protocol):
@@ -165,7 +199,7 @@ class _Reduced:
         z = np.clip(z, 0.0, 1.0)
         # exact bound values at z = 0 and z = 1 (optima on bounds match them exactly)
         x[self.free] = np.where(z >= 1.0, hi, np.where(z <= 0.0, lo, lo + z * (hi - lo)))
-        return self.objective.family.repair(x)
+        return self.objective.family.repair(x, self.lower, self.upper)
 
     def __call__(self, z: FloatArray) -> float:
         J = self.objective(self.full(np.asarray(z, dtype=np.float64)))
@@ -230,7 +264,8 @@ def optimize(
             selects the cost-of-transport objective (6.4) of ``biped5_2d``, with ``poses``
             then the (M, 3) step parameters (θp, θk, θb) of eq. (6.3).
         method: ``differential_evolution`` (default) or ``cma``.
-        seed: random seed; the same seed gives the same result.
+        seed: random seed, a non-negative integer; the same seed gives the same result
+            (CMA-ES gets :func:`cma_seed` of it).
         max_generations: generation budget.
         population: candidates per generation (None or 0: 15 per free parameter for DE,
             the CMA-ES default otherwise); at least 5.
@@ -245,7 +280,8 @@ def optimize(
         stall_generations: stop (converged, then polish) when the best objective has not
             improved by more than 1e-6 (relative) for this many generations.
         corner_seeding: DE only -- evaluate all 2ⁿ corners of the box (n free parameters)
-            and put the best half-population of them into the initial population; the gain
+            and put the best of them, min(population // 2, 2ⁿ), into the initial
+            population (the rest stays Latin-hypercube); the gain
             optima of chapter 6 mostly sit on bounds, and corners are where DE's
             random re-sampling of out-of-bound trials rarely lands. None: on for n ≤ 10
             (gain objectives; off for the CoT).
@@ -262,6 +298,7 @@ def optimize(
         obj = make_objective(family, poses, gain, norm, weights, aggregate)
     fam = obj.family
     lower, upper = check_bounds(fam, bounds)
+    seed = check_seed(seed)
     if method not in METHODS:
         raise GainError(f'method "{method}" is unknown; expected one of {", ".join(METHODS)}')
     if max_generations < 1:
@@ -384,7 +421,8 @@ def _run_de(
     rng = np.random.default_rng(seed)
     init = qmc.LatinHypercube(d=n, rng=rng).random(pop)
     if corner_seeding:
-        init[: pop // 2] = _best_corners(red, n, pop // 2, mapper)
+        k = min(pop // 2, 2**n)  # a small box has fewer corners than half a population
+        init[:k] = _best_corners(red, n, k, mapper)
 
     def callback(intermediate_result: Any) -> bool:
         return report(np.asarray(intermediate_result.x), float(intermediate_result.fun))
@@ -421,7 +459,7 @@ def _run_cma(
     rng = np.random.default_rng(seed)
     opts: dict[str, Any] = {
         "bounds": [0.0, 1.0],
-        "seed": int(seed) + 1,  # cma treats seed 0 as "random"
+        "seed": cma_seed(seed),
         "maxiter": max_generations,
         "verbose": -9,
         "tolfun": tol,

@@ -11,8 +11,12 @@ velocity ``ω_p``, every admissible velocity is ``q̇ = N [ω_p; q̇a]`` with
 so the contact-rooted joint-space inertia is ``H_r = Nᵀ H N`` and the virtual rows of
 eq. (2.12) are ``H0 = m J_com N``. From there the H-bar blocks (5.1) and every gain follow
 as for the built-in families. The design parameters are optional per-body mass scale
-factors (inertias scale with the mass); poses are full configurations ``q`` (nq, the
-free flyer's quaternion in Pinocchio's (x, y, z, w) order).
+factors (inertias scale with the mass, every factor > 0); poses are full configurations
+``q`` (nq, the free flyer's quaternion in Pinocchio's (x, y, z, w) order). A configuration's
+quaternions (and the (cos, sin) pairs of unbounded revolutes) must be unit within 1e-6:
+Pinocchio does not normalise them (a non-unit quaternion becomes a matrix that is not a
+rotation, and the gains are silently wrong), and neither does this family -- a non-unit
+configuration is rejected, as it is usually a caller's bug (e.g. a misordered vector).
 """
 
 from __future__ import annotations
@@ -21,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from balance_estimators.errors import GainError, ModelError
-from balance_estimators.gains.families import Family
+from balance_estimators.gains.families import Family, Limit
 from balance_estimators.gains.hbar import HBar, hbar
 from balance_estimators.gains.mechanism import Mechanism, full_crba
 from balance_estimators.gains.poses import latin_hypercube
@@ -34,6 +38,24 @@ __all__ = ["PinocchioFamily"]
 
 FloatArray = NDArray[np.float64]
 
+#: Largest accepted | |q| − 1 | of a configuration's unit quaternions / (cos, sin) pairs.
+UNIT_TOLERANCE = 1e-6
+_MASS_SCALE = Limit(0.0, reason="a mass scale factor must keep the body's mass positive")
+
+
+def _unit_blocks(model: pin.Model) -> list[tuple[str, int, int]]:
+    """(joint name, first index, size) of every unit-norm block of a configuration q."""
+    blocks = []
+    for j in range(1, model.njoints):
+        joint, kind = model.joints[j], model.joints[j].shortname()
+        if kind == "JointModelFreeFlyer":
+            blocks.append((model.names[j], joint.idx_q + 3, 4))
+        elif kind == "JointModelSpherical":
+            blocks.append((model.names[j], joint.idx_q, 4))
+        elif kind.startswith("JointModelRUB"):  # unbounded revolute: (cos, sin)
+            blocks.append((model.names[j], joint.idx_q, 2))
+    return blocks
+
 
 class PinocchioFamily(Family):
     """Gains of a free-flyer Pinocchio model standing on one foot.
@@ -42,7 +64,7 @@ class PinocchioFamily(Family):
         model: a model whose joint 1 is a free flyer.
         contact_frame: name of the stance foot's contact frame (e.g. ``"right_sole"``).
         name: family name used in results.
-        mass_bounds: (min, max) of the per-body mass scale factors.
+        mass_bounds: (min, max) of the per-body mass scale factors, 0 < min ≤ max.
     """
 
     planar = False
@@ -60,6 +82,12 @@ class PinocchioFamily(Family):
         if not model.existFrame(contact_frame):
             feet = [f.name for f in model.frames if "foot" in f.name or "sole" in f.name]
             raise GainError(f'contact_frame "{contact_frame}" is not in the model; try {feet}')
+        lo_scale, hi_scale = (float(v) for v in mass_bounds)
+        if not (np.isfinite(hi_scale) and 0.0 < lo_scale <= hi_scale):
+            raise GainError(
+                f"mass_bounds: expected 0 < min ≤ max (finite mass scale factors); got "
+                f"({lo_scale:g}, {hi_scale:g})"
+            )
         self.model = model
         self.contact_frame = contact_frame
         self.frame_id = model.getFrameId(contact_frame)
@@ -68,9 +96,11 @@ class PinocchioFamily(Family):
         self.description = f"Pinocchio model ({source or 'in memory'}) on {contact_frame}"
         bodies = tuple(model.names[j] for j in range(1, model.njoints))
         self.parameter_names = tuple(f"mass_scale:{b}" for b in bodies)
-        self.lower = np.full(len(bodies), mass_bounds[0])
-        self.upper = np.full(len(bodies), mass_bounds[1])
+        self.lower = np.full(len(bodies), lo_scale)
+        self.upper = np.full(len(bodies), hi_scale)
         self.nominal = np.ones(len(bodies))
+        self.limits = (_MASS_SCALE,) * len(bodies)
+        self._unit_blocks = _unit_blocks(model)
         self.pose_names = tuple(f"q{i}" for i in range(model.nq))
         lo = np.array(model.lowerPositionLimit, dtype=np.float64)
         hi = np.array(model.upperPositionLimit, dtype=np.float64)
@@ -89,11 +119,18 @@ class PinocchioFamily(Family):
     def from_mjcf(
         cls, path: str | Path, contact_frame: str, name: str | None = None
     ) -> PinocchioFamily:
-        """Load an MJCF robot description (free-flyer root) with ``pin.buildModelFromMJCF``."""
+        """Load an MJCF robot description (free-flyer root) with ``pin.buildModelFromMJCF``.
+
+        Raises:
+            ModelError: naming ``model`` when the file is missing or does not parse.
+        """
         p = Path(path)
         if not p.is_file():
             raise ModelError(f'model: "{p}" does not exist')
-        model = pin.buildModelFromMJCF(str(p))
+        try:
+            model = pin.buildModelFromMJCF(str(p))
+        except (RuntimeError, ValueError) as exc:  # the parser's text, e.g. "(1): expected <"
+            raise ModelError(f'model: Pinocchio could not load "{p}" as MJCF: {exc}') from None
         return cls(model, contact_frame, name or p.stem, source=str(p))
 
     def __reduce__(self) -> tuple[object, ...]:
@@ -110,6 +147,28 @@ class PinocchioFamily(Family):
         if method != "lhs":
             raise GainError('poses: the pinocchio family generates key poses with "lhs" only')
         P = latin_hypercube(self.pose_lower, self.pose_upper, n, seed)
+        return P
+
+    def check_poses(self, poses: ArrayLike | None) -> FloatArray:
+        """Validate configurations (None: :meth:`default_poses`): (N, nq), finite, and every
+        quaternion (x, y, z, w) and unbounded-revolute (cos, sin) pair of unit norm within
+        :data:`UNIT_TOLERANCE`.
+
+        Raises:
+            GainError: naming ``poses``, the pose and the joint on a non-unit quaternion.
+        """
+        P = super().check_poses(poses)
+        for name, start, size in self._unit_blocks:
+            norms = np.linalg.norm(P[:, start : start + size], axis=1)
+            bad = np.flatnonzero(np.abs(norms - 1.0) > UNIT_TOLERANCE)
+            if bad.size:
+                i = int(bad[0])
+                what = "quaternion (x, y, z, w)" if size == 4 else "(cos, sin) pair"
+                raise GainError(
+                    f'poses: pose {i} has a {what} of norm {norms[i]:.9g} for joint "{name}" '
+                    f"(q[{start}:{start + size}]); expected a unit norm (within "
+                    f"{UNIT_TOLERANCE:g}) -- normalise it ({bad.size} such poses)"
+                )
         return P
 
     def tree(self, x: FloatArray) -> KinematicTree:

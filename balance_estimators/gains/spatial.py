@@ -29,8 +29,10 @@ class SpatialGains:
     """Spatial gain matrices for N poses, rows ``[k_x k_y k_z l_x l_y l_z]``.
 
     Attributes:
-        velocity: (N, 6, na) ``Gha(Δq̇a)`` (N·m·s per rad/s·s and kg·m), eq. (5.14).
-        impulse: (N, 6, na) ``Gha(ιa)`` (m and 1/m), eq. (5.14).
+        velocity: (N, 6, na) ``Gha(Δq̇a)``, eq. (5.14): k rows in N·m·s per rad/s (kg·m²),
+            l rows in N·s per rad/s (kg·m).
+        impulse: (N, 6, na) ``Gha(ιa)``, eq. (5.14): k rows dimensionless (N·m·s per N·m·s
+            of joint impulse; the k rows are −Go), l rows in 1/m (N·s per N·m·s).
     """
 
     velocity: FloatArray

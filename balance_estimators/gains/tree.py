@@ -23,6 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_estimators.errors import GainError
+
 __all__ = ["ImpulseTerms", "KinematicTree", "impulse_terms", "rotation_about"]
 
 FloatArray = NDArray[np.float64]
@@ -46,6 +48,14 @@ class KinematicTree:
         planar: True for 2D mechanisms, which live in the thesis's x–y plane with gravity
             along −y and joints about z (Fig. 2.7b), so Table 5.1's rows apply verbatim.
         joint_names: a name per joint.
+        spherical_contact: the passive joints form a spherical contact (3D, three
+            concurrent revolutes at the origin, a chain whose first two bodies carry no
+            mass): :func:`impulse_terms` then uses the contact body's angular velocity ``ω``
+            in world axes as the passive velocity coordinates instead of the Euler-angle
+            rates. The H-bar blocks (5.1), hence every gain, do not depend on this choice
+            of passive coordinates, but the Euler rates are singular at gimbal lock (the
+            middle angle at ±π/2) and ill-conditioned near it; ``ω`` never is (as in
+            :mod:`~balance_estimators.gains.pinocchio_family`).
     """
 
     parent: tuple[int, ...]
@@ -57,6 +67,25 @@ class KinematicTree:
     n_passive: int
     planar: bool
     joint_names: tuple[str, ...]
+    spherical_contact: bool = False
+
+    def __post_init__(self) -> None:
+        if self.spherical_contact:
+            p = self.n_passive
+            chain = self.parent[:p] == tuple(range(-1, p - 1))
+            if (
+                self.planar
+                or p != 3
+                or not chain
+                or np.any(self.offset[:p])
+                or np.any(self.mass[: p - 1])
+                or np.any(self.inertia[: p - 1])
+                or abs(np.linalg.det(self.axis[:p])) < 1e-9
+            ):
+                raise GainError(
+                    "spherical_contact: expected 3 passive revolutes chained at the origin "
+                    "with independent axes and massless intermediate bodies"
+                )
 
     @property
     def nv(self) -> int:
@@ -90,7 +119,9 @@ class ImpulseTerms:
     """Batched blocks of the augmented inertia matrix ``H'`` (eq. 2.12) for N poses.
 
     Attributes:
-        H: (N, nv, nv) joint-space inertia matrix of the real joints (kg·m²).
+        H: (N, nv, nv) joint-space inertia matrix of the real joints (kg·m²); for a
+            ``spherical_contact`` tree its passive rows and columns belong to the contact
+            body's angular velocity (world axes) instead of the passive joint rates.
         H0: (N, 3, nv) virtual-prismatic rows ``H0 = m·∂c/∂q`` (kg·m).
         c: (N, 3) contact-to-COM vector (m).
         mass: total mass m (kg).
@@ -155,7 +186,9 @@ def impulse_terms(tree: KinematicTree, q: FloatArray) -> ImpulseTerms:
     about the contact), the subtree momentum per unit ``q̇_j`` is
     ``f_j = [Ī_j a_j + h_j × (o_j × a_j); M_j (o_j × a_j) + a_j × h_j]``; then
     ``H_ij = s_iᵀ f_j`` for i an ancestor of j (CRBA), and the linear part of ``f_j`` is
-    the virtual-joint column ``H0[:, j] = m ∂c/∂q_j``.
+    the virtual-joint column ``H0[:, j] = m ∂c/∂q_j``. For a ``spherical_contact`` tree the
+    passive columns use ``a_j = e_j`` (world axes, ``o_j = 0``): unit angular velocities of
+    the contact body, well defined at every contact orientation.
 
     Args:
         tree: the mechanism.
@@ -185,6 +218,9 @@ def impulse_terms(tree: KinematicTree, q: FloatArray) -> ImpulseTerms:
         org.append(base + _mat_vec(parent_rot, tree.offset[j]) if np.any(tree.offset[j]) else
                    base.copy())  # fmt: skip
     axis_w = [_mat_vec(rot[j], tree.axis[j]) for j in range(nj)]
+    if tree.spherical_contact:  # passive coordinates: ω of the contact body, world axes
+        for j in range(tree.n_passive):
+            axis_w[j] = np.repeat(np.eye(3)[:, j : j + 1], n, axis=1)
     # per-body first moments h = m p and rotational inertias about the contact
     h = [np.zeros((3, n)) for _ in range(nj)]
     inertia = [np.zeros((3, 3, n)) for _ in range(nj)]

@@ -65,3 +65,42 @@ def test_evaluate_project_robot_model(capsys: pytest.CaptureFixture[str]) -> Non
     argv = ["evaluate", "--model", str(model), "--contact-frame", "left_sole", "--gain", "Go:xy"]
     assert main(argv) == 0
     assert json.loads(capsys.readouterr().out)["objective"] > 0
+
+
+_README = Path(__file__).resolve().parents[2] / "README.md"
+_IP3_INFEASIBLE = "0.5:0.8,0.1:1,0.1:1,0.5:0.8,0.1:1,0.1:1,0.1:1"
+
+
+@pytest.mark.parametrize(
+    ("argv", "field"),
+    [
+        (["evaluate", "--family", "ip2", "--parameters", "1.2,1,1,1"], "m1/m"),
+        (["evaluate", "--family", "ip2", "--parameters", "0.5,1,1,0", "--gain", "Go"], "l2"),
+        (["optimize", "--family", "ip2", "--seed", "-1", "--workers", "0", "--quiet"], "seed"),
+        (["optimize", "--family", "ip3", "--bounds", _IP3_INFEASIBLE, "--workers", "0",
+          "--quiet"], "m3/m"),
+        (["evaluate", "--model", str(_README), "--contact-frame", "right_sole"], "model"),
+    ],
+)  # fmt: skip
+def test_design_seed_and_model_errors_are_one_line(
+    argv: list[str], field: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Unphysical designs, bad seeds, infeasible boxes and a file that is not MJCF exit
+    with status 2 and one line naming the field (they were tracebacks: ValueError,
+    LinAlgError, the MJCF parser's RuntimeError) -- or silent numbers."""
+    if not _README.is_file():
+        pytest.skip("README.md not committed")
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("balance-gains: error: ") and field in err
+    assert "Traceback" not in err and err.count("\n") == 1
+
+
+def test_unwritable_out_is_one_line_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """An --out in a missing directory exits with status 1 and one line, no traceback."""
+    out = tmp_path / "missing" / "r.json"
+    assert main(["evaluate", "--family", "ip2", "--grid", "3", "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert str(out) in err and "Traceback" not in err and err.count("\n") == 1

@@ -107,3 +107,32 @@ def test_gains_invariant_to_mass_and_length_scaling() -> None:
     a = evaluate(Biped5Planar(), None, P, "Gv").per_pose
     b = evaluate(Scaled(), None, P, "Gv").per_pose
     np.testing.assert_allclose(b, a * 1.3 / 2.0, rtol=1e-10)  # Gv has units of length
+
+
+def test_min_and_median_skip_a_singular_pose_mean_does_not() -> None:
+    """As documented: a singular pose counts as inf, so one singular pose of three makes
+    the mean inf but leaves min and median finite (the other poses' min / middle value)."""
+    P = np.array([[0.0, np.pi], [0.1, 0.2], [0.2, 0.3]])
+    x = [0.5, 1.0, 0.5, 1.0]
+    per_pose = evaluate("ip2", x, P, "Gw").per_pose
+    assert np.isinf(per_pose[0]) and np.all(np.isfinite(per_pose[1:]))
+    assert np.isinf(evaluate("ip2", x, P, "Gw", aggregate="mean").objective)
+    assert evaluate("ip2", x, P, "Gw", aggregate="min").objective == per_pose[1:].min()
+    assert evaluate("ip2", x, P, "Gw", aggregate="median").objective == per_pose[1:].max()
+    assert np.isinf(evaluate("ip2", x, P[:1], "Gw", aggregate="min").objective)
+
+
+def test_spatial_impulse_gain_units() -> None:
+    """Units of Gh(ι) (spatial.py): the k rows (−Go) are dimensionless -- unchanged when
+    every length is scaled -- and the l rows are 1/m -- divided by the scale."""
+    from balance_estimators.gains.families import Biped5Planar
+
+    class Scaled(Biped5Planar):
+        length = 2.0 * 1.7
+
+    P = Biped5Planar().default_poses()[:10]
+    k0, k1 = (evaluate(f, None, P, "Gk_iota").gains for f in (Biped5Planar(), Scaled()))
+    l0, l1 = (evaluate(f, None, P, "Gl_iota").gains for f in (Biped5Planar(), Scaled()))
+    np.testing.assert_allclose(k1, k0, rtol=1e-10)
+    np.testing.assert_allclose(l1, l0 / 1.7, rtol=1e-10)
+    np.testing.assert_allclose(k0, -evaluate(Biped5Planar(), None, P, "Go").gains, rtol=1e-10)

@@ -126,3 +126,95 @@ def test_corner_seeding_finds_the_best_bound_corner() -> None:
 
     assert seeded.objective > make_objective(fam, poses, "Go:xy")(corner_2d)
     assert seeded.evaluations == 2**10 + 6 * 20
+
+
+@pytest.mark.parametrize("family", ["ip2", "biped3"])
+def test_corner_seeding_with_fewer_corners_than_half_the_population(family: str) -> None:
+    """With the default population (15 per free parameter: 60 > 2 × 2⁴ corners) all 16
+    corners seed the first population -- the best corner is already the first generation's
+    best -- instead of a shape error."""
+    from itertools import product
+
+    from balance_estimators.gains.evaluate import make_objective
+
+    fam = get_family(family)
+    poses = fam.key_poses("grid", 3)
+    seen: list[GenerationReport] = []
+    res = optimize(family, poses=poses, gain="Go", seed=0, max_generations=1,
+                   executor=SerialExecutor(), on_generation=seen.append, polish=False,
+                   corner_seeding=True)  # fmt: skip
+    assert res.evaluations == 2**4 + 2 * 15 * 4  # corners, initial population, 1 generation
+    obj = make_objective(fam, poses, "Go")
+    corners = [np.where(np.array(c), fam.upper, fam.lower) for c in product((0, 1), repeat=4)]
+    assert seen[0].best_objective >= max(obj(c) for c in corners)
+
+
+_IP3_POSES = get_family("ip3").key_poses("grid", 3)
+
+
+def test_ip3_repair_keeps_fixed_parameters_and_user_bounds() -> None:
+    """The ip3 mass projection (m3 ≥ ε) stays inside the user's box: a fixed m1/m = 0.7
+    stays 0.7 in every report and the result, and bounds [0.4, 0.8] on m1/m, m2/m hold."""
+    fam = get_family("ip3")
+    kw = dict(poses=_IP3_POSES, gain="Go", seed=0, max_generations=5, population=10,
+              executor=SerialExecutor(), corner_seeding=False)  # fmt: skip
+    fixed = np.column_stack([fam.lower, fam.upper])
+    fixed[0] = (0.7, 0.7)
+    seen: list[GenerationReport] = []
+    res = optimize("ip3", fixed, on_generation=seen.append, **kw)  # type: ignore[arg-type]
+    for x in [res.parameters] + [r.best_parameters for r in seen]:
+        assert x[0] == 0.7 and fam.lower[3] <= x[3] <= 0.2 + 1e-12
+    box = np.column_stack([fam.lower, fam.upper])
+    box[[0, 3]] = (0.4, 0.8)
+    res = optimize("ip3", box, **kw)  # type: ignore[arg-type]
+    x = res.parameters
+    assert np.all(x >= box[:, 0]) and np.all(x <= box[:, 1])
+    assert x[0] + x[3] <= 1 - 0.1 + 1e-12
+
+
+@pytest.mark.parametrize(
+    ("family", "row", "pair", "match"),
+    [
+        ("ip3", [0, 3], (0.5, 0.8), r"bounds: no design .*m3/m = 1 − m1/m − m2/m ≥ ε"),
+        ("ip2", [0], (0.5, 1.2), r"bounds: max of m1/m = 1.2 .*expected 0 < m1/m < 1"),
+        ("ip2", [2], (0.0, 1.0), r"bounds: min of l1 = 0 .*expected l1 > 0"),
+        ("biped3", [0], (0.1, 0.6), r"bounds: max of m1/m = 0.6"),
+        ("biped5_2d", [0], (0.0, 0.75), r"bounds: min of mb/m = 0"),
+        ("biped5_3d", [7], (-0.1, 0.5), r"bounds: min of rb/lb = -0.1 .*expected rb/lb ≥ 0"),
+    ],
+)  # fmt: skip
+def test_unphysical_or_infeasible_bounds_raise(
+    family: str, row: list[int], pair: tuple[float, float], match: str
+) -> None:
+    """Bounds that allow a non-positive mass or length, or an ip3 box without a design with
+    m3 ≥ ε, raise GainError naming the parameter(s) before any evaluation."""
+    fam = get_family(family)
+    bounds = np.column_stack([fam.lower, fam.upper])
+    bounds[row] = pair
+    with pytest.raises(GainError, match=match):
+        optimize(family, bounds, executor=SerialExecutor(), max_generations=1)
+
+
+@pytest.mark.parametrize("method", ["differential_evolution", "cma"])
+def test_any_non_negative_seed_runs_reproducibly(method: str) -> None:
+    """Seeds up to the action's uint32 maximum (and beyond) run and reproduce, for CMA-ES
+    too (its own seed range is 1 … 2³² − 1); negative or non-integer seeds raise."""
+    kw = dict(poses=_POSES, gain="Go", method=method, max_generations=2, population=8,
+              executor=SerialExecutor(), polish=False)  # fmt: skip
+    for seed in (2**32 - 1, 2**64 + 3):
+        a = optimize("ip2", seed=seed, **kw)  # type: ignore[arg-type]
+        b = optimize("ip2", seed=seed, **kw)  # type: ignore[arg-type]
+        np.testing.assert_array_equal(a.parameters, b.parameters)
+        assert a.seed == seed
+    for bad in (-1, 1.5):
+        with pytest.raises(GainError, match="seed: expected a non-negative integer"):
+            optimize("ip2", seed=bad, **kw)  # type: ignore[arg-type]
+
+
+def test_cma_seed_mapping_keeps_ordinary_seeds() -> None:
+    """cma gets seed + 1 below 2³² − 1 (results of earlier runs are unchanged) and a value
+    in its range 1 … 2³² − 1 for every other seed."""
+    from balance_estimators.gains.optimizer import cma_seed
+
+    assert [cma_seed(s) for s in (0, 7, 2**32 - 2)] == [1, 8, 2**32 - 1]
+    assert all(1 <= cma_seed(s) <= 2**32 - 1 for s in (2**32 - 1, 2**32, 2**40 + 5, 2**70))

@@ -82,3 +82,58 @@ def test_bad_contact_frame_and_model_raise() -> None:
     with pytest.raises(ModelError, match="free flyer"):
         PinocchioFamily(fixed, "contact")
     assert isinstance(pin.neutral(mech.model), np.ndarray)
+
+
+def _biped() -> PinocchioFamily:
+    path = MODELS / "biped.xml"
+    if not path.is_file():
+        pytest.skip("biped.xml not committed")
+    return PinocchioFamily.from_mjcf(path, "right_sole")
+
+
+def test_non_unit_quaternion_pose_raises_naming_poses() -> None:
+    """A configuration whose free-flyer quaternion is not unit (here a tilted base scaled by
+    1.5, which gave different gains) raises GainError naming ``poses`` and the joint; a
+    quaternion unit within 1e-6 is accepted and gives the unit quaternion's gains."""
+    fam = _biped()
+    P = fam.key_poses("lhs", 3, seed=1)
+    q = pin.Quaternion(pin.rpy.rpyToMatrix(0.3, 0.2, 0.0))
+    P[:, 3:7] = [q.x, q.y, q.z, q.w]
+    ref = evaluate(fam, None, P, "Go:xy").per_pose
+    for scale in (1.5, 0.5, 1 + 1e-5):
+        Q = P.copy()
+        Q[1, 3:7] *= scale
+        with pytest.raises(GainError, match=r"^poses: pose 1 .*quaternion .*q\[3:7\]"):
+            evaluate(fam, None, Q, "Go:xy")
+    Q = P.copy()
+    Q[:, 3:7] *= 1 + 1e-7
+    np.testing.assert_allclose(evaluate(fam, None, Q, "Go:xy").per_pose, ref, rtol=1e-5)
+
+
+def test_mass_scales_must_be_positive() -> None:
+    """A zero or negative mass scale (was Pinocchio's RuntimeError "The 3d inertia should
+    be positive") and bounds or mass_bounds allowing one raise GainError naming them."""
+    from balance_estimators.gains.optimizer import SerialExecutor, optimize
+
+    fam = _biped()
+    for value in (-1.0, 0.0):
+        x = np.ones(fam.n_parameters)
+        x[3] = value
+        name = fam.parameter_names[3]
+        with pytest.raises(GainError, match=rf"^parameters: {name} = .*expected {name} > 0"):
+            evaluate(fam, x, None, "Go:xy")
+    bounds = np.column_stack([fam.lower, fam.upper])
+    bounds[2, 0] = -0.5
+    with pytest.raises(GainError, match=rf"^bounds: min of {fam.parameter_names[2]}"):
+        optimize(fam, bounds, executor=SerialExecutor())
+    with pytest.raises(GainError, match="mass_bounds"):
+        PinocchioFamily(fam.model, "right_sole", mass_bounds=(0.0, 2.0))
+
+
+def test_malformed_mjcf_is_a_model_error(tmp_path: Path) -> None:
+    """A file that is not MJCF raises ModelError naming ``model`` (was the parser's
+    RuntimeError)."""
+    bad = tmp_path / "robot.xml"
+    bad.write_text("# not a robot\n")
+    with pytest.raises(ModelError, match=r"^model: Pinocchio could not load .*robot\.xml"):
+        PinocchioFamily.from_mjcf(bad, "right_sole")

@@ -224,6 +224,33 @@ def test_optimize_streams_feedback_and_matches_the_library(client: Client) -> No
         assert list(f.best_parameters) == h.best_parameters.tolist()
 
 
+@pytest.mark.parametrize(
+    "fields",
+    [
+        {"population": 0},  # the YAML's 60 > 2 × 2⁴ corners of ip2 (was a shape error)
+        {"population": 8, "method": "cma"},  # cma seeds itself with seed + 1 (was > 2³² − 1)
+    ],
+    ids=["default population", "cma"],
+)
+def test_goal_with_the_largest_seed_succeeds_and_matches_the_library(
+    client: Client, fields: dict[str, Any]
+) -> None:
+    """An ip2 goal with the uint32 field's largest seed, 2³² − 1, with the node's default
+    population (corner seeding with fewer corners than half of it) or with CMA-ES, ends
+    SUCCEEDED with optimize()'s result (it was aborted as an internal error)."""
+    seed = 2**32 - 1
+    method = fields.get("method", DEFAULTS["method"])
+    population = fields["population"] or DEFAULTS["population"]
+    ref = optimize("ip2", None, IP2_POSES, "Go", method=method, seed=seed, max_generations=2,
+                   population=population, executor=SerialExecutor(), **NODE_KW)  # fmt: skip
+    handle = client.send([], family="ip2", gain="Go", seed=seed, max_generations=2,
+                         **fields, **_goal_fields(IP2_POSES))  # fmt: skip
+    res = client.result(handle)
+    assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.message
+    assert res.result.success and list(res.result.best_parameters) == ref.parameters.tolist()
+    assert res.result.best_objective == ref.objective
+
+
 def _b5_goal(**kw: Any) -> dict[str, Any]:
     """A goal whose generations take long enough to be interrupted (4 free parameters)."""
     return {"family": "biped5_3d", "gain": "Go:xy", "seed": 5, "population": 16,
