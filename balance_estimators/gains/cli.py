@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -158,7 +158,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _executor(args: argparse.Namespace) -> tuple[Executor, Any]:
+def _executor(args: argparse.Namespace) -> tuple[Executor, Callable[[], None]]:
+    """The evaluation executor for ``--workers``/``--dask`` and what closes it afterwards
+    (the executor, the Dask client and a LocalCluster this run started)."""
     if args.dask:
         from distributed import Client, LocalCluster
 
@@ -167,11 +169,18 @@ def _executor(args: argparse.Namespace) -> tuple[Executor, Any]:
                                    threads_per_worker=1)  # fmt: skip
             client = Client(cluster)
         else:
-            client = Client(args.dask)
-        return client.get_executor(), client
-    if args.workers <= 0:
-        return SerialExecutor(), None
-    return ProcessPoolExecutor(max_workers=args.workers), None
+            cluster, client = None, Client(args.dask)
+        executor = client.get_executor()
+
+        def close() -> None:
+            executor.shutdown(wait=True)
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+        return executor, close
+    pool: Executor = SerialExecutor() if args.workers <= 0 else ProcessPoolExecutor(args.workers)
+    return pool, lambda: pool.shutdown(wait=True)
 
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
@@ -180,7 +189,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     fam = _family(args)
     poses = _poses(args, fam)
     bounds = _bounds(args.bounds, fam)
-    executor, client = _executor(args)
+    executor, close = _executor(args)
     bar = tqdm(total=args.generations, desc=f"{fam.name} {args.gain}", unit="gen",
                disable=args.quiet)  # fmt: skip
 
@@ -195,9 +204,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                        on_generation, polish=not args.no_polish)  # fmt: skip
     finally:
         bar.close()
-        executor.shutdown(wait=True)
-        if client is not None:
-            client.close()
+        close()
     _write(args.out, {
         "family": fam.name,
         "gain": args.gain,

@@ -104,3 +104,19 @@ def test_unwritable_out_is_one_line_error(
     assert main(["evaluate", "--family", "ip2", "--grid", "3", "--out", str(out)]) == 1
     err = capsys.readouterr().err
     assert str(out) in err and "Traceback" not in err and err.count("\n") == 1
+
+
+def test_optimize_on_a_local_dask_cluster_closes_it(tmp_path: Path) -> None:
+    """--dask local: the run goes through a LocalCluster this command starts, and closes it
+    (before, only the client was closed and the cluster's worker processes lived on)."""
+    from distributed.deploy.spec import SpecCluster
+
+    before = {id(c) for c in SpecCluster._instances}
+    out = tmp_path / "best.json"
+    argv = ["optimize", "--family", "ip2", "--gain", "Gv", "--grid", "3", "--generations", "2",
+            "--population", "6", "--workers", "1", "--dask", "local", "--no-polish", "--quiet",
+            "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    assert json.loads(out.read_text())["generations"] >= 1
+    started = [c for c in SpecCluster._instances if id(c) not in before]
+    assert all(c.status.name == "closed" for c in started)  # (a closed one may be collected)
