@@ -346,7 +346,8 @@ class BagReader:
             channels[record.id] = (record.topic, msgtype, store)
             self._types.setdefault(record.topic, msgtype)
 
-        for record in _summary_records(file):  # channels known before the first chunk
+        summary = _summary_records(file)  # channels known before the first chunk
+        for record in summary:
             if isinstance(record, Schema):
                 schemas[record.id] = record
             else:
@@ -358,7 +359,13 @@ class BagReader:
                     if isinstance(record, IndexedChunk):
                         data = _chunk_data(record.chunk, self.validate_crcs)
                         fast = (
-                            _indexed_messages(data, record.indexes, channels, ordered)
+                            _indexed_messages(
+                                data,
+                                record.indexes,
+                                channels,
+                                ordered,
+                                whole=not summary or not record.complete,
+                            )
                             if record.indexes
                             else None
                         )
@@ -486,10 +493,12 @@ def _top_level_records(stream: BinaryIO) -> Iterator[Any]:
             body = _read_exactly(stream, length, "a chunk")
             chunk = _parse_chunk(body)
             indexes: list[bytes] = []
+            complete = True
             while True:  # the message index records that follow their chunk
                 head = stream.read(9)
-                if len(head) != 9:
+                if len(head) != 9:  # the file ends here: some indexes may be lost
                     stream.seek(-len(head), 1)
+                    complete = False
                     break
                 next_opcode, next_length = unpack_header(head)
                 if next_opcode != Opcode.MESSAGE_INDEX or next_length > 2**31:
@@ -500,7 +509,7 @@ def _top_level_records(stream: BinaryIO) -> Iterator[Any]:
                     indexes = []
                     break
                 indexes.append(index)
-            yield IndexedChunk(chunk, indexes)
+            yield IndexedChunk(chunk, indexes, complete)
             continue
         if opcode in _SKIPPED:
             stream.seek(length, 1)
@@ -519,10 +528,12 @@ def _top_level_records(stream: BinaryIO) -> Iterator[Any]:
 
 
 class IndexedChunk(NamedTuple):
-    """A chunk record and the bodies of the message index records that follow it."""
+    """A chunk record and the bodies of the message index records that follow it
+    (``complete``: another record followed them, so none can be missing)."""
 
     chunk: Chunk
     indexes: list[bytes]
+    complete: bool = True
 
 
 def _parse_chunk(body: bytes) -> Chunk:
@@ -557,12 +568,17 @@ def _indexed_messages(
     indexes: list[bytes],
     channels: dict[int, tuple[str, str, Typestore | None]],
     ordered: bool = True,
+    whole: bool = True,
 ) -> tuple[list[Any], list[tuple[int, int]]] | None:
     """A chunk's wanted messages located through its message indexes, vectorized, and the
     byte ranges of the chunk no indexed message covers (its schema and channel records,
     which the caller parses; usually none).
 
     ``ordered``: keep file order across channels (per-channel order is always kept).
+    ``whole``: also check that the indexes cover every message record and return the other
+    ranges; without (a file whose summary listed the channels and whose indexes all came
+    with the chunk, so nothing in between is needed) unwanted channels cost nothing and no
+    ranges are returned.
     Returns None when the indexes cannot be trusted (an unknown channel, an offset that is
     not a message record of that channel, a length past the chunk, overlapping records, a
     message record no index lists, as when a truncated file lost some of a chunk's index
@@ -579,6 +595,8 @@ def _indexed_messages(
         channel = channels.get(channel_id)
         if channel is None:
             return None
+        if channel[2] is None and not whole:
+            continue
         entries = np.frombuffer(body, dtype="<u8", offset=6).reshape(-1, 2)
         offsets = entries[:, 1].astype(np.int64)
         if offsets.size == 0:
@@ -596,7 +614,7 @@ def _indexed_messages(
             continue
         stamps = _gather(arr, offsets + 15, 8, "<u8")
         found.append((offsets, channel, stamps, offsets + 31, stops))
-    gaps = _uncovered(data, spans)
+    gaps = _uncovered(data, spans) if whole else []
     if gaps is None:
         return None
     if len(found) == 1:

@@ -143,10 +143,22 @@ class PinocchioFamily(Family):
         return np.array(pin.neutral(self.model))[None, :]
 
     def key_poses(self, method: str = "lhs", n: int = 64, seed: int = 0) -> FloatArray:
-        """Latin-hypercube poses within the joint limits, base at the neutral pose."""
+        """Latin-hypercube poses within the joint limits, base at the neutral pose; every
+        quaternion and (cos, sin) pair (sampled component by component) normalised to unit
+        norm, as :meth:`check_poses` requires."""
         if method != "lhs":
             raise GainError('poses: the pinocchio family generates key poses with "lhs" only')
         P = latin_hypercube(self.pose_lower, self.pose_upper, n, seed)
+        neutral = np.array(pin.neutral(self.model))
+        for _, start, size in self._unit_blocks:
+            block = P[:, start : start + size]
+            norms = np.linalg.norm(block, axis=1, keepdims=True)
+            unit = np.where(
+                norms > 1e-9,
+                block / np.where(norms > 1e-9, norms, 1.0),
+                neutral[start : start + size],
+            )
+            P[:, start : start + size] = unit
         return P
 
     def check_poses(self, poses: ArrayLike | None) -> FloatArray:

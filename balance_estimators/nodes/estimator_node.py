@@ -81,6 +81,7 @@ PARAMS = [
         "DCM time constant b in xi = C + b v_C, s (0: sqrt(h/g))",
         min=0.0,
         max=10.0,
+        read_only=True,
     ),
     ParamSpec(
         "ground.type", "ground model", choices=("flat", "inclined", "regions"), read_only=True

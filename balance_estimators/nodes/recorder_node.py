@@ -203,9 +203,13 @@ class _BagThread(threading.Thread):
     def write(self, topic: str, msgtype: str, stamp_ns: int, cdr: bytes) -> None:
         """Queue one serialized message (counted as dropped once the recording stopped)."""
         if self.failed is not None:
-            self.dropped += 1
+            self._drop()
             return
         self.queue.put(("msg", topic, msgtype, stamp_ns, cdr))
+
+    def _drop(self) -> None:
+        with self._lock:  # from the callbacks' thread and from this one
+            self.dropped += 1
 
     def take_errors(self) -> list[str]:
         """The errors since the last call (at most 100 kept between calls)."""
@@ -219,11 +223,13 @@ class _BagThread(threading.Thread):
                 self._errors.append(text)
 
     def run(self) -> None:
-        """Write queued items until :meth:`finish`; close the bag."""
+        """Write queued items until :meth:`finish`; close the bag (at once on a failure, so
+        what was written is a complete bag even if the node is killed later)."""
         try:
             while (item := self.queue.get()) is not None:
                 if self.failed is not None:  # queued before the failure
-                    self.dropped += int(item[0] == "msg")
+                    if item[0] == "msg":
+                        self._drop()
                     continue
                 try:
                     if item[0] == "topic":
@@ -235,13 +241,18 @@ class _BagThread(threading.Thread):
                     self._error(str(exc))
                 except Exception as exc:  # disk full, I/O error: stop, keep what is written
                     self.failed = f"{type(exc).__name__}: {exc}"
-                    self.dropped += int(item[0] == "msg")
+                    if item[0] == "msg":
+                        self._drop()
                     self._error(f"recording stopped: {self.failed}")
+                    self._close()
         finally:
-            try:
-                self.recorder.close()
-            except Exception as exc:
-                self._error(f"closing the bag failed: {type(exc).__name__}: {exc}")
+            self._close()
+
+    def _close(self) -> None:
+        try:
+            self.recorder.close()
+        except Exception as exc:
+            self._error(f"closing the bag failed: {type(exc).__name__}: {exc}")
 
     def finish(self, timeout: float = 60.0) -> None:
         """Write everything queued, close the bag and wait for the thread."""

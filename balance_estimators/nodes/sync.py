@@ -11,11 +11,12 @@ Messages are kept until no pending or future trigger can match them any more.
 A stamp far in the future (a publisher's clock glitch) must not stall the pairing: another
 topic's message an hour ahead would make every match final at once (its newest stamp is past
 every trigger), a trigger an hour ahead would wait an hour and make every later, correct one
-"out of order". So a message that jumps more than ``max_lead`` past its own topic's previous
-stamp and past every other topic's newest is *suspect*: kept, but not taken as proof that
-nothing closer will come, until another topic's stamp comes near it (the streams really
-jumped, together; then it counts as any other). Pending triggers far ahead of the trigger
-that follows them and of every other topic are dropped for it (``"future_displaced"``).
+"out of order". So a stamp that jumps more than ``max_lead`` past its own stream's last
+trusted stamp and past every other stream's is *suspect*: a suspect message is kept but not
+taken as proof that nothing closer will come (nor as the topic's newest), a suspect trigger
+waits without pruning anything. A jump is real when a second stream makes it too (a suspect
+of another stream within ``max_lead``), or when the other streams' time reaches it; a
+suspect trigger is dropped for the next trigger older than it (``"future_displaced"``).
 
 ``estimator_node``, ``gait_node`` and ``tracking_node`` use it. No rclpy here: stamps
 are integer nanoseconds, messages are opaque.
@@ -28,11 +29,12 @@ from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["MAX_LEAD", "Matched", "StampSync", "stamp_ns"]
+__all__ = ["MAX_LEAD", "TRIGGER", "Matched", "StampSync", "stamp_ns"]
 
 MAX_LEAD = 2_000_000_000
-"""Default ``StampSync.max_lead`` [ns]: 2 s ahead of its stream and of all others is a glitch."""
-_TRIGGER = "\0trigger"  # the trigger topic's key among the offered stamps
+"""Least default ``StampSync.max_lead`` [ns]: 2 s ahead of its stream and all others is a glitch."""
+TRIGGER = "\0trigger"
+"""The trigger stream's key in ``StampSync.suspect``."""
 
 
 def stamp_ns(stamp: Any) -> int:
@@ -62,9 +64,8 @@ class StampSync:
             None), so a publisher that stops (reconfigured, restarted) delays the answers by
             one trigger instead of stalling them.
         depth: messages kept per topic; pending: trigger messages kept waiting.
-        max_lead: a stamp more than this ahead of its topic's previous one and of every other
-            topic's newest is suspect, a trigger this far ahead of the next one and of the
-            other topics displaced [ns] (module docstring).
+        max_lead: a stamp more than this ahead of its stream's last trusted one and of every
+            other stream's is suspect [ns] (module docstring; default: 2 s or 4 max_skew).
     """
 
     def __init__(
@@ -76,15 +77,17 @@ class StampSync:
         best_effort: Iterable[str] = (),
         depth: int = 5000,
         pending: int = 1000,
-        max_lead: int = MAX_LEAD,
+        max_lead: int | None = None,
     ) -> None:
         if max_skew < 0:
             raise ValueError(f"max_skew must be ≥ 0 ns; got {max_skew}")
+        if max_lead is None:
+            max_lead = max(MAX_LEAD, 4 * int(max_skew))
         if max_lead <= max_skew:
             raise ValueError(f"max_lead must be > max_skew ({max_skew} ns); got {max_lead}")
         self.max_skew = int(max_skew)
         self.max_lead = int(max_lead)
-        self._offered: dict[str, int] = {}  # latest stamp per topic (and the trigger)
+        self._trusted: dict[str, int] = {}  # last stamp not suspect, per topic and the trigger
         self.best_effort = frozenset(best_effort)
         self.optional = frozenset(optional) | self.best_effort
         unknown = self.optional - set(topics)
@@ -93,23 +96,35 @@ class StampSync:
         self.buffers: dict[str, deque[tuple[int, Any]]] = {t: deque(maxlen=depth) for t in topics}
         self.pending: deque[tuple[int, Any]] = deque(maxlen=pending)
         self.last_trigger = -1
-        self.suspect: dict[str, set[int]] = {t: set() for t in topics}
-        """Per topic, the stamps of buffered messages suspected as clock glitches."""
+        self.suspect: dict[str, set[int]] = {t: set() for t in (*topics, TRIGGER)}
+        """Per topic (and ``TRIGGER``), the stamps suspected as clock glitches."""
 
     def _offer(self, key: str, stamp: int) -> bool:
-        """Record `stamp` as the latest of `key` (a topic or the trigger); clear the other
-        topics' suspects it comes near; whether it is itself suspect (module docstring)."""
-        previous = self._offered.get(key)
-        self._offered[key] = stamp
-        for topic, suspects in self.suspect.items():
-            if topic != key and suspects:
-                suspects.difference_update([t for t in suspects if t <= stamp + self.max_lead])
-        others = [t for k, t in self._offered.items() if k != key]
-        if previous is not None and stamp <= previous + self.max_lead:
-            return False
-        if previous is None and not others:
-            return False
-        return not others or stamp > max(others) + self.max_lead
+        """Judge `stamp` on `key` (a topic or ``TRIGGER``): whether it is suspect (module
+        docstring); a stamp that is not vindicates the other streams' suspects up to it."""
+        lead = self.max_lead
+        mine = self._trusted.get(key)
+        others = [t for k, t in self._trusted.items() if k != key]
+        ahead_of_others = not others or stamp > max(others) + lead
+        if mine is None:
+            jump = bool(others) and ahead_of_others
+        else:
+            jump = stamp > mine + lead and ahead_of_others
+        if jump and not any(
+            any(abs(t - stamp) <= lead for t in suspects)
+            for k, suspects in self.suspect.items()
+            if k != key
+        ):
+            self.suspect[key].add(stamp)
+            return True
+        self._trusted[key] = stamp
+        for k, suspects in self.suspect.items():  # now backed (or reached) by this stream
+            if k != key and suspects:
+                near = [t for t in suspects if t <= stamp + lead]
+                if near:
+                    suspects.difference_update(near)
+                    self._trusted[k] = max(self._trusted.get(k, -1), *near)
+        return False
 
     def add(self, topic: str, stamp: int, msg: Any) -> None:
         """Buffer a message of one of the other topics (stamps may come in any order)."""
@@ -128,30 +143,40 @@ class StampSync:
 
         ``"out_of_order"``: not newer than the previous trigger (refused);
         ``"future_displaced"``: pending triggers far ahead of this one and of the other
-        topics (clock glitches, module docstring) were dropped, this one queued;
+        topics (clock glitches, module docstring) were dropped (this one is queued if it is
+        newer than the last answered trigger);
         ``"overflow"``: the oldest pending trigger was dropped to make room.
         """
-        self._offer(_TRIGGER, stamp)
+        self._offer(TRIGGER, stamp)
+        suspects = self.suspect[TRIGGER]
+        others = [t for k, t in self._trusted.items() if k != TRIGGER]
+        horizon = max([stamp, *others]) + self.max_lead  # beyond it: a glitch, marked or not
+        displaced = False
+        while self.pending and stamp < self.pending[-1][0]:
+            last = self.pending[-1][0]
+            if last not in suspects and last <= horizon:
+                break
+            self.pending.pop()
+            suspects.discard(last)
+            displaced = True
+        if displaced and self._trusted.get(TRIGGER, -1) > horizon:
+            self._trusted[TRIGGER] = stamp  # an unmarked glitch (the very first stamp)
         newest = self.pending[-1][0] if self.pending else self.last_trigger
         if stamp <= newest:
-            others = [t for k, t in self._offered.items() if k != _TRIGGER]
-            horizon = max([stamp, *others]) + self.max_lead
-            if not self.pending or newest <= horizon:
-                return "out_of_order"
-            while self.pending and self.pending[-1][0] > horizon:
-                self.pending.pop()
-            if self.pending and stamp <= self.pending[-1][0]:
-                return "out_of_order"
-            self.pending.append((stamp, msg))
-            return "future_displaced"
+            return "future_displaced" if displaced else "out_of_order"
         full = len(self.pending) == self.pending.maxlen
         self.pending.append((stamp, msg))
+        if displaced:
+            return "future_displaced"
         return "overflow" if full else None
 
     def newest(self, topic: str) -> tuple[int, Any] | None:
-        """(stamp, message) most recently stamped on ``topic``, or None."""
-        buf = self.buffers[topic]
-        return buf[-1] if buf else None
+        """(stamp, message) most recently stamped on ``topic`` and not suspect, or None."""
+        suspects = self.suspect[topic]
+        for item in reversed(self.buffers[topic]):
+            if item[0] not in suspects:
+                return item
+        return None
 
     def match(self, topic: str, stamp: int) -> tuple[Any, bool]:
         """(message nearest ``stamp`` within max_skew or None, whether to wait for more)."""
@@ -163,12 +188,8 @@ class StampSync:
                 best, best_dt = m, dt
             elif t > stamp:
                 break
-        newest = -1
-        suspects = self.suspect[topic]
-        for t, _ in reversed(buf):  # the newest stamp that is not a suspected glitch
-            if t not in suspects:
-                newest = t
-                break
+        latest = self.newest(topic)  # a suspected glitch proves nothing
+        newest = latest[0] if latest is not None else -1
         wait = newest < stamp and not (topic in self.optional and not buf)
         if topic in self.best_effort and self.pending and self.pending[-1][0] > stamp:
             wait = False  # overtaken: a later trigger is here, this one goes without
@@ -185,6 +206,8 @@ class StampSync:
         """Yield every pending trigger whose matches are final, oldest first."""
         while self.pending:
             stamp, msg = self.pending[0]
+            if stamp in self.suspect[TRIGGER]:
+                return  # a suspected glitch: wait for the streams or the next trigger
             self.prune(stamp)
             others: dict[str, Any] = {}
             for topic in self.buffers:

@@ -137,3 +137,27 @@ def test_malformed_mjcf_is_a_model_error(tmp_path: Path) -> None:
     bad.write_text("# not a robot\n")
     with pytest.raises(ModelError, match=r"^model: Pinocchio could not load .*robot\.xml"):
         PinocchioFamily.from_mjcf(bad, "right_sole")
+
+
+BALL_LEG = """<mujoco><worldbody>
+<body name="base" pos="0 0 1"><freejoint/><geom type="box" size=".1 .1 .1" mass="5"/>
+ <body name="leg" pos="0 0 -0.2"><joint name="hip" type="ball"/>
+  <geom type="capsule" fromto="0 0 0 0 0 -0.5" size=".03" mass="2"/>
+  <body name="shin" pos="0 0 -0.5"><joint name="knee" type="hinge" axis="0 1 0" limited="false"/>
+   <geom type="capsule" fromto="0 0 0 0 0 -0.4" size=".03" mass="1"/>
+   <site name="sole" pos="0 0 -0.4"/></body></body></body></worldbody></mujoco>"""
+
+
+def test_lhs_key_poses_of_a_ball_joint_are_valid_poses(tmp_path: Path) -> None:
+    """A ball joint's quaternion is sampled component by component: key_poses normalises it
+    (and any unbounded revolute's (cos, sin)), so its own poses pass check_poses."""
+    path = tmp_path / "ball_leg.xml"
+    path.write_text(BALL_LEG)
+    fam = PinocchioFamily.from_mjcf(path, "sole")
+    P = fam.key_poses("lhs", 16, seed=3)
+    checked = fam.check_poses(P)
+    for _, start, size in fam._unit_blocks:
+        np.testing.assert_allclose(np.linalg.norm(checked[:, start : start + size], axis=1), 1.0)
+    assert np.ptp(P[:, 7:11], axis=0).min() > 0.1  # still spread, not collapsed to one pose
+    res = evaluate(fam, None, P, "Go")
+    assert np.isfinite(res.objective)

@@ -22,10 +22,11 @@ def ros() -> Any:
 def test_estimator_parameters_are_read_only(ros: Any) -> None:
     from rclpy.parameter import Parameter
 
-    from balance_estimators.nodes.estimator_node import make_node
+    from balance_estimators.nodes.estimator_node import PARAMS, make_node
 
     node = make_node()
     try:
+        assert all(spec.read_only for spec in PARAMS), [s.name for s in PARAMS if not s.read_only]
         for name, value in (("gravity", 5.0), ("input.max_skew", 5.0), ("ground.height", 0.1)):
             (result,) = node.set_parameters([Parameter(name, value=value)])
             assert not result.successful, name

@@ -4,6 +4,7 @@ disk that fails stops the recording, keeps what was written and counts what came
 from __future__ import annotations
 
 import errno
+import time
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +40,11 @@ def test_a_failing_disk_stops_the_recording_and_keeps_what_was_written(
     thread.start()
     for k in range(10):
         thread.write("/clock", CLOCK, k, _cdr(k))
+    deadline = time.monotonic() + 10.0
+    while not (tmp_path / "bag" / "metadata.yaml").exists() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    # closed when it stopped, not only at finish(): a node killed now keeps a whole bag
+    assert (tmp_path / "bag" / "metadata.yaml").exists() and thread.failed is not None
     thread.finish()
     assert not thread.is_alive()
     assert thread.written["/clock"] == 2 and thread.dropped == 8

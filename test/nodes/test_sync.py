@@ -177,3 +177,60 @@ def test_triggers_queued_alone_far_ahead_are_dropped_for_the_first_real_one() ->
 def test_max_lead_must_exceed_the_skew() -> None:
     with pytest.raises(ValueError, match="max_lead must be > max_skew"):
         StampSync(("a",), max_skew=5 * MS, max_lead=5 * MS)
+
+
+def test_a_displaced_glitch_lets_no_trigger_older_than_an_answered_one_through() -> None:
+    sync = StampSync(("a",), max_skew=5 * MS)
+    sync.add("a", S + 100 * MS, "a100")
+    sync.trigger(S + 100 * MS, "t100")
+    assert [m for m, _ in _ready(sync)] == [S + 100 * MS]
+    sync.trigger(S + HOUR, "glitch")
+    assert sync.trigger(S + 50 * MS, "t50") == "future_displaced"  # the glitch goes, t50 too
+    assert list(sync.pending) == [] and sync.last_trigger == S + 100 * MS
+
+
+def test_a_glitch_dropped_for_an_out_of_order_trigger_is_still_reported() -> None:
+    sync = StampSync(("a",), max_skew=5 * MS)
+    sync.add("a", S, "a0")
+    sync.trigger(S, "t0")
+    _ready(sync)
+    sync.trigger(S + 10 * MS, "t10")
+    sync.trigger(S + HOUR, "glitch")
+    assert sync.trigger(S + 5 * MS, "t5") == "future_displaced"
+    assert [m for _, m in sync.pending] == ["t10"]
+
+
+def test_two_glitches_in_a_row_on_one_topic_are_both_suspect() -> None:
+    """The second glitch is near the first, not near any trusted stamp: still suspect."""
+    sync = StampSync(("a", "b"), max_skew=2 * MS)
+    _stream(sync, S, 5)
+    _ready(sync)
+    sync.add("a", S + HOUR, "g1")
+    sync.add("a", S + HOUR + 5 * MS, "g2")
+    assert sync.suspect["a"] == {S + HOUR, S + HOUR + 5 * MS}
+    t = S + 25 * MS
+    sync.add("b", t, "b5")
+    sync.trigger(t, "t5")
+    assert _ready(sync) == []  # waits for a's own message at t
+    assert sync.newest("a") == (S + 20 * MS, "a4")  # what the gait watchdog reads
+
+
+def test_a_glitched_trigger_at_the_head_prunes_nothing() -> None:
+    """While a glitched trigger waits at the head, the messages the next (real) trigger
+    needs stay buffered; it then gets its own match."""
+    sync = StampSync(("a",), max_skew=3 * MS)
+    sync.add("a", S, "a0")
+    sync.trigger(S, "t0")
+    _ready(sync)
+    sync.trigger(S + HOUR, "glitch")
+    for k in range(5, 11):
+        sync.add("a", S + k * MS, f"a{k}")
+        assert _ready(sync) == []
+    assert sync.trigger(S + 5 * MS, "t5") == "future_displaced"
+    assert _ready(sync) == [(S + 5 * MS, {"a": "a5"})]
+
+
+def test_a_large_skew_raises_the_lead_instead_of_failing() -> None:
+    """input.max_skew may be up to 10 s: the default lead is then 4 max_skew."""
+    sync = StampSync(("a",), max_skew=10 * S)
+    assert sync.max_lead == 40 * S
