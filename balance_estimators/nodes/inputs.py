@@ -143,11 +143,14 @@ def gait_targets(msg: Any, time: float) -> GaitTargets:
     if state is None:
         raise StateError(f'gait state must be one of {list(_STATES)}; got "{msg.state}"')
     reference = vector(msg.reference_point, "reference_point")
+    stance, swing = _foot(msg.stance_foot, "stance_foot"), _foot(msg.swing_foot, "swing_foot")
+    if swing is not Foot.NONE and swing is stance:
+        raise StateError(f"swing_foot and stance_foot must differ; both are {swing.name.lower()}")
     return GaitTargets(
         time=time,
         state=state,
-        stance_foot=_foot(msg.stance_foot, "stance_foot"),
-        swing_foot=_foot(msg.swing_foot, "swing_foot"),
+        stance_foot=stance,
+        swing_foot=swing,
         com_position=vector(msg.com_position, "com_position"),
         com_velocity=vector(msg.com_velocity, "com_velocity"),
         left_foot=_pose(msg.left_foot, msg.left_foot_velocity, "left_foot"),

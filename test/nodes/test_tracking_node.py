@@ -191,30 +191,31 @@ def test_nan_never_leaves_the_node(ros) -> None:  # type: ignore[no-untyped-def]
         targets(2, left_foot__orientation__w=math.inf),
         targets(3, right_foot_velocity__angular__z=math.nan),
         targets(4, state="Hop"),
+        targets(5, stance_foot=1, swing_foot=1),  # the left foot both stance and swing
     ]
     for k, msg in enumerate(bad_targets, start=1):
         _send(pubs, tick.state, msg, base + k * TICK)
     # a NaN joint state and a NaN COP under good targets
     from balance_estimators.bags.convert import foot_contacts_msg, joint_state_msg, odometry_msg
 
-    stamp = base + 5 * TICK
+    stamp = base + 6 * TICK
     js = to_ros(JointState, joint_state_msg(tick.state.joints, stamp))
     js.position = [math.nan, *list(js.position)[1:]]
     pubs["odom"].publish(to_ros(Odometry, odometry_msg(tick.state.base, stamp)))
     pubs["contacts"].publish(to_ros(FootContacts, foot_contacts_msg(tick.state.contacts, stamp)))
     pubs["joints"].publish(js)
-    pubs["targets"].publish(targets(5))
-    stamp = base + 6 * TICK
+    pubs["targets"].publish(targets(6))
+    stamp = base + 7 * TICK
     fc = to_ros(FootContacts, foot_contacts_msg(tick.state.contacts, stamp))
     fc.feet[0].cop.x = math.nan
     pubs["odom"].publish(to_ros(Odometry, odometry_msg(tick.state.base, stamp)))
     pubs["contacts"].publish(fc)
     pubs["joints"].publish(to_ros(JointState, joint_state_msg(tick.state.joints, stamp)))
-    pubs["targets"].publish(targets(6))
-    assert wait_for(lambda: len(got["commands"]) >= 7, spin, 10), len(got["commands"])
+    pubs["targets"].publish(targets(7))
+    assert wait_for(lambda: len(got["commands"]) >= 8, spin, 10), len(got["commands"])
     time.sleep(0.1)
     spin()
-    assert len(got["commands"]) == 7, "one command per targets message, bad ones held"
+    assert len(got["commands"]) == 8, "one command per targets message, bad ones held"
     assert all(_finite(m) for m in got["commands"])
     for held in got["commands"][1:]:  # the last good command, servos held still
         assert list(held.position) == list(first.position)
@@ -223,7 +224,7 @@ def test_nan_never_leaves_the_node(ros) -> None:  # type: ignore[no-untyped-def]
 
     def counted() -> bool:
         v = diag_values(got["diag"][-1]) if got["diag"] else {}
-        return int(v.get("bad_targets", 0)) >= 4 and int(v.get("bad_state", 0)) >= 2
+        return int(v.get("bad_targets", 0)) >= 5 and int(v.get("bad_state", 0)) >= 2
 
     got["diag"].clear()
     assert wait_for(counted, spin, 5)
