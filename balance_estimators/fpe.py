@@ -169,17 +169,24 @@ def fpe_angle(
 
     Returns:
         (φ, no_root): ``no_root`` where even φ_max absorbs too little energy (R(φ_max) > 0);
-        there φ = ±φ_max (best effort).
+        there φ = ±φ_max (best effort). The root is the first one: the bracket ends where
+        the post-impact momentum changes sign (a fast-falling COM).
     """
     L = m * h * v + ic * w
     sgn = -1.0 if L < 0.0 else 1.0
     p = (m, h, hd, sgn * v, ic, sgn * w, g)
-    r_max, _ = fpe_residual(phi_max, p)
+    # the bracket ends where the post-impact momentum A(φ) = m h (ḣ sin φ + v cos φ) + I ω cos φ
+    # reaches 0 (a COM falling fast, ḣ < 0): beyond it A < 0 and T⁺ grows again, so the roots
+    # there are spurious; at that φ, R = −U < 0, so a root lies below it
+    hi = phi_max
+    if hd < 0.0:
+        hi = min(phi_max, math.atan2(abs(L), -m * h * hd))
+    r_max, _ = fpe_residual(hi, p)
     if r_max > 0.0:
         return sgn * phi_max, True
     # small-angle seed: (m h v + I ω)² / (2 W0) = m g h φ² / 2  (the ICP limit, see tests)
-    x = min(abs(L) / math.sqrt(m * g * h * (m * h * h + ic)), 0.5 * phi_max)
-    lo, hi = 0.0, phi_max
+    x = min(abs(L) / math.sqrt(m * g * h * (m * h * h + ic)), 0.5 * hi)
+    lo = 0.0
     for _ in range(MAX_ITER):
         f, df = fpe_residual(x, p)
         x, lo, hi, done = safeguarded_step(x, f, df, lo, hi, True)

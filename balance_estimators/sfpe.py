@@ -83,11 +83,14 @@ __all__ = [
     "sfpe_core",
     "sfpe_residual",
     "slope_core",
+    "first_rise",
+    "pre_impact_energy",
     "solve_step_alpha",
     "spherical_core",
     "spherical_state",
     "step_on_ground",
     "step_point_core",
+    "zeta_zero_alpha",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -256,6 +259,43 @@ def sfpe_residual(alpha: float, p: Any) -> tuple[float, float]:
 
 
 @njit(cache=True)
+def zeta_zero_alpha(i_w: float, m: float, leg: float) -> float:
+    """α where ζ of eq. (4.8) vanishes, ½ acos(−I^ω_C/(m l²)) (π/4 for a point mass; π/2
+    when I^ω_C ≥ m l²). Past it ζ < 0 and ζ² grows again, so roots there are spurious: at
+    that α all the pre-impact energy is lost and f(α) ≥ 0 (for θ* = ω* = 0), so a root of
+    eq. (4.14) lies below it whenever f(α_lo) < 0 (thesis section 4.4: 0 ≤ α ≤ π/4)."""
+    M = m * leg * leg
+    if not M > i_w:
+        return 0.5 * math.pi
+    return 0.5 * math.acos(-i_w / M)
+
+
+@njit(cache=True)
+def pre_impact_energy(alpha: float, p: Any) -> float:
+    """T^ω_− of eq. (4.6) at α (J): negative where the body cannot reach the impact."""
+    beta, E0, K, i_w, i_g, m, leg, g, _, _ = p
+    tm = alpha - beta
+    J = max(i_g + m * leg * leg * math.sin(tm) ** 2, 1e-12 * m * leg * leg + 1e-300)
+    return E0 - K / J - m * g * leg * math.cos(tm)
+
+
+@njit(cache=True)
+def first_rise(p: Any, lo: float, hi: float, samples: int = 48) -> tuple[float, float, bool]:
+    """A bracket [a, b] ⊂ [lo, hi] with f(a) < 0 ≤ f(b), the first one from `lo` (f sampled
+    at `samples` points), or (lo, hi, False) when f is not negative anywhere sampled."""
+    prev = lo
+    negative = False
+    for k in range(1, samples + 1):
+        a = lo + (hi - lo) * k / samples
+        f = sfpe_residual(a, p)[0]
+        if negative and f >= 0.0:
+            return prev, a, True
+        negative = f < 0.0
+        prev = a
+    return lo, hi, False
+
+
+@njit(cache=True)
 def solve_step_alpha(
     E0: float,
     K: float,
@@ -270,21 +310,34 @@ def solve_step_alpha(
     theta_star: float = 0.0,
     omega_star: float = 0.0,
 ) -> tuple[float, bool]:
-    """Solve eq. (4.14) for α on [α_lo, α_max]: (α, no_root).
+    """Solve eq. (4.14) for α on [α_lo, min(α_max, α_ζ=0)]: (α, no_root).
 
-    ``no_root`` where f(α_max) ≤ 0 (then α = α_max); if f(α_lo) ≥ 0, α = α_lo.
+    The bracket ends where ζ vanishes (:func:`zeta_zero_alpha`; beyond it the residual's
+    roots are spurious). ``no_root`` where f ≤ 0 at the bracket's end (then α = α_max). If
+    f(α_lo) ≥ 0 the smallest admissible step suffices (α = α_lo) — unless that is only
+    because the body cannot reach the impact there (T^ω_− < 0, eq. 4.6, which the model's
+    projection onto the impact plane gives near an anchor corner): then α is the first root
+    where f rises through 0 beyond α_lo (the point would otherwise jump back onto Â0).
     """
     p = (beta, E0, K, i_w, i_g, m, leg, g, theta_star, omega_star)
+    hi_alpha = min(alpha_max, zeta_zero_alpha(i_w, m, leg))
     f_lo, _ = sfpe_residual(alpha_lo, p)
-    f_hi, _ = sfpe_residual(alpha_max, p)
+    f_hi, _ = sfpe_residual(hi_alpha, p)
     if f_hi <= 0.0:
         return alpha_max, True
+    lo, hi = alpha_lo, hi_alpha
     if f_lo >= 0.0:
-        return alpha_lo, False
-    # near α_lo the residual grows quadratically (f ≈ f_lo + c (α − α_lo)²), so interpolate
-    # in (α − α_lo)² rather than linearly: a far better Newton seed for small steps
-    x = alpha_lo + math.sqrt(-f_lo / (f_hi - f_lo)) * (alpha_max - alpha_lo)
-    lo, hi = alpha_lo, alpha_max
+        if pre_impact_energy(alpha_lo, p) >= 0.0:
+            return alpha_lo, False
+        lo, hi, found = first_rise(p, alpha_lo, hi_alpha)
+        if not found:
+            return alpha_lo, False
+        f_lo = sfpe_residual(lo, p)[0]
+        x = 0.5 * (lo + hi)
+    else:
+        # near α_lo the residual grows quadratically (f ≈ f_lo + c (α − α_lo)²), so
+        # interpolate in (α − α_lo)² rather than linearly: a far better Newton seed
+        x = alpha_lo + math.sqrt(-f_lo / (f_hi - f_lo)) * (hi_alpha - alpha_lo)
     for _ in range(MAX_ITER):
         f, df = sfpe_residual(x, p)
         x, lo, hi, done = safeguarded_step(x, f, df, lo, hi, False)
@@ -407,8 +460,8 @@ def sfpe_core(
     g_inside = closest_core(polygon, cx, cy)[3] <= 0.0
     at_rest = vx == 0.0 and vy == 0.0 and vz == 0.0
     at_rest = at_rest and k_c[0] == 0.0 and k_c[1] == 0.0 and k_c[2] == 0.0
-    if at_rest:
-        return (cx, cy, gz, True, not g_inside, _ZERO_VELOCITY, E0, thr, 0.0, ax, ay, az, 0.0,
+    if at_rest and g_inside:  # outside, at rest is the v → 0 limit of the step case below
+        return (cx, cy, gz, True, False, _ZERO_VELOCITY, E0, thr, 0.0, ax, ay, az, 0.0,
                 th, om, ga)  # fmt: skip
     # no-step region (Fig. 4.3 bottom): C above the SP, or ξ over the SP (C beyond an edge but
     # moving onto the foot: the ray G → ξ ends on the far edge, C cannot pass over it). The
@@ -501,17 +554,23 @@ def step_on_ground(
         x, y, z = step_point_core(ax, ay, az, ux, uy, leg, alpha, beta)
         return alpha, beta, no_root, x, y, z
     lo = max(0.0, theta_0 + beta)
-    hi = alpha_max
+    hi = min(alpha_max, zeta_zero_alpha(i_w, m, leg))  # see solve_step_alpha
     b_lo = chord_elevation(lo, beta, ax, ay, az, ux, uy, leg, planes, polygons, counts)
     b_hi = chord_elevation(hi, beta, ax, ay, az, ux, uy, leg, planes, polygons, counts)
     f_lo = sfpe_residual(lo, (b_lo, E0, K, i_w, i_g, m, leg, g, theta_star, omega_star))[0]
     f_hi = sfpe_residual(hi, (b_hi, E0, K, i_w, i_g, m, leg, g, theta_star, omega_star))[0]
     no_root = f_hi <= 0.0
+    p_lo = (b_lo, E0, K, i_w, i_g, m, leg, g, theta_star, omega_star)
     if no_root:
-        alpha, beta = hi, b_hi
-    elif f_lo >= 0.0:
+        alpha = alpha_max
+        beta = chord_elevation(alpha, b_hi, ax, ay, az, ux, uy, leg, planes, polygons, counts)
+    elif f_lo >= 0.0 and pre_impact_energy(lo, p_lo) >= 0.0:
+        alpha, beta = lo, b_lo
+    elif f_lo >= 0.0 and not first_rise(p_lo, lo, hi)[2]:
         alpha, beta = lo, b_lo
     else:
+        if f_lo >= 0.0:  # unreachable at α_lo: the first rise through 0 (solve_step_alpha)
+            lo, hi, _ = first_rise(p_lo, lo, hi)
         b_mid = b_lo
         for _ in range(MAX_ITER):
             mid = 0.5 * (lo + hi)

@@ -610,7 +610,9 @@ class BalanceEstimator:
         P = np.zeros((N, 3)) if cops is None else np.asarray(cops, dtype=float)
         if P.shape != (N, 3):
             raise StateError(f"cops must be (N, 3) = ({N}, 3); got {P.shape}")
-        ok = np.isfinite(Q).all(axis=1) & np.isfinite(V).all(axis=1) & np.isfinite(P).all(axis=1)
+        with np.errstate(over="ignore", invalid="ignore"):  # the test of estimate(), per row
+            norms = np.einsum("ij,ij->i", Q, Q) + np.einsum("ij,ij->i", V, V)
+            ok = np.isfinite(norms + np.einsum("ij,ij->i", P, P))
         com = np.zeros((N, 3))
         hg = np.zeros((N, 6))
         seen = np.zeros((N, 6))
@@ -651,6 +653,7 @@ class BalanceEstimator:
                 numba.set_num_threads(previous)
         for i in locked:
             _report_whole_robot(extra[i], mass, hg[i], inertia[i])
+        extra[~ok] = 0.0  # as estimate() reports an invalid state
         status = pts[:, :, 5].astype(np.uint8)
         status[~ok] = int(Status.INVALID_INPUT)
         valid = (pts[:, :, 3] != 0.0) & ok[:, None]

@@ -125,3 +125,22 @@ def test_degenerate_states_return_status_not_nan() -> None:
     assert abs(fast.phi) == pytest.approx(0.3)
     for r in (rest, below, fast):
         assert np.isfinite(r.point).all()
+
+
+def test_a_fast_falling_com_takes_the_first_root() -> None:
+    """ḣ ≪ 0: the post-impact momentum A(φ) changes sign inside (0, φ_max) and the residual
+    rises again beyond it; the roots there are spurious (at ḣ = −6 m/s the code returned
+    1.18 rad instead of 0.0555; at −7 m/s NO_ROOT although 0.05 is a root)."""
+    from scipy.optimize import brentq
+
+    from balance_estimators.fpe import fpe_residual
+
+    m, h, v, ic, w, g = 30.0, 0.8, 0.5, 1.0, 0.0, 9.81
+    for hd in (-1.0, -6.0, -7.0, -10.0):
+        p = (m, h, hd, v, ic, w, g)
+        grid = np.linspace(1e-6, 1.4, 2801)
+        values = [fpe_residual(a, p)[0] for a in grid]
+        k = next(i for i in range(len(grid) - 1) if values[i] > 0.0 >= values[i + 1])
+        first = brentq(lambda a, p=p: fpe_residual(a, p)[0], grid[k], grid[k + 1])
+        phi, no_root = fpe_angle(m, h, hd, v, ic, w, g)
+        assert not no_root and phi == pytest.approx(first, abs=1e-9), hd

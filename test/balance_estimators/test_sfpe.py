@@ -372,12 +372,15 @@ def test_measured_model_is_continuous_on_a_recorded_swing() -> None:
 def test_thesis_yaw_coupling_diverges_near_the_anchor_vertical() -> None:
     """The thesis's rigid-body k^γ (eq. 4.2) makes the body yaw at the azimuth rate γ = v_φ/ρ,
     so ½ I^γ_C γ² diverges as C passes beside the vertical of Â0 (ρ → 0): on the recorded swing
-    E0 − m g l0 reaches > 10 J where the measured momentum gives < 1 J, and Ŝ collapses onto
-    Â0 (why the gait runner uses ``angular_momentum="measured"``)."""
+    E0 − m g l0 reaches > 10 J where the measured momentum gives < 1 J, and Ŝ jumps back
+    towards Â0 (α falls by > 0.2 rad in one 10 ms sample; it collapsed onto Â0 itself until
+    the impact was required to be reachable, T^ω_− ≥ 0) — why the gait runner uses
+    ``angular_momentum="measured"``."""
     thesis = _swing_points("thesis")
     measured = _swing_points("measured")
     assert max(e for _, e, _ in thesis) > 10.0 > 1.0 > max(e for _, e, _ in measured)
-    assert min(a for _, _, a in thesis) < 0.01
+    alphas = [a for _, _, a in thesis]
+    assert max(a - b for a, b in itertools.pairwise(alphas)) > 0.2
 
 
 def test_dcm_over_the_sp_with_com_beyond_an_edge_is_the_no_step_case() -> None:
@@ -421,3 +424,56 @@ def test_thesis_t_gamma_is_unbounded_as_rho_vanishes_measured_is_bounded() -> No
             assert t_th > 50.0 * prev[0] and t_me < prev[1]
         prev = (t_th, t_me)
     assert prev is not None and prev[0] > 1e9 and prev[1] < 1e-6  # J, at ρ = 1 µm
+
+
+def test_a_strong_push_finds_the_root_below_the_zero_of_zeta() -> None:
+    """Point mass, l = 0.9 m: past α = π/4 (ζ = 0, eq. 4.8) ζ² grows again and a second,
+    spurious root appears; the residual was only checked at α_max = 1.2, so from v ≈ 3.25 m/s
+    on it was negative there and the SFPE said NO_ROOT although the step at the first root
+    (< π/4) absorbs the energy exactly."""
+    from balance_estimators.sfpe import sfpe_residual, solve_step_alpha, zeta_zero_alpha
+
+    m, leg, g = 40.0, 0.9, 9.81
+    assert zeta_zero_alpha(0.0, m, leg) == pytest.approx(math.pi / 4)
+    for v in (2.0, 3.25, 4.0, 6.0):
+        E0 = 0.5 * m * v * v + m * g * leg
+        p = (0.0, E0, 0.0, 0.0, 1.0, m, leg, g, 0.0, 0.0)
+        alpha, no_root = solve_step_alpha(E0, 0.0, 0.0, 1.0, m, leg, g, 0.0, 0.0, 1.2)
+        first = brentq(lambda a, p=p: sfpe_residual(a, p)[0], 1e-6, math.pi / 4)
+        assert not no_root and alpha == pytest.approx(first, abs=1e-9) and alpha < math.pi / 4
+
+
+def test_the_point_does_not_jump_onto_the_anchor_where_the_impact_is_unreachable() -> None:
+    """A COM near a corner anchor, thesis momenta: at α_lo = 0 the residual is positive only
+    because the pre-impact energy T^ω_− (eq. 4.6) is negative there (the body cannot reach
+    that impact); Ŝ was Â0 itself at x = 0.0888 m and 0.6 m away at x = 0.0885 m. Now the
+    first root where f rises through 0 is taken: the point moves < 2 cm between them."""
+    inertia = np.diag([2.0, 3.0, 1.0])
+    sole = support_polygon(
+        [np.array([[-0.1, -0.05, 0], [0.1, -0.05, 0], [0.1, 0.05, 0], [-0.1, 0.05, 0]])]
+    )
+    points = []
+    for x in (0.0885, 0.0888, 0.089):
+        s = point_mass_state(
+            50.0, [x, 0.01, 0.85], [0.3, 0.2, 0.0], inertia, inertia @ np.array([0, 0.2, 0])
+        )
+        r = sfpe(s, sole, FlatGround(), angular_momentum="thesis")
+        assert r.status == Status.OK and r.step_needed and r.alpha > 0.25
+        points.append(r.point)
+    assert max(float(np.linalg.norm(b[:2] - a[:2])) for a, b in itertools.pairwise(points)) < 0.02
+
+
+def test_at_rest_outside_the_support_is_the_limit_of_a_slow_fall() -> None:
+    """A COM at rest beyond the sole's edge: the same point as for a tiny velocity either
+    way (it returned the ground point G, 5 cm from the v → 0 limit)."""
+    inertia = np.diag([2.0, 3.0, 1.0])
+    sole = support_polygon(
+        [np.array([[-0.1, -0.05, 0], [0.1, -0.05, 0], [0.1, 0.05, 0], [-0.1, 0.05, 0]])]
+    )
+    points = []
+    for v in (-1e-6, 0.0, 1e-6):
+        s = point_mass_state(30.0, [-0.15, 0.0, 0.8], [v, 0.0, 0.0], inertia, np.zeros(3))
+        r = sfpe(s, sole, FlatGround())
+        assert r.step_needed
+        points.append(r.point)
+    assert max(float(np.linalg.norm(b[:2] - a[:2])) for a, b in itertools.pairwise(points)) < 1e-3

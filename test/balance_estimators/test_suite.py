@@ -200,6 +200,25 @@ def test_batch_equals_per_state(biped: Robot, swing_leg: str) -> None:
         np.testing.assert_allclose(b.angular_momentum[i], r.angular_momentum, atol=1e-12)
 
 
+def test_batch_rejects_invalid_rows_as_estimate_does(biped_suite: BalanceEstimator) -> None:
+    """A NaN row and a row with a velocity so large its squared norm overflows (1e200):
+    INVALID_INPUT for every point with zero points, anchor and energies, as estimate() gives
+    (the batch took 1e200 as a valid state and left garbage in the invalid rows' extras)."""
+    states = _standing_states(biped_suite.robot, 3, 6)
+    Q = np.array([s[0] for s in states])
+    V = np.array([s[1] for s in states])
+    Q[1, 0] = math.nan
+    V[2, 0] = 1e200
+    b = biped_suite.estimate_batch(Q, V, workers=1)
+    for i in (1, 2):
+        r = biped_suite.estimate(Q[i], V[i])
+        assert set(_statuses(r)) == {Status.INVALID_INPUT}
+        assert list(b.status[i]) == [int(Status.INVALID_INPUT)] * len(ESTIMATORS)
+        assert not b.valid[i].any() and not b.points[i].any() and not b.anchor[i].any()
+        assert b.sfpe_energy[i] == b.sfpe_threshold[i] == b.sfpe_alpha[i] == 0.0
+    assert b.status[0].tolist() == [int(s) for s in _statuses(biped_suite.estimate(Q[0], V[0]))]
+
+
 def test_threaded_batch_equals_serial_batch(biped_suite: BalanceEstimator) -> None:
     """Splitting the rows over 2 threads returns exactly the serial result."""
     states = _standing_states(biped_suite.robot, 40, 5)
