@@ -76,15 +76,15 @@ __all__ = [
     "SfpeResult",
     "SphericalState",
     "chord_elevation",
+    "first_rise",
     "no_step_core",
+    "pre_impact_energy",
     "select_anchor",
     "select_anchor_core",
     "sfpe",
     "sfpe_core",
     "sfpe_residual",
     "slope_core",
-    "first_rise",
-    "pre_impact_energy",
     "solve_step_alpha",
     "spherical_core",
     "spherical_state",
@@ -265,7 +265,7 @@ def zeta_zero_alpha(i_w: float, m: float, leg: float) -> float:
     that α all the pre-impact energy is lost and f(α) ≥ 0 (for θ* = ω* = 0), so a root of
     eq. (4.14) lies below it whenever f(α_lo) < 0 (thesis section 4.4: 0 ≤ α ≤ π/4)."""
     M = m * leg * leg
-    if not M > i_w:
+    if not i_w < M:
         return 0.5 * math.pi
     return 0.5 * math.acos(-i_w / M)
 
@@ -273,7 +273,7 @@ def zeta_zero_alpha(i_w: float, m: float, leg: float) -> float:
 @njit(cache=True)
 def pre_impact_energy(alpha: float, p: Any) -> float:
     """T^ω_− of eq. (4.6) at α (J): negative where the body cannot reach the impact."""
-    beta, E0, K, i_w, i_g, m, leg, g, _, _ = p
+    beta, E0, K, _, i_g, m, leg, g, _, _ = p
     tm = alpha - beta
     J = max(i_g + m * leg * leg * math.sin(tm) ** 2, 1e-12 * m * leg * leg + 1e-300)
     return E0 - K / J - m * g * leg * math.cos(tm)
@@ -564,9 +564,7 @@ def step_on_ground(
     if no_root:
         alpha = alpha_max
         beta = chord_elevation(alpha, b_hi, ax, ay, az, ux, uy, leg, planes, polygons, counts)
-    elif f_lo >= 0.0 and pre_impact_energy(lo, p_lo) >= 0.0:
-        alpha, beta = lo, b_lo
-    elif f_lo >= 0.0 and not first_rise(p_lo, lo, hi)[2]:
+    elif (f_lo >= 0.0 and pre_impact_energy(lo, p_lo) >= 0.0) or (f_lo >= 0.0 and not first_rise(p_lo, lo, hi)[2]):
         alpha, beta = lo, b_lo
     else:
         if f_lo >= 0.0:  # unreachable at α_lo: the first rise through 0 (solve_step_alpha)
