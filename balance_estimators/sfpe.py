@@ -564,7 +564,9 @@ def step_on_ground(
     if no_root:
         alpha = alpha_max
         beta = chord_elevation(alpha, b_hi, ax, ay, az, ux, uy, leg, planes, polygons, counts)
-    elif (f_lo >= 0.0 and pre_impact_energy(lo, p_lo) >= 0.0) or (f_lo >= 0.0 and not first_rise(p_lo, lo, hi)[2]):
+    elif (f_lo >= 0.0 and pre_impact_energy(lo, p_lo) >= 0.0) or (
+        f_lo >= 0.0 and not first_rise(p_lo, lo, hi)[2]
+    ):
         alpha, beta = lo, b_lo
     else:
         if f_lo >= 0.0:  # unreachable at α_lo: the first rise through 0 (solve_step_alpha)
