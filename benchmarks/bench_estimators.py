@@ -86,12 +86,17 @@ def bench(name: str, n_states: int, repeats: int, n_batch: int) -> dict[str, flo
     t_floor = per_state_median(floor, n_states, repeats)
     t_suite = per_state_median(full, n_states, repeats)
     QB, VB, CB = states(robot, n_batch, 1)
-    suite.estimate_batch(QB[:10], VB[:10], CB[:10], workers=1)
     rates = {}
     for workers in (1, 2):
-        t0 = time.perf_counter()  # wall clock: the batch may use several cores
-        suite.estimate_batch(QB, VB, CB, workers=workers)
-        rates[workers] = n_batch / (time.perf_counter() - t0)
+        # warm-up: the serial and the parallel kernels are compiled (or loaded) separately;
+        # a first parallel call compiling inside the timing read 826 states/s once
+        suite.estimate_batch(QB[:10], VB[:10], CB[:10], workers=workers)
+        runs = []
+        for _ in range(3):
+            t0 = time.perf_counter()  # wall clock: the batch may use several cores
+            suite.estimate_batch(QB, VB, CB, workers=workers)
+            runs.append(n_batch / (time.perf_counter() - t0))
+        rates[workers] = float(np.median(runs))
     return {
         "floor_us": t_floor * 1e6,
         "suite_us": t_suite * 1e6,
