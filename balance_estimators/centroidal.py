@@ -9,6 +9,7 @@ inertia ``Ĩ_C`` (rotational 3×3 block of the CIM, eq. 2.5), and the average an
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -47,6 +48,18 @@ class CentroidalState(NamedTuple):
     angular_momentum: FloatArray
     inertia: FloatArray
     average_angular_velocity: FloatArray
+
+    def require_finite(self) -> None:
+        """Raise StateError unless every number of the state is finite (the estimators'
+        public functions call it: NaN in, NaN points out as "valid" would hide the fault;
+        ``BalanceEstimator`` reports such states as INVALID_INPUT instead)."""
+        parts = (self.com, self.com_velocity, self.angular_momentum, self.inertia)
+        if not (math.isfinite(self.mass) and all(np.isfinite(a).all() for a in parts)):
+            raise StateError(
+                "centroidal state must be finite (mass, com, com_velocity, angular_momentum, "
+                f"inertia); got mass {self.mass}, com {np.asarray(self.com).tolist()}, "
+                f"com_velocity {np.asarray(self.com_velocity).tolist()}"
+            )
 
     @property
     def linear_momentum(self) -> FloatArray:

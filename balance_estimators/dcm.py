@@ -19,6 +19,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from balance_estimators.centroidal import CentroidalState
+from balance_estimators.errors import ConfigError
 from balance_estimators.ground import GroundModel, ground_height
 from balance_estimators.status import Status
 from balance_estimators.support_polygon import SupportPolygon, closest_core
@@ -83,7 +84,15 @@ def dcm(
     support: SupportPolygon | None = None,
 ) -> DcmResult:
     """ξ = C + b v_C. ``b`` in s (None → sqrt(h/g)); status COM_BELOW_ANCHOR if h ≤ 0 and b is
-    not given (then ξ = C, invalid), ZERO_VELOCITY at rest, else OK."""
+    not given (then ξ = C, invalid), ZERO_VELOCITY at rest, else OK.
+
+    Raises:
+        StateError: a non-finite state. ConfigError: ``b`` given but not > 0 (a 0 used to
+            mean sqrt(h/g) silently; pass None for that).
+    """
+    state.require_finite()
+    if b is not None and not b > 0.0:
+        raise ConfigError(f"dcm time constant b must be > 0 s (None: sqrt(h/g)); got {b}")
     a = ground.arrays()
     poly = np.zeros((0, 3)) if support is None else support.vertices
     r = dcm_core(

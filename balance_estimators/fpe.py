@@ -276,6 +276,7 @@ def fpe(
     The default normal ŷ is the world sagittal plane (û = k̂ × ŷ = −x̂; φ is signed along û).
     The ground height under C sets G and h; F is placed at G's height (flat ground, section 2.2).
     """
+    state.require_finite()
     cx, cy, _ = state.com.tolist()
     G = np.array([cx, cy, ground.height(cx, cy)])
     return planar_fpe(project_to_plane(state, G, normal), g, phi_max, support)

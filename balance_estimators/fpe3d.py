@@ -93,6 +93,7 @@ def fpe3d(
     support: SupportPolygon | None = None,
 ) -> FpeResult:
     """3D FPE point (section 3.1): planar FPE (eq. 2.10) in the plane normal to k_G,h."""
+    state.require_finite()
     cx, cy, _ = state.com.tolist()
     poly = np.zeros((0, 3)) if support is None else support.vertices
     x, y, z, phi, valid, step, status, nx, ny = fpe3d_core(

@@ -145,6 +145,7 @@ def gfpe(
     Status: NO_CONTACT (no SP and no COP), ZERO_VELOCITY (no horizontal COM velocity: point G),
     COM_BELOW_ANCHOR, AT_THRESHOLD, NO_ROOT (best effort at α_max, invalid), OK.
     """
+    state.require_finite()
     a = ground.arrays()
     p = np.zeros(3) if cop is None else np.asarray(cop, dtype=float)
     r = gfpe_core(

@@ -75,6 +75,7 @@ def icp(
         g: gravitational acceleration, m/s².
         support: if given, ``step_needed`` tells whether ξ_xy lies outside it.
     """
+    state.require_finite()
     a = ground.arrays()
     poly = np.zeros((0, 3)) if support is None else support.vertices
     x, y, z, valid, step, status = icp_core(

@@ -648,6 +648,7 @@ def sfpe(
     Status: NO_CONTACT (empty SP: Ŝ = G, invalid), COM_BELOW_ANCHOR (Ŝ = Â0, invalid),
     ZERO_VELOCITY (Ŝ = G), AT_THRESHOLD (Ŝ = Â0), NO_ROOT (Ŝ at α_max, invalid), OK.
     """
+    state.require_finite()
     if angular_momentum not in ("thesis", "measured"):
         raise ValueError(f'angular_momentum must be "thesis" or "measured"; got {angular_momentum}')
     a = ground.arrays()

@@ -427,3 +427,43 @@ def test_a_second_swing_leg_model_reestimates_single_support_only(biped: Robot) 
     again = lateral.reestimate(result, q, v, (False, True))
     np.testing.assert_array_equal(_points(again), _points(lateral.estimate(q, v, (False, True))))
     assert np.abs(_points(again) - _points(result)).max() > 1e-3
+
+
+@pytest.mark.parametrize("name", ["icp", "dcm", "fpe", "fpe3d", "gfpe", "sfpe"])
+def test_the_public_functions_refuse_a_non_finite_state(name: str) -> None:
+    """NaN in the state: a StateError naming what must be finite (it returned NaN points
+    flagged valid with status OK)."""
+    from balance_estimators.centroidal import point_mass_state
+    from balance_estimators.errors import StateError
+    from balance_estimators.ground import FlatGround
+    from balance_estimators.support_polygon import support_polygon
+
+    module = __import__(f"balance_estimators.{name}", fromlist=[name])
+    fn = getattr(module, name)
+    sole = support_polygon(
+        [np.array([[-0.1, -0.05, 0], [0.1, -0.05, 0], [0.1, 0.05, 0], [-0.1, 0.05, 0]])]
+    )
+    state = point_mass_state(30.0, [0.0, 0.0, 0.8], [math.nan, 0.0, 0.0], np.eye(3), np.zeros(3))
+    args: dict[str, object] = {
+        "icp": {"ground": FlatGround()},
+        "dcm": {"ground": FlatGround()},
+        "fpe": {"ground": FlatGround()},
+        "fpe3d": {"ground": FlatGround()},
+        "gfpe": {"cop": None, "support": sole, "ground": FlatGround()},
+        "sfpe": {"support": sole, "ground": FlatGround()},
+    }[name]
+    with pytest.raises(StateError, match="centroidal state must be finite"):
+        fn(state, **args)
+
+
+def test_dcm_refuses_a_time_constant_that_is_not_positive() -> None:
+    from balance_estimators.centroidal import point_mass_state
+    from balance_estimators.dcm import dcm
+    from balance_estimators.errors import ConfigError
+    from balance_estimators.ground import FlatGround
+
+    state = point_mass_state(30.0, [0.0, 0.0, 0.8], [0.1, 0.0, 0.0], np.eye(3), np.zeros(3))
+    assert dcm(state, FlatGround(), b=0.25).valid
+    for b in (0.0, -0.1):
+        with pytest.raises(ConfigError, match="b must be > 0"):
+            dcm(state, FlatGround(), b=b)
