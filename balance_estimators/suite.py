@@ -737,6 +737,9 @@ def _sole(value: Any, what: str) -> FloatArray | None:
     return a
 
 
+_DEFAULTS = EstimatorConfig()  # a key missing from the parameters: the library's default
+
+
 def config_from_params(params: Mapping[str, Any]) -> EstimatorConfig:
     """EstimatorConfig from the ``ros__parameters`` mapping of config/estimator.yaml
     (nested dicts or flattened dotted names, as rclpy reports them).
@@ -754,12 +757,12 @@ def config_from_params(params: Mapping[str, Any]) -> EstimatorConfig:
             gravity=float(_get(params, "gravity", 9.81)),
             dcm_time_constant=b if b > 0.0 else None,
             fpe_plane_normal=tuple(float(x) for x in _get(params, "fpe.plane_normal", (0, 1, 0))),  # type: ignore[arg-type]
-            fpe_plane_frame=str(_get(params, "fpe.plane_frame", "world")),
+            fpe_plane_frame=str(_get(params, "fpe.plane_frame", _DEFAULTS.fpe_plane_frame)),
             phi_max=float(_get(params, "fpe.phi_max", DEFAULT_PHI_MAX)),
             alpha_max=float(_get(params, "sfpe.alpha_max", DEFAULT_ALPHA_MAX)),
             final_theta=float(_get(params, "sfpe.final_theta", 0.0)),
             final_omega=float(_get(params, "sfpe.final_omega", 0.0)),
-            angular_momentum=str(_get(params, "sfpe.angular_momentum", "thesis")),  # type: ignore[arg-type]
+            angular_momentum=str(_get(params, "sfpe.angular_momentum", _DEFAULTS.angular_momentum)),  # type: ignore[arg-type]
             swing_leg=str(_get(params, "momentum.swing_leg", "moving")),  # type: ignore[arg-type]
             ground=ground_from_config(ground_cfg),
             left_foot=FootConfig(

@@ -467,3 +467,14 @@ def test_dcm_refuses_a_time_constant_that_is_not_positive() -> None:
     for b in (0.0, -0.1):
         with pytest.raises(ConfigError, match="b must be > 0"):
             dcm(state, FlatGround(), b=b)
+
+
+def test_missing_parameters_take_the_library_defaults() -> None:
+    """config_from_params({}) is EstimatorConfig() (fpe.plane_frame fell back to "world"
+    while the library's default is "base")."""
+    from balance_estimators.suite import config_from_params
+
+    got, want = config_from_params({}), EstimatorConfig()
+    assert got.fpe_plane_frame == want.fpe_plane_frame
+    assert got.angular_momentum == want.angular_momentum
+    assert got.fpe_plane_normal == want.fpe_plane_normal and got.gravity == want.gravity
