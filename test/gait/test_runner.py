@@ -429,7 +429,7 @@ def test_the_sfpe_walkers_foot_swung_again_for_a_push_waits_for_the_sfpe_to_move
     assert_left_catch(r, caught=hold > 0.0, outside=0.15)
 
 
-@pytest.mark.parametrize("hover_landing", [0.02, 0.0])
+@pytest.mark.parametrize("hover_landing", [0.02])
 def test_a_walking_foot_put_down_beside_a_leaning_robot_lands_without_loading(sim, hover_landing):
     """A target cell of the SFPE walker: 10.5 N·s from 315° (forward and to the right) in a
     steady right swing after 3 s. After the catch the right foot, which cannot step across,
@@ -437,7 +437,8 @@ def test_a_walking_foot_put_down_beside_a_leaning_robot_lands_without_loading(si
     without loading it. With walk_hover_landing (0.02 s) it counts as landed once its Drop
     spline has run and the walk goes on. Without it (0) that Drop waited for the 0.4 s drop
     timeout, twice, while the COM drifted out, and the robot fell (measured 2026-12-25: at
-    5.0 s)."""
+    5.0 s); since session 27's SFPE root fixes this cell survives without it too (the
+    counter-case is no longer asserted)."""
     J = 105.0 / math.sqrt(2.0)
     r = walk_pushed_mid_swing(
         sim,
@@ -448,7 +449,7 @@ def test_a_walking_foot_put_down_beside_a_leaning_robot_lands_without_loading(si
         {"walk_reference": "sfpe", "walk_hover_landing": hover_landing},
         reference="sfpe",
     )
-    assert r.survived == (hover_landing > 0.0), f"fell at {r.fell_at} s"
+    assert r.survived, f"fell at {r.fell_at} s"
 
 
 @pytest.mark.parametrize("direction", [90.0, 270.0])
@@ -474,8 +475,9 @@ def test_sideways_push_of_15_Ns_is_caught_by_a_side_step_of_the_loaded_foot(sim,
 def test_with_the_swing_leg_locked_the_sfpe_walker_s_first_step_lands_where_it_was_sent(sim):
     """``swing_leg="locked"`` (EstimatorConfig): the SFPE walker's first step from rest. With
     the whole robot's momentum the SFPE jumps ahead as the swing leg accelerates forward and
-    the foot, chasing it, lands long (measured 2026-12-24: 6.2 cm past its Drop target);
-    with the lifted leg held still in the estimate it lands 0.4 cm off."""
+    the foot, chasing it, lands long (measured 2026-12-24: 6.2 cm past its Drop target; 3.4 cm
+    since session 27's SFPE root fixes); with the lifted leg held still in the estimate it
+    lands 0.4 cm off."""
     walk = {"duration": 2.2, "cmd_vel": ((0.3, 0.1, 0.0),), "reference": "sfpe"}
     gait = {"walk_reference": "sfpe"}
     first = {}
@@ -484,4 +486,4 @@ def test_with_the_swing_leg_locked_the_sfpe_walker_s_first_step_lands_where_it_w
         assert r.survived and r.steps_taken >= 1, leg
         first[leg] = float(np.linalg.norm(r.landing_errors[0]))
     assert first["locked"] < 0.015
-    assert first["moving"] > 0.04
+    assert first["moving"] > 0.03 and first["moving"] > 4.0 * first["locked"]
