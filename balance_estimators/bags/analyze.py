@@ -66,6 +66,7 @@ from balance_estimators.suite import (
 )
 
 __all__ = [
+    "LIBRARY_DEFAULTS",
     "AnalysisOptions",
     "BagAnalysis",
     "EstimatorOutcome",
@@ -156,6 +157,10 @@ class PushOutcome:
     estimators: tuple[EstimatorOutcome, ...]
 
 
+LIBRARY_DEFAULTS = "library defaults (EstimatorConfig(); estimator_node runs config/estimator.yaml)"
+"""``BagAnalysis.estimator_config`` without ``--estimator-config``."""
+
+
 @dataclass(frozen=True)
 class BagAnalysis:
     """Everything found in one bag (``pushes`` empty when there were none)."""
@@ -170,6 +175,8 @@ class BagAnalysis:
     pushes: tuple[PushOutcome, ...]
     fall_ns: int | None
     problems: tuple[str, ...] = ()
+    estimator_config: str = LIBRARY_DEFAULTS
+    """The parameter file the points were recomputed with, or :data:`LIBRARY_DEFAULTS`."""
     recording: Recording | None = field(default=None, repr=False, compare=False)
     estimates: BatchEstimate | None = field(default=None, repr=False, compare=False)
     estimator: BalanceEstimator | None = field(default=None, repr=False, compare=False)
@@ -525,6 +532,7 @@ def analyze_bag(path: str | Path, options: AnalysisOptions | None = None) -> Bag
         pushes=outcomes,
         fall_ns=fall_ns,
         problems=tuple(problems),
+        estimator_config=config or LIBRARY_DEFAULTS,
         recording=rec,
         estimates=batch,
         estimator=est,
@@ -563,7 +571,8 @@ def format_table(analysis: BagAnalysis) -> str:
             f", FALL at {_seconds(analysis.fall_ns, analysis.t0_ns):.3f} s"
             if analysis.fall_ns is not None
             else ""
-        )
+        ),
+        f"  points recomputed with {analysis.estimator_config}",
     ]
     for i, p in enumerate(analysis.pushes):
         ev = p.push
@@ -669,6 +678,7 @@ def to_json(analysis: BagAnalysis) -> dict[str, Any]:
     return {
         "bag": str(analysis.path),
         "robot": analysis.robot,
+        "estimator_config": analysis.estimator_config,
         "states": analysis.states,
         "duration_s": analysis.duration,
         "time_origin_ns": analysis.t0_ns,

@@ -34,7 +34,8 @@ from balance_estimators.robot import load_robot, state_from_joint_state
 from balance_estimators.suite import ESTIMATORS
 from balance_estimators.support_polygon import sole_points_from_mjcf
 
-BAGS = Path(__file__).resolve().parents[2] / "bags"
+ROOT = Path(__file__).resolve().parents[2]
+BAGS = ROOT / "bags"
 NO_PLOTS = AnalysisOptions(plots=False)
 WALK_SURVIVED = (
     "gait_walk_push_forward_4Ns",
@@ -515,3 +516,22 @@ def test_odometry_not_above_the_ground_is_named(monkeypatch: pytest.MonkeyPatch)
     analysis = analyze_bag(BAGS / "stand_push_forward_small", NO_PLOTS)
     assert any("the base starts at z = 0.000 m" in p for p in analysis.problems)
     assert analysis.fall_ns is None
+
+
+def test_the_report_says_which_estimator_parameters_it_used(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Without --estimator-config the points are the library defaults' (not what
+    estimator_node published with config/estimator.yaml): the table and the JSON say so;
+    with it, they name the file."""
+    from balance_estimators.bags.analyze import LIBRARY_DEFAULTS
+
+    bag = BAGS / "stand_push_forward_small"
+    assert main([str(bag), "-o", str(tmp_path / "a"), "--no-plots"]) == 0
+    assert f"points recomputed with {LIBRARY_DEFAULTS}" in capsys.readouterr().out
+    doc = json.loads((tmp_path / "a" / "analysis.json").read_text())
+    assert doc["bags"][0]["estimator_config"] == LIBRARY_DEFAULTS
+    yaml_path = ROOT / "config" / "estimator.yaml"
+    argv = [str(bag), "-o", str(tmp_path / "b"), "--no-plots", "--estimator-config", str(yaml_path)]
+    assert main(argv) == 0
+    assert f"points recomputed with {yaml_path}" in capsys.readouterr().out
