@@ -88,6 +88,7 @@ __all__ = [
     "solve_step_alpha",
     "spherical_core",
     "spherical_state",
+    "step_bracket",
     "step_on_ground",
     "step_point_core",
     "zeta_zero_alpha",
@@ -296,6 +297,22 @@ def first_rise(p: Any, lo: float, hi: float, samples: int = 48) -> tuple[float, 
 
 
 @njit(cache=True)
+def step_bracket(p: Any, lo: float, hi: float, f_lo: float) -> tuple[float, float, bool]:
+    """Where the root of eq. (4.14) is searched on [lo, hi] (f(hi) > 0): (lo, hi, take_lo).
+    ``take_lo``: f(lo) ≥ 0 and the impact is reachable there (T^ω_− ≥ 0, eq. 4.6), or f is
+    never negative: the smallest admissible step suffices. f(lo) ≥ 0 only because the impact
+    is unreachable: the bracket of the first rise of f through 0 (:func:`first_rise`)."""
+    if f_lo < 0.0:
+        return lo, hi, False
+    if pre_impact_energy(lo, p) >= 0.0:
+        return lo, hi, True
+    a, b, found = first_rise(p, lo, hi)
+    if not found:
+        return lo, hi, True
+    return a, b, False
+
+
+@njit(cache=True)
 def solve_step_alpha(
     E0: float,
     K: float,
@@ -325,19 +342,15 @@ def solve_step_alpha(
     f_hi, _ = sfpe_residual(hi_alpha, p)
     if f_hi <= 0.0:
         return alpha_max, True
-    lo, hi = alpha_lo, hi_alpha
-    if f_lo >= 0.0:
-        if pre_impact_energy(alpha_lo, p) >= 0.0:
-            return alpha_lo, False
-        lo, hi, found = first_rise(p, alpha_lo, hi_alpha)
-        if not found:
-            return alpha_lo, False
-        f_lo = sfpe_residual(lo, p)[0]
-        x = 0.5 * (lo + hi)
-    else:
+    lo, hi, take_lo = step_bracket(p, alpha_lo, hi_alpha, f_lo)
+    if take_lo:
+        return alpha_lo, False
+    if lo == alpha_lo:
         # near α_lo the residual grows quadratically (f ≈ f_lo + c (α − α_lo)²), so
         # interpolate in (α − α_lo)² rather than linearly: a far better Newton seed
         x = alpha_lo + math.sqrt(-f_lo / (f_hi - f_lo)) * (hi_alpha - alpha_lo)
+    else:  # the first rise's bracket
+        x = 0.5 * (lo + hi)
     for _ in range(MAX_ITER):
         f, df = sfpe_residual(x, p)
         x, lo, hi, done = safeguarded_step(x, f, df, lo, hi, False)
@@ -561,16 +574,16 @@ def step_on_ground(
     f_hi = sfpe_residual(hi, (b_hi, E0, K, i_w, i_g, m, leg, g, theta_star, omega_star))[0]
     no_root = f_hi <= 0.0
     p_lo = (b_lo, E0, K, i_w, i_g, m, leg, g, theta_star, omega_star)
+    lo_b, hi_b, take_lo = lo, hi, False
+    if not no_root:
+        lo_b, hi_b, take_lo = step_bracket(p_lo, lo, hi, f_lo)
     if no_root:
         alpha = alpha_max
         beta = chord_elevation(alpha, b_hi, ax, ay, az, ux, uy, leg, planes, polygons, counts)
-    elif (f_lo >= 0.0 and pre_impact_energy(lo, p_lo) >= 0.0) or (
-        f_lo >= 0.0 and not first_rise(p_lo, lo, hi)[2]
-    ):
+    elif take_lo:
         alpha, beta = lo, b_lo
     else:
-        if f_lo >= 0.0:  # unreachable at α_lo: the first rise through 0 (solve_step_alpha)
-            lo, hi, _ = first_rise(p_lo, lo, hi)
+        lo, hi = lo_b, hi_b
         b_mid = b_lo
         for _ in range(MAX_ITER):
             mid = 0.5 * (lo + hi)

@@ -128,8 +128,7 @@ class StampSync:
 
     def add(self, topic: str, stamp: int, msg: Any) -> None:
         """Buffer a message of one of the other topics (stamps may come in any order)."""
-        if self._offer(topic, stamp):
-            self.suspect[topic].add(stamp)
+        self._offer(topic, stamp)  # a suspect stamp is marked in self.suspect[topic]
         buf = self.buffers[topic]
         if buf and stamp < buf[-1][0]:
             items = sorted([*buf, (stamp, msg)], key=lambda sm: sm[0])
