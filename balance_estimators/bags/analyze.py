@@ -1,7 +1,9 @@
 """Offline push analysis of recorded bags: ``balance-analyze BAG...`` (no ROS needed).
 
 For each bag: read the recorded robot states (``/joint_states`` + ``/base_odom`` +
-``/foot_contacts``), recompute every balance point with the library's estimator suite
+``/foot_contacts``), recompute every balance point with the library's estimator suite, with the parameters of
+the packaged ``config/estimator.yaml`` (what ``estimator_node`` runs; ``--estimator-config``
+another file, or ``defaults`` for ``EstimatorConfig()``)
 (batched, :meth:`~balance_estimators.suite.BalanceEstimator.estimate_batch`; never the
 recorded ``/balance/estimate``), find the pushes (``/sim/push`` ground truth, else the
 momentum balance of :mod:`~balance_estimators.bags.events`), the foot lift-offs and
@@ -92,7 +94,9 @@ class AnalysisOptions:
     Attributes:
         model: robot description (MJCF/URDF path or bundled model name); None → the bag's
             ``custom_data.robot_model``, else ``biped``.
-        estimator_config: ``config/estimator.yaml``-style file for the suite (None → defaults).
+        estimator_config: ``config/estimator.yaml``-style file for the suite; None → the
+            packaged ``config/estimator.yaml`` (what ``estimator_node`` runs), the string
+            :data:`DEFAULTS_KEYWORD` → the library defaults ``EstimatorConfig()``.
         fall_height_fraction: a fall is the base below this fraction of its first height.
         workers: processes for the estimator batch (None → 2 above 100 000 states, else 1).
         progress: tqdm progress bars.
@@ -100,7 +104,7 @@ class AnalysisOptions:
     """
 
     model: str | None = None
-    estimator_config: Path | None = None
+    estimator_config: Path | str | None = None
     fall_height_fraction: float = 0.6
     workers: int | None = None
     progress: bool = False
@@ -158,7 +162,24 @@ class PushOutcome:
 
 
 LIBRARY_DEFAULTS = "library defaults (EstimatorConfig(); estimator_node runs config/estimator.yaml)"
-"""``BagAnalysis.estimator_config`` without ``--estimator-config``."""
+"""``BagAnalysis.estimator_config`` with ``--estimator-config defaults``."""
+DEFAULTS_KEYWORD = "defaults"
+"""``--estimator-config`` value (and ``AnalysisOptions.estimator_config``) for the library
+defaults instead of a parameter file."""
+
+
+def resolve_estimator_config(choice: Path | str | None) -> str | None:
+    """The parameter file the analysis recomputes the points with: `choice` itself, the
+    packaged ``config/estimator.yaml`` for None (the file ``estimator_node`` loads, so the
+    offline points are the ones the node published live), or None (library defaults) for
+    :data:`DEFAULTS_KEYWORD`."""
+    if choice is None:
+        from balance_estimators.nodes.common import config_path
+
+        return str(config_path("estimator.yaml"))
+    if str(choice) == DEFAULTS_KEYWORD:
+        return None
+    return str(choice)
 
 
 @dataclass(frozen=True)
@@ -489,7 +510,7 @@ def analyze_bag(path: str | Path, options: AnalysisOptions | None = None) -> Bag
     rec = load_recording(path, progress=opts.progress)
     model = opts.model or rec.custom_data.get("robot_model") or "biped"
     model_path = _robot_path(model)
-    config = str(opts.estimator_config) if opts.estimator_config else None
+    config = resolve_estimator_config(opts.estimator_config)
     est = _make_estimator(str(model_path), config)
     problems = list(rec.problems)
     if len(rec) == 0:
@@ -775,7 +796,15 @@ def _parser() -> argparse.ArgumentParser:
         "-o", "--output", type=Path, default=Path("analysis"), help="output directory"
     )
     parser.add_argument("--model", help="robot description path or bundled model name")
-    parser.add_argument("--estimator-config", type=Path, help="config/estimator.yaml-style file")
+    parser.add_argument(
+        "--estimator-config",
+        metavar="FILE|defaults",
+        help=(
+            "estimator_node parameter file the points are recomputed with (default: the "
+            "packaged config/estimator.yaml, what estimator_node runs); 'defaults' for the "
+            "library's EstimatorConfig()"
+        ),
+    )
     parser.add_argument(
         "--fall-height-fraction",
         type=float,

@@ -521,17 +521,33 @@ def test_odometry_not_above_the_ground_is_named(monkeypatch: pytest.MonkeyPatch)
 def test_the_report_says_which_estimator_parameters_it_used(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """Without --estimator-config the points are the library defaults' (not what
-    estimator_node published with config/estimator.yaml): the table and the JSON say so;
-    with it, they name the file."""
+    """Without --estimator-config the points are recomputed with the packaged
+    config/estimator.yaml (what estimator_node runs); ``defaults`` takes EstimatorConfig();
+    the table and the JSON name which, and the two give different SFPE points (measured
+    against rigid-body momenta)."""
     from balance_estimators.bags.analyze import LIBRARY_DEFAULTS
 
-    bag = BAGS / "stand_push_forward_small"
+    bag = BAGS / "gait_push_forward_11Ns"
+    yaml_path = (ROOT / "config" / "estimator.yaml").resolve()
     assert main([str(bag), "-o", str(tmp_path / "a"), "--no-plots"]) == 0
-    assert f"points recomputed with {LIBRARY_DEFAULTS}" in capsys.readouterr().out
+    out = capsys.readouterr().out
     doc = json.loads((tmp_path / "a" / "analysis.json").read_text())
-    assert doc["bags"][0]["estimator_config"] == LIBRARY_DEFAULTS
-    yaml_path = ROOT / "config" / "estimator.yaml"
-    argv = [str(bag), "-o", str(tmp_path / "b"), "--no-plots", "--estimator-config", str(yaml_path)]
+    used = Path(doc["bags"][0]["estimator_config"])  # the installed share's copy or the tree's
+    assert f"points recomputed with {used}" in out
+    assert used.name == "estimator.yaml" and used.read_text() == yaml_path.read_text()
+    argv = [str(bag), "-o", str(tmp_path / "b"), "--no-plots", "--estimator-config", "defaults"]
     assert main(argv) == 0
-    assert f"points recomputed with {yaml_path}" in capsys.readouterr().out
+    assert f"points recomputed with {LIBRARY_DEFAULTS}" in capsys.readouterr().out
+    lib = json.loads((tmp_path / "b" / "analysis.json").read_text())
+    assert lib["bags"][0]["estimator_config"] == LIBRARY_DEFAULTS
+
+    def sfpe_error(d: dict[str, Any]) -> float:
+        (push,) = d["bags"][0]["pushes"]
+        return float(push["estimators"]["sfpe"]["step_error_m"])
+
+    assert sfpe_error(doc) != pytest.approx(sfpe_error(lib), abs=1e-4)
+    # the same as naming the packaged file
+    argv = [str(bag), "-o", str(tmp_path / "c"), "--no-plots", "--estimator-config", str(yaml_path)]
+    assert main(argv) == 0
+    same = json.loads((tmp_path / "c" / "analysis.json").read_text())
+    assert sfpe_error(same) == sfpe_error(doc)
