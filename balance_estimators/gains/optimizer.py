@@ -232,6 +232,32 @@ class _ChunkMap:
         return out
 
 
+_CANCELED = {False: "canceled by on_generation", True: "canceled by should_stop in the polish"}
+
+
+class _StopRequestedError(Exception):
+    """`should_stop` said stop, inside the polish."""
+
+
+class _Stoppable:
+    """The reduced objective for the polish: counts its evaluations, keeps the best one,
+    and raises :class:`_StopRequestedError` before an evaluation once `should_stop()` is True."""
+
+    def __init__(self, f: Callable[[FloatArray], float], should_stop: Callable[[], bool] | None):
+        self.f, self.should_stop = f, should_stop
+        self.calls = 0
+        self.best_f, self.best_z = float("inf"), np.zeros(0)
+
+    def __call__(self, z: FloatArray) -> float:
+        if self.should_stop is not None and self.should_stop():
+            raise _StopRequestedError
+        self.calls += 1
+        value = float(self.f(z))
+        if value < self.best_f:
+            self.best_f, self.best_z = value, np.array(z, dtype=float)
+        return value
+
+
 def optimize(
     family: str | Family,
     bounds: ArrayLike | None = None,
@@ -252,6 +278,7 @@ def optimize(
     chunks: int | None = None,
     stall_generations: int | None = None,
     corner_seeding: bool | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> OptimizeResult:
     """Maximize the gain objective J(x) (eqs. 5.19–5.30) of ``family`` within ``bounds``.
 
@@ -285,6 +312,9 @@ def optimize(
             optima of chapter 6 mostly sit on bounds, and corners are where DE's
             random re-sampling of out-of-bound trials rarely lands. None: on for n ≤ 10
             (gain objectives; off for the CoT).
+        should_stop: asked before every evaluation of the polish (which has no
+            generations for ``on_generation`` to stop); True ends it at once with the
+            design found so far and ``canceled=True`` (the ROS node's cancel request).
     """
     obj: _Objective
     if gain.lower() == "cot":
@@ -318,7 +348,7 @@ def optimize(
     workers = getattr(ex, "_max_workers", None) or 2
     mapper = _ChunkMap(ex, chunks if chunks is not None else max(2, 2 * int(workers)))
     history: list[GenerationReport] = []
-    state = {"canceled": False, "stalled": False}
+    state = {"canceled": False, "stalled": False, "in_polish": False}
 
     def report(z_best: FloatArray, f_best: float) -> bool:
         x_best = red.full(np.asarray(z_best))
@@ -345,12 +375,17 @@ def optimize(
                                              report, seeding)  # fmt: skip
         evaluations = mapper.evaluations
         if polish and not state["canceled"]:
-            res = minimize(red, z, method="L-BFGS-B", bounds=[(0.0, 1.0)] * n)
-            evaluations += int(res.nfev)
-            if res.fun <= f:
-                z, f = np.asarray(res.x), float(res.fun)
-            z, f, snaps = _snap_to_bounds(red, z, f)
-            evaluations += snaps
+            polished = _Stoppable(red, should_stop)
+            try:
+                res = minimize(polished, z, method="L-BFGS-B", bounds=[(0.0, 1.0)] * n)
+                if res.fun <= f:
+                    z, f = np.asarray(res.x), float(res.fun)
+                z, f = _snap_to_bounds(polished, z, f)
+            except _StopRequestedError:
+                state["canceled"] = state["in_polish"] = True
+                if polished.best_f <= f:
+                    z, f = polished.best_z, polished.best_f
+            evaluations += polished.calls
     finally:
         if own:
             ex.shutdown(wait=True)
@@ -362,7 +397,7 @@ def optimize(
         evaluations=evaluations,
         canceled=state["canceled"],
         success=bool(success) or state["canceled"] or state["stalled"],
-        message="canceled by on_generation"
+        message=_CANCELED[state["in_polish"]]
         if state["canceled"]
         else (
             f"no improvement in {stall_generations} generations" if state["stalled"] else message
@@ -374,29 +409,26 @@ def optimize(
 
 
 def _snap_to_bounds(
-    red: _Reduced, z: FloatArray, f: float, tol: float = 1e-3
-) -> tuple[FloatArray, float, int]:
+    red: Callable[[FloatArray], float], z: FloatArray, f: float, tol: float = 1e-3
+) -> tuple[FloatArray, float]:
     """Put coordinates within ``tol`` (of the range) of a bound exactly on it, all at once
     and then one by one, keeping every snap that does not worsen the objective."""
     z = np.asarray(z, dtype=np.float64).copy()
     near = np.where(z < tol, 0.0, np.where(z > 1.0 - tol, 1.0, z))
     idx = np.flatnonzero(near != z)
-    count = 0
     if idx.size == 0:
-        return z, f, count
+        return z, f
     slack = 1e-12 * max(1.0, abs(f))
     f_all = red(near)
-    count += 1
     if f_all <= f + slack:
-        return near, f_all, count
+        return near, f_all
     for i in idx:
         trial = z.copy()
         trial[i] = near[i]
         f_i = red(trial)
-        count += 1
         if f_i <= f + slack:
             z, f = trial, f_i
-    return z, f, count
+    return z, f
 
 
 def _best_corners(red: _Reduced, n: int, k: int, mapper: _ChunkMap) -> FloatArray:

@@ -20,7 +20,7 @@ A thin adapter (STYLE.md §1) over :mod:`balance_estimators.gains` (thesis chapt
     thread (multi-threaded executor, reentrant callback group: the service keeps answering
     while an optimization runs). One feedback per generation (``generation`` 1-based, as the
     library's :class:`GenerationReport`); a cancel request ends the run after the current
-    generation, the goal ends CANCELED with ``canceled = true`` and the best-so-far design.
+    generation (in the final L-BFGS-B polish, before its next evaluation), the goal ends CANCELED with ``canceled = true`` and the best-so-far design.
     Candidates are evaluated through the library's ``executor`` argument: a process pool of
     ``workers`` processes (``workers`` 1 or ``executor: serial``: in-process) or Dask. The
     same ``seed`` gives the same result whatever the executor. One optimization runs at a
@@ -460,6 +460,7 @@ def make_node() -> Any:
                     polish=bool(self._p("polish")),
                     tol=float(self._p("tolerance")),
                     stall_generations=int(self._p("stall_generations")) or None,
+                    should_stop=lambda: bool(goal.is_cancel_requested),
                     **q,
                 )
             except BalanceError as exc:

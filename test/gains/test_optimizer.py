@@ -57,6 +57,31 @@ def test_progress_callback_and_cancellation() -> None:
     assert seen[-1].evaluations == 12 * 4  # initial population + 3 generations
 
 
+def test_should_stop_ends_the_polish_with_the_best_design_so_far() -> None:
+    """The polish has no generations for on_generation to stop: should_stop, asked before
+    each of its evaluations, ends it at once (canceled, named in the message) with the best
+    design so far, no worse than the unpolished run's and after no more evaluations than
+    were allowed; never True, the run is the one without it."""
+    unpolished = optimize("ip2", executor=SerialExecutor(), polish=False, **_KW)  # type: ignore[arg-type]
+    full = optimize("ip2", executor=SerialExecutor(), **_KW)  # type: ignore[arg-type]
+    polish_calls = full.evaluations - unpolished.evaluations
+    assert polish_calls > 6 and full.objective > unpolished.objective
+    asked: list[int] = []
+
+    def stop_after_five() -> bool:
+        asked.append(1)
+        return len(asked) > 5
+
+    res = optimize("ip2", executor=SerialExecutor(), should_stop=stop_after_five, **_KW)  # type: ignore[arg-type]
+    assert res.canceled and res.success and res.message == "canceled by should_stop in the polish"
+    assert res.evaluations == unpolished.evaluations + 5
+    assert res.generations == unpolished.generations
+    assert unpolished.objective <= res.objective <= full.objective
+    never = optimize("ip2", executor=SerialExecutor(), should_stop=lambda: False, **_KW)  # type: ignore[arg-type]
+    assert not never.canceled and never.evaluations == full.evaluations
+    np.testing.assert_array_equal(never.parameters, full.parameters)
+
+
 def test_fixed_parameters_and_cma() -> None:
     """Equal bounds fix a parameter (section 5.4); CMA-ES respects bounds and is seeded."""
     fam = get_family("ip2")
