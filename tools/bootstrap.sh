@@ -30,6 +30,7 @@ for tool in cmake make; do
 done
 command -v "${CC:-cc}" >/dev/null 2>&1 || die "a C compiler ('${CC:-cc}') is required to build balance_msgs. Install it: apt-get update && apt-get install -y build-essential"
 command -v "${CXX:-c++}" >/dev/null 2>&1 || die "a C++ compiler ('${CXX:-c++}') is required to build balance_msgs. Install it: apt-get update && apt-get install -y build-essential"
+bash "$ROOT/tools/setup_foxglove_read.sh" --check-only  # Node.js >= 20 and npm (step 7)
 
 # 2. The virtual environment.
 if [ ! -x "$VENV/bin/python" ]; then

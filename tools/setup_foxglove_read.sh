@@ -9,10 +9,14 @@ cd "$(dirname "$0")/foxglove_read"
 say() { printf '[setup] %s\n' "$*"; }
 die() { printf '[setup] ERROR: %s\n' "$*" >&2; exit 1; }
 
-command -v node >/dev/null 2>&1 || die "'node' (Node.js >= 20) is required for tools/foxglove_read. Install it: apt-get update && apt-get install -y nodejs npm"
-command -v npm >/dev/null 2>&1 || die "'npm' is required for tools/foxglove_read. Install it: apt-get update && apt-get install -y npm"
+# Debian 12's own nodejs package is 18: Node.js >= 20 comes from NodeSource.
+NODESOURCE="Node.js >= 20 from NodeSource: curl -fsSL https://deb.nodesource.com/setup_20.x | bash - && apt-get install -y nodejs (Debian 12's own nodejs is 18, too old)"
+command -v node >/dev/null 2>&1 || die "'node' (Node.js >= 20, with npm) is required for tools/foxglove_read. Install $NODESOURCE"
+command -v npm >/dev/null 2>&1 || die "'npm' is required for tools/foxglove_read (NodeSource's nodejs includes it). Install $NODESOURCE"
 major=$(node -p 'process.versions.node.split(".")[0]')
-[ "$major" -ge 20 ] || die "Node.js >= 20 is required for tools/foxglove_read (found $(node --version)); install a newer nodejs"
+[ "$major" -ge 20 ] || die "Node.js >= 20 is required for tools/foxglove_read (found $(node --version)). Install $NODESOURCE"
+# --check-only: the checks above alone (tools/bootstrap.sh step 1, before any download)
+[ "${1:-}" != "--check-only" ] || exit 0
 
 h=$( (cat package-lock.json; node --version) | sha256sum | cut -c1-16)
 if [ "$(cat node_modules/.lock-hash 2>/dev/null)" = "$h" ]; then
