@@ -10,6 +10,10 @@ momentum balance of :mod:`~balance_estimators.bags.events`), the foot lift-offs 
 touchdowns, and a fall (pelvis below a fraction of its initial height). Per push and
 estimator it reports:
 
+* a foot lift-off is a loss of its ``/foot_contacts`` contact after which the sole
+  rises at least ``--liftoff-clearance`` (1 cm) above where it stood, its lowest point
+  computed from the recorded states (an unloaded foot that tips up or hovers while the
+  robot leans loses contact without a step);
 * when the estimator flagged ``step_needed``: the first raising at or after the push start,
   or, if the flag was already up before the push (in walking every single support raises
   it), when that flag was raised — a negative time, not a response to the push;
@@ -43,12 +47,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 import yaml
 from numpy.typing import NDArray
 from tqdm import tqdm
 
 from balance_estimators.bags.errors import BagError
 from balance_estimators.bags.events import (
+    LIFTOFF_CLEARANCE,
     FootEvent,
     PushEvent,
     detect_fall,
@@ -66,6 +72,7 @@ from balance_estimators.suite import (
     EstimatorConfig,
     config_from_params,
 )
+from balance_estimators.support_polygon import sole_points_from_mjcf
 
 __all__ = [
     "LIBRARY_DEFAULTS",
@@ -77,6 +84,7 @@ __all__ = [
     "analyze_recording",
     "estimate_recording",
     "main",
+    "sole_heights",
     "states_from_recording",
     "write_outputs",
 ]
@@ -98,6 +106,10 @@ class AnalysisOptions:
             packaged ``config/estimator.yaml`` (what ``estimator_node`` runs), the string
             :data:`DEFAULTS_KEYWORD` → the library defaults ``EstimatorConfig()``.
         fall_height_fraction: a fall is the base below this fraction of its first height.
+        liftoff_clearance: a contact loss of a foot is a lift-off only if the foot's lowest
+            sole point (from the recorded joint states and odometry) then rises at least this
+            much, m (:data:`~balance_estimators.bags.events.LIFTOFF_CLEARANCE`, measured on
+            the sample bags); ≤ 0: the ``/foot_contacts`` flags alone.
         workers: processes for the estimator batch (None → 2 above 100 000 states, else 1).
         progress: tqdm progress bars.
         plots: write PNG plots.
@@ -106,6 +118,7 @@ class AnalysisOptions:
     model: str | None = None
     estimator_config: Path | str | None = None
     fall_height_fraction: float = 0.6
+    liftoff_clearance: float = LIFTOFF_CLEARANCE
     workers: int | None = None
     progress: bool = False
     plots: bool = True
@@ -299,6 +312,33 @@ def _combined_cop(rec: Recording, cols: Sequence[int]) -> tuple[FloatArray, NDAr
     return cop, ok
 
 
+def sole_heights(est: BalanceEstimator, rec: Recording, Q: FloatArray | None = None) -> FloatArray:
+    """Height of each foot's lowest sole corner per state, m (N, nf) in the recording's foot
+    columns (forward kinematics of the recorded states, ``Q`` from
+    :func:`states_from_recording` if given); NaN for a foot column the suite has no foot
+    for."""
+    robot = est.robot
+    if Q is None:
+        Q, _ = states_from_recording(robot, rec)
+    cols, _ = _feet_columns(est, rec)
+    feet = []
+    for col, foot in zip(cols, (est.config.left_foot, est.config.right_foot), strict=True):
+        sole = (
+            foot.sole if foot.sole is not None else sole_points_from_mjcf(robot.source, foot.body)
+        )
+        feet.append(
+            (col, robot.model.getFrameId(foot.body), np.asarray(sole, float).reshape(-1, 3))
+        )
+    out = np.full((len(rec), len(rec.foot_names)), np.nan)
+    data = robot.create_data()
+    for i in range(len(rec)):
+        pin.forwardKinematics(robot.model, data, Q[i])
+        for col, fid, sole in feet:
+            M = pin.updateFramePlacement(robot.model, data, fid)
+            out[i, col] = float(np.min(sole @ M.rotation[2] + M.translation[2]))
+    return out
+
+
 _WORKER: BalanceEstimator | None = None
 
 
@@ -406,12 +446,18 @@ def analyze_recording(
     pushes: Sequence[PushEvent],
     *,
     fall_height_fraction: float = 0.6,
+    sole_height: FloatArray | None = None,
+    liftoff_clearance: float = LIFTOFF_CLEARANCE,
 ) -> tuple[tuple[PushOutcome, ...], int | None]:
-    """Per-push outcomes from the states, the recomputed estimates and the pushes."""
+    """Per-push outcomes from the states, the recomputed estimates and the pushes.
+
+    ``sole_height`` (:func:`sole_heights`) and ``liftoff_clearance``: which contact losses
+    are lift-offs (:func:`~balance_estimators.bags.events.foot_events`); without the
+    heights, the contact flags alone."""
     stamps = rec.stamps_ns
     fall_idx = detect_fall(rec, height_fraction=fall_height_fraction)
     fall_ns = int(stamps[fall_idx]) if fall_idx is not None else None
-    events = foot_events(rec)
+    events = foot_events(rec, sole_height=sole_height, min_clearance=liftoff_clearance)
     out: list[PushOutcome] = []
     end_of_bag = int(stamps[-1]) if stamps.size else 0
     for k, push in enumerate(pushes):
@@ -540,8 +586,14 @@ def analyze_bag(path: str | Path, options: AnalysisOptions | None = None) -> Bag
         fall_idx = detect_fall(rec, height_fraction=opts.fall_height_fraction)
         if fall_idx is not None:  # after a fall the body's ground contact looks like pushes
             pushes = [p for p in pushes if p.start_ns < rec.stamps_ns[fall_idx]]
+    heights = sole_heights(est, rec) if opts.liftoff_clearance > 0.0 else None
     outcomes, fall_ns = analyze_recording(
-        rec, batch, pushes, fall_height_fraction=opts.fall_height_fraction
+        rec,
+        batch,
+        pushes,
+        fall_height_fraction=opts.fall_height_fraction,
+        sole_height=heights,
+        liftoff_clearance=opts.liftoff_clearance,
     )
     analysis = BagAnalysis(
         path=rec.path,
@@ -811,6 +863,16 @@ def _parser() -> argparse.ArgumentParser:
         default=0.6,
         help="a fall is the pelvis below this fraction of its first height (default 0.6)",
     )
+    parser.add_argument(
+        "--liftoff-clearance",
+        type=float,
+        default=LIFTOFF_CLEARANCE,
+        metavar="M",
+        help=(
+            "a lost foot contact is a lift-off only if the sole then rises this high, m "
+            f"(default {LIFTOFF_CLEARANCE}); 0: the /foot_contacts flags alone"
+        ),
+    )
     parser.add_argument("--workers", type=int, help="estimator processes (default: auto)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
@@ -829,6 +891,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         model=args.model,
         estimator_config=args.estimator_config,
         fall_height_fraction=args.fall_height_fraction,
+        liftoff_clearance=args.liftoff_clearance,
         workers=args.workers,
         progress=not args.no_progress and sys.stderr.isatty(),
         plots=not args.no_plots,

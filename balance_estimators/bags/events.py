@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from balance_estimators.bags.recording import PushSamples, Recording
 
 __all__ = [
+    "LIFTOFF_CLEARANCE",
     "FootEvent",
     "PushEvent",
     "detect_fall",
@@ -33,6 +34,17 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 GRAVITY = np.array([0.0, 0.0, -9.81])
+LIFTOFF_CLEARANCE = 0.01
+"""Rise of a foot's lowest sole point, m, that makes a contact loss a lift-off
+(:func:`foot_events`). Measured on the sample and demo bags (lowest sole corner from the
+recorded joint states and odometry, above its height at the last state in contact): feet
+that only unloaded (the gait took no step) rose at most 6.9 mm (a leaning robot's unloaded
+foot hovering 0.1–0.44 s), 8.3 mm (a stance foot bouncing during a recovery step), 10.4 mm
+(a trailing foot hopping while the robot settled after a 15 N·s step); every step of the
+gait rose at least 12.8 mm (a step of a falling walk; walking and recovery steps 21–160 mm,
+most of them ≥ 29 mm). Over the 26 pushes of the gait bags (committed, regenerated, demo)
+the analysis' step / no step and stepping foot equal the gait's footsteps for any clearance
+from 7 to 20 mm (9 of 26 differ with the contact flags alone, 1 at 5 mm, 2 at 25 mm)."""
 
 
 @dataclass(frozen=True)
@@ -170,18 +182,37 @@ def pushes_from_momentum(
     return events
 
 
-def foot_events(rec: Recording, *, debounce: float = 0.02) -> list[FootEvent]:
+def foot_events(
+    rec: Recording,
+    *,
+    debounce: float = 0.02,
+    sole_height: FloatArray | None = None,
+    min_clearance: float = LIFTOFF_CLEARANCE,
+) -> list[FootEvent]:
     """Lift-offs and touchdowns of every foot, in time order.
 
     A change counts only if the new contact state then holds for ``debounce`` seconds (or
     until the end of the bag), so contact chatter is not a step.
+
+    The contact flag alone (``/foot_contacts``: normal force above the sensor's threshold,
+    1 N in the simulator) also drops when an unloaded foot tips up or hovers on the ground
+    while the robot leans away from it — for hundreds of ms, without a step. With
+    ``sole_height`` (the lowest sole point's height per state and foot, m, (N, nf); NaN where
+    unknown), a lift-off counts only if, before the foot's next touchdown (or the end of the
+    bag), that height rises at least ``min_clearance`` above its value at the last state in
+    contact: the foot left the ground. A rejected lift-off and its touchdown are both
+    dropped (the foot stayed down). The event keeps the stamp of the contact loss. Without
+    ``sole_height``, with ``min_clearance`` ≤ 0, or where the heights are NaN, the contact
+    flags alone decide.
     """
     events: list[FootEvent] = []
     stamps = rec.stamps_ns
     hold_ns = debounce * 1e9
+    check = sole_height is not None and min_clearance > 0.0
     for f, name in enumerate(rec.foot_names):
         contact = rec.in_contact[:, f]
         state = bool(contact[0]) if contact.size else False
+        changes: list[FootEvent] = []
         k = 1
         n = contact.size
         while k < n:
@@ -194,12 +225,41 @@ def foot_events(rec: Recording, *, debounce: float = 0.02) -> list[FootEvent]:
             if j >= n or bool(contact[j]) != state:
                 state = not state
                 kind = "touchdown" if state else "liftoff"
-                events.append(FootEvent(name, kind, k, int(stamps[k])))
+                changes.append(FootEvent(name, kind, k, int(stamps[k])))
                 k = j
             else:
                 k = j
+        if check:
+            assert sole_height is not None
+            changes = _cleared(changes, sole_height[:, f], n, min_clearance)
+        events += changes
     events.sort(key=lambda e: (e.stamp_ns, e.foot))
     return events
+
+
+def _cleared(
+    changes: list[FootEvent], height: FloatArray, n: int, min_clearance: float
+) -> list[FootEvent]:
+    """One foot's debounced contact changes without the lift-offs (and their touchdowns)
+    after which its sole never rose ``min_clearance`` above its height in contact."""
+    kept: list[FootEvent] = []
+    i = 0
+    while i < len(changes):
+        event = changes[i]
+        if event.kind != "liftoff":
+            kept.append(event)
+            i += 1
+            continue
+        land = changes[i + 1] if i + 1 < len(changes) else None
+        end = land.index if land is not None else n
+        before = float(height[max(event.index - 1, 0)])
+        peak = float(np.max(height[event.index : end])) if end > event.index else before
+        if not (math.isfinite(before) and math.isfinite(peak)) or peak - before >= min_clearance:
+            kept.append(event)
+            i += 1
+        else:
+            i += 2  # the foot stayed down: neither the lift-off nor the touchdown
+    return kept
 
 
 def detect_fall(rec: Recording, *, height_fraction: float = 0.6) -> int | None:

@@ -352,6 +352,80 @@ def test_recovery_agrees_with_the_gait_runner(name: str) -> None:
     assert (analysis.fall_ns is None) == runner_survived
 
 
+GAIT_PUSHED = (
+    "gait_push_left_9Ns",
+    "gait_push_forward_11Ns",
+    "gait_push_forward_left_11Ns",
+    "gait_push_forward_right_11Ns",
+    "gait_push_forward_20Ns_fall",
+    *WALK_PUSHED,
+)
+
+
+def _gait_steps_ns(name: str) -> list[tuple[int, str]]:
+    """The gait's own footsteps in a gait bag: (stamp, foot) of every entry of the recorded
+    /gait/targets state machine into Lift or Swing (walking may go Push → Swing at once)."""
+    steps: list[tuple[int, str]] = []
+    previous = None
+    for m in BagReader(BAGS / name).messages(["/gait/targets"]):
+        state = m.msg.state
+        if state in ("Lift", "Swing") and previous not in ("Lift", "Swing"):
+            steps.append((m.stamp_ns, ("left_foot", "right_foot")[m.msg.swing_foot - 1]))
+        previous = state
+    return steps
+
+
+@pytest.mark.parametrize("name", GAIT_PUSHED)
+def test_step_or_no_step_per_push_is_the_gaits(name: str) -> None:
+    """Per push, the analysis (from /foot_contacts and the recorded states only) says a foot
+    lifted exactly when the gait took a footstep (/gait/targets, the ground truth of these
+    bags) between the push and the next push / the end / the fall, with the gait's foot,
+    from 0.2 s before the gait's Lift (an unloaded foot leaves the ground before the state
+    machine lifts it) to 50 ms after it. With the contact flags alone an unloaded foot was a
+    step: gait_walk_push_left_10Ns_fall's right foot, up 4 mm for 0.2 s while the gait
+    stepped with the left."""
+    analysis = _analyze(name)
+    steps = _gait_steps_ns(name)
+    assert analysis.pushes
+    for p in analysis.pushes:
+        end = p.window_end_ns if p.fall_ns is None else min(p.window_end_ns, p.fall_ns)
+        taken = [(t, foot) for t, foot in steps if p.push.start_ns <= t < end]
+        assert (p.liftoff is not None) == bool(taken), (p.liftoff, taken)
+        assert p.outcome == ("fell" if p.fall_ns is not None else "stepped" if taken else "leaned")
+        if p.liftoff is not None:
+            t, foot = taken[0]
+            assert p.liftoff.foot == foot
+            assert -0.2 <= (p.liftoff.stamp_ns - t) * 1e-9 <= 0.05
+
+
+def test_an_unloaded_foot_that_stays_on_the_ground_is_no_step(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """gait_push_left_9Ns (the gait leaned, no step) with the right foot's contact flag and
+    force dropped from 0.528 s to 0.736 s, as in a regeneration of that bag where the pushed
+    robot unloaded the foot (it rose 2.4 mm): still "leaned", since the recorded joint states
+    keep the sole on the ground (it rises < 1 mm); the flags alone (liftoff_clearance 0) call
+    it a step at the contact loss."""
+    import balance_estimators.bags.analyze as analyze_module
+
+    rec = load_recording(BAGS / "gait_push_left_9Ns")
+    t = rec.stamps_ns * 1e-9
+    lost = (t >= 0.528) & (t < 0.736)
+    contact = rec.in_contact.copy()
+    contact[lost, 1] = False
+    force = rec.contact_force.copy()
+    force[lost, 1] = 0.0
+    unloaded = dataclasses.replace(rec, in_contact=contact, contact_force=force)
+    monkeypatch.setattr(analyze_module, "load_recording", lambda *_a, **_k: unloaded)
+    (p,) = analyze_bag(BAGS / "gait_push_left_9Ns", NO_PLOTS).pushes
+    assert p.outcome == "leaned" and p.liftoff is None and p.recovered
+    assert all(e.lead_to_liftoff is None and e.step_error is None for e in p.estimators)
+    flags_only = AnalysisOptions(plots=False, liftoff_clearance=0.0)
+    (q,) = analyze_bag(BAGS / "gait_push_left_9Ns", flags_only).pushes
+    assert q.outcome == "stepped" and q.liftoff is not None
+    assert (q.liftoff.foot, q.liftoff.index) == ("right_foot", int(np.flatnonzero(lost)[0]))
+
+
 def test_two_worker_processes_give_the_same_estimates() -> None:
     """Splitting the states over 2 worker processes changes nothing in the results."""
     bag = BAGS / "stand_push_sequence"
@@ -452,6 +526,7 @@ def test_walking_push_flags_and_footholds(name: str) -> None:
     for e, out in enumerate(p.estimators):
         want = _expected_first_flag(analysis, p, e)
         assert want is not None and out.first_flag == pytest.approx(want, abs=1e-9), out.name
+        assert out.first_flag is not None
         if out.first_flag < 0.0:
             raised_ns = p.push.start_ns + out.first_flag * 1e9
             assert abs(raised_ns - lifted) <= 20e6, out.name

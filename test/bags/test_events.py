@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from balance_estimators.bags.events import (
+    LIFTOFF_CLEARANCE,
     detect_fall,
     foot_events,
     pushes_from_momentum,
@@ -116,6 +117,71 @@ def test_contact_chatter_is_not_a_step() -> None:
         ("right_foot", "liftoff", 200),
         ("right_foot", "touchdown", 300),
     ]
+
+
+def _lost_contact(n: int = 600) -> np.ndarray:
+    """Contact flags of two feet, the right foot's lost from 200 ms to 400 ms."""
+    contact = np.ones((n, 2), dtype=bool)
+    contact[200:400, 1] = False
+    return contact
+
+
+def test_an_unloaded_foot_that_stays_down_is_no_lift_off() -> None:
+    """The right foot's contact flag drops for 200 ms (a leaning robot's unloaded foot) but
+    its sole rises 3 mm at most: no lift-off with the sole heights (the flags alone made it
+    one, and still do without the heights or with min_clearance 0); a foot whose sole rises
+    5 cm in the same interval lifts off and touches down at the contact changes."""
+    n = 600
+    rec = _recording(n, contact=_lost_contact(n))
+    hover = np.zeros((n, 2))
+    hover[200:400, 1] = 0.003 * np.sin(np.linspace(0.0, np.pi, 200))
+    step = np.zeros((n, 2))
+    step[200:400, 1] = 0.05 * np.sin(np.linspace(0.0, np.pi, 200))
+    flags_only = [("right_foot", "liftoff", 200), ("right_foot", "touchdown", 400)]
+
+    def seen(
+        height: np.ndarray | None = None, clearance: float = LIFTOFF_CLEARANCE
+    ) -> list[tuple[str, str, int]]:
+        events = foot_events(rec, sole_height=height, min_clearance=clearance)
+        return [(e.foot, e.kind, e.index) for e in events]
+
+    assert LIFTOFF_CLEARANCE == 0.01
+    assert seen() == flags_only
+    assert seen(hover) == []
+    assert seen(hover, 0.0) == flags_only
+    assert seen(step) == flags_only
+    assert seen(hover, 0.002) == flags_only  # 3 mm ≥ 2 mm
+
+
+def test_clearance_is_counted_from_the_height_in_contact() -> None:
+    """The rise is measured from the sole's height at the last state in contact, not from
+    z = 0: a foot standing at 2 cm (a step, or odometry with another origin) that hovers
+    3 mm higher is no lift-off; one that rises 1 cm from there is, even after hovering first
+    (the lift-off keeps the stamp of the contact loss); unknown heights (NaN) leave the
+    decision to the contact flags."""
+    n = 600
+    rec = _recording(n, contact=_lost_contact(n))
+    height = np.full((n, 2), 0.02)
+    height[200:400, 1] += 0.003
+    assert foot_events(rec, sole_height=height) == []
+    height[330:380, 1] = 0.02 + 0.0105  # hovers 130 ms, then lifts
+    (lift, land) = foot_events(rec, sole_height=height)
+    assert (lift.kind, lift.index, land.kind, land.index) == ("liftoff", 200, "touchdown", 400)
+    assert len(foot_events(rec, sole_height=np.full((n, 2), np.nan))) == 2
+
+
+def test_a_lift_off_at_the_end_of_the_bag_needs_the_clearance_too() -> None:
+    """Contact lost 100 ms before the end of the bag: a lift-off if the sole has risen 1 cm
+    by then, else not (and no touchdown either way)."""
+    n = 300
+    contact = np.ones((n, 2), dtype=bool)
+    contact[200:, 0] = False
+    rec = _recording(n, contact=contact)
+    height = np.zeros((n, 2))
+    height[200:, 0] = np.linspace(0.0, 0.004, 100)
+    assert foot_events(rec, sole_height=height) == []
+    height[200:, 0] = np.linspace(0.0, 0.02, 100)
+    assert [(e.kind, e.index) for e in foot_events(rec, sole_height=height)] == [("liftoff", 200)]
 
 
 def test_fall_is_the_first_state_below_the_height_fraction() -> None:
