@@ -14,6 +14,11 @@ and writes into ``--out`` (default ``out/humanoid_experiment``, gitignored):
 * ``fig4_9_<dv>.png``: measured linear momentum m v_C,x and the reference m v̄_C,x of both
   controllers over time, like Fig. 4.9.
 
+A run that raises is logged on stderr and recorded in ``summary.json`` with its error (a
+controller's threshold then counts only its runs below that Δv); the other runs are still
+made, written and plotted, and the exit status is 1. Bad arguments are usage errors (exit
+status 2) before anything runs.
+
 Usage::
 
     .venv/bin/python scripts/humanoid_experiment.py
@@ -24,11 +29,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import matplotlib
 
@@ -36,6 +42,7 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
 
+from balance_estimators.errors import BalanceError
 from balance_estimators.gait.humanoid_experiment import (
     ESTIMATORS,
     ExperimentConfig,
@@ -175,19 +182,88 @@ def plot_momentum(runs: Sequence[ExperimentRun], path: Path) -> Path:
     return path
 
 
+Task = tuple[float, str, bool, float, str]
+
+
+class FailedRun(NamedTuple):
+    """A run that raised: which one and the error (``Type: message``)."""
+
+    disturbance: float
+    reference: str
+    stepping: bool
+    error: str
+
+
+def _failed(task: Task, exc: BaseException) -> FailedRun:
+    dv, reference, stepping, _, _ = task
+    failed = FailedRun(dv, reference, stepping, f"{type(exc).__name__}: {exc}")
+    print(
+        f"run {_label(reference, stepping)} Δv = {dv:g} m/s failed: {failed.error}",
+        file=sys.stderr,
+    )
+    return failed
+
+
+def _run_all(tasks: Sequence[Task], workers: int) -> list[ExperimentRun | FailedRun]:
+    """Every task's run, in order; a run that raises is logged and kept as a FailedRun."""
+    out: list[ExperimentRun | FailedRun] = []
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as ex:
+            futures = [ex.submit(_one, t) for t in tasks]
+            for t, fut in zip(tasks, futures, strict=True):
+                try:
+                    out.append(fut.result())
+                except Exception as exc:  # one run must not lose the sweep
+                    out.append(_failed(t, exc))
+    else:
+        for t in tasks:
+            try:
+                out.append(_one(t))
+            except Exception as exc:  # one run must not lose the sweep
+                out.append(_failed(t, exc))
+    return out
+
+
+def _failed_json(f: FailedRun) -> dict[str, Any]:
+    return {
+        "reference": f.reference,
+        "stepping": f.stepping,
+        "disturbance_mps": f.disturbance,
+        "error": f.error,
+    }
+
+
+def _parse(ap: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
+    """The arguments; ap.error (exit status 2) unless they make a valid sweep."""
+    a = ap.parse_args(argv)
+    bad = [dv for dv in a.disturbances if not (math.isfinite(dv) and dv >= 0.0)]
+    if bad:
+        ap.error(f"--disturbances must be finite pelvis velocities Δv ≥ 0 m/s; got {bad}")
+    if not (math.isfinite(a.duration) and a.duration > 0.0):
+        ap.error(f"--duration must be a finite simulated time > 0 s; got {a.duration}")
+    if a.workers < 1:
+        ap.error(f"--workers must be ≥ 1 (1: in this process); got {a.workers}")
+    try:
+        ExperimentConfig(duration=a.duration, controller=a.controller)
+    except BalanceError as exc:
+        ap.error(str(exc))
+    return a
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the sweep, print the table, write JSON and plots; returns the exit status."""
+    """Run the sweep, print the table, write JSON and plots; returns the exit status (1 when a
+    run or a plot failed: the others are still run, written and plotted)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
         "--disturbances",
         type=float,
         nargs="+",
         default=[0.1, 0.2, 0.3, 0.35, 0.4, 0.42, 0.43, 0.44, 0.45, 0.46, 0.5, 0.6, 0.7, 0.8],
-        help="pelvis Δv along +x [m/s]",
+        help="pelvis Δv along +x [m/s] (finite, ≥ 0)",
     )
-    ap.add_argument("--duration", type=float, default=3.0, help="simulated time per run [s]")
+    ap.add_argument("--duration", type=float, default=3.0, help="simulated time per run [s] (> 0)")
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "humanoid_experiment")
-    ap.add_argument("--workers", type=int, default=1, help="worker processes")
+    ap.add_argument("--workers", type=int, default=1, help="worker processes (≥ 1)")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument(
         "--controller",
@@ -196,49 +272,96 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="ik: COM velocity through the IK on the PD servos; qp: the momentum reference "
         "as the cost of the torque-level momentum QP (as in the thesis)",
     )
-    a = ap.parse_args(argv)
-    tasks = [
+    a = _parse(ap, argv)
+    tasks: list[Task] = [
         (dv, ref, step, a.duration, a.controller)
         for ref, step in CONTROLLERS
         for dv in a.disturbances
     ]
-    if a.workers > 1:
-        with ProcessPoolExecutor(a.workers) as ex:
-            runs = list(ex.map(_one, tasks))
-    else:
-        runs = [_one(t) for t in tasks]
+    outcomes = _run_all(tasks, a.workers)
+    runs = [r for r in outcomes if isinstance(r, ExperimentRun)]
+    failures = [r for r in outcomes if isinstance(r, FailedRun)]
     print(
         "controller   Δv  vC0x  first outside / first step_needed [s]: "
         "ICP          3D FPE       GFPE         SFPE       touchdown  fell  survived"
     )
-    for r in runs:
-        print(_row(r))
+    for o in outcomes:
+        if isinstance(o, ExperimentRun):
+            print(_row(o))
+        else:
+            print(f"{_label(o.reference, o.stepping):9s} {o.disturbance:5.2f} failed: {o.error}")
     thresholds: dict[str, float | None] = {}
+    cut_at: dict[str, float] = {}
     for ref, step in CONTROLLERS:
-        mine = [r for r in runs if r.config.reference == ref and r.config.stepping == step]
-        thresholds[_label(ref, step)] = largest_survived(mine)
+        label = _label(ref, step)
+        # A failed run's outcome is unknown: the threshold counts the runs below it only.
+        cut = min(
+            (f.disturbance for f in failures if f.reference == ref and f.stepping == step),
+            default=math.inf,
+        )
+        mine = [
+            r
+            for r in runs
+            if r.config.reference == ref and r.config.stepping == step and r.disturbance < cut
+        ]
+        thresholds[label] = largest_survived(mine)
+        if math.isfinite(cut):
+            cut_at[label] = cut
     print("\nlargest Δv survived (all smaller ones survived too) [m/s]:")
     for k, v in thresholds.items():
-        print(f"  {k:9s} {'none' if v is None else f'{v:.2f}'}")
+        note = f"  (the run at {cut_at[k]:g} failed: runs below it only)" if k in cut_at else ""
+        print(f"  {k:9s} {'none' if v is None else f'{v:.2f}'}{note}")
     a.out.mkdir(parents=True, exist_ok=True)
     summary = {
-        "model": runs[0].config.model if runs else None,
+        "model": runs[0].config.model if runs else ExperimentConfig().model,
         "mass_kg": runs[0].mass if runs else None,
-        "gain_K_per_s": runs[0].config.gain if runs else None,
+        "gain_K_per_s": runs[0].config.gain if runs else ExperimentConfig().gain,
         "duration_s": a.duration,
         "thresholds_mps": thresholds,
-        "runs": [_run_json(r) for r in runs],
+        "thresholds_cut_by_failed_run_mps": cut_at,
+        "failed_runs": len(failures),
+        "runs": [
+            {**_run_json(o), "error": None} if isinstance(o, ExperimentRun) else _failed_json(o)
+            for o in outcomes
+        ],
     }
     (a.out / "summary.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")
-    if not a.no_plots:
-        for r in runs:
-            name = f"fig4_7_{_label(r.config.reference, r.config.stepping)}_{r.disturbance:.2f}"
-            plot_points(r, a.out / f"{name}.png")
-        for dv in a.disturbances:
-            pair = [r for r in runs if r.disturbance == dv and not r.config.stepping]
-            plot_momentum(pair, a.out / f"fig4_9_{dv:.2f}.png")
-    print(f"\nwrote {a.out / 'summary.json'} and plots")
+    plot_errors = [] if a.no_plots else _plot_all(runs, a.disturbances, a.out)
+    for e in plot_errors:
+        print(e, file=sys.stderr)
+    plots = "" if a.no_plots else " and the plots"
+    print(f"\nwrote {a.out / 'summary.json'}{plots}")
+    if failures or plot_errors:
+        print(
+            f"{len(failures)} of {len(outcomes)} runs failed (recorded with their errors in "
+            f"summary.json, no plot), {len(plot_errors)} plots could not be made",
+            file=sys.stderr,
+        )
+        return 1
     return 0
+
+
+def _plot_all(runs: Sequence[ExperimentRun], disturbances: Sequence[float], out: Path) -> list[str]:
+    """The Fig. 4.7 plot of every run and the Fig. 4.9 plot of every Δv with a run without
+    stepping; returns what could not be plotted and why."""
+    errors: list[str] = []
+    for r in runs:
+        name = f"fig4_7_{_label(r.config.reference, r.config.stepping)}_{r.disturbance:.2f}"
+        try:
+            plot_points(r, out / f"{name}.png")
+        except Exception as exc:  # write the other plots
+            errors.append(f"could not plot {name}.png: {type(exc).__name__}: {exc}")
+    for dv in dict.fromkeys(disturbances):
+        pair = [r for r in runs if r.disturbance == dv and not r.config.stepping]
+        name = f"fig4_9_{dv:.2f}.png"
+        if not pair:
+            errors.append(f"no {name}: no run without stepping at Δv = {dv:g} m/s completed")
+            continue
+        try:
+            plot_momentum(pair, out / name)
+        except Exception as exc:  # write the other plots
+            errors.append(f"could not plot {name}: {type(exc).__name__}: {exc}")
+    return errors
 
 
 if __name__ == "__main__":

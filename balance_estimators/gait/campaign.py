@@ -27,6 +27,9 @@ and the summary gives the worst over each reference's runs.
 Tasks run through a `concurrent.futures.Executor`: a `ProcessPoolExecutor` by default, a
 thread pool, or a Dask ``distributed`` cluster (``--executor dask``, ``--scheduler`` address;
 a local cluster when omitted). Results: ``campaign.json`` and a polar plot ``campaign.png``.
+Bad arguments (including ``--gait`` / ``--qp`` overrides the parameters refuse) are usage
+errors before any series runs; a series that raises is kept in the JSON with its error
+(counted as 0 N·s), printed on stderr with it, and makes the exit status 1.
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ import json
 import math
 import os
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import (
     Executor,
     Future,
@@ -134,8 +137,9 @@ def tasks_for(
     walk_push_delay: float = 0.0,
     swing_leg: str = "moving",
     walking_swing_leg: str = "lateral",
+    model: str = "biped",
 ) -> list[CampaignTask]:
-    """The grid of series (impulses sorted increasing)."""
+    """The grid of series (impulses sorted increasing) on ``model`` (bundled name or MJCF)."""
     js = tuple(sorted(float(j) for j in impulses))
     return [
         CampaignTask(
@@ -145,6 +149,7 @@ def tasks_for(
             js,
             duration,
             walk_speed,
+            model=model,
             full_grid=full_grid,
             walk_push_after=walk_push_after,
             controller=controller,
@@ -177,8 +182,7 @@ def run_series(task: CampaignTask) -> SeriesResult:
     pushed_swing: list[str | None] = []
     landing: list[float | None] = []
     best = 0.0
-    stepping = task.reference != "lean"
-    reference = task.reference if stepping else "sfpe"
+    reference, stepping = _series_reference(task.reference)
     for J in task.impulses:
         F = J / PUSH_DURATION
         force = (F * math.cos(a), F * math.sin(a), 0.0)
@@ -249,16 +253,21 @@ def _swinging_at(r: RunResult, t: float) -> str | None:
     return {"left": "right", "right": "left"}.get(r.stance[i])
 
 
-def summarize(results: Sequence[SeriesResult], mass: float) -> dict[str, Any]:
-    """condition → reference → direction (deg, str) → {impulse_Ns, delta_v_mps, …}."""
+def summarize(results: Sequence[SeriesResult], mass: float | Mapping[str, float]) -> dict[str, Any]:
+    """condition → reference → direction (deg, str) → {impulse_Ns, delta_v_mps, …}.
+
+    ``mass`` [kg]: of the robot, or per model name (`CampaignTask.model`): Δv = J / m uses
+    the mass of the model each series ran on.
+    """
     out: dict[str, Any] = {}
     for r in sorted(
         results, key=lambda x: (x.task.condition, x.task.reference, x.task.direction_deg)
     ):
         t = r.task
+        m = mass[t.model] if isinstance(mass, Mapping) else mass
         entry = {
             "impulse_Ns": r.largest_survived,
-            "delta_v_mps": r.largest_survived / mass,
+            "delta_v_mps": r.largest_survived / m,
             "tried": list(t.impulses[: len(r.survived)]),
             "survived": list(r.survived),
             "steps": list(r.steps),
@@ -405,13 +414,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         "('' = the --swing-leg points throughout; config/estimator.yaml "
         "momentum.walking_swing_leg)",
     )
-    ap.add_argument("--gait", type=json.loads, default={}, help="GaitParameters overrides as JSON")
-    ap.add_argument("--qp", type=json.loads, default={}, help="QpParameters overrides as JSON")
+    ap.add_argument(
+        "--gait",
+        type=str,
+        default="{}",
+        help="GaitParameters overrides as a JSON object (flat names, e.g. '{\"max_step_length\": 0.3}')",
+    )
+    ap.add_argument(
+        "--qp",
+        type=str,
+        default="{}",
+        help="QpParameters overrides as a JSON object (e.g. '{\"com_kp\": 100}')",
+    )
     args = ap.parse_args(argv)
 
     from tqdm import tqdm
 
     from balance_estimators.robot import load_robot
+    from sim_bridge.pushes import MAX_PUSH_FORCE
     from sim_bridge.sim import resolve_model
 
     refs = [r for r in args.references.split(",") if r]
@@ -421,9 +441,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         ap.error(
             f"unknown references/conditions {bad}; known {list(REFERENCES)} / {list(CONDITIONS)}"
         )
+    if args.directions < 1:
+        ap.error(f"--directions must be ≥ 1 (directions 360°/n apart); got {args.directions}")
+    if args.workers < 1:
+        ap.error(f"--workers must be ≥ 1; got {args.workers}")
+    if not (math.isfinite(args.duration) and args.duration > 0.0):
+        ap.error(f"--duration must be a finite time > 0 s; got {args.duration}")
+    for option in ("walk_speed", "walk_lateral_speed"):
+        if not math.isfinite(getattr(args, option)):
+            flag = "--" + option.replace("_", "-")
+            ap.error(f"{flag} must be a finite speed [m/s]; got {getattr(args, option)}")
+    if not (math.isfinite(args.walk_push_after) and args.walk_push_after >= 0.0):
+        ap.error(f"--walk-push-after must be a time ≥ 0 s; got {args.walk_push_after}")
     if not (math.isfinite(args.walk_push_delay) and args.walk_push_delay >= 0.0):
         ap.error(f"--walk-push-delay must be a time ≥ 0 s; got {args.walk_push_delay}")
-    impulses = [float(x) for x in args.impulses.split(",") if x]
+    impulses = _parse_impulses(ap, args.impulses, MAX_PUSH_FORCE * PUSH_DURATION)
+    gait = _json_object(ap, "--gait", args.gait)
+    qp = _json_object(ap, "--qp", args.qp)
+    _check_overrides(ap, gait, qp, refs)
     tasks = tasks_for(
         impulses,
         args.directions,
@@ -433,8 +468,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.walk_speed,
         args.full_grid,
         args.controller,
-        args.gait,
-        args.qp,
+        gait,
+        qp,
         args.walk_push_after,
         args.walk_swing_foot,
         args.walk_lateral_speed,
@@ -442,7 +477,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.swing_leg,
         args.walking_swing_leg,
     )
-    mass = load_robot(resolve_model("biped")).mass
+    # Δv = J / m with the mass of the model the series run on.
+    masses = {m: load_robot(resolve_model(m)).mass for m in sorted({t.model for t in tasks})}
     results: list[SeriesResult] = []
     with make_executor(args.executor, args.workers, args.scheduler) as ex:
         futures: list[Future[SeriesResult]] = [ex.submit(run_series, t) for t in tasks]
@@ -455,10 +491,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             except Exception as exc:  # one broken series must not lose the campaign
                 task = pending[fut]
                 results.append(SeriesResult(task, (), (), 0.0, f"{type(exc).__name__}: {exc}"))
-    summary = summarize(results, mass)
+    summary = summarize(results, masses)
     args.out.mkdir(parents=True, exist_ok=True)
     doc = {
-        "mass_kg": mass,
+        "model": tasks[0].model if len(masses) == 1 else sorted(masses),
+        "mass_kg": next(iter(masses.values())) if len(masses) == 1 else masses,
         "push_duration_s": PUSH_DURATION,
         "push_body": "torso",
         "impulses_Ns": impulses,
@@ -467,10 +504,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         "largest_survived": summary,
     }
     (args.out / "campaign.json").write_text(json.dumps(doc, indent=2), encoding="utf-8")
-    plot(summary, args.out / "campaign.png")
+    status = 0
+    try:
+        plot(summary, args.out / "campaign.png")
+    except Exception as exc:  # the JSON is written; say what is missing
+        print(
+            f"balance-campaign: could not write {args.out / 'campaign.png'}: "
+            f"{type(exc).__name__}: {exc}",
+            file=sys.stderr,
+        )
+        status = 1
     for cond, by_ref in summary.items():
         for ref, by_dir in by_ref.items():
-            cells = " ".join(f"{d:>5}°:{v['impulse_Ns']:5.1f}" for d, v in by_dir.items())
+            cells = " ".join(
+                f"{d:>5}°:{v['impulse_Ns']:5.1f}{'!' if v['error'] else ''}"
+                for d, v in by_dir.items()
+            )
             print(f"{cond:9s} {ref:6s} J_max [N·s] {cells}")
             if args.full_grid:
                 tried = sum(len(v["survived"]) for v in by_dir.values())
@@ -483,7 +532,87 @@ def main(argv: Sequence[str] | None = None) -> int:
                     f"{'':9s} {ref:6s} landing error: worst {100 * max(worst):.1f} cm, median of "
                     f"the runs' worst {100 * float(np.median(worst)):.1f} cm"
                 )
-    return 0
+    failed = [
+        (cond, ref, d, v["error"])
+        for cond, by_ref in summary.items()
+        for ref, by_dir in by_ref.items()
+        for d, v in by_dir.items()
+        if v["error"]
+    ]
+    if failed:
+        print(
+            f"balance-campaign: {len(failed)} of {len(results)} push series failed (shown as "
+            f"0 N·s, marked !; errors in {args.out / 'campaign.json'}):",
+            file=sys.stderr,
+        )
+        for cond, ref, d, error in failed:
+            print(f"  {cond} {ref} {d}°: {error}", file=sys.stderr)
+        status = 1
+    return status
+
+
+def _parse_impulses(ap: argparse.ArgumentParser, text: str, limit: float) -> list[float]:
+    """The impulses of ``--impulses`` [N·s]; ap.error unless all are finite, in (0, limit]."""
+    items = [x.strip() for x in text.split(",") if x.strip()]
+    bad: list[str] = []
+    impulses: list[float] = []
+    for x in items:
+        try:
+            j = float(x)
+        except ValueError:
+            j = math.nan
+        if math.isfinite(j) and 0.0 < j <= limit:
+            impulses.append(j)
+        else:
+            bad.append(x)
+    if bad or not impulses:
+        got = ", ".join(repr(b) for b in bad) if bad else f"no impulse in {text!r}"
+        ap.error(
+            f"--impulses must be impulses J in (0, {limit:g}] N·s, comma separated (a "
+            f"{PUSH_DURATION:g} s push of at most {limit / PUSH_DURATION:g} N); got {got}"
+        )
+    return impulses
+
+
+def _json_object(ap: argparse.ArgumentParser, option: str, text: str) -> dict[str, Any]:
+    """``text`` parsed as a JSON object; ap.error otherwise."""
+    try:
+        value = json.loads(text)
+    except ValueError as exc:
+        ap.error(f"{option} must be a JSON object of parameter overrides; got {text!r} ({exc})")
+    if not isinstance(value, dict):
+        ap.error(f"{option} must be a JSON object of parameter overrides; got {text!r}")
+    return value
+
+
+def _check_overrides(
+    ap: argparse.ArgumentParser, gait: dict[str, Any], qp: dict[str, Any], refs: Sequence[str]
+) -> None:
+    """ap.error unless the ``--gait`` / ``--qp`` overrides build the parameters every series
+    will build (`runner.run`: the gait with each series' reference and stepping switch)."""
+    from balance_estimators.control.momentum_qp import QpParameters
+    from balance_estimators.errors import BalanceError
+    from balance_estimators.gait.state_machine import GaitParameters
+
+    for ref in refs:
+        reference, stepping = _series_reference(ref)
+        values = {"walk_reference": reference, **gait}
+        values.setdefault("reference", reference)
+        values.setdefault("stepping_enabled", stepping)
+        try:
+            GaitParameters.from_mapping(values)
+        except (BalanceError, TypeError, ValueError) as exc:
+            ap.error(f"--gait: {type(exc).__name__}: {exc}")
+    try:
+        QpParameters.from_mapping(dict(qp))
+    except (BalanceError, TypeError, ValueError) as exc:
+        ap.error(f"--qp: {type(exc).__name__}: {exc}")
+
+
+def _series_reference(reference: str) -> tuple[str, bool]:
+    """The gait reference and stepping switch of a campaign reference ("lean": SFPE, off)."""
+    stepping = reference != "lean"
+    return (reference if stepping else "sfpe"), stepping
 
 
 if __name__ == "__main__":
