@@ -91,7 +91,7 @@ def generate_launch_description() -> LaunchDescription:
             Node(
                 package="balance_estimation",
                 executable="bag_recorder",
-                parameters=[str(config / "recorder.yaml"), sim_time],
+                parameters=[str(config / "recorder.yaml"), sim_time, {"robot_model": model}],
                 condition=IfCondition(LaunchConfiguration("record")),
                 output="screen",
             ),

@@ -50,7 +50,7 @@ def generate_launch_description() -> LaunchDescription:
             Node(
                 package="balance_estimation",
                 executable="gait_node",
-                parameters=[str(config / "gait.yaml"), sim_time],
+                parameters=[str(config / "gait.yaml"), sim_time, {"robot_model": model}],
                 output="screen",
             ),
             Node(
@@ -62,7 +62,8 @@ def generate_launch_description() -> LaunchDescription:
             Node(
                 package="balance_estimation",
                 executable="bag_recorder",
-                parameters=[str(config / "recorder.yaml"), sim_time],
+                # the bag's metadata names the model for balance-analyze
+                parameters=[str(config / "recorder.yaml"), sim_time, {"robot_model": model}],
                 condition=IfCondition(LaunchConfiguration("record")),
                 output="screen",
             ),

@@ -28,6 +28,9 @@ Subject to the base rows of (EoM) (6 equalities), the joint torque limits
 −τ_max ≤ M_j q̈ + h_j − Σ J_c,jᵀ w_c ≤ τ_max, and β ≥ 0. The problem is always feasible
 (τ = 0, β = 0 and the free-fall q̈ satisfy it), so ProxQP (``proxsuite``) only reports
 non-convergence, which is flagged. The joint torques τ are read off the joint rows of (EoM).
+A problem with an entry beyond ``MomentumQP.max_problem_magnitude`` (a finite but absurd
+target) is not solved, and a non-finite solution is not used (nor kept as the next warm
+start): both give the INVALID_INPUT fallback.
 
 On PD servos (the sim bridge's command is position, velocity and effort per joint) the
 torque is sent as the feed-forward effort and the servo targets follow the predicted motion
@@ -70,7 +73,8 @@ class QpStatus(IntFlag):
 
     OK = 0
     NOT_CONVERGED = 1  # ProxQP stopped before its tolerance: the last iterate is used
-    INVALID_INPUT = 2  # NaN/inf in the state or targets: zero acceleration, gravity torques
+    INVALID_INPUT = 2  # NaN/inf or absurd magnitudes in the state, targets or solution:
+    # zero acceleration and torques, servo targets at the current joint positions
     TORQUE_LIMIT = 4  # at least one joint torque is at its limit
 
 
@@ -244,6 +248,12 @@ class MomentumQP:
         root_frame: frame whose orientation the pelvis task controls.
     """
 
+    max_problem_magnitude: float = 1e9
+    """Largest |entry| of the QP data (H, g, constraint matrices and bounds, SI units) that is
+    solved; beyond it the tick is INVALID_INPUT. Normal ticks stay below ~1e6 (the torque
+    bounds of joints without an effort limit); 1e9 is a COM target ~700 km away. ProxQP
+    squares its data: a 1e150 m target gave a NaN solution."""
+
     def __init__(
         self,
         robot: Robot,
@@ -414,6 +424,12 @@ class MomentumQP:
         l_box = np.concatenate([np.full(nv, -big), np.zeros(nb)])
         u_box = np.full(n, big)
 
+        data_ok = all(
+            bool(np.all(np.abs(a) <= self.max_problem_magnitude))  # False for NaN too
+            for a in (H, g, A_eq, b_eq, C, lo, hi)
+        )
+        if not data_ok:
+            return self._fallback(qa, va)
         qp = self._solver(n)
         if n in self._initialized:
             qp.update(H, g, A_eq, b_eq, C, lo, hi, l_box, u_box)
@@ -425,6 +441,12 @@ class MomentumQP:
         if qp.results.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
             status |= QpStatus.NOT_CONVERGED
         x = np.asarray(qp.results.x, dtype=float)
+        if not np.all(np.isfinite(x)):
+            # ProxQP warm-starts from its previous result: a NaN one would poison every later
+            # solve of this size, so the next tick starts from a new solver, cold.
+            del self._solvers[n]
+            self._initialized.discard(n)
+            return self._fallback(qa, va)
         qdd = x[:nv]
         beta = x[nv:]
         tau = M[6:] @ qdd + h[6:] - JtG[6:] @ beta

@@ -9,6 +9,7 @@ in a list of :class:`ParamSpec`. A key in one place but not the other is an erro
 from __future__ import annotations
 
 import contextlib
+import re
 import sys
 import time
 from collections import Counter
@@ -18,7 +19,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from balance_estimators._setup import SETUP_HINT
-from balance_estimators.errors import ConfigError
+from balance_estimators.errors import BalanceError, ConfigError
 
 if TYPE_CHECKING:
     from rclpy.node import Node
@@ -144,11 +145,64 @@ def declare_parameters(
                         from_value=float(spec.min), to_value=float(spec.max), step=0.0
                     )
                 ]
-        values[spec.name] = node.declare_parameter(spec.name, default, desc).value
+        value = _declare(node, spec, default, desc)
+        if spec.choices and value not in spec.choices:
+            raise ConfigError(
+                f'parameter "{spec.name}" is {value!r}; expected one of: '
+                + ", ".join(repr(c) for c in spec.choices)
+            )
+        values[spec.name] = value
     for name in extra if allow_extra else []:
         desc = ParameterDescriptor(description="(declared in the YAML; not used by this node yet)")
         values[name] = node.declare_parameter(name, defaults[name], desc).value
     return values
+
+
+_TYPE_NAMES = {
+    "BOOL": "a bool (true or false)",
+    "INTEGER": "an integer",
+    "DOUBLE": "a double",
+    "STRING": "a string",
+    "BYTE_ARRAY": "a list of bytes",
+    "BOOL_ARRAY": "a list of bools",
+    "INTEGER_ARRAY": "a list of integers",
+    "DOUBLE_ARRAY": "a list of doubles",
+    "STRING_ARRAY": "a list of strings",
+}
+_REJECTED_TYPE = re.compile(r"to '(?P<value>.*)' of type '(?P<type>\w+)'")
+_REJECTED_VALUE = re.compile(r"Invalid parameter value \((?P<value>.*)\) for parameter")
+
+
+def _declare(node: Node, spec: ParamSpec, default: Any, descriptor: Any) -> Any:
+    """``node.declare_parameter`` with rclpy's refusal of an override (``--ros-args -p``, a
+    parameter file) as a ConfigError that says what was expected."""
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+    from rclpy.parameter import Parameter
+
+    try:
+        return node.declare_parameter(spec.name, default, descriptor).value
+    except InvalidParameterTypeException as exc:
+        kind = Parameter.Type.from_parameter_value(default).name
+        expected = _TYPE_NAMES.get(kind, kind.lower())
+        m = _REJECTED_TYPE.search(str(exc))
+        got = (
+            f"{_TYPE_NAMES.get(m['type'], m['type'].lower())} {m['value']}" if m else "another type"
+        )
+        hint = ""
+        if kind == "DOUBLE" and m and m["type"] == "INTEGER":
+            hint = f" (write {m['value']}.0)"
+        raise ConfigError(
+            f'parameter "{spec.name}" must be {expected} like its default {default!r}; '
+            f"got {got}{hint}"
+        ) from None
+    except InvalidParameterValueException as exc:
+        m = _REJECTED_VALUE.search(str(exc))
+        got = m["value"] if m else "a value outside it"
+        raise ConfigError(
+            f'parameter "{spec.name}" must be within [{spec.min:g}, {spec.max:g}]; got {got}'
+            if spec.min is not None and spec.max is not None
+            else f'parameter "{spec.name}": {exc}'
+        ) from None
 
 
 class DiagnosticsCounter:
@@ -272,11 +326,13 @@ def run_node(
     ``lambda: MultiThreadedExecutor(num_threads=4)`` for a node whose action runs long
     callbacks; it is called after ``rclpy.init``. Ctrl-C (SIGINT) and external shutdown end
     the spin without a stack trace and return 0, also when the KeyboardInterrupt lands in a
-    finalizer (see `_quiet_interrupts`). A configuration error is printed as one line and
-    returns 2.
+    finalizer (see `_quiet_interrupts`). A configuration error (any BalanceError raised while
+    the node is built or spins, e.g. a bad robot_model, or a start-up parameter rclpy refuses)
+    is printed as one line, without a traceback, and returns 2.
     """
     require_ros(exe)
     import rclpy
+    from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException
 
     rclpy.init(args=list(args) if args is not None else sys.argv)
@@ -298,8 +354,11 @@ def run_node(
         # from this implementation", then SIGSEGV (1 of 60 Ctrl-Cs of bag_replay). Let it
         # finish before tearing down.
         time.sleep(SIGINT_SETTLE)
-    except ConfigError as exc:
-        print(f"{exe}: configuration error: {exc}", file=sys.stderr)
+    except BalanceError as exc:  # ConfigError, ModelError (robot_model, feet, root_body), ...
+        print(f"{exe}: configuration error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except ParameterException as exc:  # one rclpy refuses that declare_parameters did not word
+        print(f"{exe}: parameter error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except Exception:
         # Ctrl-C whose KeyboardInterrupt Python swallowed in a finalizer: rclpy's handler had
@@ -323,6 +382,11 @@ def run_node(
         rclpy.try_shutdown()
         sys.unraisablehook = previous_hook
     return 0
+
+
+def _one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line (its type name when it has none)."""
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 def _quiet_interrupts(

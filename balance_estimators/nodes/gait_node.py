@@ -20,7 +20,9 @@ a walking speed the robot turns on the spot by turn steps, ``turn_step_angle``).
 
 Parameters: every ``GaitParameters`` field (flat, transition thresholds by their own names;
 defaults in the ``gait_node:`` section of ``config/gait.yaml``, changeable at run time and
-checked by ``GaitParameters``) plus the node-only keys of its ``/**/gait_node:`` section.
+checked by ``GaitParameters``, except the read-only ``STARTUP_ONLY`` ones the machine reads
+only at start-up: ``push_observer_time_constant``, ``com_height``, ``ground_height``) plus the
+node-only keys of its ``/**/gait_node:`` section.
 
 Bad input never kills the node; each case is counted on ``/diagnostics`` (with the state,
 stance, steps taken, steps back to the stance, the landing error of the last step and the
@@ -35,6 +37,10 @@ walking heading, rad, and the machine's status) and logged at most every 5 s:
   support centre) and reports "estimate timeout" (``estimate_timeout`` counter, warning).
   The first estimate that arrives again stops these ticks (it is itself dropped if it is not
   newer than the last tick; the next one is used).
+* estimates keep coming but without a valid point of the reference (the estimator's points
+  are all invalid without odometry or contacts) for longer than ``estimate_timeout``: the
+  machine holds Stand the same way ("estimate timeout"); each such tick is counted
+  (``no_valid_estimate``, warning) while it lasts.
 
 Time is the stamps' (simulation time from the sim bridge): the node answers a lockstep or
 replayed stream exactly as a live one. A stamp that goes back (``/sim/reset``) is refused as
@@ -73,13 +79,18 @@ from balance_estimators.nodes.params import dataclass_specs, load_node_defaults
 NODE_NAME = "gait_node"
 EXE = "gait_node"
 YAML_FILE = "gait.yaml"
+STARTUP_ONLY = ("push_observer_time_constant", "com_height", "ground_height")
+"""GaitParameters/TransitionParameters fields the state machine reads only when it is built
+(its push observer: time constant, ground height) or reset (com_height): read-only here, since
+a change at run time would be reported successful and never applied."""
 GAIT_PARAMS = [
     *dataclass_specs(
         GaitParameters,
         exclude=("transitions",),
         choices={"reference": REFERENCES, "walk_reference": WALK_REFERENCES},
+        read_only=STARTUP_ONLY[:2],
     ),
-    *dataclass_specs(TransitionParameters),
+    *dataclass_specs(TransitionParameters, read_only=STARTUP_ONLY[2:]),
 ]
 NODE_PARAMS = [
     ParamSpec(
@@ -308,7 +319,7 @@ def make_node() -> Any:
                 self.sync.pending.popleft()
                 self.diag.count("out_of_order", "estimate older than a timeout tick: dropped")
             self.sync.prune(stamp)
-            self.tick(stamp, others, {})
+            self.tick(stamp, others, {}, timed_out=True)
 
         def landing_values(self) -> dict[str, str]:
             """landing_error_values, recomputed only when a step has landed (or the machine
@@ -325,8 +336,11 @@ def make_node() -> Any:
             msgs: dict[str, Any],
             estimates: dict[str, Any],
             walking_estimates: dict[str, Any] | None = None,
+            *,
+            timed_out: bool = False,
         ) -> None:
-            """One state-machine update at ``stamp`` from the matched messages."""
+            """One state-machine update at ``stamp`` from the matched messages (``timed_out``:
+            a watchdog tick without an estimate, counted as ``estimate_timeout`` already)."""
             if stamp <= self.last_tick:
                 self.diag.count("out_of_order", "tick not newer than the previous one: dropped")
                 return
@@ -360,6 +374,13 @@ def make_node() -> Any:
             )
             self.pub.publish(to_ros(GaitTargets, gait_targets_msg(targets, stamp)))
             self.diag.count("ok_targets")
+            if not targets.estimate_ok and not timed_out:
+                self.diag.count(
+                    "no_valid_estimate",
+                    f"no valid {targets.reference_estimator} point in /balance/estimate within "
+                    f"estimate_timeout {self.gait.estimate_timeout:g} s (the estimator's points "
+                    "are invalid: no odometry or foot contacts?): holding Stand",
+                )
             if targets.status == "lateral cmd_vel clipped":
                 self.diag.count(
                     "lateral_cmd_vel_clipped",

@@ -237,3 +237,39 @@ def test_tracking_yaml_holds_the_library_defaults():
     assert section["controller"] in ("ik", "qp")
     from_yaml = QpParameters.from_mapping(dict(section["qp"]))
     assert from_yaml == QpParameters()
+
+
+@pytest.mark.parametrize("com_x", [1e150, 1e200, 1e300])
+def test_an_absurd_target_does_not_poison_the_next_solves(robot, standing, qp_setup, com_x):
+    """A finite but absurd COM target is refused as INVALID_INPUT (fallback command), and the
+    normal targets after it are solved again: no NaN warm start carried to the next tick."""
+    feet, _ = qp_setup
+    ctl = make_qp(robot, qp_setup)
+    v = np.zeros(robot.model.nv)
+    normal = hold_targets(robot, standing, feet)
+    before = ctl.solve(standing, v, normal)
+    bad = ctl.solve(standing, v, hold_targets(robot, standing, feet, com_offset=(com_x, 0, 0)))
+    assert bad.status & QpStatus.INVALID_INPUT
+    assert np.all(np.isfinite(bad.torques)) and np.all(np.isfinite(bad.positions))
+    for _ in range(3):
+        res = ctl.solve(standing, v, normal)
+        assert not res.status & (QpStatus.NOT_CONVERGED | QpStatus.INVALID_INPUT)
+        assert np.all(np.isfinite(res.torques)) and np.all(np.isfinite(res.acceleration))
+        assert np.allclose(res.torques, before.torques, atol=1e-6)
+
+
+def test_a_nonfinite_solution_is_not_used_as_the_next_warm_start(robot, standing, qp_setup):
+    """Whatever makes ProxQP return NaN (here: an absurd target that gets past the input
+    check), the next solve starts cold and is finite again."""
+    feet, _ = qp_setup
+    ctl = make_qp(robot, qp_setup)
+    v = np.zeros(robot.model.nv)
+    normal = hold_targets(robot, standing, feet)
+    before = ctl.solve(standing, v, normal)
+    ctl.max_problem_magnitude = np.inf  # let the absurd problem through to the solver
+    bad = ctl.solve(standing, v, hold_targets(robot, standing, feet, com_offset=(1e200, 0, 0)))
+    assert bad.status & QpStatus.INVALID_INPUT
+    assert np.all(np.isfinite(bad.torques)) and np.all(np.isfinite(bad.positions))
+    res = ctl.solve(standing, v, normal)
+    assert not res.status & (QpStatus.NOT_CONVERGED | QpStatus.INVALID_INPUT)
+    assert np.allclose(res.torques, before.torques, atol=1e-6)

@@ -352,3 +352,64 @@ def test_while_walking_the_walking_estimate_is_stepped_onto(ros) -> None:  # typ
 
 def _stamp(msg) -> int:  # type: ignore[no-untyped-def]
     return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+
+def test_estimates_without_a_valid_point_hold_stand_counted_and_warned(ros) -> None:  # type: ignore[no-untyped-def]
+    """Estimates keep coming but every point is invalid (an estimator without odometry or
+    contacts): past estimate_timeout the machine holds Stand, and each such tick is counted
+    (no_valid_estimate) on /diagnostics at level WARN; valid points again → status ok and the
+    count stops."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    from balance_estimators.nodes.inputs import POINTS
+
+    _, pubs, got, spin, ticks = ros
+    base = 500_000_000_000
+    tick = ticks[0]  # standing still
+
+    def send(stamp: int, valid: bool) -> None:
+        # with the walking estimate of the same stamp, as the estimator publishes them (the
+        # node would otherwise hold the newest estimate back, waiting for one)
+        est = _estimate(tick.estimate, stamp)
+        for name in POINTS:
+            getattr(est, name).valid = getattr(est, name).valid and valid
+        publish_state(pubs, tick.state, stamp)
+        pubs["walking"].publish(est)
+        pubs["estimate"].publish(est)
+        spin()
+
+    got["targets"].clear()
+    for k in range(5):
+        send(base + k * TICK, valid=True)
+    n_invalid = 80  # 0.4 s of estimates without a valid point
+    for k in range(5, 5 + n_invalid):
+        send(base + k * TICK, valid=False)
+    assert wait_for(lambda: len(got["targets"]) >= 5 + n_invalid, spin, 20), len(got["targets"])
+    past_timeout = [m for m in got["targets"] if _stamp(m) - (base + 4 * TICK) > 200_000_000]
+    assert len(past_timeout) >= 35 and {m.state for m in past_timeout} == {"Stand"}
+
+    def counted(at_least: int) -> bool:
+        if not got["diag"]:
+            return False
+        v = diag_values(got["diag"][-1])
+        return int(v.get("no_valid_estimate", "0")) >= at_least
+
+    got["diag"].clear()
+    assert wait_for(lambda: counted(35), spin, 5), (
+        diag_values(got["diag"][-1]) if got["diag"] else None
+    )
+    (status,) = got["diag"][-1].status
+    assert status.level == DiagnosticStatus.WARN
+    values = diag_values(got["diag"][-1])
+    assert values["status"] == "estimate timeout"
+    seen = int(values["no_valid_estimate"])
+
+    resume = base + (5 + n_invalid) * TICK
+    got["targets"].clear()
+    for k in range(5):
+        send(resume + k * TICK, valid=True)
+    assert wait_for(lambda: len(got["targets"]) >= 5, spin, 10)
+    got["diag"].clear()
+    assert wait_for(lambda: len(got["diag"]) > 0, spin, 5)
+    values = diag_values(got["diag"][-1])
+    assert values["status"] == "ok" and int(values["no_valid_estimate"]) == seen

@@ -10,6 +10,9 @@ fake executors below replay that sequence deterministically.
 from __future__ import annotations
 
 import gc
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -103,3 +106,37 @@ def test_other_unraisable_exceptions_still_reach_the_previous_hook(monkeypatch) 
     assert run_node("probe", _node, args=[], executor=lambda: _Spinner(body)) == 0
     assert [type(e) for e in seen] == [ValueError]
     assert sys.unraisablehook is recorder
+
+
+NODES = Path(__file__).resolve().parents[2] / "balance_estimators" / "nodes"
+BAD_START_UP = [
+    # (node, bad parameter, what the one line must say)
+    ("gait_node", "lean_gain:=5", 'parameter "lean_gain" must be a double'),
+    ("gait_node", "median_window:=2.5", 'parameter "median_window" must be an integer'),
+    ("gait_node", "input.max_skew:=20.0", 'parameter "input.max_skew" must be within [0, 10]'),
+    ("gait_node", "robot_model:=/nonexistent.xml", "/nonexistent.xml"),
+    ("gait_node", "feet.left:=nope", '"nope"'),
+    ("gait_node", "root_body:=nope", 'root body "nope"'),
+    ("gait_node", "reference:=zmp", "expected one of: 'sfpe'"),
+    ("tracking_node", "support_error:=bogus", "expected one of: 'single_support'"),
+    ("tracking_node", "controller:=bogus", "expected one of: 'ik', 'qp'"),
+]
+
+
+@pytest.mark.parametrize(("node", "param", "said"), BAD_START_UP)
+def test_a_bad_start_up_parameter_is_one_line_and_exit_2(node: str, param: str, said: str) -> None:
+    """The node process ends at once with exit code 2 and one line naming the parameter and
+    what was expected: no traceback (rclpy's parameter exceptions, ModelError, a value not in
+    the parameter's choices)."""
+    res = subprocess.run(
+        [sys.executable, str(NODES / f"{node}.py"), "--ros-args", "-p", param],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    out = res.stdout + res.stderr
+    assert res.returncode == 2, out
+    assert "Traceback" not in out, out
+    lines = [line for line in out.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith(f"{node}: configuration error: "), out
+    assert said in lines[0], out
