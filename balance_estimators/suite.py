@@ -51,21 +51,30 @@ from balance_estimators.support_polygon import (
 __all__ = [
     "ESTIMATORS",
     "SWING_LEG_MODELS",
+    "WALKING_SWING_LEG",
     "BalanceEstimateResult",
     "BalanceEstimator",
     "BalancePoint",
     "BatchEstimate",
     "EstimatorConfig",
     "FootConfig",
+    "SwingLegMix",
     "SwingLegModel",
     "config_from_params",
     "estimator_from_yaml",
+    "parse_swing_leg",
+    "swing_leg_arg",
 ]
 
 FloatArray = NDArray[np.float64]
 ESTIMATORS = ("icp", "dcm", "fpe", "fpe3d", "gfpe", "sfpe")
 SwingLegModel = Literal["moving", "locked", "lateral"]
 SWING_LEG_MODELS: tuple[SwingLegModel, ...] = ("moving", "locked", "lateral")
+WALKING_SWING_LEG = "lateral,sfpe=locked"
+"""The default swing-leg models of the walking estimate (:func:`parse_swing_leg`;
+config/estimator.yaml ``momentum.walking_swing_leg``): the ICP, DCM, FPE, 3D FPE and GFPE
+see the lifted leg's sideways momentum removed, the SFPE the leg locked (README "The SFPE
+walker's points with the leg locked")."""
 
 
 class BalancePoint(NamedTuple):
@@ -455,13 +464,22 @@ class BalanceEstimator:
             self._ground.planes, self._ground.polygons, self._ground.counts,
         )  # fmt: skip
 
-    def with_swing_leg(self, swing_leg: str) -> BalanceEstimator | None:
-        """A suite like this one but for the swing-leg model `swing_leg`
-        (``EstimatorConfig.swing_leg``), for a second estimate of the same states
-        (:meth:`reestimate`); None for "" or this suite's own model: the points are these."""
-        if swing_leg in ("", self.config.swing_leg):
+    def with_swing_leg(self, swing_leg: str) -> BalanceEstimator | SwingLegMix | None:
+        """A suite like this one but for the swing-leg model `swing_leg`, for a second
+        estimate of the same states (:meth:`reestimate`): one model
+        (``EstimatorConfig.swing_leg``), or a model per estimator as parsed by
+        :func:`parse_swing_leg` ("lateral,sfpe=locked": the SFPE's point from the locked
+        leg, the others' from the lateral one; a :class:`SwingLegMix`). None for "" or
+        this suite's own model for every estimator: the points are these."""
+        base, per_estimator = parse_swing_leg(swing_leg)
+        if not swing_leg.strip():
             return None
-        return BalanceEstimator(self.robot, replace(self.config, swing_leg=swing_leg))  # type: ignore[arg-type]
+        models = {name: per_estimator.get(name, base) for name in ESTIMATORS}
+        if all(m == self.config.swing_leg for m in models.values()):
+            return None
+        if len(set(models.values())) == 1:
+            return BalanceEstimator(self.robot, replace(self.config, swing_leg=base))
+        return SwingLegMix(self, models)
 
     def reestimate(
         self,
@@ -738,6 +756,91 @@ def _sole(value: Any, what: str) -> FloatArray | None:
 
 
 _DEFAULTS = EstimatorConfig()  # a key missing from the parameters: the library's default
+
+
+def parse_swing_leg(spec: str) -> tuple[SwingLegModel, dict[str, SwingLegModel]]:
+    """``"<model>[,<estimator>=<model>...]"`` → (the model of every estimator not named,
+    {estimator: its own model}); models from :data:`SWING_LEG_MODELS`, estimators from
+    :data:`ESTIMATORS`. "" → ("moving", {}) (callers treat "" as "no second estimate").
+
+    Raises:
+        ConfigError: an unknown model or estimator, or a malformed part.
+    """
+    expected = (
+        f'expected "<model>[,<estimator>=<model>...]" with models {list(SWING_LEG_MODELS)} '
+        f"and estimators {list(ESTIMATORS)}"
+    )
+    parts = [part.strip() for part in spec.split(",")] if spec.strip() else []
+    base: str = "moving"
+    own: dict[str, SwingLegModel] = {}
+    for i, part in enumerate(parts):
+        name, sep, model = part.partition("=")
+        if not sep:
+            if i != 0:
+                raise ConfigError(f'swing-leg model "{spec}": "{part}" must come first; {expected}')
+            base = part
+            if base not in SWING_LEG_MODELS:
+                raise ConfigError(f'swing-leg model "{spec}": unknown model "{part}"; {expected}')
+            continue
+        name, model = name.strip(), model.strip()
+        if name not in ESTIMATORS or model not in SWING_LEG_MODELS or name in own:
+            raise ConfigError(f'swing-leg model "{spec}": bad part "{part}"; {expected}')
+        own[name] = model
+    return base, own  # type: ignore[return-value]
+
+
+def swing_leg_arg(value: str) -> str:
+    """``argparse`` type of a swing-leg option: `value` checked by :func:`parse_swing_leg`
+    (its message as the command line's error)."""
+    import argparse
+
+    try:
+        parse_swing_leg(value)
+    except ConfigError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return value
+
+
+class SwingLegMix:
+    """A second estimate whose points come from suites that differ from `suite` only in
+    their swing-leg model, one model per estimator (``models``: estimator → model;
+    :meth:`BalanceEstimator.with_swing_leg`). Each model's suite evaluates only the
+    estimators that use it; COM, momentum, support and anchor are the state's, shared."""
+
+    def __init__(self, suite: BalanceEstimator, models: dict[str, SwingLegModel]):
+        self.models = dict(models)
+        self._parts: list[tuple[BalanceEstimator, tuple[str, ...]]] = []
+        for model in dict.fromkeys(models.values()):
+            names = tuple(n for n in ESTIMATORS if models[n] == model)
+            enabled = frozenset(names) & suite.config.enabled
+            if enabled:
+                cfg = replace(suite.config, swing_leg=model, enabled=enabled)
+                self._parts.append((BalanceEstimator(suite.robot, cfg), names))
+
+    def reestimate(
+        self,
+        result: BalanceEstimateResult,
+        q: ArrayLike,
+        v: ArrayLike,
+        contacts: Sequence[bool],
+        cop: ArrayLike | None = None,
+    ) -> BalanceEstimateResult:
+        """:meth:`BalanceEstimator.reestimate` with each estimator's own model: `result`
+        itself in double support and flight, else its points replaced estimator by estimator
+        (the SFPE's energy, threshold and α with the SFPE)."""
+        if bool(contacts[0]) == bool(contacts[1]):
+            return result
+        fields: dict[str, Any] = {}
+        for part, names in self._parts:
+            r = part.estimate(q, v, contacts, cop)
+            for name in names:
+                fields[name] = getattr(r, name)
+            if "sfpe" in names:
+                fields.update(
+                    sfpe_energy=r.sfpe_energy, sfpe_threshold=r.sfpe_threshold,
+                    sfpe_alpha=r.sfpe_alpha,
+                )  # fmt: skip
+        return result._replace(**fields)
 
 
 def config_from_params(params: Mapping[str, Any]) -> EstimatorConfig:

@@ -56,22 +56,26 @@ estimator_node:
       # "locked" (h_G - A_G[:, s] v_s: the lifted leg's joints s held still, i.e. the swing leg
       # carried rigidly by the body, the one body the estimators model) or "lateral" (only the
       # sideways part of A_G[:, s] v_s removed, see walking_swing_leg). The published COM
-      # velocity stays the whole robot's either way. Measured on the biped (README "The swing
-      # leg locked"): walking, "locked" removes the SFPE's 10 cm jump at lift-off (the first
+      # velocity stays the whole robot's either way. Measured on the biped (docs/gait_log.md "The
+      # swing leg locked"): walking, "locked" removes the SFPE's 10 cm jump at lift-off (the first
       # step lands 0.4 cm off instead of 6 cm) and the mid-swing push grids go 363 -> 374 of
       # 384 (pushes at 0.1 m/s); but walking fast falls (20 s at 0.27-0.355 m/s: 3 of 18 walk
       # it, 18 moving; 10 s sweeps 0.08-0.30 m/s: 50 of 57, falls from 0.26 m/s), and
       # standing the SFPE-stepping grid goes 156 -> 150 of 176. Default "moving".
       swing_leg: "moving"
       # node: a second estimate on /balance/estimate_walking with this swing-leg model ("" =
-      # none), the points gait_node steps onto on straight walks. "lateral": only the
-      # lifted leg's sideways linear momentum is removed (across the stance foot's horizontal
-      # heading); its forward swing and angular momentum still count. Measured at 0.1 m/s
-      # (README "The swing leg locked sideways while walking"): 10.5 N-s pushed 0.03 / 0.06 s
-      # into the swing 38 / 38 -> 43 / 43 of 48, mid-swing grids 363 -> 374 of 384, 20 s walks
-      # at 0.27-0.355 m/s still 18 of 18;
+      # none), the points gait_node steps onto on straight walks; one model, or one per
+      # estimator: "<model>,<estimator>=<model>...". "lateral": only the lifted leg's sideways
+      # linear momentum is removed (across the stance foot's horizontal heading); its forward
+      # swing and angular momentum still count. Measured at 0.1 m/s (docs/gait_log.md "The
+      # swing leg locked sideways while walking"): 10.5 N-s pushed 0.03 / 0.06 s into the
+      # swing 38 / 38 -> 43 / 43 of 48, mid-swing grids 363 -> 374 of 384, 20 s walks at
+      # 0.27-0.355 m/s still 18 of 18 (the ICP walker, gait_node's default). "sfpe=locked"
+      # (2026-12-25): the SFPE walker (walk_reference: sfpe) with the leg locked survives 67
+      # of those 72 cells (lateral 61), 186 of the grids' 192 (184), and walks 20 s at
+      # 0.27-0.355 m/s 1 of 6 times, falling after 9.9 s on average (lateral 0 of 6, 4.3 s);
       # standing uses /balance/estimate, so the standing push grids are unchanged.
-      walking_swing_leg: "lateral"
+      walking_swing_leg: "lateral,sfpe=locked"
     # node only (balance_estimators/nodes/estimator_node.py)
     input:
       # largest |stamp(/joint_states) - stamp(/base_odom or /foot_contacts)| accepted, s

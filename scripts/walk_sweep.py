@@ -33,7 +33,7 @@ def walk(
     controller: str = "qp",
     qp: dict[str, Any] | None = None,
     swing_leg: str = "moving",
-    walking_swing_leg: str = "lateral",
+    walking_swing_leg: str = "lateral,sfpe=locked",  # suite.WALKING_SWING_LEG
 ) -> dict[str, Any]:
     """One walking run: speed [m/s] → fall time [s] or None, steps, distance [m]."""
     from balance_estimators.gait.runner import run, scenario
@@ -59,7 +59,7 @@ def walk(
 
 
 def main(argv: list[str] | None = None) -> int:
-    from balance_estimators.suite import SWING_LEG_MODELS
+    from balance_estimators.suite import SWING_LEG_MODELS, WALKING_SWING_LEG, swing_leg_arg
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
@@ -79,9 +79,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument(
         "--walking-swing-leg",
-        choices=("", *SWING_LEG_MODELS),
-        default="lateral",
-        help="the swing-leg model of the points the gait uses while walking ('' = --swing-leg)",
+        type=swing_leg_arg,
+        default=WALKING_SWING_LEG,
+        help="the swing-leg model of the points the gait uses while walking, optionally per "
+        f"estimator ('<model>,<estimator>=<model>...'; default {WALKING_SWING_LEG!r}; "
+        "'' = --swing-leg)",
     )
     a = ap.parse_args(argv)
     if a.speeds:

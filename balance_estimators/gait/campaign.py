@@ -84,7 +84,7 @@ class CampaignTask:
     walk_lateral_speed: float = 0.0
     walk_push_delay: float = 0.0
     swing_leg: str = "moving"
-    walking_swing_leg: str = "lateral"
+    walking_swing_leg: str = "lateral,sfpe=locked"  # = suite.WALKING_SWING_LEG (no import here)
 
 
 @dataclass(frozen=True)
@@ -136,7 +136,7 @@ def tasks_for(
     walk_lateral_speed: float = 0.0,
     walk_push_delay: float = 0.0,
     swing_leg: str = "moving",
-    walking_swing_leg: str = "lateral",
+    walking_swing_leg: str = "lateral,sfpe=locked",
     model: str = "biped",
 ) -> list[CampaignTask]:
     """The grid of series (impulses sorted increasing) on ``model`` (bundled name or MJCF)."""
@@ -339,7 +339,7 @@ def make_executor(kind: str, workers: int, scheduler: str | None) -> Iterator[Ex
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Console entry point (``balance-campaign``): run the grid, write JSON + PNG."""
-    from balance_estimators.suite import SWING_LEG_MODELS
+    from balance_estimators.suite import SWING_LEG_MODELS, WALKING_SWING_LEG, swing_leg_arg
 
     ap = argparse.ArgumentParser(prog="balance-campaign", description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("campaign"), help="output directory")
@@ -408,11 +408,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     ap.add_argument(
         "--walking-swing-leg",
-        choices=("", *SWING_LEG_MODELS),
-        default="lateral",
-        help="the swing-leg model of the points the gait uses while walking is commanded "
-        "('' = the --swing-leg points throughout; config/estimator.yaml "
-        "momentum.walking_swing_leg)",
+        type=swing_leg_arg,
+        default=WALKING_SWING_LEG,
+        help="the swing-leg model of the points the gait uses while walking is commanded, "
+        f"optionally per estimator ('<model>,<estimator>=<model>...'; default "
+        f"{WALKING_SWING_LEG!r} as config/estimator.yaml momentum.walking_swing_leg; '' = the "
+        "--swing-leg points throughout)",
     )
     ap.add_argument(
         "--gait",

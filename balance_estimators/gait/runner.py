@@ -33,7 +33,7 @@ from balance_estimators.gait.feet import Foot
 from balance_estimators.gait.state_machine import FootGeometry, GaitParameters, ReferenceSample
 from balance_estimators.gait.targets import GaitState
 from balance_estimators.robot import load_robot, mujoco_to_pinocchio
-from balance_estimators.suite import BalanceEstimator, EstimatorConfig
+from balance_estimators.suite import WALKING_SWING_LEG, BalanceEstimator, EstimatorConfig
 from balance_estimators.support_polygon import sole_points_from_mjcf
 
 __all__ = ["Push", "RunResult", "Scenario", "run"]
@@ -125,10 +125,13 @@ class Scenario:
             grid goes 156 → 150 of 176, so "moving" is the default.
         walking_swing_leg: the swing-leg model of the points the gait uses while a straight
             walk is commanded (`GaitInputs.walking_estimates`; config/estimator.yaml
-            ``momentum.walking_swing_leg``); "" or ``swing_leg``: the same points throughout.
-            "lateral" (default: the lifted leg's sideways linear momentum removed): at
+            ``momentum.walking_swing_leg``; one model, or one per estimator as parsed by
+            `balance_estimators.suite.parse_swing_leg`); "" or ``swing_leg``: the same points
+            throughout. "lateral" (the lifted leg's sideways linear momentum removed): at
             0.1 m/s 10.5 N·s pushed 0.03 / 0.06 s into the swing 38 / 38 → 43 / 43 of 48 and
-            the mid-swing grids 363 → 374 of 384, 20 s walks at 0.3 m/s unchanged.
+            the mid-swing grids 363 → 374 of 384, 20 s walks at 0.3 m/s unchanged. Default
+            `WALKING_SWING_LEG`, "lateral,sfpe=locked": the SFPE's point with the leg locked
+            (the SFPE walker: 61 → 67 of those 72 cells, 184 → 186 of the grids' 192).
         controller: "ik" (IK + static feed-forward) or "qp" (momentum QP torques).
         qp: QpParameters overrides (dt follows the control period).
     """
@@ -147,7 +150,7 @@ class Scenario:
     stop_on_fall: bool = True
     angular_momentum: str = "measured"
     swing_leg: str = "moving"
-    walking_swing_leg: str = "lateral"
+    walking_swing_leg: str = WALKING_SWING_LEG
     controller: str = "qp"
     qp: tuple[tuple[str, Any], ...] = ()
 

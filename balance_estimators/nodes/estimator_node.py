@@ -140,8 +140,8 @@ PARAMS = [
     ParamSpec(
         "momentum.walking_swing_leg",
         "swing-leg model of a second estimate on /balance/estimate_walking, which gait_node "
-        "steps onto while walking (empty: not published)",
-        choices=("", "moving", "locked", "lateral"),
+        "steps onto while walking: moving, locked or lateral, optionally per estimator as "
+        "'<model>,<estimator>=<model>...' (default 'lateral,sfpe=locked'; empty: not published)",
         read_only=True,
     ),
     ParamSpec(

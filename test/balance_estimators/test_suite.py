@@ -429,6 +429,47 @@ def test_a_second_swing_leg_model_reestimates_single_support_only(biped: Robot) 
     assert np.abs(_points(again) - _points(result)).max() > 1e-3
 
 
+def test_a_swing_leg_model_per_estimator(biped: Robot) -> None:
+    """A model per estimator, "lateral,sfpe=locked": in single support the SFPE's point (and its energy, threshold
+    and α) is the locked suite's, every other point the lateral suite's, bit for bit; in
+    double support and flight the given result; one model for all is the plain suite, the
+    suite's own model for all is None; malformed specs are ConfigErrors that say the form."""
+    from balance_estimators.errors import ConfigError
+    from balance_estimators.suite import WALKING_SWING_LEG, SwingLegMix, parse_swing_leg
+
+    moving = BalanceEstimator(biped, EstimatorConfig(swing_leg="moving"))
+    assert parse_swing_leg(WALKING_SWING_LEG) == ("lateral", {"sfpe": "locked"})
+    assert parse_swing_leg(" lateral , sfpe = locked ") == ("lateral", {"sfpe": "locked"})
+    assert parse_swing_leg("sfpe=locked") == ("moving", {"sfpe": "locked"})
+    mix = moving.with_swing_leg("lateral,sfpe=locked")
+    assert isinstance(mix, SwingLegMix)
+    assert mix.models == {**dict.fromkeys(ESTIMATORS, "lateral"), "sfpe": "locked"}
+    assert isinstance(moving.with_swing_leg("locked,sfpe=locked"), BalanceEstimator)
+    assert moving.with_swing_leg("moving,icp=moving") is None
+    lateral = BalanceEstimator(biped, EstimatorConfig(swing_leg="lateral"))
+    locked = BalanceEstimator(biped, EstimatorConfig(swing_leg="locked"))
+    q, v = _leg_velocity_state(biped, "left", 5, body=0.3)
+    for contacts in ((True, True), (False, False)):
+        result = moving.estimate(q, v, contacts)
+        assert mix.reestimate(result, q, v, contacts) is result
+    result = moving.estimate(q, v, (False, True))
+    got = mix.reestimate(result, q, v, (False, True))
+    lat, loc = lateral.estimate(q, v, (False, True)), locked.estimate(q, v, (False, True))
+    for name in ESTIMATORS:
+        want = (loc if name == "sfpe" else lat)._asdict()[name]
+        np.testing.assert_array_equal(getattr(got, name).point, want.point)
+        assert getattr(got, name)[2:] == want[2:]  # valid, step_needed, status
+    assert (got.sfpe_energy, got.sfpe_threshold, got.sfpe_alpha) == (
+        loc.sfpe_energy, loc.sfpe_threshold, loc.sfpe_alpha
+    )  # fmt: skip
+    assert np.abs(loc.sfpe.point - lat.sfpe.point).max() > 1e-3  # the models do differ here
+    np.testing.assert_array_equal(got.com_velocity, result.com_velocity)
+    for bad in ("frozen", "lateral,sfpe", "lateral,zmp=locked", "sfpe=locked,lateral",
+                "lateral,sfpe=locked,sfpe=moving", "lateral,sfpe=frozen"):  # fmt: skip
+        with pytest.raises(ConfigError, match=r"expected \"<model>\[,<estimator>=<model>"):
+            moving.with_swing_leg(bad)
+
+
 @pytest.mark.parametrize("name", ["icp", "dcm", "fpe", "fpe3d", "gfpe", "sfpe"])
 def test_the_public_functions_refuse_a_non_finite_state(name: str) -> None:
     """NaN in the state: a StateError naming what must be finite (it returned NaN points

@@ -102,14 +102,19 @@ def test_walking_push_time_is_a_task_field_and_moves_the_push():
 
 
 @pytest.mark.parametrize(
-    ("field", "default", "other"), [("swing_leg", "moving", "locked"), ("walking_swing_leg", "lateral", "")]
-)  # fmt: skip
+    ("field", "default", "other"),
+    [("swing_leg", "moving", "locked"), ("walking_swing_leg", "lateral,sfpe=locked", "")],
+)
 def test_swing_leg_models_are_task_fields_and_command_line_choices(
     tmp_path, capsys, field, default, other
 ):
     """``--swing-leg`` (default "moving", the thesis) and ``--walking-swing-leg`` (the points
-    the gait walks on: default "lateral" as config/estimator.yaml, "" = swing_leg's) reach
-    every task; an unknown value is refused with the choices."""
+    the gait walks on: default "lateral,sfpe=locked", suite.WALKING_SWING_LEG, as
+    config/estimator.yaml; "" = swing_leg's) reach every task; an unknown value is refused
+    with the choices."""
+    from balance_estimators.suite import WALKING_SWING_LEG
+
+    assert CampaignTask("walking", "icp", 0.0, (1.0,)).walking_swing_leg == WALKING_SWING_LEG
     assert {getattr(t, field) for t in tasks_for([1.0], directions=2)} == {default}
     tasks = tasks_for([1.0], directions=2, references=["icp"], **{field: other})
     assert {getattr(t, field) for t in tasks} == {other}

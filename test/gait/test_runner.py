@@ -414,7 +414,10 @@ def test_the_sfpe_walkers_foot_swung_again_for_a_push_waits_for_the_sfpe_to_move
     stays near the COM's y while the push lasts. With walk_push_hold (0.06 s) the foot stays
     up after the push, follows the SFPE out and lands outside (y 0.23 m, measured
     2026-12-25); dropped as the push ended (0) it landed at the walking width (y 0.04) and
-    the robot fell (at 4.9 s)."""
+    the robot fell (at 4.9 s). On the walking points the rule was measured with: the SFPE
+    with the leg's sideways momentum removed ("lateral"; since 2026-12-25 the SFPE walker's
+    default walking SFPE locks the whole leg, with which this cell survives and lands at
+    y 0.085 m)."""
     f = 105.0 * math.sqrt(0.5)
     r = walk_pushed_mid_swing(
         sim,
@@ -425,6 +428,7 @@ def test_the_sfpe_walkers_foot_swung_again_for_a_push_waits_for_the_sfpe_to_move
         {"walk_reference": "sfpe", "walk_push_hold": hold},
         delay=0.06,
         reference="sfpe",
+        walking_swing_leg="lateral",
     )
     assert_left_catch(r, caught=hold > 0.0, outside=0.15)
 
@@ -438,7 +442,10 @@ def test_a_walking_foot_put_down_beside_a_leaning_robot_lands_without_loading(si
     spline has run and the walk goes on. Without it (0) that Drop waited for the 0.4 s drop
     timeout, twice, while the COM drifted out, and the robot fell (measured 2026-12-25: at
     5.0 s); since session 27's SFPE root fixes this cell survives without it too (the
-    counter-case is no longer asserted)."""
+    counter-case is no longer asserted). On the walking points the rule was measured with
+    ("lateral"): with the SFPE walker's default since 2026-12-25, the whole leg locked for
+    the SFPE, this cell falls (at 4.79 s; one of the 5 of 72 target cells that walker loses,
+    README "The gait targets of issue 5 at a glance")."""
     J = 105.0 / math.sqrt(2.0)
     r = walk_pushed_mid_swing(
         sim,
@@ -448,6 +455,7 @@ def test_a_walking_foot_put_down_beside_a_leaning_robot_lands_without_loading(si
         8.0,
         {"walk_reference": "sfpe", "walk_hover_landing": hover_landing},
         reference="sfpe",
+        walking_swing_leg="lateral",
     )
     assert r.survived, f"fell at {r.fell_at} s"
 

@@ -104,15 +104,20 @@ def test_estimates_match_the_library(ros) -> None:  # type: ignore[no-untyped-de
 
 def test_the_walking_estimate_has_the_walking_swing_leg_model(ros) -> None:  # type: ignore[no-untyped-def]
     """/balance/estimate_walking carries, at the same stamps, the library's estimate with
-    momentum.walking_swing_leg (config/estimator.yaml: "lateral"): in single support its
-    points differ from /balance/estimate's, in double support they are the same."""
-    from dataclasses import replace
+    momentum.walking_swing_leg (config/estimator.yaml: "lateral,sfpe=locked", a model per
+    estimator): in single support its points differ from /balance/estimate's, in double
+    support they are the same."""
+    import yaml
 
-    from balance_estimators.suite import BalanceEstimator
+    from balance_estimators.suite import WALKING_SWING_LEG
 
     _, pubs, got, spin = ros
     est = estimator_from_yaml(ROOT / "config" / "estimator.yaml")
-    walk = BalanceEstimator(est.robot, replace(est.config, swing_leg="lateral"))
+    doc = yaml.safe_load((ROOT / "config" / "estimator.yaml").read_text())
+    spec = doc["estimator_node"]["ros__parameters"]["momentum"]["walking_swing_leg"]
+    assert spec == WALKING_SWING_LEG
+    walk = est.with_swing_leg(spec)
+    assert walk is not None
     states = _pushed_states(20)
     base = 2_000_000_000  # between the first test's stamps and the next one's
     got["estimate"].clear()
@@ -138,7 +143,8 @@ def test_the_walking_estimate_has_the_walking_swing_leg_model(ros) -> None:  # t
         c = s.contacts
         contacts = (False, bool(c.in_contact[1])) if i % 2 == 0 else tuple(c.in_contact)
         cop = c.cops[1] if i % 2 == 0 else (c.cop if c.any_contact else None)
-        ref = walk.estimate(rs.q, rs.v, contacts=contacts, cop=cop)
+        own = est.estimate(rs.q, rs.v, contacts=contacts, cop=cop)
+        ref = walk.reestimate(own, rs.q, rs.v, contacts, cop)
         for name in ESTIMATORS:
             p, r, m = getattr(walking, name), getattr(ref, name), getattr(main, name)
             assert np.allclose([p.point.x, p.point.y, p.point.z], r.point, atol=1e-9), (i, name)
