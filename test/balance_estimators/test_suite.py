@@ -430,8 +430,9 @@ def test_a_second_swing_leg_model_reestimates_single_support_only(biped: Robot) 
 
 
 def test_a_swing_leg_model_per_estimator(biped: Robot) -> None:
-    """A model per estimator, "lateral,sfpe=locked": in single support the SFPE's point (and its energy, threshold
-    and α) is the locked suite's, every other point the lateral suite's, bit for bit; in
+    """A model per estimator, "lateral,sfpe=locked": in single support the SFPE's point
+    (and its energy, threshold and α) is the locked suite's, every other point the lateral
+    suite's, bit for bit; in
     double support and flight the given result; one model for all is the plain suite, the
     suite's own model for all is None; malformed specs are ConfigErrors that say the form."""
     from balance_estimators.errors import ConfigError
