@@ -478,7 +478,8 @@ class BalanceEstimator:
         if all(m == self.config.swing_leg for m in models.values()):
             return None
         if len(set(models.values())) == 1:
-            return BalanceEstimator(self.robot, replace(self.config, swing_leg=base))
+            (model,) = set(models.values())
+            return BalanceEstimator(self.robot, replace(self.config, swing_leg=model))
         return SwingLegMix(self, models)
 
     def reestimate(
@@ -775,6 +776,8 @@ def parse_swing_leg(spec: str) -> tuple[SwingLegModel, dict[str, SwingLegModel]]
     own: dict[str, SwingLegModel] = {}
     for i, part in enumerate(parts):
         name, sep, model = part.partition("=")
+        if not part:
+            raise ConfigError(f'swing-leg model "{spec}": an empty part; {expected}')
         if not sep:
             if i != 0:
                 raise ConfigError(f'swing-leg model "{spec}": "{part}" must come first; {expected}')
@@ -843,6 +846,16 @@ class SwingLegMix:
         return result._replace(**fields)
 
 
+def soles_apply(params: Mapping[str, Any]) -> bool:
+    """Whether the parameters' ``feet.*.sole`` corners are the robot's: ``feet.sole_model``
+    names the model they were measured on ("" = any); for another ``robot_model`` (a bundled
+    name, or a description file of that stem) the soles come from the model's own sole
+    geometry, so one parameter file serves ``model:=humanoid`` as well."""
+    sole_model = str(_get(params, "feet.sole_model", ""))
+    model = str(_get(params, "robot_model", ""))
+    return not sole_model or not model or sole_model in (model, Path(model).stem)
+
+
 def config_from_params(params: Mapping[str, Any]) -> EstimatorConfig:
     """EstimatorConfig from the ``ros__parameters`` mapping of config/estimator.yaml
     (nested dicts or flattened dotted names, as rclpy reports them).
@@ -851,6 +864,7 @@ def config_from_params(params: Mapping[str, Any]) -> EstimatorConfig:
         ConfigError: a value is out of range or malformed.
     """
     b = float(_get(params, "dcm.time_constant", 0.0))
+    soles = soles_apply(params)
     ground_cfg = _get(params, "ground", {})
     if "ground.type" in params:
         ground_cfg = {k.split(".", 1)[1]: v for k, v in params.items() if k.startswith("ground.")}
@@ -870,11 +884,11 @@ def config_from_params(params: Mapping[str, Any]) -> EstimatorConfig:
             ground=ground_from_config(ground_cfg),
             left_foot=FootConfig(
                 str(_get(params, "feet.left.body", "left_foot")),
-                _sole(_get(params, "feet.left.sole", None), "feet.left.sole"),
+                _sole(_get(params, "feet.left.sole", None), "feet.left.sole") if soles else None,
             ),
             right_foot=FootConfig(
                 str(_get(params, "feet.right.body", "right_foot")),
-                _sole(_get(params, "feet.right.sole", None), "feet.right.sole"),
+                _sole(_get(params, "feet.right.sole", None), "feet.right.sole") if soles else None,
             ),
             contact_min_normal_force=float(_get(params, "contact.min_normal_force", 5.0)),
         )

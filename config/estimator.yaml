@@ -10,6 +10,10 @@ estimator_node:
     enabled_estimators: ["icp", "dcm", "fpe", "fpe3d", "gfpe", "sfpe"]
     gravity: 9.81
     feet:
+      # the model the sole corners below were measured on: for another robot_model (e.g.
+      # model:=humanoid in the launch files, or a humanoid bag in balance-analyze) the soles
+      # come from that model's own sole geometry instead ("" = these corners for any model)
+      sole_model: "biped"
       left:
         body: "left_foot"
         # sole corners in the foot body frame (biped.xml: box bottom 0.18 m x 0.10 m at z = -0.05)

@@ -63,7 +63,7 @@ from balance_estimators.bags.events import (
     pushes_from_samples,
 )
 from balance_estimators.bags.recording import Recording, load_recording
-from balance_estimators.errors import BalanceError, StateError
+from balance_estimators.errors import BalanceError, ConfigError, StateError
 from balance_estimators.robot import Robot, load_robot
 from balance_estimators.suite import (
     ESTIMATORS,
@@ -181,18 +181,23 @@ DEFAULTS_KEYWORD = "defaults"
 defaults instead of a parameter file."""
 
 
-def resolve_estimator_config(choice: Path | str | None) -> str | None:
-    """The parameter file the analysis recomputes the points with: `choice` itself, the
-    packaged ``config/estimator.yaml`` for None (the file ``estimator_node`` loads, so the
-    offline points are the ones the node published live), or None (library defaults) for
+def resolve_estimator_config(choice: Path | str | None) -> tuple[str | None, str | None]:
+    """(the parameter file the analysis recomputes the points with, or None for the library
+    defaults; a note when the default file could not be found). `choice` itself; for None
+    the packaged ``config/estimator.yaml`` (the file ``estimator_node`` loads, so the offline
+    points are the ones the node published live), or the library defaults with a note where
+    the package ships no parameter file; None (library defaults) for
     :data:`DEFAULTS_KEYWORD`."""
     if choice is None:
         from balance_estimators.nodes.common import config_path
 
-        return str(config_path("estimator.yaml"))
+        try:
+            return str(config_path("estimator.yaml")), None
+        except ConfigError as err:
+            return None, f"{err}: the points are the library defaults' (--estimator-config FILE)"
     if str(choice) == DEFAULTS_KEYWORD:
-        return None
-    return str(choice)
+        return None, None
+    return str(choice), None
 
 
 @dataclass(frozen=True)
@@ -241,7 +246,9 @@ def _make_estimator(model_path: str, config_path: str | None) -> BalanceEstimato
             msg = f"{config_path}: not an estimator_node parameter file ({err})"
             raise BagError(msg) from None
         robot = load_robot(model_path, root_body=str(params.get("root_body", "pelvis")))
-        return BalanceEstimator(robot, config_from_params(params))
+        # the bag's robot, not the file's robot_model: its feet.*.sole corners apply only to
+        # the model they were measured on (feet.sole_model), else the soles are the model's
+        return BalanceEstimator(robot, config_from_params({**params, "robot_model": model_path}))
     return BalanceEstimator(load_robot(model_path), EstimatorConfig())
 
 
@@ -556,9 +563,9 @@ def analyze_bag(path: str | Path, options: AnalysisOptions | None = None) -> Bag
     rec = load_recording(path, progress=opts.progress)
     model = opts.model or rec.custom_data.get("robot_model") or "biped"
     model_path = _robot_path(model)
-    config = resolve_estimator_config(opts.estimator_config)
+    config, note = resolve_estimator_config(opts.estimator_config)
     est = _make_estimator(str(model_path), config)
-    problems = list(rec.problems)
+    problems = list(rec.problems) + ([note] if note else [])
     if len(rec) == 0:
         msg = f"bag {str(rec.path)!r}: no complete robot state (joint states + odometry + contacts)"
         raise BagError(msg)

@@ -326,9 +326,10 @@ def run_node(
     ``lambda: MultiThreadedExecutor(num_threads=4)`` for a node whose action runs long
     callbacks; it is called after ``rclpy.init``. Ctrl-C (SIGINT) and external shutdown end
     the spin without a stack trace and return 0, also when the KeyboardInterrupt lands in a
-    finalizer (see `_quiet_interrupts`). A configuration error (any BalanceError raised while
-    the node is built or spins, e.g. a bad robot_model, or a start-up parameter rclpy refuses)
-    is printed as one line, without a traceback, and returns 2.
+    finalizer (see `_quiet_interrupts`). A configuration error (a BalanceError raised while
+    the node is built, e.g. a bad robot_model, or a start-up parameter rclpy refuses) is
+    printed as one line, without a traceback, and returns 2; an error raised later, while it
+    spins, is a bug and keeps its traceback.
     """
     require_ros(exe)
     import rclpy
@@ -344,7 +345,14 @@ def run_node(
         # The executor first: a node logs "up" when built, and Ctrl-C right after that must
         # not meet an executor under construction (its __del__ then prints a traceback).
         spinner = executor() if executor is not None else _make_executor()
-        node = make_node()
+        try:
+            node = make_node()
+        except BalanceError as exc:  # ConfigError, ModelError (robot_model, feet, root_body)
+            print(f"{exe}: configuration error: {_one_line(exc)}", file=sys.stderr)
+            return 2
+        except ParameterException as exc:  # one rclpy refuses that declare_parameters did not word
+            print(f"{exe}: parameter error: {_one_line(exc)}", file=sys.stderr)
+            return 2
         spinner.add_node(node)
         spinner.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -354,12 +362,6 @@ def run_node(
         # from this implementation", then SIGSEGV (1 of 60 Ctrl-Cs of bag_replay). Let it
         # finish before tearing down.
         time.sleep(SIGINT_SETTLE)
-    except BalanceError as exc:  # ConfigError, ModelError (robot_model, feet, root_body), ...
-        print(f"{exe}: configuration error: {_one_line(exc)}", file=sys.stderr)
-        return 2
-    except ParameterException as exc:  # one rclpy refuses that declare_parameters did not word
-        print(f"{exe}: parameter error: {_one_line(exc)}", file=sys.stderr)
-        return 2
     except Exception:
         # Ctrl-C whose KeyboardInterrupt Python swallowed in a finalizer: rclpy's handler had
         # already shut the context down, so the spin went on and failed on it ("failed to

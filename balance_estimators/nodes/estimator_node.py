@@ -65,6 +65,12 @@ PARAMS = [
         read_only=True,
     ),
     ParamSpec("gravity", "gravitational acceleration g, m/s^2", min=0.1, max=100.0, read_only=True),
+    ParamSpec(
+        "feet.sole_model",
+        "the robot_model the feet.*.sole corners belong to; for another model the soles come "
+        "from its own sole geometry ('' = the corners for any model)",
+        read_only=True,
+    ),
     ParamSpec("feet.left.body", "left sole body name", read_only=True),
     ParamSpec("feet.left.sole", SOLE, read_only=True),
     ParamSpec("feet.right.body", "right sole body name", read_only=True),

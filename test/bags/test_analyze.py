@@ -626,3 +626,40 @@ def test_the_report_says_which_estimator_parameters_it_used(
     assert main(argv) == 0
     same = json.loads((tmp_path / "c" / "analysis.json").read_text())
     assert sfpe_error(same) == sfpe_error(doc)
+
+
+def test_a_humanoid_bag_gets_the_humanoids_soles_from_the_packaged_parameters() -> None:
+    """The packaged config/estimator.yaml (the analysis default) holds the biped's sole
+    corners; for a bag of another model the suite takes that model's own soles (they were
+    the biped's 0.18 m x 0.10 m box at z = -0.05 for a humanoid bag)."""
+    from balance_estimators.bags.analyze import _make_estimator, resolve_estimator_config
+    from balance_estimators.robot import load_robot
+    from balance_estimators.suite import BalanceEstimator, EstimatorConfig
+
+    config, note = resolve_estimator_config(None)
+    assert config is not None and note is None
+    path = str(ROOT / "sim_bridge" / "models" / "humanoid.xml")
+    got = _make_estimator(path, config)
+    want = BalanceEstimator(load_robot(path), EstimatorConfig())
+    np.testing.assert_array_equal(got._sole_l, want._sole_l)
+    np.testing.assert_array_equal(got._sole_r, want._sole_r)
+    biped = str(ROOT / "sim_bridge" / "models" / "biped.xml")
+    assert got.config.angular_momentum == _make_estimator(biped, config).config.angular_momentum
+
+
+def test_without_a_packaged_parameter_file_the_analysis_says_it_used_the_defaults(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A package installed without its config/ (no ament share, no source tree): the
+    analysis runs with the library defaults and its problems say so (it failed every bag)."""
+    import balance_estimators.nodes.common as common
+    from balance_estimators.bags.analyze import LIBRARY_DEFAULTS
+    from balance_estimators.errors import ConfigError
+
+    def missing(filename: str) -> Path:
+        raise ConfigError(f'parameter file "{filename}" not found in the package share')
+
+    monkeypatch.setattr(common, "config_path", missing)
+    analysis = analyze_bag(BAGS / "stand_push_forward_small", NO_PLOTS)
+    assert analysis.estimator_config == LIBRARY_DEFAULTS
+    assert any("not found" in p and "library defaults" in p for p in analysis.problems)

@@ -410,6 +410,36 @@ def test_swing_leg_parameter_is_read_and_checked() -> None:
         config_from_params({"momentum": {"swing_leg": "frozen"}})
 
 
+def test_the_parameter_files_soles_belong_to_their_model() -> None:
+    """config/estimator.yaml's feet.*.sole corners are the biped's (feet.sole_model): for
+    robot_model humanoid (model:=humanoid in the launch files) the suite takes the humanoid's
+    own sole geometry, as with no corners given; for the biped (by name or file) the corners."""
+    import yaml
+
+    from balance_estimators.robot import load_robot
+    from balance_estimators.suite import config_from_params, soles_apply
+
+    doc = yaml.safe_load((ROOT / "config" / "estimator.yaml").read_text())
+    params = doc["estimator_node"]["ros__parameters"]
+    assert params["feet"]["sole_model"] == "biped" and soles_apply(params)
+    assert config_from_params(params).left_foot.sole is not None
+    assert soles_apply({**params, "robot_model": str(ROOT / "sim_bridge/models/biped.xml")})
+    humanoid = {**params, "robot_model": "humanoid"}
+    assert not soles_apply(humanoid)
+    cfg = config_from_params(humanoid)
+    assert cfg.left_foot.sole is None and cfg.right_foot.sole is None
+    robot = load_robot(ROOT / "sim_bridge" / "models" / "humanoid.xml")
+    got = BalanceEstimator(robot, cfg)
+    want = BalanceEstimator(robot, EstimatorConfig())
+    np.testing.assert_array_equal(got._sole_l, want._sole_l)
+    np.testing.assert_array_equal(got._sole_r, want._sole_r)
+    biped_soles = BalanceEstimator(robot, config_from_params(params))._sole_l  # the wrong ones
+    assert (
+        biped_soles.shape != want._sole_l.shape or np.abs(biped_soles - want._sole_l).max() > 0.01
+    )
+    assert soles_apply({**params, "feet": {**params["feet"], "sole_model": ""}, "robot_model": "x"})
+
+
 def test_a_second_swing_leg_model_reestimates_single_support_only(biped: Robot) -> None:
     """``with_swing_leg`` gives the suite of another model (None for "" or the same one) and
     ``reestimate`` its estimate of the same state: the other model's points in single support,
@@ -445,7 +475,11 @@ def test_a_swing_leg_model_per_estimator(biped: Robot) -> None:
     mix = moving.with_swing_leg("lateral,sfpe=locked")
     assert isinstance(mix, SwingLegMix)
     assert mix.models == {**dict.fromkeys(ESTIMATORS, "lateral"), "sfpe": "locked"}
-    assert isinstance(moving.with_swing_leg("locked,sfpe=locked"), BalanceEstimator)
+    one = moving.with_swing_leg("locked,sfpe=locked")
+    assert isinstance(one, BalanceEstimator) and one.config.swing_leg == "locked"
+    named = ",".join(f"{n}=locked" for n in ESTIMATORS)
+    every = moving.with_swing_leg("moving," + named)  # every estimator named: their model
+    assert isinstance(every, BalanceEstimator) and every.config.swing_leg == "locked"
     assert moving.with_swing_leg("moving,icp=moving") is None
     lateral = BalanceEstimator(biped, EstimatorConfig(swing_leg="lateral"))
     locked = BalanceEstimator(biped, EstimatorConfig(swing_leg="locked"))
@@ -465,7 +499,7 @@ def test_a_swing_leg_model_per_estimator(biped: Robot) -> None:
     )  # fmt: skip
     assert np.abs(loc.sfpe.point - lat.sfpe.point).max() > 1e-3  # the models do differ here
     np.testing.assert_array_equal(got.com_velocity, result.com_velocity)
-    for bad in ("frozen", "lateral,sfpe", "lateral,zmp=locked", "sfpe=locked,lateral",
+    for bad in ("frozen", "lateral,sfpe", "lateral,zmp=locked", "sfpe=locked,lateral", "lateral,",
                 "lateral,sfpe=locked,sfpe=moving", "lateral,sfpe=frozen"):  # fmt: skip
         with pytest.raises(ConfigError, match=r"expected \"<model>\[,<estimator>=<model>"):
             moving.with_swing_leg(bad)

@@ -433,8 +433,22 @@ def test_the_sfpe_walkers_foot_swung_again_for_a_push_waits_for_the_sfpe_to_move
     assert_left_catch(r, caught=hold > 0.0, outside=0.15)
 
 
-@pytest.mark.parametrize("hover_landing", [0.02])
-def test_a_walking_foot_put_down_beside_a_leaning_robot_lands_without_loading(sim, hover_landing):
+@pytest.mark.parametrize(
+    ("hover_landing", "walking_points"),
+    [
+        (0.02, "lateral"),
+        pytest.param(
+            0.02,
+            "lateral,sfpe=locked",
+            marks=pytest.mark.xfail(
+                strict=True, reason="the SFPE walker's default walking SFPE loses this cell"
+            ),
+        ),
+    ],
+)
+def test_a_walking_foot_put_down_beside_a_leaning_robot_lands_without_loading(
+    sim, hover_landing, walking_points
+):
     """A target cell of the SFPE walker: 10.5 N·s from 315° (forward and to the right) in a
     steady right swing after 3 s. After the catch the right foot, which cannot step across,
     is put down where it is while the robot leans on the left foot: it touches the ground
@@ -445,7 +459,7 @@ def test_a_walking_foot_put_down_beside_a_leaning_robot_lands_without_loading(si
     counter-case is no longer asserted). On the walking points the rule was measured with
     ("lateral"): with the SFPE walker's default since 2026-12-25, the whole leg locked for
     the SFPE, this cell falls (at 4.79 s; one of the 5 of 72 target cells that walker loses,
-    README "The gait targets of issue 5 at a glance")."""
+    README "The gait targets of issue 5 at a glance": a strict xfail, so a fix shows)."""
     J = 105.0 / math.sqrt(2.0)
     r = walk_pushed_mid_swing(
         sim,
@@ -455,7 +469,7 @@ def test_a_walking_foot_put_down_beside_a_leaning_robot_lands_without_loading(si
         8.0,
         {"walk_reference": "sfpe", "walk_hover_landing": hover_landing},
         reference="sfpe",
-        walking_swing_leg="lateral",
+        walking_swing_leg=walking_points,
     )
     assert r.survived, f"fell at {r.fell_at} s"
 

@@ -81,6 +81,28 @@ def test_a_spin_error_while_the_context_is_up_is_raised() -> None:
     assert not rclpy.ok()
 
 
+def test_a_project_error_while_spinning_is_a_bug_not_a_configuration_error(capfd) -> None:
+    """A BalanceError (here a StateError) escaping a callback once the node runs is raised
+    with its traceback, not printed as "configuration error" with exit 2 as one raised
+    while the node is built is."""
+    from balance_estimators.errors import ConfigError, StateError
+
+    def body() -> None:
+        raise StateError("index 7 out of range")
+
+    with pytest.raises(StateError, match="index 7"):
+        run_node("probe", _node, args=[], executor=lambda: _Spinner(body))
+    assert "configuration error" not in capfd.readouterr().err
+
+    def broken() -> None:
+        raise ConfigError('robot_model "x.xml" not found')
+
+    assert run_node("probe", broken, args=[], executor=lambda: _Spinner(lambda: None)) == 2
+    assert capfd.readouterr().err.strip() == (
+        'probe: configuration error: robot_model "x.xml" not found'
+    )
+
+
 def test_other_unraisable_exceptions_still_reach_the_previous_hook(monkeypatch) -> None:
     """Only KeyboardInterrupt is kept quiet during the spin: a finalizer's other error goes to
     the hook that was installed before (here a recorder), which is back in place after."""
