@@ -328,8 +328,10 @@ def run_node(
     the spin without a stack trace and return 0, also when the KeyboardInterrupt lands in a
     finalizer (see `_quiet_interrupts`). A configuration error (a BalanceError raised while
     the node is built, e.g. a bad robot_model, or a start-up parameter rclpy refuses) is
-    printed as one line, without a traceback, and returns 2; an error raised later, while it
-    spins, is a bug and keeps its traceback.
+    printed as one line, without a traceback, and returns 2, as is a ConfigError raised while
+    it spins (the recorder finds an unwritable output directory when it opens its bag); any
+    other error raised while it spins (a StateError, a SimError, ...) is a bug and keeps its
+    traceback.
     """
     require_ros(exe)
     import rclpy
@@ -355,6 +357,9 @@ def run_node(
             return 2
         spinner.add_node(node)
         spinner.spin()
+    except ConfigError as exc:  # found once running (the recorder opens its bag lazily)
+        print(f"{exe}: configuration error: {_one_line(exc)}", file=sys.stderr)
+        return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         # rclpy's signal handler thread may still be triggering the registered SIGINT guard
         # conditions when the woken executor lands here; destroying the executor's one at

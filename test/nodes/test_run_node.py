@@ -82,9 +82,9 @@ def test_a_spin_error_while_the_context_is_up_is_raised() -> None:
 
 
 def test_a_project_error_while_spinning_is_a_bug_not_a_configuration_error(capfd) -> None:
-    """A BalanceError (here a StateError) escaping a callback once the node runs is raised
-    with its traceback, not printed as "configuration error" with exit 2 as one raised
-    while the node is built is."""
+    """A BalanceError other than a ConfigError (here a StateError) escaping a callback once
+    the node runs is raised with its traceback, not printed as "configuration error" with
+    exit 2 as one raised while the node is built (or a ConfigError while it runs) is."""
     from balance_estimators.errors import ConfigError, StateError
 
     def body() -> None:
@@ -101,6 +101,12 @@ def test_a_project_error_while_spinning_is_a_bug_not_a_configuration_error(capfd
     assert capfd.readouterr().err.strip() == (
         'probe: configuration error: robot_model "x.xml" not found'
     )
+
+    def late() -> None:  # a configuration found wrong once running (an unwritable bag dir)
+        raise ConfigError("cannot record into '/x': not a directory")
+
+    assert run_node("probe", _node, args=[], executor=lambda: _Spinner(late)) == 2
+    assert "probe: configuration error: cannot record into" in capfd.readouterr().err
 
 
 def test_other_unraisable_exceptions_still_reach_the_previous_hook(monkeypatch) -> None:
