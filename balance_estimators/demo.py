@@ -14,26 +14,33 @@ push, direction, impulse, response (leaned / steps taken, steps back), survived.
 
 ``--states [FILE]``: the former demo — the estimator suite on bundled robot states (the
 standing biped given the velocities in ``balance_estimators/data/demo_states.yaml``).
+
+Exit status: 0; 2 for a bad ``--out`` or ``--states`` file (one line on stderr, nothing run);
+1 when the run failed (a BalanceError or OSError: the table, bag and plot keep what ran
+before it, and the error is one line on stderr).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from balance_estimators.errors import BalanceError, ConfigError, describe_error
+
 if TYPE_CHECKING:
     from balance_estimators.gait.runner import RunResult
 
-__all__ = ["DemoPush", "main", "outcomes", "pushes_for"]
+__all__ = ["DemoPush", "load_states", "main", "outcomes", "pushes_for"]
 
 ROOT = Path(__file__).resolve().parent.parent
 STATES = Path(__file__).resolve().parent / "data" / "demo_states.yaml"
@@ -112,24 +119,30 @@ class PushOutcome:
 
 def outcomes(result: RunResult, pushes: Sequence[DemoPush], end: float) -> list[PushOutcome]:
     """Per push: footsteps between its start and the next push (or `end` [s]); survived =
-    no fall in that window (None when the robot had fallen before it)."""
+    no fall (or error, ``RunResult.error_at``) in that window (None when the run had ended
+    before it)."""
+    stop = result.fell_at if result.fell_at is not None else result.error_at
     out: list[PushOutcome] = []
     for i, p in enumerate(pushes):
         t1 = pushes[i + 1].time if i + 1 < len(pushes) else end
         steps = sum(1 for ts, _, _ in result.footsteps if p.time <= ts < t1)
         back = sum(1 for ts, _, _ in result.realign_footsteps if p.time <= ts < t1)
-        if result.fell_at is not None and result.fell_at < p.time:
+        if stop is not None and stop < p.time:
             out.append(PushOutcome(p, steps, None, back))
         else:
-            stood = result.fell_at is None or result.fell_at >= t1
+            stood = stop is None or stop >= t1
             out.append(PushOutcome(p, steps, stood, back))
     return out
 
 
 def run_demo(out_root: Path, quick: bool) -> int:
-    """Simulate, record, plot and print the summary; return 0."""
+    """Simulate, record, plot and print the summary; return 0, or 1 when something failed.
+
+    An error during the run (BalanceError or OSError) ends it where it happened: the bag is
+    closed with what was recorded, the plot and the table show what ran (later rows "not
+    run"), and the error is printed on one line to stderr.
+    """
     from balance_estimators.bags.simrecord import RecordingSimulation, SimBagRecorder
-    from balance_estimators.gait.plotting import plot_run
     from balance_estimators.gait.runner import Push, run, scenario
     from balance_estimators.robot import load_robot
     from balance_estimators.suite import BalanceEstimator
@@ -144,8 +157,12 @@ def run_demo(out_root: Path, quick: bool) -> int:
     duration = side_start + side_time + STOP_TIME
     stamp = datetime.now(UTC).strftime("%Y%m%d_%H%M%S")
     bag = out_root / f"demo_{stamp}"
-    sim = Simulation("biped", keyframe="standing", viewer=False)
-    estimator = BalanceEstimator(load_robot(sim.path))
+    try:
+        sim = Simulation("biped", keyframe="standing", viewer=False)
+        estimator = BalanceEstimator(load_robot(sim.path))
+    except (BalanceError, OSError) as exc:
+        _fail(f"cannot set up the simulation: {describe_error(exc)}")
+        return 1
     print(
         f"balance_estimation demo: biped {estimator.robot.mass:.1f} kg, lockstep "
         f"{sim.timestep * 1e3:.0f} ms physics, {len(pushes)} pushes of {PUSH_DURATION} s on the "
@@ -153,56 +170,137 @@ def run_demo(out_root: Path, quick: bool) -> int:
         f"m/s for {side_time} s; {duration:.1f} s simulated"
     )
     custom = {"demo": "pushes then walking", "reference": "sfpe", "walk_reference": "icp"}
-    with SimBagRecorder(
-        bag, sim, estimator, estimate_every=ESTIMATE_EVERY, custom_data=custom, ordered=True
-    ) as rec:
-        result = run(
-            scenario(
-                duration=duration,
-                pushes=[Push(p.time, p.force, PUSH_DURATION) for p in pushes],
-                cmd_vel=(
-                    (walk_start, WALK_SPEED, 0.0),
-                    (walk_start + walk_time, 0.0, 0.0),
-                    (side_start, 0.0, SIDE_SPEED),
-                    (side_start + side_time, 0.0, 0.0),
-                ),
-                reference="sfpe",
-                stop_on_fall=True,  # the recording ends at a fall; later pushes are n/a
-            ),
-            RecordingSimulation(sim, rec, STATE_EVERY),
-        )
-        rec.record_run_targets(result)
-        rec.recorder.set_custom_data("gait_survived", str(result.survived).lower())
-        rec.recorder.set_custom_data("gait_steps_taken", str(result.steps_taken))
-        mcap = rec.recorder.mcap_path
-    png = plot_run(
-        result,
-        bag / "demo.png",
-        "biped: pushes (SFPE stepping), then walking ahead and sideways (ICP)",
+    result: RunResult | None = None
+    error: str | None = None  # what stopped the run
+    error_at: float | None = None
+    mcap: Path | str = bag
+    bag_error: str | None = None
+    try:
+        with SimBagRecorder(
+            bag, sim, estimator, estimate_every=ESTIMATE_EVERY, custom_data=custom, ordered=True
+        ) as rec:
+            mcap = rec.recorder.mcap_path
+            try:
+                result = run(
+                    scenario(
+                        duration=duration,
+                        pushes=[Push(p.time, p.force, PUSH_DURATION) for p in pushes],
+                        cmd_vel=(
+                            (walk_start, WALK_SPEED, 0.0),
+                            (walk_start + walk_time, 0.0, 0.0),
+                            (side_start, 0.0, SIDE_SPEED),
+                            (side_start + side_time, 0.0, 0.0),
+                        ),
+                        reference="sfpe",
+                        stop_on_fall=True,  # the recording ends at a fall; later pushes are n/a
+                        stop_on_error=True,  # an error ends the run with what it computed
+                    ),
+                    RecordingSimulation(sim, rec, STATE_EVERY),
+                )
+            except (BalanceError, OSError) as exc:  # raised outside a step: no result
+                error = describe_error(exc)
+            if result is not None and result.error is not None:
+                error, error_at = result.error, result.error_at
+            if result is not None:
+                rec.record_run_targets(result)
+            if error is None and result is not None:
+                rec.recorder.set_custom_data("gait_survived", str(result.survived).lower())
+                rec.recorder.set_custom_data("gait_steps_taken", str(result.steps_taken))
+            else:
+                rec.recorder.set_custom_data("demo_error", error or "")
+                if error_at is not None:
+                    rec.recorder.set_custom_data("demo_error_time", f"{error_at:.3f}")
+    except (BalanceError, OSError) as exc:  # the bag could not be created or finished
+        bag_error = describe_error(exc)
+    if result is None:
+        print(f"bag:  {f'not written ({bag_error})' if bag_error else mcap}")
+        _fail(f"the run failed before it produced a result: {error or bag_error}")
+        return 1
+    png: Path | str
+    try:
+        png = _plot(result, bag / "demo.png")
+    except (BalanceError, OSError, ValueError) as exc:
+        png = f"not written ({describe_error(exc)})"
+    _print_summary(result, pushes, estimator.robot.mass, walk_start, walk_time, side_start,
+                   side_time, error, error_at)  # fmt: skip
+    print(f"bag:  {f'not written ({bag_error})' if bag_error else mcap}\nplot: {png}")
+    failures = []
+    if error is not None:
+        where = "" if error_at is None else f" at t = {error_at:.2f} s"
+        failures.append(f"the run stopped{where}: {error}")
+    if bag_error is not None:
+        failures.append(f"the bag was not finished: {bag_error}")
+    if isinstance(png, str):
+        failures.append(f"the plot was not written: {png.removeprefix('not written ')}")
+    if failures:
+        _fail("; ".join(failures) + " (the table shows what ran)")
+        return 1
+    return 0
+
+
+def _plot(result: RunResult, path: Path) -> Path:
+    from balance_estimators.gait.plotting import plot_run
+
+    return plot_run(
+        result, path, "biped: pushes (SFPE stepping), then walking ahead and sideways (ICP)"
     )
 
+
+def _fail(message: str) -> None:
+    """Print `message` as one line on stderr."""
+    print(f"balance-demo: {message}", file=sys.stderr)
+
+
+def _print_summary(
+    result: RunResult,
+    pushes: Sequence[DemoPush],
+    mass: float,
+    walk_start: float,
+    walk_time: float,
+    side_start: float,
+    side_time: float,
+    error: str | None,
+    error_at: float | None,
+) -> None:
+    """The table of the pushes, the walks and the outcome. With an `error` at `error_at`
+    [s] (``RunResult.error_at``: the run ended there), what came after it is "not run"."""
     rows = outcomes(result, pushes, walk_start)
     print(f"\n{'push':>4}  {'t [s]':>5}  {'direction':>9}  {'impulse':>10}  {'Δv [m/s]':>8}  "
           f"{'response':<14}  survived")  # fmt: skip
     for i, o in enumerate(rows, start=1):
         response = o.response
         ok = "n/a (fallen)" if o.survived is None else ("yes" if o.survived else "NO")
+        if error_at is not None and o.survived is not True:
+            ok = f"error at t = {error_at:.2f} s" if o.survived is False else "not run"
+            response = response if o.survived is False else "-"
         print(
             f"{i:>4}  {o.push.time:5.1f}  {o.push.direction_deg:7.0f} °  "
-            f"{o.push.impulse:6.1f} N·s  {o.push.impulse / estimator.robot.mass:8.2f}  "
+            f"{o.push.impulse:6.1f} N·s  {o.push.impulse / mass:8.2f}  "
             f"{response:<14}  {ok}"
         )
     for what, t0, t1, axis in (
         (f"walking at {WALK_SPEED} m/s", walk_start, walk_start + walk_time, 0),
         (f"walking sideways (left) at {SIDE_SPEED} m/s", side_start, side_start + side_time, 1),
     ):
-        print(f"\n{what} for {t1 - t0} s: {walk_summary(result, t0, t1, axis)}", end="")
+        if error_at is not None and error_at < t0:
+            summary = f"not run (the run stopped at t = {error_at:.2f} s)"
+        elif error_at is not None and error_at < t1:
+            steps = sum(1 for ts, _, _ in result.footsteps if t0 <= ts < t1)
+            summary = (
+                f"stopped by an error at t = {error_at:.2f} s after {steps} "
+                f"step{'s' * (steps != 1)}"
+            )
+        else:
+            summary = walk_summary(result, t0, t1, axis)
+        print(f"\n{what} for {t1 - t0} s: {summary}", end="")
     print()
-    print(f"outcome: {'survived' if result.survived else 'fell'}, {result.steps_taken} steps, "
+    if error_at is not None:
+        outcome = f"stopped by an error at t = {error_at:.2f} s"
+    else:
+        outcome = "survived" if result.survived else "fell"
+    print(f"outcome: {outcome}, {result.steps_taken} steps, "
           f"wall time {result.wall_time:.1f} s")  # fmt: skip
     print(landing_summary(result.landing_errors))
-    print(f"bag:  {mcap}\nplot: {png}")
-    return 0
 
 
 def walk_summary(result: RunResult, t0: float, t1: float, axis: int) -> str:
@@ -237,21 +335,80 @@ def landing_summary(errors: NDArray[np.float64]) -> str:
     )
 
 
+def load_states(states: Path) -> dict[str, Any]:
+    """The states file of ``--states``, checked: a YAML mapping with ``model`` (a model under
+    ``sim_bridge/models/``), ``keyframe`` and a non-empty list ``states`` of ``{name, linear:
+    [vx, vy, vz], angular: [wx, wy, wz]}``. Raises ConfigError saying what was expected, or
+    OSError when the file cannot be read."""
+    import yaml
+
+    text = states.read_text()
+    expected = (
+        "expected a YAML mapping with model, keyframe and states: [{name, linear: [vx, vy, vz], "
+        f"angular: [wx, wy, wz]}}, ...] like {STATES.name}"
+    )
+    try:
+        spec = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"not YAML ({' '.join(str(exc).split())}); {expected}") from None
+    if not isinstance(spec, dict) or not all(k in spec for k in ("model", "keyframe", "states")):
+        raise ConfigError(expected)
+    if not isinstance(spec["model"], str) or not isinstance(spec["keyframe"], str):
+        raise ConfigError(f"model and keyframe must be names; {expected}")
+    model = ROOT / "sim_bridge" / "models" / f"{spec['model']}.xml"
+    if not model.is_file():
+        raise ConfigError(f"model {spec['model']!r}: no such model ({model} does not exist)")
+    items = spec["states"]
+    if not isinstance(items, list) or not items:
+        raise ConfigError(f"states must be a non-empty list; {expected}")
+    for i, state in enumerate(items, start=1):
+        ok = isinstance(state, dict) and "name" in state
+        if isinstance(state, dict):
+            for key in ("linear", "angular"):
+                ok = ok and _is_vector3(state.get(key))
+        if not ok:
+            raise ConfigError(
+                f"state {i}: expected {{name, linear: [vx, vy, vz], angular: [wx, wy, wz]}} "
+                f"(finite numbers); got {state!r}"
+            )
+    return spec
+
+
+def _is_vector3(value: Any) -> bool:
+    """A list of three finite numbers."""
+    return (
+        isinstance(value, list)
+        and len(value) == 3
+        and all(
+            isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+            for x in value
+        )
+    )
+
+
 def print_states(states: Path) -> int:
-    """Print the balance points of every bundled state; return 0."""
+    """Print the balance points of every bundled state; return 0.
+
+    Raises:
+        ConfigError, OSError: the states file is missing or malformed (see `load_states`).
+    """
     import mujoco
     import numpy as np
-    import yaml
 
     from balance_estimators.robot import mujoco_to_pinocchio
     from balance_estimators.suite import ESTIMATORS, estimator_from_yaml
 
-    spec = yaml.safe_load(states.read_text())
+    spec = load_states(states)
     model_path = ROOT / "sim_bridge" / "models" / f"{spec['model']}.xml"
     estimator = estimator_from_yaml(ROOT / "config" / "estimator.yaml")
     model = mujoco.MjModel.from_xml_path(str(model_path))
     data = mujoco.MjData(model)
-    key = model.key(spec["keyframe"]).id
+    try:
+        key = model.key(spec["keyframe"]).id
+    except KeyError:
+        raise ConfigError(
+            f"keyframe {spec['keyframe']!r}: the model {spec['model']!r} has no such keyframe"
+        ) from None
     print(
         f"balance_estimation demo: {spec['model']} on keyframe '{spec['keyframe']}', "
         f"mass {estimator.robot.mass:.2f} kg\n"
@@ -285,7 +442,8 @@ def print_states(states: Path) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Console entry point: the simulation demo (default) or ``--states``; returns 0."""
+    """Console entry point: the simulation demo (default) or ``--states``; returns 0, 2 for a
+    bad argument or input file (one line on stderr), 1 when the run failed (see `run_demo`)."""
     parser = argparse.ArgumentParser(prog="balance-demo", description=__doc__.splitlines()[0])
     parser.add_argument(
         "--states", type=Path, nargs="?", const=STATES, default=None,
@@ -306,8 +464,48 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 2
     if args.states is not None:
-        return print_states(args.states)
+        try:
+            load_states(args.states)
+        except (ConfigError, OSError) as exc:
+            _fail(f"--states {args.states}: {_reason(exc)}")
+            return 2
+        try:
+            return print_states(args.states)
+        except ConfigError as exc:  # e.g. a keyframe the model does not have
+            _fail(f"--states {args.states}: {_reason(exc)}")
+            return 2
+        except (BalanceError, OSError) as exc:
+            _fail(f"--states {args.states}: {describe_error(exc)}")
+            return 1
+    problem = _unwritable(args.out)
+    if problem:
+        _fail(f"--out {args.out}: expected a directory to write demo_<timestamp>/ in; {problem}")
+        return 2
     return run_demo(args.out, args.quick)
+
+
+def _reason(exc: BaseException) -> str:
+    """Why a file argument was refused: the OS's reason, or the ConfigError's message."""
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror.lower()
+    return " ".join(str(exc).split())
+
+
+def _unwritable(out: Path) -> str | None:
+    """Why `out` cannot hold the demo's bag directory (None: it can; it is created when
+    missing, as the run would)."""
+    existing = out
+    while not existing.exists() and existing.parent != existing:
+        existing = existing.parent
+    if not existing.is_dir():
+        return f"{existing} is not a directory"
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return f"cannot create it ({_reason(exc)})"
+    if not os.access(out, os.W_OK | os.X_OK):
+        return f"{out} is not writable"
+    return None
 
 
 if __name__ == "__main__":

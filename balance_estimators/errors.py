@@ -13,6 +13,7 @@ __all__ = [
     "ModelError",
     "SimError",
     "StateError",
+    "describe_error",
     "require_finite_fields",
 ]
 
@@ -39,6 +40,12 @@ class GainError(BalanceError):
 
 class SimError(BalanceError):
     """The simulation was asked to do something it cannot (unknown body, bad push)."""
+
+
+def describe_error(exc: BaseException) -> str:
+    """One line for a report: the exception's type and message ("(no message)" without)."""
+    text = " ".join(str(exc).split()) or "(no message)"
+    return f"{type(exc).__name__}: {text}"
 
 
 def require_finite_fields(params: Any) -> None:

@@ -22,6 +22,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
     from balance_estimators.gait.runner import RunResult, Scenario
 
 __all__ = ["plot_run", "reference_label"]
@@ -51,8 +53,36 @@ def reference_label(scenario: Scenario) -> str:
 
 
 def plot_run(result: RunResult, path: Path, title: str = "") -> Path:
-    """Write the figure of `result` to `path` (PNG) and return the path."""
+    """Write the figure of `result` to `path` (PNG) and return the path.
+
+    A run without samples (one that failed before its first tick) gets a "no data" figure
+    with the title, so a caller always finds the file; the figure is closed also when
+    drawing or saving raises.
+    """
     fig = plt.figure(figsize=(13, 6.5))
+    try:
+        if len(result.time) == 0:
+            _draw_no_data(fig, title)
+        else:
+            _draw_run(fig, result, title)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=110)
+    finally:
+        plt.close(fig)
+    return path
+
+
+def _draw_no_data(fig: Figure, title: str) -> None:
+    """The figure of a run without samples: the title and a note."""
+    ax = fig.add_subplot()
+    ax.set_axis_off()
+    ax.text(0.5, 0.5, "no data: the run recorded no samples", ha="center", va="center")
+    if title:
+        fig.suptitle(title)
+
+
+def _draw_run(fig: Figure, result: RunResult, title: str) -> None:
+    """Draw the two panels of `result` (at least one sample) on `fig`."""
     grid = fig.add_gridspec(2, 2, width_ratios=(1.1, 1.4))
     top = fig.add_subplot(grid[:, 0])
     ax_x = fig.add_subplot(grid[0, 1])
@@ -109,7 +139,3 @@ def plot_run(result: RunResult, path: Path, title: str = "") -> Path:
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path

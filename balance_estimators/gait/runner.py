@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 from balance_estimators.control.momentum_qp import QpParameters
 from balance_estimators.control.whole_body_ik import IkParameters
+from balance_estimators.errors import BalanceError, describe_error
 from balance_estimators.gait.controller import BalanceController, FootContactSample
 from balance_estimators.gait.feet import Foot
 from balance_estimators.gait.state_machine import FootGeometry, GaitParameters, ReferenceSample
@@ -110,6 +111,10 @@ class Scenario:
         ik: extra IkParameters overrides.
         fall_height_ratio: COM height fraction below which the robot has fallen.
         stop_on_fall: end the run at the fall.
+        stop_on_error: a BalanceError or OSError raised during a tick (the physics, the
+            estimator, the controller, a recording simulation's bag writer) ends the run
+            there and `run` returns what it computed so far with ``RunResult.error`` (and
+            ``survived`` false) instead of raising.
         angular_momentum: SFPE momentum model ("measured" or "thesis", see
             :mod:`balance_estimators.sfpe`). "measured" by default: the thesis's rigid-body
             k^γ = (I^γ_C + m l² sin²θ) γ (eq. 4.2) assumes the body yaws with the azimuth rate
@@ -148,6 +153,7 @@ class Scenario:
     ik: tuple[tuple[str, Any], ...] = ()
     fall_height_ratio: float = 0.7
     stop_on_fall: bool = True
+    stop_on_error: bool = False
     angular_momentum: str = "measured"
     swing_leg: str = "moving"
     walking_swing_leg: str = WALKING_SWING_LEG
@@ -202,6 +208,8 @@ class RunResult:
         final_state: state name at the end.
         wall_time: [s].
         turn_steps: of ``steps_taken``, the steps of turning on the spot.
+        error: with ``Scenario.stop_on_error``, the error that ended the run (type: message),
+            else None; error_at: its simulation time [s].
     """
 
     scenario: Scenario
@@ -229,6 +237,8 @@ class RunResult:
     final_state: str
     wall_time: float
     turn_steps: int = 0
+    error: str | None = None
+    error_at: float | None = None
 
     @property
     def state_sequence(self) -> list[str]:
@@ -359,37 +369,47 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
     com0: float | None = None
     fell_at: float | None = None
     last_state = GaitState.STAND.value
+    error: str | None = None
+    error_at: float | None = None
     for _ in range(n_ticks):
-        t = sim.time
-        st = mujoco_to_pinocchio(robot, sim.data.qpos, sim.data.qvel)
-        contacts = sim.contacts()
-        lf, rf = contacts.foot(feet[0]), contacts.foot(feet[1])
-        samples = {
-            Foot.LEFT: FootContactSample(lf.in_contact, lf.normal_force, lf.cop),
-            Foot.RIGHT: FootContactSample(rf.in_contact, rf.normal_force, rf.cop),
-        }
-        cop = contacts.cop if bool(np.any(contacts.in_contact)) else None
-        feet_down = (lf.in_contact, rf.in_contact)
-        est = suite.estimate(st.q, st.v, feet_down, cop)
-        estimates = _samples(est)
-        walking_estimates = None
-        if walk_suite is not None:
-            walk = walk_suite.reestimate(est, st.q, st.v, feet_down, cop)
-            walking_estimates = estimates if walk is est else _samples(walk)
-        cmd = controller.step(
-            t, st.q, st.v, samples, cop, estimates, scenario.command_at(t), walking_estimates
-        )
-        sim.set_command(cmd.positions, cmd.joint_names, cmd.velocities, cmd.efforts)
-        tg = cmd.targets
-        if tg.state is GaitState.SWING and last_state != GaitState.SWING.value:
-            swinging = tg.swing_foot.label
-            for p in [p for p in swing_pushes if t >= p.time and p.swing_foot in ("any", swinging)]:
-                start = t + p.delay if p.delay > 0.0 else None
-                rec = sim.apply_push(p.body, p.force, p.point, p.duration, start_time=start)
-                at = t if start is None else rec.start_time
-                applied.append((at, np.asarray(p.force, dtype=float), p.duration))
-                swing_pushes.remove(p)
-        last_state = tg.state.value
+        try:
+            t = sim.time
+            st = mujoco_to_pinocchio(robot, sim.data.qpos, sim.data.qvel)
+            contacts = sim.contacts()
+            lf, rf = contacts.foot(feet[0]), contacts.foot(feet[1])
+            samples = {
+                Foot.LEFT: FootContactSample(lf.in_contact, lf.normal_force, lf.cop),
+                Foot.RIGHT: FootContactSample(rf.in_contact, rf.normal_force, rf.cop),
+            }
+            cop = contacts.cop if bool(np.any(contacts.in_contact)) else None
+            feet_down = (lf.in_contact, rf.in_contact)
+            est = suite.estimate(st.q, st.v, feet_down, cop)
+            estimates = _samples(est)
+            walking_estimates = None
+            if walk_suite is not None:
+                walk = walk_suite.reestimate(est, st.q, st.v, feet_down, cop)
+                walking_estimates = estimates if walk is est else _samples(walk)
+            cmd = controller.step(
+                t, st.q, st.v, samples, cop, estimates, scenario.command_at(t), walking_estimates
+            )
+            sim.set_command(cmd.positions, cmd.joint_names, cmd.velocities, cmd.efforts)
+            tg = cmd.targets
+            if tg.state is GaitState.SWING and last_state != GaitState.SWING.value:
+                swinging = tg.swing_foot.label
+                for p in [
+                    p for p in swing_pushes if t >= p.time and p.swing_foot in ("any", swinging)
+                ]:
+                    start = t + p.delay if p.delay > 0.0 else None
+                    rec = sim.apply_push(p.body, p.force, p.point, p.duration, start_time=start)
+                    at = t if start is None else rec.start_time
+                    applied.append((at, np.asarray(p.force, dtype=float), p.duration))
+                    swing_pushes.remove(p)
+            last_state = tg.state.value
+        except (BalanceError, OSError) as exc:
+            if not scenario.stop_on_error:
+                raise
+            error, error_at = describe_error(exc), float(sim.time)
+            break
         if com0 is None:
             com0 = float(cmd.com[2])
         rows["t"].append(t)
@@ -416,7 +436,13 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
             fell_at = t
             if scenario.stop_on_fall:
                 break
-        sim.step(every)
+        try:
+            sim.step(every)
+        except (BalanceError, OSError) as exc:
+            if not scenario.stop_on_error:
+                raise
+            error, error_at = describe_error(exc), float(sim.time)
+            break
     footsteps = tuple((t, f.label, c) for t, f, c in controller.gait.footsteps)
     realign = tuple((t, f.label, c) for t, f, c in controller.gait.realign_footsteps)
     return RunResult(
@@ -439,12 +465,14 @@ def run(scenario: Scenario, sim: Any = None) -> RunResult:
         realign_footsteps=realign,
         landing_errors=np.asarray(controller.gait.landing_errors, dtype=float).reshape(-1, 2),
         pushes=tuple(applied),
-        survived=fell_at is None,
+        survived=fell_at is None and error is None,
         fell_at=fell_at,
         steps_taken=controller.gait.steps_taken,
-        final_state=rows["state"][-1],
+        final_state=rows["state"][-1] if rows["state"] else last_state,
         wall_time=_time.perf_counter() - t_wall,
         turn_steps=controller.gait.turn_steps,
+        error=error,
+        error_at=error_at,
     )
 
 

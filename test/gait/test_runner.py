@@ -509,3 +509,27 @@ def test_with_the_swing_leg_locked_the_sfpe_walker_s_first_step_lands_where_it_w
         first[leg] = float(np.linalg.norm(r.landing_errors[0]))
     assert first["locked"] < 0.015
     assert first["moving"] > 0.03 and first["moving"] > 4.0 * first["locked"]
+
+
+def test_stop_on_error_returns_what_ran_with_the_error(sim, monkeypatch):
+    """Injected failure (the simulation's step is monkeypatched to raise SimError from
+    0.5 s): with ``stop_on_error`` the run ends there and returns its samples so far with
+    the error (type: message) and its time, not survived; without it the error propagates."""
+    from balance_estimators.errors import SimError
+
+    real_step = type(sim).step
+
+    def failing(self, n=1):  # type: ignore[no-untyped-def]
+        if self.time >= 0.5:
+            raise SimError("injected: the physics went unstable")
+        return real_step(self, n)
+
+    monkeypatch.setattr(type(sim), "step", failing)
+    r = run(scenario(duration=2.0, stop_on_error=True), sim)
+    assert r.error == "SimError: injected: the physics went unstable"
+    assert r.error_at == pytest.approx(0.5, abs=0.006) and not r.survived and r.fell_at is None
+    assert len(r.time) == len(r.states) == len(r.com) and r.time[-1] == pytest.approx(
+        0.5, abs=0.006
+    )
+    with pytest.raises(SimError, match="injected"):
+        run(scenario(duration=2.0), sim)
