@@ -12,7 +12,11 @@ not timed). Then, medians over ``--repeats`` runs, in robot states per second:
   cores).
 
 Wall-clock time (the 2-worker figure needs it); the machine is shared, so the median of
-several runs is reported together with the fastest.
+several runs is reported together with the fastest. The CPU time of this process per state in
+the 1-worker runs (median over the same runs) is printed too, nearly load-independent. A
+worker is one core: BLAS/OpenMP pools are pinned to one thread per process
+(``OPENBLAS_NUM_THREADS`` etc. = 1 unless set), and ``workers=1`` never starts numba's pool.
+Exit status 0 only if the target is met.
 
 Usage: ``python benchmarks/bench_analyze.py [--quick] [--seconds 60] [--repeats 5]``.
 """
@@ -20,7 +24,9 @@ Usage: ``python benchmarks/bench_analyze.py [--quick] [--seconds 60] [--repeats 
 from __future__ import annotations
 
 import argparse
+import importlib
 import math
+import os
 import statistics
 import sys
 import tempfile
@@ -28,10 +34,13 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # before numpy: one core per worker (see the docstring)
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+if str(ROOT / "benchmarks") not in sys.path:
+    sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from balance_estimators.bags.analyze import AnalysisOptions, analyze_bag  # noqa: E402
 from balance_estimators.bags.recording import load_recording  # noqa: E402
@@ -42,6 +51,8 @@ from sim_bridge.sim import Simulation  # noqa: E402
 
 TARGET = 20_000.0
 """Analysis throughput target, states/s on 2 cores."""
+
+_common = importlib.import_module("_common")  # benchmarks/_common.py (see its docstring)
 
 
 def record_bag(path: Path, seconds: float) -> int:
@@ -62,22 +73,27 @@ def record_bag(path: Path, seconds: float) -> int:
     return len(load_recording(path))
 
 
-def timed(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
-    """(median, minimum) wall time of ``fn`` over ``repeats`` runs after one warm-up, s."""
+def timed(fn: Callable[[], object], repeats: int) -> tuple[float, float, float]:
+    """(median, minimum) wall time and median CPU time of this process of ``fn`` over
+    ``repeats`` runs after one warm-up, s."""
     fn()
-    samples = []
+    samples, cpu = [], []
     for _ in range(repeats):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         fn()
         samples.append(time.perf_counter() - t0)
-    return statistics.median(samples), min(samples)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(samples), min(samples), statistics.median(cpu)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=60.0, help="simulated bag length, s")
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument(
+        "--seconds", type=_common.positive_float, default=60.0, help="simulated bag length, s"
+    )
+    parser.add_argument("--repeats", type=_common.positive_int, default=5)
     parser.add_argument("--quick", action="store_true", help="8 s bag, 3 repeats")
     args = parser.parse_args(argv)
     seconds, repeats = (8.0, 3) if args.quick else (args.seconds, args.repeats)
@@ -86,23 +102,29 @@ def main(argv: list[str] | None = None) -> int:
         n = record_bag(bag, seconds)
         size = sum(f.stat().st_size for f in bag.iterdir()) / 1e6
         print(f"bag: {n} states ({seconds:g} s at 500 Hz), {size:.1f} MB")
+        if n == 0:
+            print("no states recorded: nothing to analyze (a longer --seconds?)")
+            return 1
+        threads = ", ".join(
+            f"{v}={os.environ[v]}"
+            for v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+        )
+        print(f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}; {threads}")
         floor = timed(lambda: load_recording(bag), repeats)
         one = timed(lambda: analyze_bag(bag, AnalysisOptions(plots=False, workers=1)), repeats)
         two = timed(lambda: analyze_bag(bag, AnalysisOptions(plots=False, workers=2)), repeats)
-        cpu0 = time.process_time()
-        analyze_bag(bag, AnalysisOptions(plots=False, workers=1))
-        cpu = time.process_time() - cpu0
+        cpu = one[2]  # median CPU time of the 1-worker runs
     rows = [
         ("floor: read + deserialize", floor),
         ("analysis, 1 worker", one),
         ("analysis, 2 workers", two),
     ]
     print(f"{'':28} {'median states/s':>16} {'best states/s':>14} {'median s':>9}")
-    for name, (med, best) in rows:
+    for name, (med, best, _) in rows:
         print(f"{name:28} {n / med:16,.0f} {n / best:14,.0f} {med:9.3f}")
     print(
-        f"analysis CPU time, 1 worker: {1e6 * cpu / n:.0f} µs/state "
-        f"({n / cpu:,.0f} states per CPU-second; load-independent)"
+        f"analysis CPU time, 1 worker (median of {repeats}): {1e6 * cpu / n:.0f} µs/state "
+        f"({n / cpu:,.0f} states per CPU-second; CPU/wall {cpu / one[0]:.2f}; load-independent)"
     )
     estimate_share = 1.0 - floor[0] / two[0]
     print(
@@ -110,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
         f"target {TARGET:,.0f} states/s on 2 cores: "
         + ("met" if n / two[0] >= TARGET else "NOT met")
     )
-    return 0 if np.isfinite(two[0]) else 1
+    return 0 if n / two[0] >= TARGET else 1
 
 
 if __name__ == "__main__":

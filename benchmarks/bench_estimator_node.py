@@ -11,7 +11,8 @@ message building it was itself the bottleneck and its own receive queue showed a
 
 Figures:
 
-* stream: inputs published, estimates received (drops), latency median / p99 / max,
+* stream: inputs published, estimates received (drops), latency median / p90 / p99 /
+  p99.9 / max and the range of the p99 over the stream's whole 10 s windows (by input stamp),
   achieved input and output rates, the node process's CPU time per message (all threads,
   from /proc: load-independent-ish, unlike the latency);
 * in-process per-tick cost: the node object built in this process, its three raw callbacks
@@ -29,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import importlib
 import os
 import statistics
 import struct
@@ -38,10 +40,13 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+for _p in (ROOT, ROOT / "benchmarks"):
+    if str(_p) not in sys.path:
+        sys.path.insert(0, str(_p))
+_common = importlib.import_module("_common")  # benchmarks/_common.py (see its docstring)
 
 _STAMP = struct.Struct("<iI")  # header.stamp right after the 4-byte CDR encapsulation
+WINDOW_S = 10.0  # latency p99 per window of the stream (input stamps), s
 
 
 def _cpu_seconds(pid: int) -> float:
@@ -58,8 +63,15 @@ def _stamped(template: bytes, ns: int) -> bytes:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=60.0, help="duration of the 1 kHz stream")
-    parser.add_argument("--rate", type=float, default=1000.0, help="input rate, Hz")
+    parser.add_argument(
+        "--seconds",
+        type=_common.positive_float,
+        default=60.0,
+        help="duration of the 1 kHz stream",
+    )
+    parser.add_argument(
+        "--rate", type=_common.positive_float, default=1000.0, help="input rate, Hz"
+    )
     parser.add_argument("--quick", action="store_true", help="5 s instead of 60 s")
     parser.add_argument(
         "--markers",
@@ -76,9 +88,7 @@ def main() -> int:
     parser.add_argument("--dump", type=Path, help="save (receive ns, stamp ns) rows as .npy")
     args = parser.parse_args()
     seconds = 5.0 if args.quick else args.seconds
-    os.environ.setdefault("ROS_DOMAIN_ID", "91")
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+    domain = _common.ros_domain()  # before rclpy: the node process inherits it
     node_args = ["--ros-args", "-p", f"publish.markers:={'true' if args.markers else 'false'}"]
 
     import numpy as np
@@ -156,10 +166,8 @@ def main() -> int:
         [sys.executable, str(ROOT / "balance_estimators/nodes/estimator_node.py"), *node_args],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
     )  # fmt: skip
-    assert node.stdout is not None
-    for line in node.stdout:
-        if " up" in line:
-            break
+    node_out = _common.Drain(node)  # read to the end: a chatty node never blocks on the pipe
+    node_out.wait_for(" up", 60)
     if args.nice:  # every thread of both processes (Linux niceness is per thread)
         for pid in (node.pid, os.getpid()):
             for task in Path(f"/proc/{pid}/task").iterdir():
@@ -201,6 +209,7 @@ def main() -> int:
     pub_cost = []
     cpu0 = _cpu_seconds(node.pid)
     t_start = t_next = time.monotonic()
+    first_stamp = time.time_ns()
     for i in range(total):
         o, c, j = inputs[i % len(inputs)]
         stamp = time.time_ns()
@@ -221,8 +230,8 @@ def main() -> int:
     rx = np.array([r for r, _ in received]) * 1e-9
     print(
         f"estimator_node at {args.rate:.0f} Hz for {seconds:.0f} s (biped, markers "
-        f"{'on' if args.markers else 'off'}, nice {args.nice}), machine: {os.cpu_count()} cores, load average "
-        f"{os.getloadavg()[0]:.2f} at the end"
+        f"{'on' if args.markers else 'off'}, nice {args.nice}, ROS domain {domain}), machine: "
+        f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the end"
     )
     print(
         f"  inputs published       {total} in {t_sent - t_start:.2f} s "
@@ -241,10 +250,23 @@ def main() -> int:
     if args.dump:
         np.save(args.dump, np.array(received, dtype=np.int64))
     if len(lat) > 1:
+        p50, p90, p99, p999 = np.percentile(lat, [50, 90, 99, 99.9])
         print(
-            f"  latency stamp→estimate median {np.median(lat):.3f} ms, "
-            f"p99 {np.percentile(lat, 99):.3f} ms, max {lat.max():.3f} ms"
+            f"  latency stamp→estimate median {p50:.3f} ms, p90 {p90:.3f} ms, "
+            f"p99 {p99:.3f} ms, p99.9 {p999:.3f} ms, max {lat.max():.3f} ms"
         )
+        # per whole window of the stream, by input stamp (the last partial window left out)
+        st = (np.array([s for _, s in received]) - first_stamp) * 1e-9
+        nwin = int((t_sent - t_start) // WINDOW_S)
+        win = (st // WINDOW_S).astype(int)
+        p99s = [np.percentile(lat[win == k], 99) for k in range(nwin) if (win == k).sum() > 1]
+        if p99s:
+            print(
+                f"  latency p99 per {WINDOW_S:g} s window  {min(p99s):.3f}–{max(p99s):.3f} ms "
+                f"({len(p99s)} window{'s' if len(p99s) > 1 else ''})"
+            )
+        else:
+            print(f"  latency p99 per {WINDOW_S:g} s window  n/a (stream < {WINDOW_S:g} s)")
         print(f"  estimate rate          {(len(rx) - 1) / (rx[-1] - rx[0]):.0f} Hz")
     print(f"  node process CPU       {cpu / total * 1e6:.0f} us per input tick (all threads)")
     print(

@@ -17,6 +17,7 @@ Usage: ``python benchmarks/bench_estimators.py [--states 200] [--repeats 15] [--
 from __future__ import annotations
 
 import argparse
+import importlib
 import statistics
 import sys
 import time
@@ -29,11 +30,14 @@ import pinocchio as pin
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+if str(ROOT / "benchmarks") not in sys.path:
+    sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from balance_estimators.robot import Robot, load_robot, mujoco_to_pinocchio  # noqa: E402
 from balance_estimators.suite import BalanceEstimator  # noqa: E402
 
 TARGET_US = {"biped": 50.0, "humanoid": 100.0}
+_common = importlib.import_module("_common")  # benchmarks/_common.py (see its docstring)
 
 
 def states(robot: Robot, n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -108,9 +112,9 @@ def bench(name: str, n_states: int, repeats: int, n_batch: int) -> dict[str, flo
 def main() -> int:
     """Print the benchmark table."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--states", type=int, default=200)
-    ap.add_argument("--repeats", type=int, default=15)
-    ap.add_argument("--batch", type=int, default=5000)
+    ap.add_argument("--states", type=_common.positive_int, default=200)
+    ap.add_argument("--repeats", type=_common.positive_int, default=15)
+    ap.add_argument("--batch", type=_common.positive_int, default=5000)
     args = ap.parse_args()
     print(
         f"{'robot':10s} {'floor µs':>9s} {'suite µs':>9s} {'ratio':>6s} {'target':>7s} "

@@ -9,19 +9,26 @@ Prints, with medians over trials and a floor measured in the same run:
 3. objective evaluations per second for the optimizer's workload (Go:xy, 2-norm);
 4. time to solution of the baseline angular-momentum optimization (Go:xy, unweighted
    2-norm, mean over the default 512 Latin-hypercube key poses; DE on a 2-process pool,
-   corner-seeded, stopped after 10 stalled generations, then polished).
+   corner-seeded, stopped after 10 stalled generations, then polished), median wall time
+   over ``--repeats`` runs (each with its own pool; the same seed, so the same search), next
+   to its floor: the same evaluations × 512 poses as bare ``pin.crba`` calls at the rate of
+   (1), split over the 2 processes.
 
 Targets: ≥ 50,000 poses/s batched on 2 cores; ≤ 60 s to solution. ``--quick`` shrinks the
-batches, trials and optimization budget.
+batches, trials and optimization budget. Usage:
+``python benchmarks/bench_gains.py [--quick] [--repeats 3]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import statistics
+import sys
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -35,6 +42,10 @@ from balance_estimators.gains.hbar import hbar
 from balance_estimators.gains.optimizer import optimize
 from balance_estimators.gains.spatial import spatial_gain_matrix
 from balance_estimators.gains.tree import impulse_terms
+
+if str(Path(__file__).resolve().parent) not in sys.path:
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+_common = importlib.import_module("_common")  # benchmarks/_common.py (see its docstring)
 
 FAMILY = Biped5Spatial()
 GAINS = ("Gv", "Gw", "Gm", "Go", "Gg", "Gg_iota")
@@ -66,6 +77,12 @@ def main() -> None:
     """Run the benchmark and print its figures."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="small batches and budget")
+    parser.add_argument(
+        "--repeats",
+        type=_common.positive_int,
+        default=3,
+        help="optimization runs for the time to solution (median; default 3)",
+    )
     args = parser.parse_args()
     n = 8192 if args.quick else 65536
     trials = 3 if args.quick else 7
@@ -100,15 +117,23 @@ def main() -> None:
         if args.quick
         else dict(max_generations=60, population=40)
     )
-    t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=2) as pool:
-        res = optimize(FAMILY, poses=None, gain="Go:xy", norm="2", seed=0, executor=pool,
-                       tol=1e-6, stall_generations=10, **budget)  # type: ignore[arg-type]  # fmt: skip
-    elapsed = time.perf_counter() - t0
+    times, evaluations = [], []
+    for _ in range(args.repeats):  # the pool's start-up is part of the time to solution
+        t0 = time.perf_counter()
+        with ProcessPoolExecutor(max_workers=2) as pool:
+            res = optimize(FAMILY, poses=None, gain="Go:xy", norm="2", seed=0, executor=pool,
+                           tol=1e-6, stall_generations=10, **budget)  # type: ignore[arg-type]  # fmt: skip
+        times.append(time.perf_counter() - t0)
+        evaluations.append(res.evaluations)
+    elapsed = statistics.median(times)
+    floor_s = statistics.median(evaluations) * 512 / crba / 2
     print("time to solution: Go:xy 2-norm, 512 LHS key poses, DE (corner-seeded) + polish, "
-          "2-process pool")  # fmt: skip
-    print(f"  {elapsed:.1f} s (target <= 60 s); {res.generations} generations, "
-          f"{res.evaluations} evaluations, J = {res.objective:.6g}; {res.message}")  # fmt: skip
+          f"2-process pool (median of {args.repeats})")  # fmt: skip
+    print(f"  {elapsed:.1f} s (target <= 60 s; runs {min(times):.1f}–{max(times):.1f} s); "
+          f"{res.generations} generations, {res.evaluations} evaluations, "
+          f"J = {res.objective:.6g}; {res.message}")  # fmt: skip
+    print(f"  floor: those evaluations x 512 poses as bare pin.crba calls on 2 processes: "
+          f"{floor_s:.2f} s (the median is {elapsed / floor_s:.0f}x floor)")  # fmt: skip
     table_6_6 = np.array([3 / 4, 1 / 2, 1 / 4, 1 / 3, 3 / 4, 3 / 4, 1 / 4, 0, 0, 0])
     j_2d = make_objective(FAMILY, None, "Go:xy", "2")(table_6_6)
     print(f"  (the 2D optimum of Table 6.6, a local optimum here, scores J = {j_2d:.6g})")

@@ -20,6 +20,7 @@ The machine is shared, so the load average is printed. Usage:
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
 import statistics
@@ -31,8 +32,10 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+for _p in (ROOT, ROOT / "benchmarks"):
+    if str(_p) not in sys.path:
+        sys.path.insert(0, str(_p))
+_common = importlib.import_module("_common")  # benchmarks/_common.py (see its docstring)
 
 __all__ = ["main"]
 
@@ -158,42 +161,6 @@ def _cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def _wait_line(proc: subprocess.Popen[str], marker: str, timeout: float) -> str:
-    assert proc.stdout is not None
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        line = proc.stdout.readline()
-        if not line:
-            raise RuntimeError(f"process exited before printing {marker!r} (rc={proc.poll()})")
-        if marker in line:
-            return line
-    raise RuntimeError(f"no {marker!r} within {timeout} s")
-
-
-_HELD: list[Any] = []
-
-
-def _domain() -> None:
-    """A ROS domain of our own on localhost for both children: the first id in 10..100 whose
-    lock file (the test suite's scheme, test/conftest.py) no one holds, held until exit."""
-    import fcntl
-
-    if "ROS_DOMAIN_ID" not in os.environ:
-        lock_dir = Path(os.environ.get("TMPDIR", "/tmp"))
-        for domain in range(10, 101):
-            f = open(lock_dir / f"balance_estimation_ros_domain_{domain}.lock", "w")  # noqa: SIM115
-            try:
-                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                f.close()
-                continue
-            _HELD.append(f)
-            os.environ["ROS_DOMAIN_ID"] = str(domain)
-            break
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
-
-
 def _diag_counts(msgs: list[Any]) -> dict[str, int]:
     """Latest per-topic counts of the recorder's /diagnostics."""
     out: dict[str, int] = {}
@@ -223,8 +190,9 @@ def record(duration: float, out: Path) -> dict[str, Any]:
     node = rclpy.create_node("bench_record")
     diags: list[Any] = []
     node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
+    rec_out = _common.Drain(rec)  # read to the end: a chatty node never blocks on the pipe
     try:
-        _wait_line(rec, " up", 60)
+        rec_out.wait_for(" up", 60)
         cpu0 = _cpu_seconds(rec.pid)
         pub = subprocess.Popen(
             [sys.executable, __file__, "--publisher", str(duration)],
@@ -232,7 +200,8 @@ def record(duration: float, out: Path) -> dict[str, Any]:
             stderr=subprocess.STDOUT,
             text=True,
         )
-        result = json.loads(_wait_line(pub, "RESULT ", duration + 120).split("RESULT ", 1)[1])
+        line = _common.Drain(pub).wait_for("RESULT ", duration + 120)
+        result = json.loads(line.split("RESULT ", 1)[1])
         deadline = time.monotonic() + 15
         while time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.1)
@@ -241,7 +210,7 @@ def record(duration: float, out: Path) -> dict[str, Any]:
                 break
         cpu = _cpu_seconds(rec.pid) - cpu0
         rec.send_signal(2)
-        log, _ = rec.communicate(timeout=60)
+        rec.wait(timeout=60)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
@@ -254,7 +223,7 @@ def record(duration: float, out: Path) -> dict[str, Any]:
                     proc.kill()
                     proc.wait()
     if rec.returncode != 0:
-        raise RuntimeError(f"bag_recorder exited with {rec.returncode}:\n{log}")
+        raise RuntimeError(f"bag_recorder exited with {rec.returncode}:\n{rec_out.text()}")
     bag = next(out.iterdir())
     stamps: dict[str, list[int]] = {t: [] for t in TOPICS}
     reader = BagReader(bag)
@@ -285,7 +254,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.publisher is not None:
         publisher(args.publisher)
         return 0
-    _domain()
+    _common.ros_domain()
     duration = 5.0 if args.quick else 60.0
     print(
         f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs, "

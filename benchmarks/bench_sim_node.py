@@ -11,17 +11,20 @@ each against raw ``mujoco.mj_step`` on the same model, measured in the same run.
   arrival and counts /joint_states (raw, not deserialized). RTF = Δ sim time / Δ wall time
   over windows; also the round-trip latency of a service call (``/sim/step``, refused
   while running) to show the stepping loop leaves the executor free. Target ≥ 5× real time.
-  Run twice: with this process subscribed to /joint_states (reliable, as the estimator
+  Run three times: with this process subscribed to /joint_states (reliable, as the estimator
   is), with no reader of the state topics (DDS then skips delivery), and with a reader but
   Fast DDS's asynchronous publication mode (opt-in: it can drop samples in long bursts).
 
-Figures are medians over trials/windows; the load average is printed since the machine is
-shared. Usage: ``python benchmarks/bench_sim_node.py [--quick]``.
+Figures are medians over trials/windows (the in-process ones over the trials run before and
+after the node, pooled); the load average is printed since the machine is shared. The node
+runs on a ROS domain of its own (the test suite's lock scheme, ``_common.ros_domain``).
+Usage: ``python benchmarks/bench_sim_node.py [--quick]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import statistics
 import subprocess
@@ -31,8 +34,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+for _p in (ROOT, ROOT / "benchmarks"):
+    if str(_p) not in sys.path:
+        sys.path.insert(0, str(_p))
+_common = importlib.import_module("_common")  # benchmarks/_common.py (see its docstring)
 
 import mujoco  # noqa: E402
 
@@ -52,8 +57,8 @@ def _per_step(fn: Callable[[], None], steps: int) -> float:
     return (time.perf_counter() - t0) / steps
 
 
-def in_process(trials: int, steps: int) -> dict[str, float]:
-    """Median seconds per step of raw mj_step and of the lockstep API variants."""
+def in_process(trials: int, steps: int) -> dict[str, list[float]]:
+    """Seconds per step of raw mj_step and of the lockstep API variants, one per trial."""
     raw_sim = Simulation("biped")
     m, d = raw_sim.model, raw_sim.data
     sims = {"contacts": Simulation("biped"), "state": Simulation("biped")}
@@ -78,7 +83,7 @@ def in_process(trials: int, steps: int) -> dict[str, float]:
     for _ in range(trials):
         for k, fn in variants.items():
             out[k].append(_per_step(fn, steps))
-    return {k: statistics.median(v) for k, v in out.items()}
+    return out
 
 
 def node_rtf(
@@ -97,8 +102,7 @@ def node_rtf(
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
 
-    os.environ.setdefault("ROS_DOMAIN_ID", str(60 + os.getpid() % 30))
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    _common.ros_domain()  # before rclpy: the node process inherits it (no-op once set)
     exe = Path(sys.prefix) / "lib" / "balance_estimation" / "sim_bridge"
     cmd = [str(exe)] if exe.is_file() else [sys.executable, "-m", "sim_bridge.node"]
     proc = subprocess.Popen(
@@ -179,18 +183,27 @@ def main(argv: list[str] | None = None) -> int:
     trials, steps = (5, 500) if args.quick else (15, 2000)
     windows, window = (4, 1.0) if args.quick else (10, 2.0)
     dt = 1e-3
-    print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    domain = _common.ros_domain()
+    print(
+        f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores, "
+        f"ROS domain {domain}"
+    )
     before = in_process(trials, steps)
     rtfs, received, lat = node_rtf(windows, window)
     bare, _, _ = node_rtf(windows, window, subscribe_state=False)
     asyn, _, _ = node_rtf(windows, window, asynchronous=True)
     after = in_process(trials, steps)
-    raw = statistics.median([before["raw"], after["raw"]])
+    # in-process figures: median of the trials before and after the node runs, pooled
+    med = {k: statistics.median(before[k] + after[k]) for k in before}
+    raw = med["raw"]
     print(f"load average after: {os.getloadavg()[0]:.2f}")
+    print(
+        f"in-process rows: median of {2 * trials} trials ({trials} before, {trials} after the node)"
+    )
     print(f"{'variant':<28} {'us/step':>9} {'RTF':>8} {'vs raw':>7}")
     print(f"{'raw mj_step (floor)':<28} {raw * 1e6:9.2f} {dt / raw:8.1f} {1.0:7.2f}")
     for k in ("step+contacts", "step+state"):
-        t = statistics.median([before[k], after[k]])
+        t = med[k]
         print(f"{'api lockstep ' + k:<28} {t * 1e6:9.2f} {dt / t:8.1f} {raw / t:7.2f}")
     if rtfs:
         rtf = statistics.median(rtfs)
@@ -215,7 +228,7 @@ def main(argv: list[str] | None = None) -> int:
         f"service round trip while running: median {statistics.median(lat_ms):.1f} ms, "
         f"max {lat_ms[-1]:.1f} ms"
     )
-    ratio = raw / statistics.median([before["step+contacts"], after["step+contacts"]])
+    ratio = raw / med["step+contacts"]
     print(f"api step+contacts ratio {ratio:.2f} (target >= {TARGET_API_RATIO})")
     return 0
 

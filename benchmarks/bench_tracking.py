@@ -6,7 +6,8 @@ support), replayed into fresh trackers.
 Prints, as medians over trials, the time per `WholeBodyTracker.track` call for
 ``controller="ik"`` and ``controller="qp"``, the QP's own share, and the floor measured in the
 same run: ``pin.crba`` on the same states (the QP needs it and ``nonLinearEffects``, the
-centroidal map and the frame Jacobians once per tick). The control period is 5 ms, so a tick
+centroidal map and the frame Jacobians once per tick). Each variant first makes one untimed
+warm-up pass over the ticks (a tracker of its own). The control period is 5 ms, so a tick
 must stay well below it.
 
     .venv/bin/python benchmarks/bench_tracking.py [--trials 5]
@@ -15,6 +16,7 @@ must stay well below it.
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import statistics
 import sys
@@ -24,14 +26,16 @@ from pathlib import Path
 import pinocchio as pin
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+for _p in (ROOT, ROOT / "benchmarks"):
+    if str(_p) not in sys.path:
+        sys.path.insert(0, str(_p))
+_common = importlib.import_module("_common")  # benchmarks/_common.py (see its docstring)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the figures; returns 0."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--trials", type=int, default=5)
+    ap.add_argument("--trials", type=_common.positive_int, default=5)
     a = ap.parse_args(argv)
 
     from balance_estimators.control import momentum_qp
@@ -57,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
         tracking.WholeBodyTracker.track = track  # type: ignore[method-assign]
     WholeBodyTracker = tracking.WholeBodyTracker
     print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
-    print(f"{len(rows)} ticks of a push recovery, {a.trials} trials, medians")
+    print(f"{len(rows)} ticks of a push recovery, {a.trials} trials after a warm-up pass, medians")
 
     def per_tick(controller: str) -> tuple[float, float]:
         tracker = WholeBodyTracker(robot, *geometry, controller=controller)
@@ -89,6 +93,9 @@ def main(argv: list[str] | None = None) -> int:
             pin.crba(robot.model, data, q)
         return (time.perf_counter() - t0) / len(rows)
 
+    for controller in ("ik", "qp"):  # warm-up passes (first calls, caches), not timed
+        per_tick(controller)
+    crba()
     ik = statistics.median(per_tick("ik")[0] for _ in range(a.trials))
     qp_runs = [per_tick("qp") for _ in range(a.trials)]
     qp_total = statistics.median(r[0] for r in qp_runs)
