@@ -27,7 +27,10 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
+import sys
 import time
+from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -77,6 +80,51 @@ def _label(gain: str, obj: Objective) -> str:
     return f"{gain}:{obj.key}"
 
 
+def _int_at_least(low: int) -> Callable[[str], int]:
+    """argparse type: an integer >= ``low``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {text!r}")
+        return value
+
+    parse.__name__ = f"integer >= {low}"
+    return parse
+
+
+def _write_atomic(path: Path, write: Callable[[Any], None]) -> None:
+    """Write ``path`` through a temporary file and a rename: a reader (or an interrupted
+    run) sees the previous complete file or the new one, never half of one."""
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("w", newline="") as fh:
+        write(fh)
+    os.replace(tmp, path)
+
+
+def _write_parameters(
+    out: Path, meta: dict[str, Any], runs: list[dict[str, Any]], failed: list[dict[str, Any]]
+) -> None:
+    """parameters.json / parameters.csv of the optimizations finished so far (rewritten after
+    each one); ``failed`` (label, error) goes into parameters.json only when not empty."""
+    doc: dict[str, Any] = {"study": meta, "runs": runs}
+    if failed:
+        doc["failed"] = failed
+    _write_atomic(out / "parameters.json", lambda fh: fh.write(json.dumps(doc, indent=2)))
+
+    def write_csv(fh: Any) -> None:
+        w = csv.writer(fh)
+        w.writerow(["label", "objective", *FAMILY.parameter_names])
+        for r in runs:
+            w.writerow([r["label"], f"{r['objective']:.6g}",
+                        *(f"{v:.4f}" for v in r["parameters"].values())])  # fmt: skip
+
+    _write_atomic(out / "parameters.csv", write_csv)
+
+
 def _executor(args: argparse.Namespace) -> tuple[Executor, Any]:
     if args.dask:
         from distributed import Client, LocalCluster
@@ -92,39 +140,54 @@ def _executor(args: argparse.Namespace) -> tuple[Executor, Any]:
     return ProcessPoolExecutor(max_workers=args.workers), None
 
 
-def main() -> None:
-    """Run the study."""
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the study; 0, or 1 when an optimization failed (130 when interrupted). The
+    finished optimizations are in parameters.json / .csv either way (written after each)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="small budget")
     parser.add_argument("--out", default="out/gain_study_3d5link", help="output directory")
-    parser.add_argument("--workers", type=int, default=2, help="processes (0: inline)")
+    parser.add_argument("--workers", type=_int_at_least(0), default=2,
+                        help="processes (0: inline)")  # fmt: skip
     parser.add_argument("--dask", help='"local" or a scheduler address')
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--poses", type=int, default=None, help="number of LHS key poses")
-    parser.add_argument("--generations", type=int, default=None)
-    parser.add_argument("--population", type=int, default=None)
+    parser.add_argument("--seed", type=_int_at_least(0), default=0)
+    parser.add_argument("--poses", type=_int_at_least(1), default=None,
+                        help="number of LHS key poses")  # fmt: skip
+    parser.add_argument("--generations", type=_int_at_least(1), default=None)
+    parser.add_argument("--population", type=_int_at_least(5), default=None,
+                        help="DE candidates per generation (at least 5)")  # fmt: skip
     parser.add_argument("--no-polish", action="store_true", help="skip the L-BFGS-B polish")
     parser.add_argument("--no-corner-seeding", action="store_true",
                         help="do not seed DE with the best bound corners")  # fmt: skip
-    args = parser.parse_args()
-    n_poses = args.poses or (128 if args.quick else 512)
-    generations = args.generations or (15 if args.quick else 150)
-    population = args.population or (20 if args.quick else 50)
+    args = parser.parse_args(argv)
+    n_poses = args.poses if args.poses is not None else (128 if args.quick else 512)
+    generations = args.generations if args.generations is not None else (15 if args.quick else 150)
+    population = args.population if args.population is not None else (20 if args.quick else 50)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     poses = FAMILY.key_poses("lhs", n_poses, seed=args.seed)
+    meta = {"family": FAMILY.name, "key_poses": n_poses, "generations": generations,
+            "population": population, "seed": args.seed}  # fmt: skip
 
     executor, client = _executor(args)
     runs: list[dict[str, Any]] = []
+    failed: list[dict[str, Any]] = []
+    combos = [(g, o) for g in GAINS for o in OBJECTIVES]
+    interrupted = False
     try:
-        combos = [(g, o) for g in GAINS for o in OBJECTIVES]
         for gain, obj in tqdm(combos, desc="3D 5-link study", unit="opt"):
             t0 = time.perf_counter()
-            res = optimize(FAMILY, None, poses, f"{gain}:{obj.directions}", obj.norm,
-                           GainWeights(obj.output, obj.input), "mean", "differential_evolution",
-                           args.seed, generations, population, executor,
-                           polish=not args.no_polish,
-                           corner_seeding=not args.no_corner_seeding)  # fmt: skip
+            try:
+                res = optimize(FAMILY, None, poses, f"{gain}:{obj.directions}", obj.norm,
+                               GainWeights(obj.output, obj.input), "mean",
+                               "differential_evolution", args.seed, generations, population,
+                               executor, polish=not args.no_polish,
+                               corner_seeding=not args.no_corner_seeding)  # fmt: skip
+            except Exception as exc:  # reported, the study goes on
+                error = f"{type(exc).__name__}: {exc}"
+                failed.append({"label": _label(gain, obj), "error": error})
+                tqdm.write(f"{_label(gain, obj)} failed: {error}", file=sys.stderr)
+                _write_parameters(out, meta, runs, failed)
+                continue
             runs.append({
                 "label": _label(gain, obj),
                 "gain": f"{gain}:{obj.directions}",
@@ -139,21 +202,30 @@ def main() -> None:
                 "seconds": round(time.perf_counter() - t0, 2),
                 "message": res.message,
             })  # fmt: skip
+            _write_parameters(out, meta, runs, failed)
+    except KeyboardInterrupt:
+        interrupted = True
     finally:
         executor.shutdown(wait=True)
         if client is not None:
             client.close()
+    if interrupted:
+        print(f"interrupted: {len(runs)} of {len(combos)} optimized designs written to "
+              f"{out / 'parameters.json'}", file=sys.stderr)  # fmt: skip
+        return 130
+    if runs:
+        _cross_table_and_figures(out, poses, runs)
+    if failed:
+        print(f"{len(failed)} of {len(combos)} optimizations failed "
+              f"({', '.join(f['label'] for f in failed)}); the other {len(runs)} are in "
+              f"{out / 'parameters.json'}", file=sys.stderr)  # fmt: skip
+        return 1
+    return 0
 
-    meta = {"family": FAMILY.name, "key_poses": n_poses, "generations": generations,
-            "population": population, "seed": args.seed}  # fmt: skip
-    (out / "parameters.json").write_text(json.dumps({"study": meta, "runs": runs}, indent=2))
-    with (out / "parameters.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["label", "objective", *FAMILY.parameter_names])
-        for r in runs:
-            w.writerow([r["label"], f"{r['objective']:.6g}",
-                        *(f"{v:.4f}" for v in r["parameters"].values())])  # fmt: skip
 
+def _cross_table_and_figures(out: Path, poses: np.ndarray, runs: list[dict[str, Any]]) -> None:
+    """cross_objectives*.csv over the optimized designs; the ellipses and diagrams of the
+    gains whose 2-xy design was optimized."""
     # every objective at every optimized parameter set
     objectives = {
         _label(g, o): make_objective(
@@ -174,15 +246,17 @@ def main() -> None:
                 w.writerow([label, *(f"{v:.5g}" for v in row)])
 
     step = FAMILY.step_poses(9)
-    for gain in GAINS:
+    drawn = [g for g in GAINS if f"{g}:2-xy" in designs]
+    for gain in drawn:
         x = designs[f"{gain}:2-xy"]
         plot_gain_ellipses(FAMILY, x, step, out / f"ellipses_{gain}.png",
                            title=f"design optimized for ‖{gain}:xy‖₂ (one step)")  # fmt: skip
-    plot_mechanisms(FAMILY, [designs[f"{g}:2-xy"] for g in GAINS], [f"{g}:2-xy" for g in GAINS],
-                    out / "diagrams.png")  # fmt: skip
+    if drawn:
+        plot_mechanisms(FAMILY, [designs[f"{g}:2-xy"] for g in drawn],
+                        [f"{g}:2-xy" for g in drawn], out / "diagrams.png")  # fmt: skip
     print(f"wrote {len(runs)} optimized designs and a {table.shape[0]}x{table.shape[1]} "
           f"objective table to {out}")  # fmt: skip
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -302,15 +302,40 @@ def main(argv: Sequence[str] | None = None) -> int:
         for s in SCENARIOS:
             print(f"{s.name}: {s.description}")
         return 0
-    chosen = [s for s in SCENARIOS if not args.only or s.name in args.only]
     if args.only and (unknown := set(args.only) - {s.name for s in SCENARIOS}):
-        print(f"unknown scenarios {sorted(unknown)}; known: {[s.name for s in SCENARIOS]}")
-        return 2
+        parser.error(f"unknown scenarios {sorted(unknown)}; known: {[s.name for s in SCENARIOS]}")
+    chosen = [s for s in SCENARIOS if not args.only or s.name in args.only]
+    # Every target is checked before anything is recorded (record() checks again).
+    blocked = [
+        f"{path} exists; use --force to regenerate it"
+        if not args.force
+        else f"{path} exists but is not a bag; not deleting it"
+        for path in (args.out / s.name for s in chosen)
+        if path.exists() and (not args.force or not (path / "metadata.yaml").exists())
+    ]
+    if blocked:
+        parser.error("; ".join(blocked))
     args.out.mkdir(parents=True, exist_ok=True)
+    failed: list[str] = []
     for scenario in chosen:
-        path = record(scenario, args.out, force=args.force)
+        try:
+            path = record(scenario, args.out, force=args.force)
+        except Exception as exc:  # reported; the other scenarios go on
+            failed.append(scenario.name)
+            partial = args.out / scenario.name
+            if partial.exists():  # absent or removed (--force) before: this run's half bag
+                shutil.rmtree(partial)
+            print(f"{scenario.name}: error: {type(exc).__name__}: {exc}", file=sys.stderr)
+            continue
         size = sum(f.stat().st_size for f in path.iterdir())
         print(f"{path}: {size / 1e6:.2f} MB")
+    if failed:
+        print(
+            f"{len(failed)} of {len(chosen)} scenarios failed ({', '.join(failed)}); "
+            f"the other {len(chosen) - len(failed)} were recorded",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 

@@ -20,6 +20,11 @@ wall time, ticks per wall second, the gait states entered, steps taken, the pelv
 range and horizontal travel, whether the robot stayed up, and how often the loop had to be
 re-kicked (a stall: no state for ``--stall-timeout`` wall seconds).
 
+A run that fails — a node that does not come up or exits mid-run, ``--max-stalls`` stalls in
+a row, no loop — still prints its summary line: what was reached (simulated time, ticks,
+states, ...), ``error``, each node's exit code and last output lines (``node_output``); the
+exit code is then 1.
+
 Usage::
 
     .venv/bin/python scripts/ros_closed_loop.py --duration 3 --push 1.0 40 0
@@ -34,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import subprocess
 import sys
 import threading
@@ -44,6 +50,8 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 STEPS_PER_TICK = 5
+OUTPUT_LINES = 30
+"""Last output lines of each node in the summary of a failed run."""
 NODES: dict[str, tuple[str, list[str]]] = {
     "estimator_node": (
         "balance_estimators.nodes.estimator_node",
@@ -57,6 +65,10 @@ NODES: dict[str, tuple[str, list[str]]] = {
         [f"lockstep_steps_per_command:={STEPS_PER_TICK}", f"publish_every:={STEPS_PER_TICK}"],
     ),
 }
+
+
+class NodeDiedError(RuntimeError):
+    """A node process exited while the loop needed it."""
 
 
 class NodeProcess:
@@ -102,6 +114,7 @@ def run(
     stall_timeout: float = 10.0,
     pacing: str = "lockstep",
     cmd_vel: Sequence[tuple[float, float, float, float]] = (),
+    max_stalls: int = 5,
 ) -> dict[str, Any]:
     """Start the graph, run the loop for ``duration`` simulated seconds; the summary dict.
 
@@ -114,6 +127,13 @@ def run(
     ``cmd_vel``: (time [s], linear x, linear y [m/s], angular z [rad/s]) published on
     ``/cmd_vel`` when the time is reached (at time ≤ 0: before the loop starts). Over DDS a
     later command takes effect at the tick it arrives, not on the step grid.
+    ``max_stalls``: stalls in a row (lockstep: no state for ``stall_timeout`` wall seconds
+    after a re-kick) after which the run gives up.
+
+    A run that fails (a node dead at start-up or mid-run, the graph or the loop not starting,
+    ``max_stalls`` reached, an interrupt) does not raise: the summary then holds ``error``,
+    what was reached (``sim_time``, ``ticks``, ``commands``, ``states``, ...), and each node's
+    last output lines (``node_output``), next to ``exit_codes`` and ``tracebacks``.
     """
     import tempfile
 
@@ -206,7 +226,16 @@ def run(
         msg.linear.x, msg.linear.y, msg.angular.z = float(vx), float(vy), float(wz)
         return msg
 
+    def check_nodes() -> None:
+        """NodeDiedError when a node process has exited (every spin: the loop never waits on a
+        dead node)."""
+        for p in procs:
+            if (code := p.proc.poll()) is not None:
+                at = f" at sim time {(odom[-1][0] - sim_t0) * 1e-9:.3f} s" if odom else ""
+                raise NodeDiedError(f"{p.name} exited with code {code}{at}")
+
     def spin(t: float = 0.01) -> None:
+        check_nodes()
         rclpy.spin_once(node, timeout_sec=t)
 
     def call(client: Any, request: Any, timeout: float = 30.0) -> Any:
@@ -217,6 +246,8 @@ def run(
         return future.result() if future.done() else None
 
     summary: dict[str, Any] = {}
+    sim_t0 = 0
+    kicks = stalls = 0
     try:
         t_start = time.monotonic()
         for name, (module, params) in NODES.items():
@@ -259,7 +290,6 @@ def run(
         t0 = time.monotonic()
         sim_t0 = odom[-1][0] if odom else 0
         i0 = len(odom) - 1 if odom else 0
-        kicks = 0
         while lockstep and commands[0] == 0:
             # The first state can miss a node whose discovery of the sim is not complete (then
             # no command comes back): kick again. Later states are reliable. The first kicks
@@ -272,7 +302,7 @@ def run(
             deadline = time.monotonic() + 3.0
             while commands[0] == 0 and time.monotonic() < deadline:
                 spin()
-        stalls, last_n, last_t = 0, 0, time.monotonic()
+        last_n, last_t, in_a_row = 0, time.monotonic(), 0
         todo = [] if lockstep else sorted(pushes)
         applied: list[dict[str, Any]] = []
         # realtime/fast: the sim ran while the graph came up; times count from here
@@ -280,9 +310,15 @@ def run(
         while not odom or odom[-1][0] < end_ns:
             spin()
             if len(odom) != last_n:
-                last_n, last_t = len(odom), time.monotonic()
+                last_n, last_t, in_a_row = len(odom), time.monotonic(), 0
             elif lockstep and time.monotonic() - last_t > stall_timeout:
+                if in_a_row == max_stalls:
+                    raise RuntimeError(
+                        f"the loop stalled: no state for {stall_timeout:g} s after each of "
+                        f"{max_stalls} re-kicks"
+                    )
                 stalls += 1
+                in_a_row += 1
                 last_t = time.monotonic()
                 call(step, StepSim.Request(steps=STEPS_PER_TICK))
             if commands_todo and odom and odom[-1][0] >= sim_t0 + round(commands_todo[0][0] * 1e9):
@@ -338,6 +374,24 @@ def run(
             "kicks": kicks,
             "stalls": stalls,
         }
+    except (Exception, KeyboardInterrupt) as exc:
+        # what was reached, for the report of the failed run
+        reached = [z for t, z in odom if t >= sim_t0]
+        summary = {
+            "error": f"{type(exc).__name__}: {exc}",
+            "sim_time": (odom[-1][0] - sim_t0) * 1e-9 if odom else None,
+            "ticks": len(reached),
+            "pacing": pacing,
+            "commands": commands[0],
+            "states": states,
+            "steps_taken": steps_taken[0],
+            "pelvis_height": (
+                {"start": reached[0], "min": min(reached), "end": reached[-1]} if reached else None
+            ),
+            "published_pushes": published_pushes,
+            "kicks": kicks,
+            "stalls": stalls,
+        }
     finally:
         script_dir.cleanup()
         node.destroy_node()
@@ -345,7 +399,31 @@ def run(
         codes = {p.name: p.stop() for p in procs}
         summary["exit_codes"] = codes
         summary["tracebacks"] = [p.name for p in procs if any("Traceback" in x for x in p.lines)]
+        if "error" in summary:
+            summary["node_output"] = {p.name: p.lines[-OUTPUT_LINES:] for p in procs}
     return summary
+
+
+def _positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return value
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -368,7 +446,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="publish /cmd_vel at this sim time [s]: linear x, y [m/s], angular z [rad/s] "
         "(heading frame; repeatable; time 0 = from the first tick)",
     )
-    ap.add_argument("--stall-timeout", type=float, default=10.0, help="wall s without a state")
+    ap.add_argument(
+        "--stall-timeout", type=_positive_float, default=10.0, help="wall s without a state"
+    )
+    ap.add_argument(
+        "--max-stalls",
+        type=_positive_int,
+        default=5,
+        help="stalls in a row after which the run fails (lockstep)",
+    )
     ap.add_argument(
         "--pacing",
         choices=("lockstep", "realtime", "fast"),
@@ -379,9 +465,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     pushes = [tuple(p) for p in (a.push or [])]
     commands = [(t, vx, vy, wz) for t, vx, vy, wz in (a.cmd_vel or [])]
     summary = run(
-        a.duration, pushes, stall_timeout=a.stall_timeout, pacing=a.pacing, cmd_vel=commands
+        a.duration,
+        pushes,
+        stall_timeout=a.stall_timeout,
+        pacing=a.pacing,
+        cmd_vel=commands,
+        max_stalls=a.max_stalls,
     )
-    print(json.dumps(summary))
+    print(json.dumps(summary), flush=True)
+    if "error" in summary:
+        print(f"ros_closed_loop: the run failed: {summary['error']}", file=sys.stderr)
+        return 1
     return 0 if summary.get("survived") else 1
 
 

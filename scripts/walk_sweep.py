@@ -16,13 +16,60 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import sys
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from typing import Any
 
 START = 0.5  # s, walking command starts
+
+
+def _speeds(text: str) -> list[float]:
+    """argparse type of --speeds: comma-separated finite speeds [m/s]."""
+    try:
+        speeds = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated numbers, got {text!r}"
+        ) from None
+    if not all(math.isfinite(v) for v in speeds):
+        raise argparse.ArgumentTypeError(f"expected finite speeds, got {text!r}")
+    return speeds
+
+
+def _positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return value
+
+
+def _json_object(text: str) -> dict[str, Any]:
+    """argparse type of the parameter overrides: a JSON object."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"invalid JSON ({exc}): {text!r}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"expected a JSON object, got {text!r}")
+    return value
 
 
 def walk(
@@ -63,14 +110,21 @@ def main(argv: list[str] | None = None) -> int:
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
-        "--speeds", default="", help="comma-separated speeds [m/s] (default 19 from 0.08 to 0.30)"
+        "--speeds",
+        type=_speeds,
+        default=None,
+        help="comma-separated speeds [m/s] (default 19 from 0.08 to 0.30)",
     )
-    ap.add_argument("--duration", type=float, default=10.0, help="simulated time per run [s]")
-    ap.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1))
-    ap.add_argument("--gait", default="{}", help="GaitParameters overrides as JSON")
-    ap.add_argument("--ik", default="{}", help="IkParameters overrides as JSON")
+    ap.add_argument(
+        "--duration", type=_positive_float, default=10.0, help="simulated time per run [s]"
+    )
+    ap.add_argument("--workers", type=_positive_int, default=max(1, os.cpu_count() or 1))
+    ap.add_argument(
+        "--gait", type=_json_object, default={}, help="GaitParameters overrides as JSON"
+    )
+    ap.add_argument("--ik", type=_json_object, default={}, help="IkParameters overrides as JSON")
     ap.add_argument("--controller", choices=("ik", "qp"), default="qp", help="whole-body tracking")
-    ap.add_argument("--qp", default="{}", help="QpParameters overrides as JSON")
+    ap.add_argument("--qp", type=_json_object, default={}, help="QpParameters overrides as JSON")
     ap.add_argument(
         "--swing-leg",
         choices=SWING_LEG_MODELS,
@@ -86,37 +140,57 @@ def main(argv: list[str] | None = None) -> int:
         "'' = --swing-leg)",
     )
     a = ap.parse_args(argv)
-    if a.speeds:
-        speeds = [float(v) for v in a.speeds.split(",")]
+    if a.speeds is not None:
+        speeds = a.speeds
     else:
         speeds = [round(0.08 + i * (0.30 - 0.08) / 18, 4) for i in range(19)]
-    gait, ik, qp = json.loads(a.gait), json.loads(a.ik), json.loads(a.qp)
-    n = len(speeds)
+    gait, ik, qp = a.gait, a.ik, a.qp
+    # One future per speed: a run that raises (or a worker that dies) costs that speed only.
+    rows: list[dict[str, Any] | BaseException] = []
     with ProcessPoolExecutor(max_workers=a.workers) as pool:
-        rows = list(
-            pool.map(
+        futures: list[Future[dict[str, Any]]] = [
+            pool.submit(
                 walk,
-                speeds,
-                [a.duration] * n,
-                [gait] * n,
-                [ik] * n,
-                [a.controller] * n,
-                [qp] * n,
-                [a.swing_leg] * n,
-                [a.walking_swing_leg] * n,
+                speed,
+                a.duration,
+                gait,
+                ik,
+                a.controller,
+                qp,
+                a.swing_leg,
+                a.walking_swing_leg,
             )
-        )
+            for speed in speeds
+        ]
+        for future in futures:
+            try:
+                rows.append(future.result())
+            except Exception as exc:  # reported per speed below
+                rows.append(exc)
     times = []
     print(f"{'speed m/s':>9}  {'fell at s':>9}  {'steps':>5}  {'distance m':>10}")
-    for r in rows:
+    failed: list[float] = []
+    for speed, r in zip(speeds, rows, strict=True):
+        if isinstance(r, BaseException):
+            failed.append(speed)
+            print(f"{speed:9.3f}  error: {type(r).__name__}: {r}")
+            continue
         t = a.duration if r["fell_at"] is None else float(r["fell_at"])
         times.append(t)
         fell = "up" if r["fell_at"] is None else f"{r['fell_at']:.2f}"
         print(f"{r['speed']:9.3f}  {fell:>9}  {r['steps']:5d}  {r['distance']:10.2f}")
-    up = sum(r["fell_at"] is None for r in rows)
-    print(
-        f"mean time to fall {statistics.mean(times):.2f} s over {len(rows)} speeds ({up} walked the full {a.duration:g} s)"
-    )
+    done = [r for r in rows if not isinstance(r, BaseException)]
+    up = sum(r["fell_at"] is None for r in done)
+    if times:
+        print(
+            f"mean time to fall {statistics.mean(times):.2f} s over {len(done)} speeds ({up} walked the full {a.duration:g} s)"
+        )
+    if failed:
+        print(
+            f"{len(failed)} of {len(speeds)} runs failed (speeds {', '.join(f'{v:g}' for v in failed)})",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 

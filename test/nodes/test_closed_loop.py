@@ -5,6 +5,8 @@ exactly as the in-process lockstep runner does."""
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -122,3 +124,113 @@ def test_walking_sideways_then_turning_on_the_spot_over_ros() -> None:
     assert int(gait["steps_taken"]) == s["steps_taken"] >= 6
     assert int(gait["turn_steps"]) >= 1 and ref.turn_steps >= 1
     assert float(gait["heading_rad"]) > 0.2
+
+
+_DRIVER = f"""
+import os, signal, sys
+sys.path.insert(0, {str(SCRIPT.parent)!r})
+import rclpy.node
+import ros_closed_loop as r
+procs = []
+_init = r.NodeProcess.__init__
+def _record(self, *a, **k):
+    _init(self, *a, **k)
+    procs.append(self)
+r.NodeProcess.__init__ = _record
+def on_command(n, act):
+    # wrap the driver's /joint_commands callback: act(sim_bridge) at the n-th command
+    create = rclpy.node.Node.create_subscription
+    def create_subscription(self, msg_type, topic, callback, *a, **k):
+        if topic == "/joint_commands":
+            seen = [0]
+            def counted(msg, callback=callback):
+                seen[0] += 1
+                if seen[0] == n:
+                    act(next(p for p in procs if p.name == "sim_bridge"))
+                callback(msg)
+            return create(self, msg_type, topic, counted, *a, **k)
+        return create(self, msg_type, topic, callback, *a, **k)
+    rclpy.node.Node.create_subscription = create_subscription
+"""
+
+
+def _run_driver(code: str, *args: str, timeout: float = 240) -> tuple[dict[str, Any], int, str]:
+    """Run main(args) of the driver in a subprocess after `code` (on top of _DRIVER); its
+    JSON summary, exit code and stderr."""
+    proc = subprocess.Popen(
+        [sys.executable, "-c", f"{_DRIVER}\n{code}\nsys.exit(r.main({list(args)!r}))"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+        start_new_session=True,  # a driver that hangs is killed with its nodes
+    )
+    try:
+        stdout, stderr = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        stdout, stderr = proc.communicate()
+        pytest.fail(f"the driver did not end in {timeout:g} s:\n{stdout[-3000:]}\n{stderr[-3000:]}")
+    lines = [x for x in stdout.splitlines() if x.startswith("{")]
+    assert lines, f"no summary (rc={proc.returncode}):\n{stdout[-3000:]}\n{stderr[-3000:]}"
+    return json.loads(lines[-1]), proc.returncode, stderr
+
+
+def test_a_node_dead_at_start_up_is_reported_with_its_output() -> None:
+    """A node that cannot start (its module does not exist): the driver still prints its
+    summary — the error, every node's exit code and the dead node's last output lines —
+    and exits 1 (it used to raise and print nothing)."""
+    s, returncode, stderr = _run_driver(
+        'r.NODES["gait_node"] = ("balance_estimators.nodes.no_such_gait_node", [])',
+        "--duration",
+        "0.1",
+    )
+    assert returncode == 1
+    assert "gait_node" in s["error"] and "gait_node" in stderr
+    assert s["exit_codes"]["gait_node"] == 1
+    assert any("No module named" in line for line in s["node_output"]["gait_node"])
+    assert "Traceback" not in stderr
+
+
+def test_a_node_dying_mid_run_ends_the_run_with_a_report() -> None:
+    """The sim bridge is killed at the driver's 100th /joint_commands (0.5 s of a 30 s run,
+    through a wrapped subscription callback): the driver notices the dead process, stops the
+    others and exits 1 with a summary naming sim_bridge and what was reached (it used to
+    re-kick the dead sim forever)."""
+    s, returncode, _ = _run_driver(
+        "on_command(100, lambda sim: sim.proc.kill())",
+        "--duration",
+        "30",
+        "--stall-timeout",
+        "2",
+    )
+    assert returncode == 1
+    assert "sim_bridge exited with code -9" in s["error"], s["error"]
+    assert s["exit_codes"]["sim_bridge"] == -9
+    assert s["commands"] >= 100 and 0.45 < s["sim_time"] < 29
+    assert set(s["node_output"]) == {"estimator_node", "gait_node", "tracking_node", "sim_bridge"}
+
+
+def test_a_stalled_loop_gives_up_after_max_stalls() -> None:
+    """The sim bridge is stopped (SIGSTOP, alive but silent) at the 100th command: after
+    --max-stalls 1 re-kick (answered by nobody: the kick waits its 30 s) the run fails with
+    an error saying so and exits 1 (it used to re-kick forever). The sim is continued
+    (SIGCONT) before the driver stops it."""
+    s, returncode, _ = _run_driver(
+        "on_command(100, lambda sim: os.kill(sim.proc.pid, signal.SIGSTOP))\n"
+        "_stop = r.NodeProcess.stop\n"
+        "def stop(self):\n"
+        "    if self.proc.poll() is None:\n"
+        "        os.kill(self.proc.pid, signal.SIGCONT)\n"
+        "    return _stop(self)\n"
+        "r.NodeProcess.stop = stop",
+        "--duration",
+        "30",
+        "--stall-timeout",
+        "1",
+        "--max-stalls",
+        "1",
+    )
+    assert returncode == 1
+    assert "stalled" in s["error"], s["error"]
+    assert s["stalls"] == 1 and s["commands"] >= 100
