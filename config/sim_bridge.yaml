@@ -13,7 +13,7 @@ sim_bridge:
     push_script: ""             # YAML file with a list of {time, body, force, point, duration}
     # ROS node only (sim_bridge.node): publication, lockstep and loop settings
     publish_every: 1            # sensor topics + /clock every N physics steps (1 = 1 kHz)
-    lockstep_steps_per_command: 0  # lockstep: steps per /joint_commands message (0 = only /sim/step)
+    lockstep_steps_per_command: 0  # lockstep: steps per /joint_commands message (0 = only /sim/step; <= max_step_request)
     max_step_request: 10000     # most steps one /sim/step request may take (10 s at 1 kHz)
     sensor_qos_depth: 50        # KEEP_LAST depth of the reliable sensor topics and /joint_commands
     loop_period: 0.002          # stepping timer period (realtime) / wall time per batch (fast), s

@@ -10,12 +10,15 @@ A thin adapter (STYLE.md §1): messages in → ``Simulation`` calls → messages
 * ``keyframe``: what ``/sim/reset`` returns to (checked against the model's keyframes).
 * ``publish_every``: sensor topics and ``/clock`` every N physics steps (1 = every step).
 * ``lockstep_steps_per_command``: in lockstep, physics steps taken per received
-  ``/joint_commands`` message (0 = commands never advance time).
+  ``/joint_commands`` message (0 = commands never advance time; at most
+  ``max_step_request``, checked at start-up and on every change).
 * ``max_step_request``: the most steps one ``/sim/step`` request may ask for (read-only;
   10 000 = 10 s of sim time at 1 kHz).
 * ``sensor_qos_depth``, ``loop_period``, ``status_period`` (read-only).
 
-Published (all stamps are simulation time, ``step_count · timestep`` to the ns):
+Published (all stamps are simulation time, ``round(step_count · timestep · 1e9)`` ns,
+:meth:`Simulation.time_ns`; ``/sim/status`` ``sim_time`` and the StepSim response's
+``sim_time`` are the same ``step_count · timestep`` in s):
 
 * ``/joint_states`` sensor_msgs/JointState: name, position (rad), velocity (rad/s), effort
   (servo torque of the last step, N·m), model joint order; ``header.frame_id`` empty.
@@ -55,12 +58,25 @@ Subscribed: ``/joint_commands`` sensor_msgs/JointState (reliable, depth
 ``sensor_qos_depth``): ``name`` + ``position`` targets (rad), optional ``velocity``
 (rad/s) and ``effort`` feed-forward (N·m) arrays, empty = none; empty ``name`` with one
 position per joint = model order. Joints not named keep their targets. Unknown or repeated
-names, wrong lengths, NaN/inf: the message is dropped (previous command held), counted on
-``/diagnostics`` by reason, and logged (throttled).
+names, wrong lengths, NaN/inf, absurd magnitudes (|position| > 1e4 rad, |velocity| > 1e3
+rad/s, |effort| > 1e6 N·m: ``command_too_large``): the message is dropped (previous command
+held), counted on ``/diagnostics`` by reason, and logged (throttled). An accepted command
+is bounded before it reaches the servos: position targets of limited joints are clipped to
+the joint range and efforts to the actuator force range (``Simulation.set_command(...,
+clip_efforts=True)``); each such message counts ``command_clamped`` (and ``ok_commands``)
+and is logged (throttled) with the joints and values clipped.
+
+Instability: if MuJoCo flags a NaN/Inf/huge value during the steps (``SimError`` from
+``Simulation.step``, e.g. a very hard push on a light body), the node counts
+``sim_unstable`` on ``/diagnostics``, logs it, and resets to the ``keyframe`` parameter as
+``/sim/reset`` does (the end sample of an acting push is published first, stamped at the
+failure's step); the remaining steps of that batch are dropped and a ``/sim/step`` request
+answers success false with the reason.
 
 Services: ``/sim/apply_push`` balance_msgs/ApplyPush (starts at the current step; rejected
-with the reason when the body is unknown, the force/point is not finite or absurd, or the
-duration is not in (0, 10] s); ``/sim/reset`` std_srvs/Trigger (to the ``keyframe``
+with the reason when the body is unknown, the force is not finite or above 10 kN, the point
+is not finite or more than 1 m from the body origin, or the duration is not in (0, 10] s or
+shorter than half a timestep); ``/sim/reset`` std_srvs/Trigger (to the ``keyframe``
 parameter; time 0; API pushes forgotten, those acting end on /sim/push; push script
 rescheduled); ``/sim/pause`` std_srvs/SetBool; ``/sim/step`` balance_msgs/StepSim (N steps
 while paused or in lockstep, 0 = publish the current state again; the response carries
@@ -72,13 +88,15 @@ The limit counts steps, not sim seconds, because the blocked wall time is per st
 
 Modes. *realtime*: a steady-clock timer every ``loop_period`` steps the simulation up to
 ``real_time_factor`` × elapsed wall time (a backlog over 0.1 s sim time is dropped and
-reported as lag). *fast*: each timer callback steps for ``loop_period`` of wall time, then
-returns to the executor. *lockstep*: time advances only on ``/sim/step`` or, with
+reported as lag). The schedule starts at the first timer callback after start-up, a
+resume, a reset or a parameter change, so start-up time is never a backlog. *fast*: each
+timer callback steps for ``loop_period`` of wall time, then returns to the executor.
+*lockstep*: time advances only on ``/sim/step`` or, with
 ``lockstep_steps_per_command`` = N > 0, by N steps after each ``/joint_commands`` message
 (accepted or rejected: a controller waiting for the next state never stalls; a rejected one
 leaves the previous command in force). Everything runs in the executor's one thread, in the
 order messages and requests arrive, so the trajectory is exactly the in-process
-``set_command``/``apply_push``/``step`` sequence: the same inputs in the same order give
+``set_command(..., clip_efforts=True)``/``apply_push``/``step`` sequence: the same inputs in the same order give
 bit-identical states (the tests compare the published float64s with ``==``). Clients that
 need determinism across topics and services wait for each effect (the next state or the
 service response) before sending the next input.
@@ -137,6 +155,7 @@ try:  # everything a set-up venv has; without it main() prints how to set up (no
     from sim_bridge.config import parse_parameters
     from sim_bridge.contacts import Contacts
     from sim_bridge.pushes import MAX_PUSH_DURATION, MAX_PUSH_FORCE, MAX_PUSH_OFFSET
+    from sim_bridge.servo import MAX_EFFORT, MAX_POSITION_TARGET, MAX_VELOCITY_TARGET
     from sim_bridge.sim import Pacing, Simulation
 except ImportError:  # pragma: no cover - main() prints the set-up instructions instead
     Node = object  # type: ignore[misc,assignment]
@@ -470,7 +489,7 @@ class StateEncoder:
         nf = len(contacts.feet)
         self._flags = [self._contacts.after_string(f.name) for f in contacts.feet]
         self._feet = [self._contacts.doubles(f"feet[{k}].wrench.force.x", 9) for k in range(nf)]
-        ns = sim.step_count * round(sim.timestep * 1e9)
+        ns = sim.time_ns()
         expected = state_messages(sim, ns)
         got = [
             deserialize_message(b, type(m)) for b, m in zip(self.encode(ns), expected, strict=True)
@@ -526,17 +545,20 @@ class SimBridgeNode(Node):
                 f'keyframe "{v["keyframe"]}" is not in {self.sim.path.name}; '
                 f"keyframes: {list(self.sim.keyframes)}"
             )
-        self._dt_ns = round(self.sim.timestep * 1e9)
         self._mode = Pacing(v["pacing"])
         self._rtf = float(v["real_time_factor"])
         self._every = int(v["publish_every"])
         self._per_command = int(v["lockstep_steps_per_command"])
         self._max_step = int(v["max_step_request"])
+        if self._per_command > self._max_step:
+            raise ConfigError(self._per_command_problem(self._per_command))
         self._period = float(v["loop_period"])
         self._paused = False
         self._steps_total = 0  # steps since start (not reset), for the measured RTF
         self._lag = 0.0
-        self._rebase()
+        self._failure = ""  # the last instability (see _recover)
+        self._rt_t0, self._rt_step0 = 0.0, 0  # the realtime schedule: wall s, step
+        self._rebase()  # takes effect at the first tick (start-up is no backlog)
         self._diag = DiagnosticsCounter(self, "inputs")
         self._push_events: list[tuple[int, bool, int]] = []  # (step, is_end, push index)
         self._published: set[tuple[int, bool]] = set()  # (push index, is_end) done
@@ -585,9 +607,15 @@ class SimBridgeNode(Node):
 
     # ------------------------------------------------------------------ stepping
     def _rebase(self) -> None:
-        """Restart the realtime schedule from now and the current step (no catch-up burst)."""
-        self._rt_t0 = time.perf_counter()
-        self._rt_step0 = self.sim.step_count
+        """Restart the realtime schedule from the next tick and the step count then (no
+        catch-up burst for the time until that tick, e.g. the rest of start-up)."""
+        self._rt_rebase = True
+
+    def _per_command_problem(self, n: int) -> str:
+        return (
+            f"lockstep_steps_per_command must be <= max_step_request ({self._max_step}: the "
+            f"most steps one input may take in the executor's only thread); got {n}"
+        )
 
     def _update_timer(self) -> None:
         """Run the stepping timer only when time advances on its own (not paused, not
@@ -604,6 +632,9 @@ class SimBridgeNode(Node):
             return
         if self._mode is Pacing.REALTIME:
             now = time.perf_counter()
+            if self._rt_rebase:
+                self._rt_rebase = False
+                self._rt_t0, self._rt_step0 = now, self.sim.step_count
             due = self._rt_step0 + int((now - self._rt_t0) * self._rtf / self.sim.timestep)
             n = due - self.sim.step_count
             cap = max(1, round(MAX_BACKLOG / self.sim.timestep))
@@ -621,9 +652,10 @@ class SimBridgeNode(Node):
                 self._advance(chunk)
         self._sync_viewer()
 
-    def _advance(self, n: int) -> None:
+    def _advance(self, n: int) -> bool:
         """Take ``n`` physics steps, publishing the state every ``publish_every`` steps and
-        the push samples at their steps."""
+        the push samples at their steps. False when MuJoCo went unstable (the simulation is
+        then back at the keyframe and the remaining steps are dropped)."""
         sim = self.sim
         every = self._every
         events = self._push_events
@@ -633,7 +665,11 @@ class SimBridgeNode(Node):
             m = min(left, every - k % every)
             if events and events[0][0] - k < m:
                 m = max(1, events[0][0] - k)
-            sim.step(m)
+            try:
+                sim.step(m)
+            except SimError as exc:
+                self._recover(exc)
+                return False
             left -= m
             self._steps_total += m
             k += m
@@ -641,6 +677,28 @@ class SimBridgeNode(Node):
                 self._publish_state()
             if events and events[0][0] <= k:
                 self._publish_push_events()
+        return True
+
+    def _recover(self, exc: SimError) -> None:
+        """After an instability: count and log it, end the acting pushes on /sim/push at the
+        failure's step, reset to the keyframe parameter and publish the reset state."""
+        key = self._values["keyframe"]
+        self._failure = self.sim.failure or str(exc)
+        self._diag.count(
+            "sim_unstable", f"{self._failure}; reset the simulation to keyframe {key!r}"
+        )
+        self._restart(key)
+
+    def _restart(self, key: str) -> None:
+        """Reset to ``key`` as /sim/reset does: the end sample of each acting push first
+        (stamped before time returns to 0), then the reset, the push script's samples and
+        the step-0 state."""
+        self._end_pushes_now()
+        self.sim.reset(key)
+        self._rebase()
+        self._published.clear()
+        self._refresh_push_events()
+        self._publish_state()
 
     def _sync_viewer(self) -> None:
         if self._viewer:
@@ -652,7 +710,7 @@ class SimBridgeNode(Node):
     # ------------------------------------------------------------------ publishing
     def _publish_state(self) -> None:
         """Publish /clock, /joint_states, /base_odom and /foot_contacts of the current step."""
-        clock, joints, odom, contacts = self._encoder.encode(self.sim.step_count * self._dt_ns)
+        clock, joints, odom, contacts = self._encoder.encode(self.sim.time_ns())
         self._pub_clock.publish(clock)
         self._pub_joints.publish(joints)
         self._pub_odom.publish(odom)
@@ -684,7 +742,7 @@ class SimBridgeNode(Node):
         self._published.add((i, is_end))
         rec = self.sim.pushes[i]
         msg = WrenchStamped()
-        _stamp(msg.header.stamp, step * self._dt_ns)
+        _stamp(msg.header.stamp, self.sim.time_ns(step))
         msg.header.frame_id = rec.body
         if not is_end:
             b = self.sim.model.body(rec.body).id
@@ -762,6 +820,17 @@ class SimBridgeNode(Node):
             a = np.asarray(getattr(msg, field), dtype=np.float64)
             if not np.all(np.isfinite(a)):
                 return "command_nonfinite", f"/joint_commands {field} has NaN or inf entries"
+        for field, limit, unit in (
+            ("position", MAX_POSITION_TARGET, "rad"),
+            ("velocity", MAX_VELOCITY_TARGET, "rad/s"),
+            ("effort", MAX_EFFORT, "N·m"),
+        ):
+            a = np.asarray(getattr(msg, field), dtype=np.float64)
+            if a.size and float(np.max(np.abs(a))) > limit:
+                return "command_too_large", (
+                    f"/joint_commands {field} must be within ±{limit:g} {unit}; "
+                    f"got {float(a[np.argmax(np.abs(a))]):g}"
+                )
         return None
 
     @_quiet_at_shutdown
@@ -769,8 +838,14 @@ class SimBridgeNode(Node):
         problem = self._command_problem(msg)
         if problem is None:
             try:
-                self.sim.set_command(msg.position, list(msg.name) or None, msg.velocity, msg.effort)
+                clipped = self.sim.set_command(
+                    msg.position, list(msg.name) or None, msg.velocity, msg.effort, True
+                )
                 self._diag.count("ok_commands")
+                if clipped:
+                    self._diag.count(
+                        "command_clamped", f"/joint_commands clipped: {'; '.join(clipped)}"
+                    )
             except StateError as exc:
                 problem = ("command_invalid", f"/joint_commands rejected: {exc}")
         if problem is not None:
@@ -788,6 +863,8 @@ class SimBridgeNode(Node):
         if not np.all(np.isfinite(p)) or np.linalg.norm(p) > MAX_PUSH_OFFSET:
             return "push_bad_point"
         if not (math.isfinite(req.duration) and 0.0 < req.duration <= MAX_PUSH_DURATION):
+            return "push_bad_duration"
+        if round(req.duration / self.sim.timestep) < 1:  # shorter than half a timestep
             return "push_bad_duration"
         return "push_invalid"
 
@@ -814,20 +891,12 @@ class SimBridgeNode(Node):
     @_quiet_at_shutdown
     def _on_reset(self, req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
         key = self._values["keyframe"]
-        self._end_pushes_now()  # stamped before time returns to 0
-        try:
-            self.sim.reset(key)
-        except SimError as exc:  # pragma: no cover - the keyframe parameter is validated
-            res.success, res.message = False, str(exc)
-            return res
-        self._rebase()
-        self._published.clear()
-        self._refresh_push_events()
-        self._publish_state()
+        self._restart(key)  # the keyframe parameter is validated, so reset cannot fail
         res.success = True
         res.message = f"reset to keyframe {key!r}: time 0, step 0"
         return res
 
+    @_quiet_at_shutdown
     def _on_pause(self, req: SetBool.Request, res: SetBool.Response) -> SetBool.Response:
         was = self._paused
         self._paused = bool(req.data)
@@ -855,9 +924,16 @@ class SimBridgeNode(Node):
             self._publish_state()
             res.success, res.message = True, "published the current state again"
         else:
-            self._advance(int(req.steps))
+            k0 = self.sim.step_count
+            if self._advance(int(req.steps)):
+                res.success, res.message = True, f"stepped {req.steps}"
+            else:
+                res.success = False
+                res.message = (
+                    f"stepping {req.steps} from step {k0}: {self._failure}; reset to keyframe "
+                    f"{self._values['keyframe']!r} (counted as sim_unstable on /diagnostics)"
+                )
             self._sync_viewer()
-            res.success, res.message = True, f"stepped {req.steps}"
         res.step_count = self.sim.step_count
         res.sim_time = self.sim.time
         return res
@@ -869,6 +945,9 @@ class SimBridgeNode(Node):
             return SetParametersResult(
                 successful=False, reason=f"pacing must be one of {list(PACINGS)}"
             )
+        per = new.get("lockstep_steps_per_command")
+        if per is not None and int(per) > self._max_step:
+            return SetParametersResult(successful=False, reason=self._per_command_problem(int(per)))
         key = new.get("keyframe")
         if key and key not in self.sim.keyframes:
             return SetParametersResult(

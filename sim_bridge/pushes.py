@@ -50,8 +50,12 @@ MAX_PUSH_FORCE = 10_000.0
 """Largest accepted push force magnitude, N."""
 MAX_PUSH_DURATION = 10.0
 """Longest accepted push, s."""
-MAX_PUSH_OFFSET = 5.0
-"""Largest accepted distance of the application point from the body origin, m."""
+MAX_PUSH_OFFSET = 1.0
+"""Largest accepted distance of the application point from the body origin, m.
+
+1 m covers every point on or near a body of the bundled models (the humanoid is 1.5 m tall
+and its longest links are < 0.5 m) with room to spare; a longer lever arm only turns a force
+into a huge torque on a light body (10 kN at 5 m on a 1 kg foot made MuJoCo unstable)."""
 
 
 @dataclass(frozen=True)

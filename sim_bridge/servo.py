@@ -13,6 +13,20 @@ and the actuator's ``forcerange`` τ_max. It is written into MuJoCo's actuator p
 so MuJoCo evaluates it in C at every step (no per-step Python work) and the ``implicitfast``
 integrator treats the −k_d q̇ term implicitly (stable at 1 kHz with stiff gains). A new
 command only rewrites ``ctrl`` and the constant bias term.
+
+Command bounds (:meth:`ServoBank.set_command`):
+
+* a target of absurd magnitude is refused (StateError, previous command held): |q*| >
+  :data:`MAX_POSITION_TARGET` rad, |q̇*| > :data:`MAX_VELOCITY_TARGET` rad/s, |τ_ff| >
+  :data:`MAX_EFFORT` N·m. (MuJoCo treats |ctrl| > 1e10 as "bad" and then ignores every
+  actuator's control, silently, so such a target must never reach ``ctrl``.)
+* a position target of a limited joint is clipped to its ``range`` (the joint cannot get
+  there; a target far outside only winds the PD up against the joint limit);
+* with ``clip_efforts`` the feed-forward is clipped to the actuator's ``forcerange`` (the
+  ROS node does this; the in-process default leaves it, since the servo output is clamped to
+  ``forcerange`` anyway and the thesis experiments send feed-forwards above it).
+
+What was clipped is returned (one line per joint), so a caller can report it.
 """
 
 from __future__ import annotations
@@ -28,6 +42,9 @@ from numpy.typing import ArrayLike, NDArray
 from balance_estimators.errors import ConfigError, StateError
 
 __all__ = [
+    "MAX_EFFORT",
+    "MAX_POSITION_TARGET",
+    "MAX_VELOCITY_TARGET",
     "JointCommand",
     "ServoBank",
     "ServoGains",
@@ -35,6 +52,13 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+
+MAX_POSITION_TARGET = 1e4
+"""Largest accepted |position target|, rad (≈ 1600 turns: room for a continuous joint)."""
+MAX_VELOCITY_TARGET = 1e3
+"""Largest accepted |velocity target|, rad/s (≈ 9500 rpm)."""
+MAX_EFFORT = 1e6
+"""Largest accepted |feed-forward effort|, N·m (before clipping to the force range)."""
 
 
 @dataclass(frozen=True)
@@ -95,7 +119,9 @@ def gains_for_joints(
     return kp, kd
 
 
-def _as_vector(values: ArrayLike, n: int, what: str, per: str) -> FloatArray:
+def _as_vector(
+    values: ArrayLike, n: int, what: str, per: str, limit: float, unit: str
+) -> FloatArray:
     try:
         a = np.asarray(values, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError):
@@ -105,6 +131,12 @@ def _as_vector(values: ArrayLike, n: int, what: str, per: str) -> FloatArray:
     if not np.all(np.isfinite(a)):
         bad = [i for i in range(n) if not math.isfinite(float(a[i]))]
         raise StateError(f"{what} must be finite; entries {bad} are NaN or inf")
+    if np.any(np.abs(a) > limit):
+        bad = [i for i in range(n) if abs(float(a[i])) > limit]
+        raise StateError(
+            f"{what} must be within ±{limit:g} {unit}; entries {bad} are "
+            f"{[float(a[i]) for i in bad]}"
+        )
     return a
 
 
@@ -155,6 +187,17 @@ class ServoBank:
         self.torque_limits = np.array(
             [model.actuator_forcerange[a, 1] for a in act_of_joint], dtype=np.float64
         )
+        joint_of = model.actuator_trnid[act_of_joint, 0]
+        limited = model.jnt_limited[joint_of].astype(bool)
+        self.position_lower = np.where(limited, model.jnt_range[joint_of, 0], -np.inf)
+        """Position target floor per joint, rad: the joint range's, −inf if unlimited."""
+        self.position_upper = np.where(limited, model.jnt_range[joint_of, 1], np.inf)
+        """Position target ceiling per joint, rad: the joint range's, +inf if unlimited."""
+        flimited = model.actuator_forcelimited[act_of_joint].astype(bool)
+        self.effort_lower = np.where(flimited, model.actuator_forcerange[act_of_joint, 0], -np.inf)
+        """Feed-forward floor per joint (``clip_efforts``), N·m; −inf if not force-limited."""
+        self.effort_upper = np.where(flimited, model.actuator_forcerange[act_of_joint, 1], np.inf)
+        """Feed-forward ceiling per joint (``clip_efforts``), N·m; +inf if not force-limited."""
         self._q = np.zeros(n)
         self._v = np.zeros(n)
         self._tau = np.zeros(n)
@@ -189,33 +232,59 @@ class ServoBank:
         positions: ArrayLike,
         velocities: ArrayLike | None = None,
         efforts: ArrayLike | None = None,
-    ) -> None:
+        clip_efforts: bool = False,
+    ) -> tuple[str, ...]:
         """Validate a command for ``names`` (None = all joints, model order) and apply it.
 
         Empty or None ``velocities``/``efforts`` mean zero. Joints not named keep their
-        previous command. Nothing changes unless every check passes.
+        previous command. Nothing changes unless every check passes. Position targets of
+        limited joints are clipped to the joint range, and with ``clip_efforts`` the
+        feed-forward efforts to the actuator force range (see the module docstring).
+
+        Returns:
+            One line per clipped value (joint, what, requested → applied), empty if none.
 
         Raises:
-            StateError: unknown/repeated names, lengths differing from ``names``, NaN/inf.
+            StateError: unknown/repeated names, lengths differing from ``names``, NaN/inf,
+                a magnitude above MAX_POSITION_TARGET / MAX_VELOCITY_TARGET / MAX_EFFORT.
         """
         idx = np.arange(len(self.joint_names)) if names is None else self.indices(list(names))
         n = len(idx)
         per = "model joint" if names is None else "joint name"
-        q = _as_vector(positions, n, "position targets (rad)", per)
+        q = _as_vector(positions, n, "position targets", per, MAX_POSITION_TARGET, "rad")
         v = (
             np.zeros(n)
             if velocities is None or np.size(velocities) == 0
-            else _as_vector(velocities, n, "velocity targets (rad/s)", per)
+            else _as_vector(velocities, n, "velocity targets", per, MAX_VELOCITY_TARGET, "rad/s")
         )
         tau = (
             np.zeros(n)
             if efforts is None or np.size(efforts) == 0
-            else _as_vector(efforts, n, "feed-forward efforts (N·m)", per)
+            else _as_vector(efforts, n, "feed-forward efforts", per, MAX_EFFORT, "N·m")
         )
-        self._q[idx] = q
+        clipped: list[str] = []
+        q_c = np.clip(q, self.position_lower[idx], self.position_upper[idx])
+        if not np.array_equal(q_c, q):
+            clipped += self._describe(idx, q, q_c, "position target", "rad")
+        if clip_efforts:
+            tau_c = np.clip(tau, self.effort_lower[idx], self.effort_upper[idx])
+            if not np.array_equal(tau_c, tau):
+                clipped += self._describe(idx, tau, tau_c, "feed-forward effort", "N·m")
+            tau = tau_c
+        self._q[idx] = q_c
         self._v[idx] = v
         self._tau[idx] = tau
         self.write(data)
+        return tuple(clipped)
+
+    def _describe(
+        self, idx: NDArray[np.int64], asked: FloatArray, got: FloatArray, what: str, unit: str
+    ) -> list[str]:
+        return [
+            f"{self.joint_names[int(i)]} {what} {float(a):.6g} {unit} clipped to {float(g):.6g}"
+            for i, a, g in zip(idx, asked, got, strict=True)
+            if a != g
+        ]
 
     def write(self, data: mujoco.MjData) -> None:
         """Write the held command into MuJoCo's ``ctrl`` and the actuators' bias term."""

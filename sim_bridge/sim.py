@@ -11,7 +11,14 @@ Conventions (SI units; world frame z up, gravity −z):
   BODY (pelvis) frame** (rad/s). ``BaseState.linear_velocity_body`` = Rᵀ v gives the twist
   of nav_msgs/Odometry, whose twist is expressed in ``child_frame_id`` (REP 105).
 * **Contacts** (:mod:`sim_bridge.contacts`) are the forces that acted over the last step.
-* **Time**: after ``n`` steps ``step_count == n`` and ``time == n·timestep`` (s), exactly.
+* **Time**: after ``n`` steps ``step_count == n`` and ``time == n·timestep`` (s), exactly;
+  :meth:`Simulation.time_ns` is the same time in whole ns (ROS stamps).
+* **Instability**: when MuJoCo finds a NaN, Inf or huge value in qpos, qvel, qacc or ctrl
+  during a step (``data.warning`` BADQPOS/BADQVEL/BADQACC/BADCTRL; e.g. 10 kN at a 1 m
+  lever on the biped's 0.8 kg hip roll link), it warns and, except for ctrl, silently resets ``data`` to qpos0 at time 0 and
+  steps on. :meth:`Simulation.step` checks those counters after every MuJoCo call and raises
+  :class:`SimError` naming what happened; the simulation then refuses to step until
+  :meth:`Simulation.reset`.
 
 Determinism: with the same model, keyframe, commands and pushes at the same step indices,
 two runs give bit-identical ``qpos``/``qvel`` (MuJoCo is deterministic single-threaded; the
@@ -57,6 +64,17 @@ FloatArray = NDArray[np.float64]
 MODELS_DIR = Path(__file__).resolve().parent / "models"
 BUNDLED = ("biped", "humanoid")
 _NEVER = 2**62
+_W = mujoco.mjtWarning
+_BADQPOS = int(_W.mjWARN_BADQPOS)
+_BADQVEL = int(_W.mjWARN_BADQVEL)
+_BADQACC = int(_W.mjWARN_BADQACC)
+_BADCTRL = int(_W.mjWARN_BADCTRL)
+_INSTABILITY = (
+    (_BADQPOS, "QPOS", "DOF"),
+    (_BADQVEL, "QVEL", "DOF"),
+    (_BADQACC, "QACC", "DOF"),
+    (_BADCTRL, "CTRL", "actuator"),
+)
 
 
 class Pacing(StrEnum):
@@ -224,6 +242,8 @@ class Simulation(Closing):
             raise SimError(f"timestep must be in [1e-4, 1e-2] s; got {dt!r}")
         m.opt.timestep = dt
         self.data = mujoco.MjData(m)
+        self._warn = self.data.warning.number  # live view of MuJoCo's warning counters
+        self._failure: str | None = None  # why stepping is refused until reset()
         self._scratch = mujoco.MjData(m)
         self._root = int(m.jnt_bodyid[0])
         joints = [j for j in range(1, m.njnt) if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE]
@@ -283,6 +303,8 @@ class Simulation(Closing):
             mujoco.mj_resetData(m, d)
         self._keyframe = key
         d.qvel[:] = 0.0
+        self._warn[:] = 0
+        self._failure = None
         self._step = 0
         self._contacts_at = -1
         self._pushes.clear()
@@ -325,6 +347,17 @@ class Simulation(Closing):
         """Steps since the last reset."""
         return self._step
 
+    def time_ns(self, step: int | None = None) -> int:
+        """Simulation time of ``step`` (default: the current one) in whole ns:
+        ``round(step · timestep · 1e9)``, the stamp of everything the ROS node publishes."""
+        k = self._step if step is None else step
+        return round(k * float(self.model.opt.timestep) * 1e9)
+
+    @property
+    def failure(self) -> str | None:
+        """Why :meth:`step` refuses to run (the instability it raised), None after reset."""
+        return self._failure
+
     def _step_of(self, t: float) -> int:
         """First step index whose start time is ≥ t (s), with a 1e-9 step tolerance."""
         return max(self._step, math.ceil(t / self.timestep - 1e-9))
@@ -336,15 +369,24 @@ class Simulation(Closing):
         ``mj_step1`` → push forces from the fresh kinematics → ``mj_step2``.
 
         Raises:
-            SimError: ``n`` is not a positive integer.
+            SimError: ``n`` is not a positive integer; or MuJoCo went unstable during these
+                steps (see the module docstring): the steps count as taken, and every later
+                ``step`` raises too until :meth:`reset`.
         """
         p = self._pushes
-        if n == 1 and type(n) is int and p.idle_until > self._step:  # fast path: no push event
+        w = self._warn
+        if (
+            n == 1 and type(n) is int and p.idle_until > self._step and self._failure is None
+        ):  # fast path: no push event
             mujoco.mj_step(self.model, self.data)
             self._step += 1
+            if w[_BADQACC] or w[_BADCTRL] or w[_BADQVEL] or w[_BADQPOS]:
+                self._fail(1)
             return
         if not isinstance(n, int | np.integer) or isinstance(n, bool) or n < 1:
             raise SimError(f"step count must be a positive integer; got {n!r}")
+        if self._failure is not None:
+            raise SimError(f"{self._failure}; call reset() before stepping again")
         m, d = self.model, self.data
         end = self._step + int(n)
         while self._step < end:
@@ -355,11 +397,46 @@ class Simulation(Closing):
                 p.apply(d)
                 mujoco.mj_step2(m, d)
                 self._step += 1
+                k = 1
             else:
                 p.apply(d)  # clears xfrc_applied once after the last push ended
                 k = min(end, p.next_event) - self._step
                 mujoco.mj_step(m, d, k)
                 self._step += k
+            if w[_BADQACC] or w[_BADCTRL] or w[_BADQVEL] or w[_BADQPOS]:
+                self._fail(k)
+
+    def _fail(self, k: int) -> None:
+        """Raise the SimError of an instability MuJoCo flagged during the last ``k`` steps;
+        clear its counters (its auto-reset leaves 1, so a later one would not show as a
+        change) and refuse further steps until reset()."""
+        w = self.data.warning
+        what = [
+            f"{name} at {unit} {int(w[i].lastinfo)}"
+            for i, name, unit in _INSTABILITY
+            if w[i].number
+        ]
+        first = self._step - k + 1
+        span = f"step {self._step}" if k == 1 else f"steps {first}..{self._step}"
+        dt = self.timestep
+        pushes = [
+            f"{r.body} {np.linalg.norm(r.force):g} N"
+            for r in self._pushes.records
+            if r.start_step < self._step and r.start_step + r.num_steps >= first
+        ]
+        msg = (
+            f"MuJoCo went unstable at t = {(first - 1) * dt:.6g}..{self._step * dt:.6g} s "
+            f"({span}): NaN, Inf or huge value in {', '.join(what)}"
+        )
+        if w[_BADCTRL].number:
+            msg += "; MuJoCo ignored every actuator control"
+        if w[_BADQACC].number or w[_BADQVEL].number or w[_BADQPOS].number:
+            msg += "; MuJoCo reset its data to qpos0 (data.time no longer matches)"
+        if pushes:
+            msg += f"; pushes acting: {', '.join(pushes)}"
+        self._warn[:] = 0
+        self._failure = msg
+        raise SimError(msg + "; the run is lost: call reset()")
 
     def run(
         self,
@@ -381,9 +458,14 @@ class Simulation(Closing):
         Raises:
             SimError: non-positive/NaN duration, bad ``every`` or pacing.
         """
-        if not (isinstance(duration, int | float) and math.isfinite(duration) and duration > 0):
+        if not (
+            isinstance(duration, int | float)
+            and not isinstance(duration, bool)
+            and math.isfinite(duration)
+            and duration > 0
+        ):
             raise SimError(f"run duration must be a finite number of seconds > 0; got {duration!r}")
-        if not isinstance(every, int) or every < 1:
+        if not isinstance(every, int) or isinstance(every, bool) or every < 1:
             raise SimError(f"every must be a positive integer; got {every!r}")
         try:
             mode = Pacing(pacing)
@@ -441,8 +523,9 @@ class Simulation(Closing):
         names: Sequence[str] | None = None,
         velocities: ArrayLike | None = None,
         efforts: ArrayLike | None = None,
-    ) -> None:
-        """Set servo targets (see :mod:`sim_bridge.servo` for the PD law).
+        clip_efforts: bool = False,
+    ) -> tuple[str, ...]:
+        """Set servo targets (see :mod:`sim_bridge.servo` for the PD law and the bounds).
 
         Args:
             positions: position targets q*, rad, one per name.
@@ -450,14 +533,23 @@ class Simulation(Closing):
                 their previous targets.
             velocities: velocity targets q̇*, rad/s (None or empty = 0).
             efforts: feed-forward torques τ_ff, N·m (None or empty = 0).
+            clip_efforts: clip the feed-forward to the actuator force range (the ROS node
+                does; default off: the servo output is clamped to it anyway).
+
+        Returns:
+            What was clipped (one line per value; position targets of limited joints are
+            clipped to the joint range), empty if nothing.
 
         Raises:
-            StateError: unknown or repeated names, lengths differing from ``names``, NaN/inf;
+            StateError: unknown or repeated names, lengths differing from ``names``, NaN/inf,
+                an absurd magnitude (|q*| > 1e4 rad, |q̇*| > 1e3 rad/s, |τ_ff| > 1e6 N·m);
                 the previous command stays in force.
         """
         if isinstance(names, str):
             raise StateError(f"names must be a sequence of joint names, not the string {names!r}")
-        self._servo.set_command(self.data, names, positions, velocities, efforts)
+        return self._servo.set_command(
+            self.data, names, positions, velocities, efforts, clip_efforts
+        )
 
     def hold(self, feedforward: bool = True) -> None:
         """Command the current joint positions, zero velocity, and (``feedforward``) the
@@ -495,7 +587,7 @@ class Simulation(Closing):
         Args:
             body: body name (e.g. ``torso``).
             force_world: force F, N, world frame (|F| ≤ 10 kN).
-            point_body: application point, m, body frame (≤ 5 m from the body origin).
+            point_body: application point, m, body frame (≤ 1 m from the body origin).
             duration: T, s (0 < T ≤ 10 s; rounded to whole steps).
             start_time: simulation time of the first pushed step, s (default: the next
                 step; must not be in the past).

@@ -34,6 +34,7 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
+from balance_estimators.errors import SimError  # noqa: E402
 from sim_bridge.node import (  # noqa: E402
     PARAMS,
     StateEncoder,
@@ -415,9 +416,10 @@ class TestLockstep:
         assert abs(dp[1]) > 0.5  # the push did change the momentum
 
     def test_bad_pushes_are_rejected_with_a_reason(self, lockstep: Probe) -> None:
-        """Unknown body, negative/NaN/absurd duration, NaN/absurd force: not accepted, the
-        message names the problem, nothing is published on /sim/push, time does not move,
-        and /diagnostics counts each reason."""
+        """Unknown body, negative/NaN/absurd/shorter-than-half-a-step duration, NaN/absurd
+        force, a point over 1 m from the body: not accepted, the message names the problem,
+        nothing is published on /sim/push, time does not move, and /diagnostics counts each
+        reason (a 1e-5 s push is push_bad_duration, not push_invalid)."""
         lockstep.reset()
         cases: list[tuple[dict[str, Any], str]] = [
             ({"body": "tail"}, "not in the model"),
@@ -426,19 +428,29 @@ class TestLockstep:
             ({"duration": 1e4}, "duration"),
             ({"fx": math.nan}, "finite"),
             ({"fx": 1e7}, "magnitude"),
+            ({"duration": 1e-5}, "shorter than half a timestep"),
+            ({"py": 5.0}, "<= 1 m; got 5 m"),
         ]
         for change, needle in cases:
             req = ApplyPush.Request(body=change.get("body", "torso"))
             req.duration = change.get("duration", 0.1)
             req.force.x = change.get("fx", 10.0)
+            req.point.y = change.get("py", 0.0)
             res = lockstep.call("/sim/apply_push", req)
             assert not res.accepted and needle in res.message, (change, res.message)
             assert res.impulse == 0.0
         res = lockstep.step(1)
         assert res.step_count == 1 and not lockstep.got["/sim/push"]
-        self._diagnostics(
-            lockstep, {"push_unknown_body": 1, "push_bad_duration": 3, "push_bad_force": 2}
+        counts = self._diagnostics(
+            lockstep,
+            {
+                "push_unknown_body": 1,
+                "push_bad_duration": 4,
+                "push_bad_force": 2,
+                "push_bad_point": 1,
+            },
         )
+        assert "push_invalid" not in counts
 
     @staticmethod
     def _diagnostics(probe: Probe, minimum: dict[str, int]) -> dict[str, int]:
@@ -495,6 +507,87 @@ class TestLockstep:
                 "ok_commands": 1,
             },
         )
+
+    def test_out_of_range_commands_are_clipped_and_counted(self, lockstep: Probe) -> None:
+        """A position target beyond a joint limit (4.3 rad on the knee, range [0, 2.3]) and an
+        effort beyond the force range (100 N·m, limit 60) are clipped to them and counted as
+        command_clamped; an absurd one (1e11 rad: MuJoCo would ignore every control) is
+        dropped as command_too_large, previous command held. The published trajectory equals
+        the in-process one with the clipped command (clip_efforts=True), bit for bit."""
+        lockstep.reset()
+        sim = ref_sim()
+        n = len(sim.joint_names)
+        for msg, clipped in (
+            (JointState(name=["left_knee"], position=[4.3]), True),
+            (JointState(position=[1e11] + [0.0] * (n - 1)), False),
+            (JointState(name=["right_knee"], position=[0.6], effort=[100.0]), True),
+        ):
+            lockstep.commands.publish(msg)
+            if msg.name:
+                got = sim.set_command(msg.position, msg.name, None, msg.effort, clip_efforts=True)
+                assert bool(got) == clipped
+            sim.step(PER_COMMAND)
+            lockstep.wait_state(sim.step_count)
+            assert_state_equal(lockstep, sim.step_count, sim)
+        knee = sim.joint_names.index("left_knee")
+        assert sim.command.positions[knee] == 2.3
+        assert sim.command.efforts[sim.joint_names.index("right_knee")] == 60.0
+        self._diagnostics(lockstep, {"command_clamped": 2, "command_too_large": 1})
+
+    def test_instability_resets_to_the_keyframe(self, lockstep: Probe) -> None:
+        """An accepted push that makes MuJoCo unstable (10 kN at a 1 m lever on the 0.8 kg hip
+        roll link): /sim/step answers success false with the reason, sim_unstable is
+        counted, the push's end sample is published at the failing step, and the node is back
+        at the keyframe (step 0 published), stepping exactly like a fresh simulation."""
+        ref = ref_sim()
+        ref.step(50)
+        ref.apply_push("left_hip_roll_link", [1e4, 0.0, 0.0], [0.0, 0.0, 1.0], 1.0)
+        with pytest.raises(SimError, match="unstable"):
+            for _ in range(1000):
+                ref.step()
+        fail_step = ref.step_count
+        lockstep.reset()
+        lockstep.step(50)
+        push = ApplyPush.Request(body="left_hip_roll_link", duration=1.0)
+        push.force.x, push.point.z = 1e4, 1.0
+        assert lockstep.call("/sim/apply_push", push).accepted
+        res = lockstep.call("/sim/step", StepSim.Request(steps=1000))
+        assert not res.success and "unstable" in res.message and "reset" in res.message
+        assert res.step_count == 0 and res.sim_time == 0.0
+        assert lockstep.wait(lambda: len(lockstep.got["/sim/push"]) >= 2)
+        start, end = lockstep.got["/sim/push"]
+        assert ns(start.header.stamp) == 50 * DT_NS and start.wrench.force.x == 1e4
+        assert ns(end.header.stamp) == fail_step * DT_NS and end.wrench.force.x == 0.0
+        lockstep.wait_state(0)
+        self._diagnostics(lockstep, {"sim_unstable": 1})
+        lockstep.clear()
+        lockstep.step(5)
+        sim = ref_sim()
+        sim.step(5)
+        assert_state_equal(lockstep, 5, sim)
+        assert lockstep.stamps("/joint_states") == [k * DT_NS for k in range(1, 6)]
+
+    def test_steps_per_command_above_max_step_request_is_refused(self, lockstep: Probe) -> None:
+        """Setting lockstep_steps_per_command above max_step_request (10 000) at run time is
+        refused with the reason (it would bypass the /sim/step limit)."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        client = lockstep.node.create_client(SetParameters, "/sim_bridge/set_parameters")
+        assert client.wait_for_service(timeout_sec=10.0)
+        try:
+            msg = Parameter("lockstep_steps_per_command", value=1_000_000).to_parameter_msg()
+            fut = client.call_async(SetParameters.Request(parameters=[msg]))
+            assert lockstep.wait(fut.done)
+            result = fut.result().results[0]
+            assert not result.successful and "max_step_request (10000" in result.reason
+            assert "got 1000000" in result.reason
+        finally:
+            lockstep.node.destroy_client(client)
+        lockstep.reset()  # still PER_COMMAND steps per command
+        lockstep.commands.publish(JointState(name=["left_knee"], position=[0.6]))
+        lockstep.wait_state(PER_COMMAND)
+        assert lockstep.stamps("/joint_states") == [k * DT_NS for k in range(1, PER_COMMAND + 1)]
 
     def test_paused_lockstep_applies_commands_without_stepping(self, lockstep: Probe) -> None:
         """Paused in lockstep, a /joint_commands message sets the targets but takes no step
@@ -782,3 +875,77 @@ class TestPushScript:
         assert msgs[2].wrench.force.x == -20.0
         sim.step(100)
         assert_state_equal(scripted, 150, sim)
+
+
+@pytest.mark.usefixtures("ros")
+def test_steps_per_command_above_max_step_request_stops_start_up() -> None:
+    """lockstep_steps_per_command above max_step_request is a configuration error at
+    start-up: the node exits 2 with a message naming both parameters."""
+    node = NodeProcess(pacing="lockstep", lockstep_steps_per_command=20000)
+    try:
+        rc = node.proc.wait(timeout=30)
+    finally:
+        node.close()  # a node that came up anyway must not outlive the test
+    out = "".join(node.lines)
+    assert rc == 2, out
+    assert "lockstep_steps_per_command must be <= max_step_request (10000" in out
+    assert "got 20000" in out and "Traceback" not in out
+
+
+@pytest.mark.usefixtures("ros")
+def test_realtime_start_has_no_catch_up_burst() -> None:
+    """Realtime pacing starts its schedule at the first tick, so start-up (≈ 0.5 s here) is
+    no backlog: the first /sim/status (5 s period) reports no lag from a catch-up burst
+    (before: ≈ 0.4 s lag and WARN on every start)."""
+    node = NodeProcess(pacing="realtime", status_period=5.0)
+    try:
+        probe = Probe("probe_realtime", state_topics=False)
+        try:
+            assert probe.wait(lambda: bool(probe.got["/sim/status"]), timeout=15.0)
+            st = probe.got["/sim/status"][0]
+            vals = {kv.key: kv.value for kv in st.values}
+            assert int(vals["step_count"]) < 7500, vals  # the first status, not the second
+            assert float(vals["lag"]) < 0.2, vals  # a stall of this loaded machine, at most
+        finally:
+            probe.close()
+    finally:
+        assert node.close() == 0
+
+
+@pytest.mark.usefixtures("ros")
+def test_stamps_and_sim_time_agree_for_a_timestep_off_the_ns_grid() -> None:
+    """With a timestep that is not a whole number of ns (0.0012345678901 s), /clock and the
+    state stamps are round(k·Δt·1e9) ns, the same instant as /sim/step's and /sim/status's
+    sim_time k·Δt (before: k·round(Δt·1e9), 1 ns off by step 10 and drifting)."""
+    dt = 0.0012345678901
+    node = NodeProcess(pacing="lockstep", timestep=dt)
+    try:
+        probe = Probe("probe_timestep")
+        try:
+            res = probe.call("/sim/step", StepSim.Request(steps=10))
+            assert res.success and res.sim_time == 10 * dt
+            t10 = round(10 * dt * 1e9)
+            assert probe.wait(
+                lambda: (
+                    bool(probe.got["/joint_states"])
+                    and ns(probe.got["/joint_states"][-1].header.stamp) >= t10
+                )
+            )
+            assert probe.stamps("/joint_states")[-10:] == [
+                round(k * dt * 1e9) for k in range(1, 11)
+            ]
+            assert probe.wait(lambda: any(ns(m.clock) == t10 for m in probe.got["/clock"]))
+
+            def status_time() -> str | None:  # the newest /sim/status after the step
+                for st in reversed(probe.got["/sim/status"]):
+                    vals = {kv.key: kv.value for kv in st.values}
+                    if vals["step_count"] == "10":
+                        return vals["sim_time"]
+                return None
+
+            assert probe.wait(lambda: status_time() is not None)
+            assert status_time() == repr(10 * dt) == repr(res.sim_time)
+        finally:
+            probe.close()
+    finally:
+        assert node.close() == 0

@@ -245,6 +245,14 @@ def _all_bad_calls(sim: Simulation) -> None:
         (StateError, "repeat", lambda: sim.set_command([0, 0], names=["left_knee", "left_knee"])),
         (StateError, "string", lambda: sim.set_command([0.0], names="left_knee")),  # type: ignore[arg-type]
         (SimError, "positive integer", lambda: sim.step(0)),
+        # absurd magnitudes: MuJoCo would ignore every control (|ctrl| > 1e10 is "bad")
+        (StateError, r"within ±10000 rad; entries \[0\]", lambda: sim.set_command(np.r_[1e11, np.zeros(n - 1)])),
+        (StateError, "within ±1000 rad/s", lambda: sim.set_command([0.6], ["left_knee"], [2e3])),
+        (StateError, "within ±1e\\+06 N·m", lambda: sim.set_command([0.6], ["left_knee"], efforts=[-1e7])),
+        (SimError, "point .* <= 1 m; got 5 m", lambda: sim.apply_push("left_foot", [0, 0, 1e4], [0, 5.0, 0])),
+        (SimError, "half a timestep", lambda: sim.apply_push("torso", [1, 0, 0], duration=1e-5)),
+        (SimError, "duration", lambda: sim.run(True)),
+        (SimError, "every", lambda: sim.run(0.01, every=True)),
     ]  # fmt: skip
     before = sim.command
     for exc, text, call in cases:
@@ -520,3 +528,98 @@ def test_biped_legs_collide_with_each_other_not_the_sole_boxes_with_the_floor() 
             g for g in geoms(f"{side}_foot") if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE
         ]
         assert len(spheres) == 4 and all(collide(g, floor) for g in spheres)
+
+
+def test_position_targets_are_clipped_to_the_joint_range() -> None:
+    """A position target outside a limited joint's range is held at the nearest limit (the
+    knee's range is [0, 2.3] rad), the call returns what it clipped, and the trajectory is
+    the one of the command at the limit; a target inside the range is held as given."""
+    sim, ref = Simulation("biped"), Simulation("biped")
+    knee = sim.joint_names.index("left_knee")
+    clipped = sim.set_command([4.3, -0.2], ["left_knee", "right_knee"])
+    assert clipped == (
+        "left_knee position target 4.3 rad clipped to 2.3",
+        "right_knee position target -0.2 rad clipped to 0",
+    )
+    assert sim.command.positions[knee] == 2.3
+    assert ref.set_command([2.3, 0.0], ["left_knee", "right_knee"]) == ()
+    sim.step(200)
+    ref.step(200)
+    assert np.array_equal(sim.data.qpos, ref.data.qpos)
+    assert sim.set_command([1.1], ["left_knee"]) == () and sim.command.positions[knee] == 1.1
+
+
+def test_huge_position_target_is_refused_and_never_reaches_mujoco() -> None:
+    """1e11 rad on one joint is refused (MuJoCo would warn "huge value in CTRL" and ignore
+    every joint's control): the previous command stays, MuJoCo never flags a bad control,
+    and the trajectory equals the one of a run that never got it."""
+    sim, ref = Simulation("biped"), Simulation("biped")
+    q = sim.command.positions.copy()
+    q[0] = 1e11
+    with pytest.raises(StateError, match=r"position targets must be within ±10000 rad"):
+        sim.set_command(q)
+    assert np.array_equal(sim.command.positions, ref.command.positions)
+    sim.step(300)
+    ref.step(300)
+    assert sim.data.warning[mujoco.mjtWarning.mjWARN_BADCTRL].number == 0
+    assert np.array_equal(sim.data.qpos, ref.data.qpos)
+
+
+def test_efforts_are_clipped_to_the_force_range_on_request() -> None:
+    """With clip_efforts the feed-forward is held at the actuator force range (±60 N·m on the
+    knee); by default (the in-process API the thesis experiments use) it is held as given."""
+    sim = Simulation("biped")
+    knee = sim.joint_names.index("left_knee")
+    assert sim.set_command([0.6], ["left_knee"], efforts=[100.0]) == ()
+    assert sim.command.efforts[knee] == 100.0
+    clipped = sim.set_command([0.6], ["left_knee"], efforts=[100.0], clip_efforts=True)
+    assert clipped == ("left_knee feed-forward effort 100 N·m clipped to 60",)
+    assert sim.command.efforts[knee] == 60.0
+
+
+def _unstable_push(sim: Simulation) -> None:
+    """A push within the accepted limits (10 kN, 1 m lever) that makes MuJoCo unstable
+    ≈ 0.2 s later on the 0.8 kg hip roll link."""
+    sim.step(50)
+    sim.apply_push("left_hip_roll_link", [1e4, 0.0, 0.0], [0.0, 0.0, 1.0], 1.0)
+
+
+@pytest.mark.parametrize("chunk", [1, 25])
+def test_instability_raises_and_refuses_steps_until_reset(chunk: int) -> None:
+    """When MuJoCo flags NaN/Inf/huge QACC (and then silently resets its data to qpos0,
+    data.time back near 0), step() raises SimError naming it and the acting push, one step
+    at a time and in batches; further steps are refused until reset(), which then runs
+    exactly like a fresh simulation."""
+    sim = Simulation("biped")
+    _unstable_push(sim)
+    with pytest.raises(SimError, match=r"unstable .*QACC.*left_hip_roll_link 10000 N") as info:
+        for _ in range(1000 // chunk):
+            sim.step(chunk)
+    assert "call reset()" in str(info.value)
+    assert 200 < sim.step_count < 1050
+    with pytest.raises(SimError, match="call reset"):
+        sim.step()
+    with pytest.raises(SimError, match="call reset"):
+        sim.step(5)
+    sim.reset()
+    ref = Simulation("biped")
+    sim.step(100)
+    ref.step(100)
+    assert np.array_equal(sim.data.qpos, ref.data.qpos) and sim.time == ref.time
+
+
+def test_bad_ctrl_written_directly_raises() -> None:
+    """A huge value written straight into data.ctrl (bypassing set_command) makes MuJoCo
+    ignore every control: the next step raises SimError naming CTRL and the actuator."""
+    sim = Simulation("biped")
+    sim.data.ctrl[3] = 1e12
+    with pytest.raises(SimError, match=r"CTRL at actuator 3; MuJoCo ignored every actuator"):
+        sim.step()
+
+
+def test_time_ns_is_the_sim_time_in_ns() -> None:
+    """time_ns(k) = round(k·Δt·1e9), also for a timestep that is not a whole number of ns."""
+    sim = Simulation("biped", timestep=0.0012345678901)
+    sim.step(10)
+    assert sim.time_ns() == round(sim.time * 1e9) == 12345679
+    assert sim.time_ns(3) == round(3 * 0.0012345678901 * 1e9)
