@@ -377,7 +377,8 @@ def make_node() -> Any:
             if not targets.estimate_ok and not timed_out:
                 self.diag.count(
                     "no_valid_estimate",
-                    f"no valid {targets.reference_estimator} point in /balance/estimate within "
+                    f"no valid {targets.reference_estimator} point in /balance/estimate "
+                    "(or /balance/estimate_walking while walking) within "
                     f"estimate_timeout {self.gait.estimate_timeout:g} s (the estimator's points "
                     "are invalid: no odometry or foot contacts?): holding Stand",
                 )
