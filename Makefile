@@ -33,7 +33,8 @@ test: venv
 	@$(MAKE) --no-print-directory lint typecheck pytest
 
 bench: venv
-	for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+	@failed=""; for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || failed="$$failed $$b"; done; \
+	if [ -n "$$failed" ]; then echo "benchmarks that missed their target or failed:$$failed"; exit 1; fi
 
 # Regenerate the full lock from the current venv (run after changing requirements.txt).
 lock:

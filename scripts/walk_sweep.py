@@ -26,8 +26,11 @@ from typing import Any
 START = 0.5  # s, walking command starts
 
 
-def _speeds(text: str) -> list[float]:
-    """argparse type of --speeds: comma-separated finite speeds [m/s]."""
+def _speeds(text: str) -> list[float] | None:
+    """argparse type of --speeds: comma-separated finite speeds [m/s] ("" = the default
+    sweep, as before the check)."""
+    if not text.strip():
+        return None
     try:
         speeds = [float(v) for v in text.split(",")]
     except ValueError:

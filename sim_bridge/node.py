@@ -62,9 +62,12 @@ names, wrong lengths, NaN/inf, absurd magnitudes (|position| > 1e4 rad, |velocit
 rad/s, |effort| > 1e6 N·m: ``command_too_large``): the message is dropped (previous command
 held), counted on ``/diagnostics`` by reason, and logged (throttled). An accepted command
 is bounded before it reaches the servos: position targets of limited joints are clipped to
-the joint range and efforts to the actuator force range (``Simulation.set_command(...,
-clip_efforts=True)``); each such message counts ``command_clamped`` (and ``ok_commands``)
-and is logged (throttled) with the joints and values clipped.
+the joint range (``Simulation.set_command``, as in-process); each such message counts
+``command_clamped`` (and ``ok_commands``) and is logged (throttled) with the joints and values
+clipped. Efforts are not clipped on their own: the servo clamps its total output (PD plus
+feed-forward) to the actuator force range, as the in-process runner's does, so a trajectory
+over ROS is the in-process one (clipping a feed-forward above the range before the PD term
+changed IK-controller walks, whose feed-forward exceeds the ankles' range).
 
 Instability: if MuJoCo flags a NaN/Inf/huge value during the steps (``SimError`` from
 ``Simulation.step``, e.g. a very hard push on a light body), the node counts
@@ -96,7 +99,7 @@ timer callback steps for ``loop_period`` of wall time, then returns to the execu
 (accepted or rejected: a controller waiting for the next state never stalls; a rejected one
 leaves the previous command in force). Everything runs in the executor's one thread, in the
 order messages and requests arrive, so the trajectory is exactly the in-process
-``set_command(..., clip_efforts=True)``/``apply_push``/``step`` sequence: the same inputs in the same order give
+``set_command``/``apply_push``/``step`` sequence: the same inputs in the same order give
 bit-identical states (the tests compare the published float64s with ``==``). Clients that
 need determinism across topics and services wait for each effect (the next state or the
 service response) before sending the next input.
@@ -838,8 +841,10 @@ class SimBridgeNode(Node):
         problem = self._command_problem(msg)
         if problem is None:
             try:
+                # efforts unclipped, as in-process: the servo clamps its total output (PD +
+                # feed-forward) to the force range, so the node's trajectory is the runner's
                 clipped = self.sim.set_command(
-                    msg.position, list(msg.name) or None, msg.velocity, msg.effort, True
+                    msg.position, list(msg.name) or None, msg.velocity, msg.effort
                 )
                 self._diag.count("ok_commands")
                 if clipped:

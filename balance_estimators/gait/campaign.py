@@ -169,6 +169,7 @@ def tasks_for(
 
 def run_series(task: CampaignTask) -> SeriesResult:
     """Run one series with increasing impulse until the first fall (in this process)."""
+    from balance_estimators.errors import SimError
     from balance_estimators.gait.runner import Push, run, scenario
     from balance_estimators.gait.state_machine import landing_distances
     from sim_bridge.sim import Simulation
@@ -203,24 +204,39 @@ def run_series(task: CampaignTask) -> SeriesResult:
             ]
             cmd = ((0.3, task.walk_speed, task.walk_lateral_speed),)
             duration = task.duration + task.walk_push_after
-        r = run(
-            scenario(
-                duration=duration,
-                pushes=pushes,
-                cmd_vel=cmd,
-                reference=reference,
-                stepping=stepping,
-                model=task.model,
-                controller=task.controller,
-                swing_leg=task.swing_leg,
-                walking_swing_leg=task.walking_swing_leg,
-                # Walking, the gait steps onto walk_reference; the series compares
-                # references, so the walking one follows the tested one.
-                gait={"walk_reference": reference, **dict(task.gait)},
-                qp=dict(task.qp),
-            ),
-            sim,
-        )
+        try:
+            r = run(
+                scenario(
+                    duration=duration,
+                    pushes=pushes,
+                    cmd_vel=cmd,
+                    reference=reference,
+                    stepping=stepping,
+                    model=task.model,
+                    controller=task.controller,
+                    swing_leg=task.swing_leg,
+                    walking_swing_leg=task.walking_swing_leg,
+                    # Walking, the gait steps onto walk_reference; the series compares
+                    # references, so the walking one follows the tested one.
+                    gait={"walk_reference": reference, **dict(task.gait)},
+                    qp=dict(task.qp),
+                ),
+                sim,
+            )
+        except SimError as exc:  # MuJoCo went unstable under this push: its fall, said so
+            if sim.failure is None:  # not an instability (a push the simulation refused)
+                raise
+            print(f"{task.condition} {task.reference} {task.direction_deg:g}° {J:g} N·s: "
+                  f"counted as a fall: {exc}", file=sys.stderr)  # fmt: skip
+            survived.append(False)
+            steps.append(0)
+            at_rest.append(False)
+            pushed_at.append(None)
+            landing.append(None)
+            pushed_swing.append(None)
+            if not task.full_grid:
+                break
+            continue
         ok = r.survived and (task.condition == "standing" or len(r.pushes) > 0)
         survived.append(ok)
         steps.append(r.steps_taken)

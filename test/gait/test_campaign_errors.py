@@ -104,3 +104,43 @@ def test_delta_v_uses_the_mass_of_the_model_each_series_ran_on():
     out = summarize(results, mass={"biped": 30.0, "humanoid": 60.0})
     assert out["standing"]["sfpe"]["0"]["delta_v_mps"] == pytest.approx(0.3)
     assert out["standing"]["icp"]["0"]["delta_v_mps"] == pytest.approx(0.15)
+
+
+def test_a_push_that_makes_the_simulation_unstable_is_that_impulses_fall(monkeypatch, capsys):
+    """Injected instability (``Simulation.step`` is monkeypatched to fail as MuJoCo's
+    bad-qacc check does, setting ``failure`` and raising SimError, at 0.35 s of the 6 N·s
+    run): that impulse counts as a fall, said on stderr, and the full-grid series goes on
+    with the next impulse (the series was lost); a SimError that is not an instability (no
+    ``failure``: a refused push) still propagates."""
+    from balance_estimators.errors import SimError
+    from sim_bridge.sim import Simulation
+
+    real = Simulation.step
+    calls = {"J": 0.0}
+
+    def step(self, n=1):  # type: ignore[no-untyped-def]
+        if calls["J"] == 6.0 and self.time >= 0.35:
+            self._failure = "injected: bad QACC"
+            raise SimError("injected: the simulation is unstable (bad QACC)")
+        return real(self, n)
+
+    real_push = Simulation.apply_push
+
+    def apply_push(self, body, force, *a, **k):  # type: ignore[no-untyped-def]
+        calls["J"] = round(float(abs(force[0])) * 0.1, 6)
+        return real_push(self, body, force, *a, **k)
+
+    monkeypatch.setattr(Simulation, "step", step)
+    monkeypatch.setattr(Simulation, "apply_push", apply_push)
+    task = CampaignTask("standing", "lean", 0.0, (3.0, 6.0, 4.0), duration=0.6, full_grid=True)
+    res = campaign.run_series(task)
+    assert res.survived == (True, False, True) and res.error is None
+    err = capsys.readouterr().err
+    assert "standing lean 0° 6 N·s: counted as a fall: injected" in err
+
+    def refused(self, n=1):  # type: ignore[no-untyped-def]
+        raise SimError("push refused")
+
+    monkeypatch.setattr(Simulation, "step", refused)
+    with pytest.raises(SimError, match="push refused"):
+        campaign.run_series(CampaignTask("standing", "lean", 0.0, (3.0,), duration=0.3))

@@ -509,30 +509,31 @@ class TestLockstep:
         )
 
     def test_out_of_range_commands_are_clipped_and_counted(self, lockstep: Probe) -> None:
-        """A position target beyond a joint limit (4.3 rad on the knee, range [0, 2.3]) and an
-        effort beyond the force range (100 N·m, limit 60) are clipped to them and counted as
-        command_clamped; an absurd one (1e11 rad: MuJoCo would ignore every control) is
-        dropped as command_too_large, previous command held. The published trajectory equals
-        the in-process one with the clipped command (clip_efforts=True), bit for bit."""
+        """A position target beyond a joint limit (4.3 rad on the knee, range [0, 2.3]) is
+        clipped to it and counted as command_clamped; an effort beyond the force range (100
+        N·m, limit 60) is passed on as in-process (the servo clamps its total output), not
+        counted; an absurd one (1e11 rad: MuJoCo would ignore every control) is dropped as
+        command_too_large, previous command held. The published trajectory equals the
+        in-process one with the same commands, bit for bit."""
         lockstep.reset()
         sim = ref_sim()
         n = len(sim.joint_names)
         for msg, clipped in (
             (JointState(name=["left_knee"], position=[4.3]), True),
             (JointState(position=[1e11] + [0.0] * (n - 1)), False),
-            (JointState(name=["right_knee"], position=[0.6], effort=[100.0]), True),
+            (JointState(name=["right_knee"], position=[0.6], effort=[100.0]), False),
         ):
             lockstep.commands.publish(msg)
             if msg.name:
-                got = sim.set_command(msg.position, msg.name, None, msg.effort, clip_efforts=True)
+                got = sim.set_command(msg.position, msg.name, None, msg.effort)
                 assert bool(got) == clipped
             sim.step(PER_COMMAND)
             lockstep.wait_state(sim.step_count)
             assert_state_equal(lockstep, sim.step_count, sim)
         knee = sim.joint_names.index("left_knee")
         assert sim.command.positions[knee] == 2.3
-        assert sim.command.efforts[sim.joint_names.index("right_knee")] == 60.0
-        self._diagnostics(lockstep, {"command_clamped": 2, "command_too_large": 1})
+        assert sim.command.efforts[sim.joint_names.index("right_knee")] == 100.0
+        self._diagnostics(lockstep, {"command_clamped": 1, "command_too_large": 1})
 
     def test_instability_resets_to_the_keyframe(self, lockstep: Probe) -> None:
         """An accepted push that makes MuJoCo unstable (10 kN at a 1 m lever on the 0.8 kg hip
