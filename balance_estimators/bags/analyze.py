@@ -323,7 +323,9 @@ def sole_heights(est: BalanceEstimator, rec: Recording, Q: FloatArray | None = N
     """Height of each foot's lowest sole corner per state, m (N, nf) in the recording's foot
     columns (forward kinematics of the recorded states, ``Q`` from
     :func:`states_from_recording` if given); NaN for a foot column the suite has no foot
-    for."""
+    for. Computed only where the lift-off test reads it (:func:`foot_events`): the states
+    out of contact and the last one in contact before each; NaN elsewhere (most states of
+    a bag are in contact: the full pass cost as much as the estimators)."""
     robot = est.robot
     if Q is None:
         Q, _ = states_from_recording(robot, rec)
@@ -337,12 +339,16 @@ def sole_heights(est: BalanceEstimator, rec: Recording, Q: FloatArray | None = N
             (col, robot.model.getFrameId(foot.body), np.asarray(sole, float).reshape(-1, 3))
         )
     out = np.full((len(rec), len(rec.foot_names)), np.nan)
+    off = ~np.asarray(rec.in_contact, dtype=bool)
+    needed = off.copy()
+    needed[:-1] |= off[1:]  # the last state in contact before a lost contact
     data = robot.create_data()
-    for i in range(len(rec)):
+    for i in np.flatnonzero(np.any(needed[:, [c for c, _, _ in feet]], axis=1)):
         pin.forwardKinematics(robot.model, data, Q[i])
         for col, fid, sole in feet:
-            M = pin.updateFramePlacement(robot.model, data, fid)
-            out[i, col] = float(np.min(sole @ M.rotation[2] + M.translation[2]))
+            if needed[i, col]:
+                M = pin.updateFramePlacement(robot.model, data, fid)
+                out[i, col] = float(np.min(sole @ M.rotation[2] + M.translation[2]))
     return out
 
 

@@ -253,7 +253,8 @@ def _cleared(
         land = changes[i + 1] if i + 1 < len(changes) else None
         end = land.index if land is not None else n
         before = float(height[max(event.index - 1, 0)])
-        peak = float(np.max(height[event.index : end])) if end > event.index else before
+        span = height[event.index : end]  # NaN where not computed (a short re-contact)
+        peak = float(np.nanmax(span)) if np.any(np.isfinite(span)) else math.nan
         if not (math.isfinite(before) and math.isfinite(peak)) or peak - before >= min_clearance:
             kept.append(event)
             i += 1
