@@ -102,7 +102,8 @@ def test_walking_sideways_then_turning_on_the_spot_over_ros() -> None:
     """/cmd_vel from the driver: 0.1 m/s along linear y (published before the first tick),
     then at 3 s a yaw rate of 0.3 rad/s alone. Over DDS the biped walks to its left — the
     first two steps enter their states at exactly the ticks of the in-process run with the
-    same commands (measured: all 43 entries of a 4 s sideways walk) — stops and turns on the
+    same commands (measured: all 43 entries of a 4 s sideways walk; within one tick when the
+    driver had to start the loop with a step) — stops and turns on the
     spot (in-process: 2 turn steps by 7 s); it stays up, its pelvis travels what the
     in-process COM travels (0.28 m to the left; ±20 %: the second command arrives at the
     tick it arrives, not on the step grid), within 5 cm along x; the gait node counts turn
@@ -115,7 +116,18 @@ def test_walking_sideways_then_turning_on_the_spot_over_ros() -> None:
     s, returncode = _run_loop("--duration", "7", *commands)
     assert s["survived"] and ref.survived and returncode == 0
     got = [(name, round(t, 9)) for name, t in s["states"]]
-    assert got[:13] == ref_entries[:13], (got[:13], ref_entries[:13])
+    if s["kicks"] <= 3:  # the loop started on the state at t = 0, as in-process
+        assert got[:13] == ref_entries[:13], (got[:13], ref_entries[:13])
+    else:
+        # No command came back for three republishes of the first state (a node's own
+        # discovery still incomplete; the estimator drops a repeated stamp), so the driver
+        # stepped: the loop started one 5 ms tick late (seen once in a fresh-clone CI,
+        # 2026-12-25). The same states in order, each within that tick.
+        assert [n for n, _ in got[:13]] == [n for n, _ in ref_entries[:13]], got[:13]
+        assert all(
+            0.0 <= a - b <= 0.005 + 1e-9
+            for (_, a), (_, b) in zip(got[:13], ref_entries[:13], strict=True)
+        ), got[:13]
     travel = ref.com[-1, :2] - ref.com[0, :2]
     assert 0.8 * travel[1] < s["pelvis_travel"][1] < 1.2 * travel[1] and travel[1] > 0.2
     assert abs(s["pelvis_travel"][0]) < 0.05
