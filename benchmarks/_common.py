@@ -1,7 +1,8 @@
 """Helpers shared by the benchmarks (not a benchmark itself: ``make bench`` runs ``bench_*.py``).
 
 * ``positive_int`` / ``positive_float``: argparse types refusing 0 and negatives with a usage
-  error instead of a ZeroDivisionError or StatisticsError later;
+  error instead of a ZeroDivisionError or StatisticsError later (the package's
+  :mod:`balance_estimators.cli_types`, re-exported);
 * ``ros_domain``: a ROS domain of this process's own on localhost, by the test suite's lock
   scheme (test/conftest.py), held until the process exits;
 * ``Drain``: reads a child process's stdout to the end in a daemon thread, so a chatty child
@@ -15,7 +16,6 @@ that is not first-party as a third-party dependency to declare.
 
 from __future__ import annotations
 
-import argparse
 import fcntl
 import os
 import subprocess
@@ -25,29 +25,9 @@ import time
 from pathlib import Path
 from typing import IO
 
+from balance_estimators.cli_types import positive_float, positive_int
+
 __all__ = ["Drain", "positive_float", "positive_int", "ros_domain"]
-
-
-def positive_int(text: str) -> int:
-    """argparse type: an integer ≥ 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
-def positive_float(text: str) -> float:
-    """argparse type: a finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (0.0 < value < float("inf")):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
-    return value
 
 
 _HELD: list[IO[str]] = []

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from balance_estimators.cli_types import int_at_least
 from balance_estimators.gains.evaluate import GainWeights, make_objective
 from balance_estimators.gains.families import Biped5Spatial
 from balance_estimators.gains.optimizer import SerialExecutor, optimize
@@ -78,22 +79,6 @@ OBJECTIVES = (
 
 def _label(gain: str, obj: Objective) -> str:
     return f"{gain}:{obj.key}"
-
-
-def _int_at_least(low: int) -> Callable[[str], int]:
-    """argparse type: an integer >= ``low``."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {text!r}")
-        return value
-
-    parse.__name__ = f"integer >= {low}"
-    return parse
 
 
 def _write_atomic(path: Path, write: Callable[[Any], None]) -> None:
@@ -146,14 +131,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="small budget")
     parser.add_argument("--out", default="out/gain_study_3d5link", help="output directory")
-    parser.add_argument("--workers", type=_int_at_least(0), default=2,
+    parser.add_argument("--workers", type=int_at_least(0), default=2,
                         help="processes (0: inline)")  # fmt: skip
     parser.add_argument("--dask", help='"local" or a scheduler address')
-    parser.add_argument("--seed", type=_int_at_least(0), default=0)
-    parser.add_argument("--poses", type=_int_at_least(1), default=None,
+    parser.add_argument("--seed", type=int_at_least(0), default=0)
+    parser.add_argument("--poses", type=int_at_least(1), default=None,
                         help="number of LHS key poses")  # fmt: skip
-    parser.add_argument("--generations", type=_int_at_least(1), default=None)
-    parser.add_argument("--population", type=_int_at_least(5), default=None,
+    parser.add_argument("--generations", type=int_at_least(1), default=None)
+    parser.add_argument("--population", type=int_at_least(5), default=None,
                         help="DE candidates per generation (at least 5)")  # fmt: skip
     parser.add_argument("--no-polish", action="store_true", help="skip the L-BFGS-B polish")
     parser.add_argument("--no-corner-seeding", action="store_true",

@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import subprocess
 import sys
 import threading
@@ -47,6 +46,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+from balance_estimators.cli_types import positive_float, positive_int
 
 ROOT = Path(__file__).resolve().parents[1]
 STEPS_PER_TICK = 5
@@ -404,28 +405,6 @@ def run(
     return summary
 
 
-def _positive_float(text: str) -> float:
-    """argparse type: a finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
-
-
-def _positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return value
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=3.0, help="simulated seconds")
@@ -447,11 +426,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         "(heading frame; repeatable; time 0 = from the first tick)",
     )
     ap.add_argument(
-        "--stall-timeout", type=_positive_float, default=10.0, help="wall s without a state"
+        "--stall-timeout", type=positive_float, default=10.0, help="wall s without a state"
     )
     ap.add_argument(
         "--max-stalls",
-        type=_positive_int,
+        type=positive_int,
         default=5,
         help="stalls in a row after which the run fails (lockstep)",
     )

@@ -15,13 +15,14 @@ fall over the sweep (a survived run counts as its full duration) — the figure 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import statistics
 import sys
 from concurrent.futures import Future, ProcessPoolExecutor
 from typing import Any
+
+from balance_estimators.cli_types import json_object, positive_float, positive_int
 
 START = 0.5  # s, walking command starts
 
@@ -40,39 +41,6 @@ def _speeds(text: str) -> list[float] | None:
     if not all(math.isfinite(v) for v in speeds):
         raise argparse.ArgumentTypeError(f"expected finite speeds, got {text!r}")
     return speeds
-
-
-def _positive_float(text: str) -> float:
-    """argparse type: a finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
-
-
-def _positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return value
-
-
-def _json_object(text: str) -> dict[str, Any]:
-    """argparse type of the parameter overrides: a JSON object."""
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"invalid JSON ({exc}): {text!r}") from None
-    if not isinstance(value, dict):
-        raise argparse.ArgumentTypeError(f"expected a JSON object, got {text!r}")
-    return value
 
 
 def walk(
@@ -119,15 +87,13 @@ def main(argv: list[str] | None = None) -> int:
         help="comma-separated speeds [m/s] (default 19 from 0.08 to 0.30)",
     )
     ap.add_argument(
-        "--duration", type=_positive_float, default=10.0, help="simulated time per run [s]"
+        "--duration", type=positive_float, default=10.0, help="simulated time per run [s]"
     )
-    ap.add_argument("--workers", type=_positive_int, default=max(1, os.cpu_count() or 1))
-    ap.add_argument(
-        "--gait", type=_json_object, default={}, help="GaitParameters overrides as JSON"
-    )
-    ap.add_argument("--ik", type=_json_object, default={}, help="IkParameters overrides as JSON")
+    ap.add_argument("--workers", type=positive_int, default=max(1, os.cpu_count() or 1))
+    ap.add_argument("--gait", type=json_object, default={}, help="GaitParameters overrides as JSON")
+    ap.add_argument("--ik", type=json_object, default={}, help="IkParameters overrides as JSON")
     ap.add_argument("--controller", choices=("ik", "qp"), default="qp", help="whole-body tracking")
-    ap.add_argument("--qp", type=_json_object, default={}, help="QpParameters overrides as JSON")
+    ap.add_argument("--qp", type=json_object, default={}, help="QpParameters overrides as JSON")
     ap.add_argument(
         "--swing-leg",
         choices=SWING_LEG_MODELS,
