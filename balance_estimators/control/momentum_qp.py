@@ -47,9 +47,9 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-import proxsuite
 from numpy.typing import ArrayLike, NDArray
 
+from balance_estimators.control._proxsuite import proxsuite
 from balance_estimators.errors import ConfigError
 from balance_estimators.robot import Robot
 

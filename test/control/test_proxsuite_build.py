@@ -1,0 +1,72 @@
+"""The momentum QP runs on proxsuite's generic build: lockstep runs replay bit for bit.
+
+proxsuite's AVX2/AVX-512 builds return last-bit-different solutions for identical problems
+depending on the alignment of their heap memory, which differs between processes (ASLR, hash
+seed); a lockstep push run then ends elsewhere in each process. These tests run the same short
+push recovery in separate processes and compare the COM trajectories' bytes.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from balance_estimators.control import _proxsuite
+
+RUN = """
+import hashlib
+from balance_estimators.control._proxsuite import BUILD
+from balance_estimators.gait.runner import Push, run, scenario
+r = run(scenario(duration=0.5, pushes=[Push(0.1, (120.0, 0.0, 0.0))]))
+print(BUILD, hashlib.sha1(r.com.tobytes()).hexdigest(), r.steps_taken)
+"""
+
+
+def _run(seed: int, **env: str) -> str:
+    full = {k: v for k, v in os.environ.items() if k != _proxsuite.ENV}
+    full.update(PYTHONHASHSEED=str(seed), **env)
+    out = subprocess.run(
+        [sys.executable, "-c", RUN], env=full, capture_output=True, text=True, timeout=300
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    return out.stdout.strip().splitlines()[-1]
+
+
+def test_generic_build_is_loaded() -> None:
+    assert _proxsuite.BUILD == _proxsuite.GENERIC
+    assert _proxsuite.proxsuite.proxqp.dense.QP(3, 0, 0).model.dim == 3
+
+
+def test_lockstep_run_is_bit_identical_across_processes() -> None:
+    # Three processes with different hash seeds (and, under ASLR, different heap layouts): with
+    # the AVX-512 build 0.5 s of this run gave 3 distinct trajectories over 4 processes.
+    results = {_run(seed) for seed in (1, 2, 3)}
+    assert len(results) == 1, results
+    (line,) = results
+    assert line.startswith(_proxsuite.GENERIC + " ")
+
+
+def test_bad_build_choice_is_a_clear_error() -> None:
+    code = "import balance_estimators.control.momentum_qp"
+    env = {**os.environ, _proxsuite.ENV: "avx"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.returncode != 0
+    assert f'{_proxsuite.ENV} must be "generic" or "native", got "avx"' in out.stderr
+
+
+def test_proxsuite_imported_first_warns() -> None:
+    code = (
+        "import warnings, proxsuite\n"
+        "warnings.simplefilter('error')\n"
+        "import balance_estimators.control.momentum_qp\n"
+    )
+    probe = "import proxsuite; print(proxsuite._submodule.__name__)"
+    own = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    if own.stdout.strip() == _proxsuite.GENERIC:
+        pytest.skip("this CPU has no AVX2: proxsuite's own choice is the generic build")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode != 0
+    assert "not bit-reproducible" in out.stderr
