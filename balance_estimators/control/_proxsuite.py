@@ -45,6 +45,18 @@ def _import_generic() -> types.ModuleType:
                 sys.modules[probe] = real
     import proxsuite
 
+    if not getattr(proxsuite, "_submodule", None):
+        # This proxsuite has no generic build: import it again with its own choice.
+        del sys.modules["proxsuite"]
+        import proxsuite
+
+        warnings.warn(
+            "proxsuite has no generic build: the momentum QP uses its vectorized build and runs "
+            "are not bit-reproducible across processes",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return proxsuite
     build = getattr(proxsuite, "_submodule", None)
     name = getattr(build, "__name__", "?")
     if choice == "generic" and name != GENERIC:

@@ -35,6 +35,13 @@ def _run(seed: int, **env: str) -> str:
     return out.stdout.strip().splitlines()[-1]
 
 
+def _skip_without_vectorized_build() -> None:
+    probe = "import proxsuite; print(proxsuite._submodule.__name__)"
+    own = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    if own.stdout.strip() == _proxsuite.GENERIC:
+        pytest.skip("this CPU has no AVX2: proxsuite's own choice is the generic build")
+
+
 def test_generic_build_is_loaded() -> None:
     assert _proxsuite.BUILD == _proxsuite.GENERIC
     assert _proxsuite.proxsuite.proxqp.dense.QP(3, 0, 0).model.dim == 3
@@ -63,10 +70,28 @@ def test_proxsuite_imported_first_warns() -> None:
         "warnings.simplefilter('error')\n"
         "import balance_estimators.control.momentum_qp\n"
     )
-    probe = "import proxsuite; print(proxsuite._submodule.__name__)"
-    own = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
-    if own.stdout.strip() == _proxsuite.GENERIC:
-        pytest.skip("this CPU has no AVX2: proxsuite's own choice is the generic build")
+    _skip_without_vectorized_build()
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode != 0
     assert "not bit-reproducible" in out.stderr
+
+
+def test_a_proxsuite_without_the_generic_build_falls_back_with_a_warning() -> None:
+    _skip_without_vectorized_build()
+    code = (
+        "import sys, warnings\n"
+        "class NoGeneric:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name == 'proxsuite.proxsuite_pywrap':\n"
+        "            raise ModuleNotFoundError(name)\n"
+        "sys.meta_path.insert(0, NoGeneric())\n"
+        "with warnings.catch_warnings(record=True) as caught:\n"
+        "    warnings.simplefilter('always')\n"
+        "    from balance_estimators.control import _proxsuite\n"
+        "print(_proxsuite.BUILD, any('no generic build' in str(w.message) for w in caught))\n"
+        "print(_proxsuite.proxsuite.proxqp.dense.QP(3, 0, 0).model.dim)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr[-2000:]
+    build, warned, dim = out.stdout.split()
+    assert build != _proxsuite.GENERIC and warned == "True" and dim == "3"
