@@ -7,7 +7,11 @@ for bit-identical problem data depending on the alignment of the solver's heap w
 over 10 processes on an AVX-512 machine; identical with ASLR off), and they also differ from
 each other, so a run reproduced only on the same machine, and only by chance. The generic
 build's results do not depend on where its memory lands (6 of 6 processes with different hash
-seeds bit-identical) nor on the CPU, and the biped's QP (≈ 70 variables) solves as fast with it.
+seeds bit-identical; whether a whole run also replays across CPU models was not checked), and
+the biped's QP (≈ 70 variables) solves as fast with it.
+
+This relies on proxsuite 0.8.0's ``__init__`` (its ``instructionset.has_AVX512F`` /
+``has_AVX2`` probe and ``_submodule``): re-check it when the pin in requirements.txt moves.
 
 The choice is made by hiding proxsuite's CPU probe before its first import. Set
 ``BALANCE_PROXSUITE_BUILD=native`` to let proxsuite pick its vectorized build. If proxsuite was
@@ -22,14 +26,17 @@ import sys
 import types
 import warnings
 
+from balance_estimators.errors import ConfigError
+
 GENERIC = "proxsuite.proxsuite_pywrap"
 ENV = "BALANCE_PROXSUITE_BUILD"
 
 
 def _import_generic() -> types.ModuleType:
+    """proxsuite with its generic build (or proxsuite's own choice, see the module docstring)."""
     choice = os.environ.get(ENV, "generic")
     if choice not in ("generic", "native"):
-        raise ImportError(f'{ENV} must be "generic" or "native", got "{choice}"')
+        raise ConfigError(f'{ENV} must be "generic" or "native", got "{choice}"')
     probe = "proxsuite.instructionset"
     if choice == "generic" and "proxsuite" not in sys.modules:
         hidden = types.ModuleType(probe)
@@ -45,19 +52,22 @@ def _import_generic() -> types.ModuleType:
                 sys.modules[probe] = real
     import proxsuite
 
-    if not getattr(proxsuite, "_submodule", None):
+    if choice == "generic" and not getattr(proxsuite, "_submodule", None):
         # This proxsuite has no generic build: import it again with its own choice.
         del sys.modules["proxsuite"]
         import proxsuite
 
-        warnings.warn(
-            "proxsuite has no generic build: the momentum QP uses its vectorized build and runs "
-            "are not bit-reproducible across processes",
-            RuntimeWarning,
-            stacklevel=3,
-        )
-        return proxsuite
+        if getattr(proxsuite, "_submodule", None):
+            warnings.warn(
+                "proxsuite has no generic build: the momentum QP uses its vectorized build and "
+                "runs are not bit-reproducible across processes",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+            return proxsuite
     build = getattr(proxsuite, "_submodule", None)
+    if not build:
+        raise ImportError("proxsuite has no build this machine can load (proxsuite._submodule)")
     name = getattr(build, "__name__", "?")
     if choice == "generic" and name != GENERIC:
         warnings.warn(
