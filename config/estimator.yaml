@@ -77,7 +77,8 @@ estimator_node:
       # 0.27-0.355 m/s still 18 of 18 (the ICP walker, gait_node's default). "sfpe=locked"
       # (2026-12-25): the SFPE walker (walk_reference: sfpe) with the leg locked survives 67
       # of those 72 cells (lateral 61), 186 of the grids' 192 (184), and walks 20 s at
-      # 0.27-0.355 m/s 1 of 6 times, falling after 9.9 s on average (lateral 0 of 6, 4.3 s);
+      # 0.27-0.355 m/s 1 of 6 times, falling after 9.9 s on average (lateral 0 of 6, 4.3 s;
+      # on proxsuite's generic build, 3438ad3: 0 of 6, 8.6 s, the same 67 and 186 cells);
       # standing uses /balance/estimate, so the standing push grids are unchanged.
       walking_swing_leg: "lateral,sfpe=locked"
     # node only (balance_estimators/nodes/estimator_node.py)
