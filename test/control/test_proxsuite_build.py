@@ -116,3 +116,16 @@ def test_no_loadable_build_is_an_import_error() -> None:
     )
     assert out.returncode != 0
     assert "ImportError: proxsuite has no build this machine can load" in out.stderr
+
+
+def test_a_run_replays_bit_for_bit_after_other_runs_in_the_same_process() -> None:
+    # A campaign worker runs many tasks in one process: its result must not depend on them.
+    from balance_estimators.gait.runner import Push, run, scenario
+
+    def com_bytes() -> bytes:
+        return run(scenario(duration=0.5, pushes=[Push(0.1, (120.0, 0.0, 0.0))])).com.tobytes()
+
+    first = com_bytes()
+    run(scenario(duration=0.6, cmd_vel=((0.1, 0.2, 0.0),)))
+    run(scenario(duration=0.5, pushes=[Push(0.2, (0.0, 150.0, 0.0))]))
+    assert com_bytes() == first
