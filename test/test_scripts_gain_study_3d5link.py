@@ -4,7 +4,6 @@ interrupt; bad arguments are argparse errors."""
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import sys
 from pathlib import Path
@@ -12,22 +11,15 @@ from types import ModuleType
 from typing import Any
 
 import pytest
+from script_module import load_script
 
-ROOT = Path(__file__).resolve().parents[1]
 TINY = ["--workers", "0", "--poses", "8", "--generations", "1", "--population", "5",
         "--no-polish", "--no-corner-seeding"]  # fmt: skip
 
 
 @pytest.fixture(scope="module")
 def study() -> ModuleType:
-    spec = importlib.util.spec_from_file_location(
-        "gain_study_3d5link", ROOT / "scripts" / "gain_study_3d5link.py"
-    )
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_script("gain_study_3d5link")
 
 
 def _main(study: ModuleType, monkeypatch: pytest.MonkeyPatch, *args: str) -> Any:

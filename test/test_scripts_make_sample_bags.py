@@ -3,27 +3,17 @@ a failing scenario costs that scenario only, an unknown scenario is an argparse 
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
+from script_module import load_script
 
 
 @pytest.fixture(scope="module")
 def bags() -> ModuleType:
-    spec = importlib.util.spec_from_file_location(
-        "make_sample_bags", ROOT / "scripts" / "make_sample_bags.py"
-    )
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up
-    spec.loader.exec_module(module)
-    return module
+    return load_script("make_sample_bags")
 
 
 @pytest.fixture

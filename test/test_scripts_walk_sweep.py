@@ -3,28 +3,19 @@ errors."""
 
 from __future__ import annotations
 
-import importlib.util
 import multiprocessing
-import sys
-from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
+from script_module import load_script
 
 
 @pytest.fixture(scope="module")
 def walk_sweep() -> ModuleType:
     """The script as a module, registered as ``walk_sweep`` (the pool pickles ``walk`` by
     its module name)."""
-    spec = importlib.util.spec_from_file_location("walk_sweep", ROOT / "scripts" / "walk_sweep.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_script("walk_sweep")
 
 
 def test_a_failing_speed_is_reported_and_the_others_kept(

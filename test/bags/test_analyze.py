@@ -5,15 +5,14 @@ from __future__ import annotations
 import csv
 import dataclasses
 import functools
-import importlib.util
 import json
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from script_module import load_script
 
 from balance_estimators.bags.analyze import (
     AnalysisOptions,
@@ -440,14 +439,7 @@ def test_two_worker_processes_give_the_same_estimates() -> None:
 @functools.cache
 def _scenarios() -> dict[str, Any]:
     """The scenarios of scripts/make_sample_bags.py by name: what each bag was made from."""
-    spec = importlib.util.spec_from_file_location(
-        "make_sample_bags", BAGS.parent / "scripts" / "make_sample_bags.py"
-    )
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up
-    spec.loader.exec_module(module)
-    return {s.name: s for s in module.SCENARIOS}
+    return {s.name: s for s in load_script("make_sample_bags").SCENARIOS}
 
 
 def _swing_entries_ns(name: str) -> list[int]:

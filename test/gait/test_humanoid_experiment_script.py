@@ -7,7 +7,6 @@ simulator failure would); every other run is real (0.05 s each)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import subprocess
@@ -17,6 +16,7 @@ from pathlib import Path
 from types import ModuleType
 
 import pytest
+from script_module import load_script
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "scripts" / "humanoid_experiment.py"
@@ -26,13 +26,8 @@ FAILING_DV = 0.2
 @pytest.fixture(scope="module")
 def script() -> Iterator[ModuleType]:
     # Registered in sys.modules so that --workers > 1 (fork) finds its functions by name.
-    spec = importlib.util.spec_from_file_location("humanoid_experiment_script", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    yield module
-    del sys.modules[spec.name]
+    yield load_script("humanoid_experiment", "humanoid_experiment_script")
+    del sys.modules["humanoid_experiment_script"]
 
 
 @pytest.fixture
